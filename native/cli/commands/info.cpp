@@ -1,0 +1,63 @@
+// autodt info SET: what a shape set is made of.
+#include <cstdio>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "autodt/mesh/mesh_report.h"
+#include "autodt/mesh/shape_set.h"
+#include "command.h"
+
+namespace autodt::cli {
+namespace {
+
+int run_info(const Args& args) {
+  const ShapeSet set = load_shape_set(args.positional[0], ShapeSetOptions{1});
+  const MeshReport r = mesh_report(set.shapes[0], set.F);
+  if (args.has("json")) {
+    nlohmann::json j = {{"shapes", set.size()},
+                        {"vertices", r.vertices},
+                        {"faces", r.faces},
+                        {"edges", r.edges},
+                        {"components", r.components},
+                        {"unreferenced_vertices", r.unreferenced_vertices},
+                        {"boundary_edges", r.boundary_edges},
+                        {"nonmanifold_edges", r.nonmanifold_edges},
+                        {"degenerate_faces", r.degenerate_faces},
+                        {"bbox_min", {r.bbox_min.x(), r.bbox_min.y(), r.bbox_min.z()}},
+                        {"bbox_max", {r.bbox_max.x(), r.bbox_max.y(), r.bbox_max.z()}},
+                        {"bbox_diagonal", r.bbox_diagonal()}};
+    std::cout << j.dump() << "\n";
+    return 0;
+  }
+  std::printf("shapes               %d (first: %s)\n", set.size(), set.names.front().c_str());
+  std::printf("vertices             %d\n", r.vertices);
+  std::printf("faces                %d\n", r.faces);
+  std::printf("edges                %d\n", r.edges);
+  std::printf("components           %d\n", r.components);
+  std::printf("unreferenced vertices %d\n", r.unreferenced_vertices);
+  std::printf("boundary edges       %d\n", r.boundary_edges);
+  std::printf("non-manifold edges   %d\n", r.nonmanifold_edges);
+  std::printf("degenerate faces     %d\n", r.degenerate_faces);
+  std::printf("bounding box         [%g %g %g] .. [%g %g %g] (diagonal %g)\n", r.bbox_min.x(), r.bbox_min.y(),
+              r.bbox_min.z(), r.bbox_max.x(), r.bbox_max.y(), r.bbox_max.z(), r.bbox_diagonal());
+  return 0;
+}
+
+}  // namespace
+
+AUTODT_REGISTER_COMMAND((CommandSpec{
+    "info",
+    "vertex, face and component counts of a shape set (or one mesh)",
+    "usage: autodt info SET [--json]\n\n"
+    "SET is a folder of meshes (.obj .off .ply .stl, natural sort order) or one mesh file.\n"
+    "Prints the shape count and, for the first shape, vertex/face/edge counts, connected components,\n"
+    "boundary and non-manifold edges, degenerate faces and the bounding box. Every shape of the set is\n"
+    "read and checked (same connectivity, finite coordinates).\n\n"
+    "  --json   one JSON object instead of the table\n",
+    {{"json", false}},
+    1,
+    1,
+    run_info}));
+
+}  // namespace autodt::cli

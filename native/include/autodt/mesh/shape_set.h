@@ -1,0 +1,60 @@
+// A shape set: N meshes with one connectivity, the input of every autodt method.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "autodt/mesh/mesh.h"
+
+namespace autodt {
+
+// names   N file names (without folder), in set order
+// paths   N source paths (empty for sets made in memory)
+// F       #F by 3 faces shared by every shape
+// shapes  N vertex arrays, each #V by 3
+struct ShapeSet {
+  std::vector<std::string> names;
+  std::vector<std::filesystem::path> paths;
+  MatrixX3i F;
+  std::vector<MatrixX3d> shapes;
+
+  int size() const { return static_cast<int>(shapes.size()); }
+  int vertex_count() const { return shapes.empty() ? 0 : static_cast<int>(shapes.front().rows()); }
+  Mesh mesh(int i) const { return Mesh{shapes.at(i), F}; }
+};
+
+struct ShapeSetOptions {
+  // A set of one shape has no deformation to learn; commands that only read meshes allow it.
+  int min_shapes = 2;
+};
+
+// True when `a` sorts before `b` in natural order: runs of digits compare as numbers, so "2.obj"
+// comes before "10.obj"; otherwise byte order.
+bool natural_less(const std::string& a, const std::string& b);
+
+// Extensions read_mesh understands: .obj .off .ply .stl (case-insensitive).
+bool is_mesh_file(const std::filesystem::path& path);
+
+// Loads a set from a folder (every mesh file in it, natural order) or from one mesh file.
+// Throws autodt::Error naming the file for: a missing path, an empty folder, any error of
+// read_mesh, a vertex count or face list that differs from the first shape (saying which count or
+// which face differs), or fewer than options.min_shapes shapes.
+ShapeSet load_shape_set(const std::filesystem::path& folder_or_file,
+                        const ShapeSetOptions& options = {});
+
+// Loads a set from an explicit list of mesh files, in the given order, with the checks above.
+ShapeSet load_shape_set(const std::vector<std::filesystem::path>& files,
+                        const ShapeSetOptions& options = {});
+
+// Builds a set from arrays made in memory (the Python module, generators), with the same checks.
+// `names` may be empty: names become "0", "1", ...
+ShapeSet make_shape_set(std::vector<MatrixX3d> shapes, MatrixX3i F,
+                        std::vector<std::string> names = {},
+                        const ShapeSetOptions& options = {});
+
+// Resolves a rest-shape choice: an integer index into the set, or a file name (or path) of one of its
+// members. Throws autodt::UsageError when it names no member.
+int resolve_rest_index(const ShapeSet& set, const std::string& index_or_file);
+
+}  // namespace autodt

@@ -1,0 +1,1 @@
+autodt_library(autodt_core cancel.cpp)

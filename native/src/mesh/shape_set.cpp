@@ -1,0 +1,170 @@
+#include "autodt/mesh/shape_set.h"
+
+#include <algorithm>
+#include <cctype>
+
+#include "autodt/core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace autodt {
+namespace {
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+
+std::string describe(const ShapeSet& set, int i) {
+  if (i < static_cast<int>(set.paths.size()) && !set.paths[i].empty()) return set.paths[i].string();
+  return "shape " + set.names.at(i);
+}
+
+// Checks shape i against shape 0 and says precisely what differs.
+void check_same_connectivity(const ShapeSet& set, int i, const MatrixX3i& Fi) {
+  const std::string first = describe(set, 0);
+  if (set.shapes[i].rows() != set.shapes[0].rows())
+    throw Error(describe(set, i) + " has " + std::to_string(set.shapes[i].rows()) + " vertices but " +
+                first + " has " + std::to_string(set.shapes[0].rows()) +
+                ": every shape of a set needs the same vertices and faces");
+  if (Fi.rows() != set.F.rows())
+    throw Error(describe(set, i) + " has " + std::to_string(Fi.rows()) + " triangles but " + first +
+                " has " + std::to_string(set.F.rows()) + ": every shape of a set needs the same faces");
+  for (Eigen::Index f = 0; f < Fi.rows(); ++f) {
+    if (Fi.row(f) != set.F.row(f))
+      throw Error(describe(set, i) + ": triangle " + std::to_string(f + 1) + " is (" +
+                  std::to_string(Fi(f, 0) + 1) + " " + std::to_string(Fi(f, 1) + 1) + " " +
+                  std::to_string(Fi(f, 2) + 1) + ") but in " + first + " it is (" +
+                  std::to_string(set.F(f, 0) + 1) + " " + std::to_string(set.F(f, 1) + 1) + " " +
+                  std::to_string(set.F(f, 2) + 1) + "): every shape of a set needs the same faces");
+  }
+}
+
+void check_finite(const ShapeSet& set, int i) {
+  if (!set.shapes[i].allFinite())
+    throw Error(describe(set, i) + " has a non-finite coordinate (NaN or infinity)");
+}
+
+void check_size(const ShapeSet& set, const std::string& where, const ShapeSetOptions& options) {
+  if (set.size() < options.min_shapes)
+    throw Error(where + " has " + std::to_string(set.size()) + " shape" + (set.size() == 1 ? "" : "s") +
+                "; a shape set needs at least " + std::to_string(options.min_shapes));
+}
+
+}  // namespace
+
+bool natural_less(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    const bool da = std::isdigit(static_cast<unsigned char>(a[i]));
+    const bool db = std::isdigit(static_cast<unsigned char>(b[j]));
+    if (da && db) {
+      std::size_t ei = i, ej = j;
+      while (ei < a.size() && std::isdigit(static_cast<unsigned char>(a[ei]))) ++ei;
+      while (ej < b.size() && std::isdigit(static_cast<unsigned char>(b[ej]))) ++ej;
+      std::size_t si = i, sj = j;
+      while (si + 1 < ei && a[si] == '0') ++si;
+      while (sj + 1 < ej && b[sj] == '0') ++sj;
+      if (ei - si != ej - sj) return ei - si < ej - sj;
+      const int c = a.compare(si, ei - si, b, sj, ej - sj);
+      if (c != 0) return c < 0;
+      if (ei - i != ej - j) return ei - i < ej - j;  // fewer leading zeros first
+      i = ei;
+      j = ej;
+    } else {
+      if (a[i] != b[j]) return static_cast<unsigned char>(a[i]) < static_cast<unsigned char>(b[j]);
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
+
+bool is_mesh_file(const fs::path& path) {
+  const std::string ext = lower(path.extension().string());
+  return ext == ".obj" || ext == ".off" || ext == ".ply" || ext == ".stl";
+}
+
+ShapeSet load_shape_set(const fs::path& folder_or_file, const ShapeSetOptions& options) {
+  std::error_code ec;
+  if (!fs::exists(folder_or_file, ec))
+    throw Error("cannot read shape set " + folder_or_file.string() + ": no such file or folder");
+  std::vector<fs::path> files;
+  if (fs::is_directory(folder_or_file, ec)) {
+    for (const auto& entry : fs::directory_iterator(folder_or_file))
+      if (entry.is_regular_file() && is_mesh_file(entry.path())) files.push_back(entry.path());
+    if (files.empty())
+      throw Error("shape set " + folder_or_file.string() + " has no mesh files (.obj .off .ply .stl)");
+    std::sort(files.begin(), files.end(), [](const fs::path& x, const fs::path& y) {
+      return natural_less(x.filename().string(), y.filename().string());
+    });
+  } else {
+    files.push_back(folder_or_file);
+  }
+  ShapeSet set = load_shape_set(files, ShapeSetOptions{0});
+  check_size(set, "shape set " + folder_or_file.string(), options);
+  return set;
+}
+
+ShapeSet load_shape_set(const std::vector<fs::path>& files, const ShapeSetOptions& options) {
+  ShapeSet set;
+  if (files.empty()) throw Error("shape set is empty: no mesh files given");
+  for (const auto& file : files) {
+    Mesh mesh = read_mesh(file);
+    set.names.push_back(file.filename().string());
+    set.paths.push_back(file);
+    set.shapes.push_back(std::move(mesh.V));
+    const int i = set.size() - 1;
+    if (i == 0)
+      set.F = std::move(mesh.F);
+    else
+      check_same_connectivity(set, i, mesh.F);
+  }
+  check_size(set, "shape set " + files.front().parent_path().string(), options);
+  return set;
+}
+
+ShapeSet make_shape_set(std::vector<MatrixX3d> shapes, MatrixX3i F, std::vector<std::string> names,
+                        const ShapeSetOptions& options) {
+  ShapeSet set;
+  if (shapes.empty()) throw Error("shape set is empty: no shapes given");
+  if (!names.empty() && names.size() != shapes.size())
+    throw Error("shape set has " + std::to_string(shapes.size()) + " shapes but " +
+                std::to_string(names.size()) + " names");
+  if (names.empty())
+    for (std::size_t i = 0; i < shapes.size(); ++i) names.push_back(std::to_string(i));
+  set.names = std::move(names);
+  set.shapes = std::move(shapes);
+  set.F = std::move(F);
+  if (set.F.rows() == 0) throw Error("shape set has no faces");
+  const int nv = set.vertex_count();
+  if (nv == 0) throw Error("shape set has no vertices");
+  if (set.F.minCoeff() < 0 || set.F.maxCoeff() >= nv)
+    throw Error("shape set: a face refers to a vertex outside 0.." + std::to_string(nv - 1));
+  for (int i = 0; i < set.size(); ++i) {
+    if (set.shapes[i].rows() != nv)
+      throw Error("shape " + set.names[i] + " has " + std::to_string(set.shapes[i].rows()) +
+                  " vertices but shape " + set.names[0] + " has " + std::to_string(nv) +
+                  ": every shape of a set needs the same vertices and faces");
+    check_finite(set, i);
+  }
+  check_size(set, "shape set", options);
+  return set;
+}
+
+int resolve_rest_index(const ShapeSet& set, const std::string& index_or_file) {
+  if (!index_or_file.empty() &&
+      std::all_of(index_or_file.begin(), index_or_file.end(), [](unsigned char c) { return std::isdigit(c); })) {
+    const long index = std::stol(index_or_file);
+    if (index >= set.size())
+      throw UsageError("rest index " + index_or_file + " is out of range: the set has " +
+                       std::to_string(set.size()) + " shapes");
+    return static_cast<int>(index);
+  }
+  const std::string name = fs::path(index_or_file).filename().string();
+  for (int i = 0; i < set.size(); ++i)
+    if (set.names[i] == name) return i;
+  throw UsageError("rest shape " + index_or_file + " is not a member of the set");
+}
+
+}  // namespace autodt

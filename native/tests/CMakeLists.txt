@@ -1,0 +1,25 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unpacked real shape sets live here (the archives are in AUTODT_SHARED_DATA_DIR).
+set(AUTODT_TEST_DATA_CACHE ${CMAKE_BINARY_DIR}/data)
+
+add_library(autodt_test_support STATIC test_data.cpp)
+target_link_libraries(autodt_test_support PUBLIC autodt_all GTest::gtest)
+target_compile_definitions(autodt_test_support PRIVATE
+  AUTODT_SHARED_DATA_DIR="${AUTODT_SHARED_DATA_DIR}"
+  AUTODT_TEST_DATA_CACHE="${AUTODT_TEST_DATA_CACHE}"
+  AUTODT_CLI_PATH="$<TARGET_FILE:autodt>")
+
+# autodt_add_test(NAME source.cpp... [LIBS lib...]): one GoogleTest executable, registered with ctest.
+function(autodt_add_test name)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE autodt_test_support GTest::gtest_main ${T_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(${name} autodt)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+autodt_add_test(test_mesh test_mesh.cpp)
+autodt_add_test(test_cli_core test_cli_core.cpp)
