@@ -1,0 +1,53 @@
+// A trained VC-GAN model loaded from its folder, and transfer of source shapes onto the target.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "autodt/mesh/mesh.h"
+
+namespace autodt {
+
+struct TransferOptions {
+  // Output centroids follow the input's centroid path relative to the source rest, scaled by the
+  // ratio of the two rest sizes; false places every output at the target rest centroid.
+  bool root_motion = true;
+  int threads = 0;
+};
+
+struct ModelInfo {
+  int format_version = 0;
+  int source_vertices = 0;
+  int target_vertices = 0;
+  std::vector<std::string> finished_stages;
+};
+
+class TransferModel {
+public:
+  // Loads a model folder written by train_model. Throws autodt::Error naming the folder when it is
+  // missing, of an unknown format version, or lacks the finished stages transfer needs.
+  static TransferModel load(const std::filesystem::path& model_dir);
+  ~TransferModel();
+  TransferModel(TransferModel&&) noexcept;
+  TransferModel& operator=(TransferModel&&) noexcept;
+
+  const ModelInfo& info() const;
+  const MatrixX3d& source_rest() const;
+  const MatrixX3i& source_faces() const;
+  const MatrixX3d& target_rest() const;
+  const MatrixX3i& target_faces() const;
+
+  // Transfers the frames of one animation (each #V_S by 3, the source's connectivity, in time order)
+  // to the target: returns one #V_T by 3 array per frame. Throws autodt::Error when a frame's vertex
+  // count differs from the source rest's.
+  std::vector<MatrixX3d> transfer(const std::vector<MatrixX3d>& frames, const TransferOptions& options = {}) const;
+
+private:
+  TransferModel();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace autodt

@@ -1,0 +1,52 @@
+// Training a VC-GAN deformation-transfer model (Gao et al. 2018, sections 3-4; our notes in
+// shared/specs/vcgan.md): one convolutional VAE per set, then SimNet on light field distances, then
+// the latent CycleGAN, three separate stages. No libtorch types here: this header is included by the
+// CLI and the Python module.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "autodt/core/cancel.h"
+#include "autodt/mesh/shape_set.h"
+
+namespace autodt {
+
+// Every hyperparameter of training. Presets fill it; any field can be overridden afterwards.
+// The implementation documents each field's meaning and default.
+struct TrainOptions {
+  std::string preset = "fast";  // "fast" (default), "paper", "tiny" (tests)
+  unsigned long seed = 0;
+  int threads = 0;  // 0: all cores
+  int rest_source = 0;
+  int rest_target = 0;
+  // Optional semantic pairs (source file name, target file name): switches SimNet to the paper's
+  // semantic variant (section 5.3).
+  std::vector<std::pair<std::string, std::string>> semantic_pairs;
+  // Named numeric hyperparameters (iterations, batch sizes, learning rates, loss weights, ...);
+  // preset_options() fills every key that training reads, and unknown keys are an error.
+  std::map<std::string, double> hyper;
+};
+
+// The options of a preset; throws autodt::UsageError for an unknown preset name.
+TrainOptions preset_options(const std::string& preset);
+
+struct TrainResult {
+  std::vector<std::string> stages_run;      // stages this call ran (not those resumed past)
+  std::map<std::string, double> stage_seconds;
+  std::map<std::string, double> final_losses;
+};
+
+// Trains a model of `source` -> `target` into `model_dir`. Each finished stage is saved at once (the
+// manifest is rewritten atomically after it); with `resume`, stages already finished in model_dir
+// (with matching meshes and options) are skipped. Cancellation through `cancel` throws
+// autodt::Cancelled at the next iteration and leaves model_dir as it was after the last finished
+// stage. Throws autodt::Error for unusable sets or an incompatible model_dir.
+TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const std::filesystem::path& model_dir,
+                        const TrainOptions& options, const ProgressCallback& progress = {},
+                        const CancelToken* cancel = nullptr, bool resume = false);
+
+}  // namespace autodt
