@@ -4,7 +4,9 @@
 # Extra arguments go to CMake at configure time (e.g. -DAUTODT_BUILD_TESTS=OFF).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-build="$root/build"
+build="${AUTODT_BUILD_DIR:-$root/build}"
+# Worktrees and fresh clones share ccache hits when paths are taken relative to the checkout.
+export CCACHE_BASEDIR="$root"
 jobs=$(nproc)
 if [ ! -f "$build/CMakeCache.txt" ] || [ $# -gt 0 ]; then
   cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
