@@ -3,6 +3,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMesh REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Torch REQUIRED)
 
 function(autodt_library name)
   add_library(${name} STATIC ${ARGN})
@@ -14,10 +15,12 @@ endfunction()
 add_subdirectory(src/core)
 add_subdirectory(src/io)
 add_subdirectory(src/mesh)
+add_subdirectory(src/vcgan)
 
 # Everything the library offers, for the CLI, the Python module and the tests.
 add_library(autodt_all INTERFACE)
 target_link_libraries(autodt_all INTERFACE autodt_core autodt_io autodt_mesh)
+target_link_libraries(autodt_all INTERFACE autodt_vcgan)
 
 add_subdirectory(cli)
 if(AUTODT_BUILD_TESTS)

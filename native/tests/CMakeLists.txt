@@ -23,3 +23,5 @@ endfunction()
 
 autodt_add_test(test_mesh test_mesh.cpp)
 autodt_add_test(test_cli_core test_cli_core.cpp)
+autodt_add_test(test_vcgan_nets test_vcgan_nets.cpp LIBS ${TORCH_LIBRARIES})
+target_include_directories(test_vcgan_nets PRIVATE ${PROJECT_SOURCE_DIR}/native/src)

@@ -1,0 +1,95 @@
+// The networks of VC-GAN (Gao et al. 2018, section 4.1, Figs. 4, 7, 8, 9). Private to autodt_vcgan.
+// Feature tensors are float32 [B, #V, 9] in the scaled range [-0.95, 0.95]; latent codes [B, latent].
+#pragma once
+
+#include <torch/torch.h>
+
+#include <memory>
+
+#include "vcgan/mesh_conv.h"
+
+namespace autodt::vcgan {
+
+// Convolutional VAE (Fig. 4): encoder conv(9->9) tanh, conv(9->9), flatten, FC to the mean and to
+// the log-variance; decoder tied to the encoder: FC_mean^T, conv2^T, tanh, conv1^T, tanh (each with
+// its own bias).
+class VaeImpl : public torch::nn::Module {
+public:
+  VaeImpl(std::shared_ptr<const NeighbourMean> mean, int64_t latent);
+  struct Encoded {
+    torch::Tensor mean, logvar;
+  };
+  Encoded encode(const torch::Tensor& x);
+  torch::Tensor decode(const torch::Tensor& z);
+  // Sum of squared weights (conv and FC matrices), the L_RegVAE term of eq. 3.
+  torch::Tensor weight_l2() const;
+  // Parameters with the L2 coefficient each gets in the loss (weights alpha2, biases 0).
+  std::vector<std::pair<torch::Tensor, double>> parameters_with_l2(double alpha2) const;
+  int64_t vertices() const { return vertices_; }
+  int64_t latent() const { return latent_; }
+
+private:
+  int64_t vertices_, latent_;
+  MeshConv conv1_{nullptr}, conv2_{nullptr};
+  torch::nn::Linear fc_mean_{nullptr}, fc_logvar_{nullptr};
+  torch::Tensor decoder_bias_;  // [#V * 9], the bias of FC_mean^T
+};
+TORCH_MODULE(Vae);
+
+// SimNet (Fig. 7): concat(z_s, z_t) -> FC 2048, 1024, 512, 256 (LeakyReLU) -> 1, the predicted
+// (scaled) light field distance of the two decoded shapes.
+class SimNetImpl : public torch::nn::Module {
+public:
+  explicit SimNetImpl(int64_t latent);
+  torch::Tensor forward(const torch::Tensor& zs, const torch::Tensor& zt);  // [B]
+  torch::Tensor weight_l2() const;
+
+private:
+  torch::nn::Sequential net_{nullptr};
+};
+TORCH_MODULE(SimNet);
+
+// The semantic variant of section 5.3: one embedding MLP per latent space; the similarity is the
+// Euclidean distance of the embeddings, trained to be 0 on user-given pairs and the largest scaled
+// distance on all others.
+class SemanticSimImpl : public torch::nn::Module {
+public:
+  SemanticSimImpl(int64_t latent, int64_t embedding);
+  torch::Tensor forward(const torch::Tensor& zs, const torch::Tensor& zt);  // [B]
+  torch::Tensor weight_l2() const;
+
+private:
+  torch::nn::Sequential es_{nullptr}, et_{nullptr};
+};
+TORCH_MODULE(SemanticSim);
+
+// Generator (Fig. 8): latent -> 512 -> 1024 -> 2048 -> 1024 -> latent; hidden layers batch norm +
+// LeakyReLU. Residual (the authors' code): z + tanh(net(z)); otherwise net(z), a linear output.
+class GeneratorImpl : public torch::nn::Module {
+public:
+  GeneratorImpl(int64_t latent, bool residual);
+  torch::Tensor forward(const torch::Tensor& z);
+
+private:
+  bool residual_;
+  torch::nn::Sequential net_{nullptr};
+};
+TORCH_MODULE(Generator);
+
+// Discriminator (Fig. 9): three mesh-conv layers (9->9, tanh) and one FC layer to a logit, on
+// decoded features.
+class DiscriminatorImpl : public torch::nn::Module {
+public:
+  explicit DiscriminatorImpl(std::shared_ptr<const NeighbourMean> mean);
+  torch::Tensor forward(const torch::Tensor& x);  // [B]
+
+private:
+  MeshConv c1_{nullptr}, c2_{nullptr}, c3_{nullptr};
+  torch::nn::Linear fc_{nullptr};
+};
+TORCH_MODULE(Discriminator);
+
+// Sum of squared weight matrices (dim >= 2) of a module.
+torch::Tensor weight_l2_of(const torch::nn::Module& m);
+
+}  // namespace autodt::vcgan

@@ -1,0 +1,197 @@
+// The VC-GAN building blocks: the mesh-convolution operator against a dense reference, shapes and
+// gradients of every network, and that the VAE and SimNet can fit small problems.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "autodt/core/error.h"
+#include "test_data.h"
+#include "vcgan/adam.h"
+#include "vcgan/mesh_conv.h"
+#include "vcgan/networks.h"
+
+namespace autodt::vcgan {
+namespace {
+
+// Dense one-ring mean of a mesh, built independently of the CSR code.
+torch::Tensor dense_mean(const MatrixX3i& F, int64_t V) {
+  torch::Tensor adj = torch::zeros({V, V});
+  auto a = adj.accessor<float, 2>();
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      a[F(f, k)][F(f, (k + 1) % 3)] = 1;
+      a[F(f, (k + 1) % 3)][F(f, k)] = 1;
+    }
+  }
+  return adj / adj.sum(1, true);
+}
+
+std::shared_ptr<const NeighbourMean> sphere_mean(int levels, MatrixX3i* F_out = nullptr) {
+  const Mesh m = test::icosphere(levels);
+  if (F_out) *F_out = m.F;
+  return std::make_shared<NeighbourMean>(NeighbourMean::from_faces(m.F, m.V.rows()));
+}
+
+TEST(VcganMeshConv, NeighbourMeanMatchesDenseReferenceWithGradients) {
+  torch::manual_seed(1);
+  MatrixX3i F;
+  auto op = sphere_mean(2, &F);
+  const int64_t V = op->vertices;
+  const torch::Tensor A = dense_mean(F, V);
+  const torch::Tensor x = torch::randn({3, V, 5}, torch::requires_grad());
+  const torch::Tensor w = torch::randn({3, V, 5});
+  const torch::Tensor y = op->apply(x);
+  const torch::Tensor y_ref = torch::matmul(A, x.detach());
+  EXPECT_LT((y - y_ref).abs().max().item<float>(), 1e-5);
+  (y * w).sum().backward();
+  const torch::Tensor g_ref = torch::matmul(A.t(), w);
+  EXPECT_LT((x.grad() - g_ref).abs().max().item<float>(), 1e-5);
+  // An unbatched [V, C] input gives the same rows.
+  EXPECT_LT((op->apply(x.detach()[1]) - y_ref[1]).abs().max().item<float>(), 1e-5);
+}
+
+TEST(VcganMeshConv, ResultDoesNotDependOnThreadCount) {
+  torch::manual_seed(2);
+  auto op = sphere_mean(3);
+  const torch::Tensor x = torch::randn({4, op->vertices, 9});
+  torch::set_num_threads(1);
+  const torch::Tensor y1 = op->apply(x);
+  torch::set_num_threads(2);
+  const torch::Tensor y2 = op->apply(x);
+  EXPECT_TRUE(torch::equal(y1, y2));
+}
+
+TEST(VcganMeshConv, LayerIsEquationTwoAndItsMirror) {
+  torch::manual_seed(3);
+  MatrixX3i F;
+  auto op = sphere_mean(1, &F);
+  const torch::Tensor A = dense_mean(F, op->vertices);
+  MeshConv conv(op, 4, 6, true);
+  const torch::Tensor x = torch::randn({2, op->vertices, 4});
+  const torch::Tensor ref =
+      torch::matmul(x, conv->w_point.t()) + torch::matmul(torch::matmul(A, x), conv->w_neighbour.t()) + conv->bias;
+  EXPECT_LT((conv->forward(x) - ref).abs().max().item<float>(), 1e-5);
+  const torch::Tensor y = torch::randn({2, op->vertices, 6});
+  const torch::Tensor ref_t =
+      torch::matmul(y, conv->w_point) + torch::matmul(torch::matmul(A, y), conv->w_neighbour) + conv->bias_transposed;
+  EXPECT_LT((conv->transposed(y) - ref_t).abs().max().item<float>(), 1e-5);
+}
+
+TEST(VcganMeshConv, FacesOutsideTheVertexRangeAreAnError) {
+  MatrixX3i F(1, 3);
+  F << 0, 1, 5;
+  EXPECT_THROW(NeighbourMean::from_faces(F, 3), Error);
+}
+
+// Backpropagates `loss` and checks that every parameter of `m` got a finite, non-zero gradient.
+void expect_gradients(torch::nn::Module& m, const torch::Tensor& loss) {
+  for (auto& p : m.parameters()) {
+    if (p.grad().defined()) p.mutable_grad().zero_();
+  }
+  loss.backward();
+  for (const auto& item : m.named_parameters()) {
+    ASSERT_TRUE(item.value().grad().defined()) << item.key();
+    EXPECT_TRUE(torch::isfinite(item.value().grad()).all().item<bool>()) << item.key();
+    EXPECT_GT(item.value().grad().abs().sum().item<float>(), 0.0f) << item.key();
+  }
+}
+
+TEST(VcganNetworks, ShapesAndGradientsOfEveryModule) {
+  torch::manual_seed(4);
+  auto op = sphere_mean(2);
+  const int64_t V = op->vertices, B = 5, L = 16;
+  const torch::Tensor x = torch::rand({B, V, 9}) * 1.8 - 0.9;
+
+  Vae vae(op, L);
+  const auto enc = vae->encode(x);
+  EXPECT_EQ(enc.mean.sizes(), torch::IntArrayRef({B, L}));
+  EXPECT_EQ(enc.logvar.sizes(), torch::IntArrayRef({B, L}));
+  const torch::Tensor z = enc.mean + torch::exp(0.5 * enc.logvar) * torch::randn({B, L});
+  const torch::Tensor xr = vae->decode(z);
+  EXPECT_EQ(xr.sizes(), x.sizes());
+  EXPECT_LE(xr.abs().max().item<float>(), 1.0f);
+  expect_gradients(*vae, (xr - x).pow(2).sum() + enc.logvar.exp().sum() + vae->weight_l2());
+
+  SimNet sim(L);
+  const torch::Tensor zs = torch::randn({B, L}), zt = torch::randn({B, L});
+  EXPECT_EQ(sim->forward(zs, zt).sizes(), torch::IntArrayRef({B}));
+  expect_gradients(*sim, sim->forward(zs, zt).pow(2).sum());
+
+  SemanticSim sem(L, 8);
+  EXPECT_EQ(sem->forward(zs, zt).sizes(), torch::IntArrayRef({B}));
+  expect_gradients(*sem, sem->forward(zs, zt).sum());
+
+  for (bool residual : {true, false}) {
+    Generator g(L, residual);
+    const torch::Tensor out = g->forward(zs);
+    EXPECT_EQ(out.sizes(), zs.sizes());
+    expect_gradients(*g, out.pow(2).sum());
+  }
+
+  Discriminator d(op);
+  EXPECT_EQ(d->forward(x).sizes(), torch::IntArrayRef({B}));
+  expect_gradients(*d, d->forward(x).pow(2).sum());
+}
+
+TEST(VcganNetworks, VaeDrivesReconstructionLossDownByALargeFactor) {
+  torch::manual_seed(5);
+  torch::set_num_threads(2);
+  const Mesh sphere = test::icosphere(2);
+  auto op = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(sphere.F, sphere.V.rows()));
+  // Eight smooth feature fields: each channel a different low-order function of position.
+  const int64_t V = op->vertices, N = 8;
+  torch::Tensor P = torch::empty({V, 3});
+  for (int64_t i = 0; i < V; ++i)
+    for (int k = 0; k < 3; ++k) P[i][k] = sphere.V(i, k);
+  const torch::Tensor coef = torch::rand({N, 3, 9}) * 2 - 1;
+  const torch::Tensor x = 0.8 * torch::tanh(torch::einsum("vk,nkc->nvc", {P, coef}));
+  Vae vae(op, 16);
+  std::vector<torch::Tensor> params;
+  std::vector<double> l2;
+  for (auto& [p, c] : vae->parameters_with_l2(0.0)) {
+    params.push_back(p);
+    l2.push_back(c);
+  }
+  FusedAdam adam(params, 1e-3, l2);
+  auto recon = [&] { return (vae->decode(vae->encode(x).mean) - x).pow(2).sum(2).sum(1).mean(); };
+  const float first = recon().item<float>();
+  for (int it = 0; it < 400; ++it) {
+    adam.zero_grad();
+    const auto e = vae->encode(x);
+    const torch::Tensor z = e.mean + torch::exp(0.5 * e.logvar) * torch::randn_like(e.mean);
+    const torch::Tensor kl = -0.5 * (1 + e.logvar - e.mean.pow(2) - e.logvar.exp()).sum(1).mean();
+    const torch::Tensor loss = (vae->decode(z) - x).pow(2).sum(2).sum(1).mean() + 0.01 * kl;
+    loss.backward();
+    adam.step();
+  }
+  const float last = recon().item<float>();
+  EXPECT_LT(last, first / 20) << "first " << first << " last " << last;
+  std::printf("VAE reconstruction %.4f -> %.4f\n", first, last);
+}
+
+TEST(VcganNetworks, SimNetFitsASyntheticDistance) {
+  torch::manual_seed(6);
+  torch::set_num_threads(2);
+  const int64_t L = 8;
+  const torch::Tensor Ms = torch::randn({L, 4}), Mt = torch::randn({L, 4});
+  auto distance = [&](const torch::Tensor& zs, const torch::Tensor& zt) {
+    return 0.3 * (torch::matmul(zs, Ms) - torch::matmul(zt, Mt)).norm(2, 1) + 0.05;
+  };
+  SimNet sim(L);
+  FusedAdam adam(sim->parameters(), 1e-3);
+  for (int it = 0; it < 250; ++it) {
+    const torch::Tensor zs = torch::randn({64, L}), zt = torch::randn({64, L});
+    adam.zero_grad();
+    (sim->forward(zs, zt) - distance(zs, zt)).abs().mean().backward();
+    adam.step();
+  }
+  const torch::Tensor zs = torch::randn({512, L}), zt = torch::randn({512, L});
+  const torch::Tensor d = distance(zs, zt);
+  const float rel = ((sim->forward(zs, zt) - d).abs() / d).mean().item<float>();
+  EXPECT_LT(rel, 0.15) << "mean relative error on unseen pairs";
+  std::printf("SimNet relative error %.4f\n", rel);
+}
+
+}  // namespace
+}  // namespace autodt::vcgan
