@@ -34,6 +34,19 @@ struct TrainOptions {
 // The options of a preset; throws autodt::UsageError for an unknown preset name.
 TrainOptions preset_options(const std::string& preset);
 
+// One hyperparameter: its key in TrainOptions::hyper, what it means, and its value in each preset.
+struct HyperParameterDoc {
+  std::string key;
+  std::string meaning;
+  double fast = 0, paper = 0, tiny = 0;
+};
+// Every key training reads, in a stable order (the CLI's `autodt train --list-params`).
+const std::vector<HyperParameterDoc>& hyperparameter_docs();
+
+// Sets one hyperparameter from "key=value" text; throws autodt::UsageError for an unknown key or a
+// value that is not a number.
+void set_hyperparameter(TrainOptions& options, const std::string& key_equals_value);
+
 struct TrainResult {
   std::vector<std::string> stages_run;      // stages this call ran (not those resumed past)
   std::map<std::string, double> stage_seconds;

@@ -1,0 +1,110 @@
+#include "autodt/vcgan/model.h"
+
+#include <algorithm>
+#include <thread>
+
+#include "autodt/acap/acap.h"
+#include "autodt/core/error.h"
+#include "vcgan/features.h"
+#include "vcgan/model_files.h"
+#include "vcgan/networks.h"
+#include "vcgan/stages.h"
+
+namespace fs = std::filesystem;
+
+namespace autodt {
+
+struct TransferModel::Impl {
+  fs::path dir;
+  vcgan::Manifest manifest;
+  ModelInfo info;
+  Mesh source_rest, target_rest;
+  vcgan::Vae vae_s{nullptr}, vae_t{nullptr};
+  vcgan::Generator G{nullptr};
+  std::unique_ptr<AcapExtractor> extractor;
+  std::unique_ptr<AcapReconstructor> reconstructor;
+};
+
+TransferModel::TransferModel() : impl_(std::make_unique<Impl>()) {}
+TransferModel::~TransferModel() = default;
+TransferModel::TransferModel(TransferModel&&) noexcept = default;
+TransferModel& TransferModel::operator=(TransferModel&&) noexcept = default;
+
+TransferModel TransferModel::load(const fs::path& model_dir) {
+  using namespace vcgan;
+  TransferModel model;
+  Impl& p = *model.impl_;
+  p.dir = model_dir;
+  p.manifest = read_manifest(model_dir);
+  const Manifest& m = p.manifest;
+  for (const char* stage : {"vae_source", "vae_target", "cyclegan"}) {
+    if (!m.has(stage)) {
+      throw Error("model " + model_dir.string() + " has not finished stage '" + stage +
+                  "' (finish it with autodt train --resume)");
+    }
+  }
+  p.info.format_version = m.format_version;
+  p.info.source_vertices = m.source.vertices;
+  p.info.target_vertices = m.target.vertices;
+  p.info.finished_stages = m.finished;
+  p.source_rest = read_mesh(model_dir / "source_rest.obj");
+  p.target_rest = read_mesh(model_dir / "target_rest.obj");
+  if (p.source_rest.V.rows() != m.source.vertices || p.target_rest.V.rows() != m.target.vertices) {
+    throw Error("model " + model_dir.string() + ": the rest meshes do not match the manifest's vertex counts");
+  }
+  const Hyper h(m.hyper);
+  const int64_t latent = h.integer("latent");
+  auto mean_s = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.source_rest.F, m.source.vertices));
+  auto mean_t = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.target_rest.F, m.target.vertices));
+  p.vae_s = Vae(mean_s, latent);
+  p.vae_t = Vae(mean_t, latent);
+  p.G = Generator(latent, h.integer("gan.residual") != 0);
+  load_module(p.vae_s.ptr(), model_dir / "vae_source.pt");
+  load_module(p.vae_t.ptr(), model_dir / "vae_target.pt");
+  load_module(p.G.ptr(), model_dir / "G.pt");
+  p.vae_s->eval();
+  p.vae_t->eval();
+  p.G->eval();
+  p.extractor = std::make_unique<AcapExtractor>(p.source_rest.V, p.source_rest.F);
+  p.reconstructor = std::make_unique<AcapReconstructor>(p.target_rest.V, p.target_rest.F);
+  return model;
+}
+
+const ModelInfo& TransferModel::info() const { return impl_->info; }
+const MatrixX3d& TransferModel::source_rest() const { return impl_->source_rest.V; }
+const MatrixX3i& TransferModel::source_faces() const { return impl_->source_rest.F; }
+const MatrixX3d& TransferModel::target_rest() const { return impl_->target_rest.V; }
+const MatrixX3i& TransferModel::target_faces() const { return impl_->target_rest.F; }
+
+std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& frames, const TransferOptions& options) const {
+  using namespace vcgan;
+  const Impl& p = *impl_;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    if (frames[k].rows() != p.source_rest.V.rows()) {
+      throw Error("transfer: frame " + std::to_string(k) + " has " + std::to_string(frames[k].rows()) +
+                  " vertices, but the model's source mesh has " + std::to_string(p.source_rest.V.rows()));
+    }
+  }
+  if (frames.empty()) return {};
+  const int threads = options.threads > 0 ? options.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  torch::set_num_threads(threads);
+  torch::NoGradGuard guard;
+  const std::vector<AcapFeatures> features = p.extractor->features(frames, threads);
+  const torch::Tensor zs = encode_all(const_cast<Vae&>(p.vae_s), scale_features(features, p.manifest.source)).mean;
+  const torch::Tensor zt = const_cast<Generator&>(p.G)->forward(zs);
+  const std::vector<AcapFeatures> out_features =
+      unscale_features(decode_all(const_cast<Vae&>(p.vae_t), zt), p.manifest.target);
+
+  const Eigen::RowVector3d c_s0 = centroid(p.source_rest.V), c_t0 = centroid(p.target_rest.V);
+  const double ratio = rest_size(p.target_rest.V) / rest_size(p.source_rest.V);
+  std::vector<MatrixX3d> out(frames.size());
+  at::parallel_for(0, static_cast<int64_t>(frames.size()), 1, [&](int64_t begin, int64_t end) {
+    for (int64_t k = begin; k < end; ++k) {
+      const Eigen::RowVector3d c = options.root_motion ? Eigen::RowVector3d(c_t0 + ratio * (centroid(frames[k]) - c_s0)) : c_t0;
+      out[k] = p.reconstructor->reconstruct(out_features[k], &c);
+    }
+  });
+  return out;
+}
+
+}  // namespace autodt

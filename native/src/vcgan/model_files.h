@@ -1,0 +1,67 @@
+// The model folder: manifest.json, the two rest meshes and one weight file per module.
+//
+//   manifest.json     format "autodt-vcgan", format_version, preset, seed, threads, every
+//                     hyperparameter, semantic pairs, per set (rest file, rest index, vertex and shape
+//                     counts, augmentation, per-channel feature range, a fingerprint of the shapes),
+//                     the LFD scaling, and per finished stage its seconds and final losses
+//   source_rest.obj   target_rest.obj   the rest meshes (features are relative to them)
+//   vae_source.pt vae_target.pt simnet.pt (or semantic.pt) G.pt F.pt D_source.pt D_target.pt
+//
+// Every file is written to a temporary sibling and renamed; the manifest is rewritten after a stage's
+// weight files, so a folder always describes a consistent set of finished stages.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace autodt::vcgan {
+
+constexpr int kFormatVersion = 1;
+
+struct SetRecord {
+  std::string rest_name;  // file name of the rest shape in the training set
+  int rest_index = 0;
+  int vertices = 0;
+  int shapes = 0;         // shapes given
+  int augmented = 0;      // blends added
+  std::uint64_t fingerprint = 0;
+  std::array<double, 9> lo{}, hi{};  // per-channel feature range mapped to [-0.95, 0.95]
+};
+
+struct StageRecord {
+  double seconds = 0;
+  std::map<std::string, double> values;  // final losses and metrics
+};
+
+struct Manifest {
+  int format_version = kFormatVersion;
+  std::string preset;
+  unsigned long seed = 0;
+  int threads = 0;
+  std::map<std::string, double> hyper;
+  std::vector<std::pair<std::string, std::string>> semantic_pairs;
+  SetRecord source, target;
+  double lfd_min = 0, lfd_max = 0;  // raw LFD range of the training pairs (SimNet scaling)
+  std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan
+  std::map<std::string, StageRecord> stages;
+
+  bool has(const std::string& stage) const;
+};
+
+// Throws autodt::Error naming the file when it is missing, unreadable, not an autodt model or of
+// another format version.
+Manifest read_manifest(const std::filesystem::path& dir);
+void write_manifest(const std::filesystem::path& dir, const Manifest& m);
+
+// torch::save / torch::load of one module through a temporary sibling; load throws autodt::Error
+// naming the file.
+void save_module(const std::shared_ptr<torch::nn::Module>& module, const std::filesystem::path& path);
+void load_module(const std::shared_ptr<torch::nn::Module>& module, const std::filesystem::path& path);
+
+}  // namespace autodt::vcgan

@@ -1,0 +1,302 @@
+#include "vcgan/stages.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "autodt/core/error.h"
+#include "vcgan/adam.h"
+
+namespace autodt::vcgan {
+namespace {
+
+constexpr int64_t kChunk = 64;
+
+// Parameters with their L2 coefficients: `coefficient` for weight matrices, 0 for biases and
+// batch-norm parameters.
+FusedAdam make_adam(const torch::nn::Module& m, double lr, double coefficient) {
+  std::vector<torch::Tensor> params;
+  std::vector<double> l2;
+  for (const auto& p : m.parameters()) {
+    params.push_back(p);
+    l2.push_back(p.dim() >= 2 ? coefficient : 0.0);
+  }
+  return FusedAdam(params, lr, l2);
+}
+
+std::vector<torch::Tensor> snapshot(const torch::nn::Module& m) {
+  std::vector<torch::Tensor> out;
+  for (const auto& p : m.parameters()) out.push_back(p.detach().clone());
+  return out;
+}
+
+void restore(torch::nn::Module& m, const std::vector<torch::Tensor>& saved) {
+  torch::NoGradGuard guard;
+  auto params = m.parameters();
+  for (size_t k = 0; k < params.size(); ++k) params[k].copy_(saved[k]);
+}
+
+torch::Tensor kl_divergence(const torch::Tensor& mean, const torch::Tensor& logvar) {
+  return -0.5 * (1 + logvar - mean.pow(2) - logvar.exp()).sum(1).mean();
+}
+
+}  // namespace
+
+double Hyper::operator()(const std::string& key) const {
+  auto it = values_.find(key);
+  if (it == values_.end()) throw Error("training: hyperparameter '" + key + "' is not set");
+  return it->second;
+}
+
+long Hyper::integer(const std::string& key) const { return std::lround((*this)(key)); }
+
+StageReporter::StageReporter(std::string stage, const ProgressCallback& progress, const CancelToken* cancel)
+    : stage_(std::move(stage)), progress_(progress), cancel_(cancel), start_(std::chrono::steady_clock::now()) {}
+
+double StageReporter::elapsed() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void StageReporter::step(long iteration, long total, const std::map<std::string, double>& losses, bool force) {
+  if (cancel_) cancel_->throw_if_cancelled();
+  if (!progress_) return;
+  const double t = elapsed();
+  if (!force && iteration != total && last_emit_ >= 0 && t - last_emit_ < 0.1) return;
+  last_emit_ = t;
+  ProgressEvent e;
+  e.stage = stage_;
+  e.iteration = iteration;
+  e.total = total;
+  e.losses = losses;
+  e.elapsed_s = t;
+  e.eta_s = (iteration > 0 && total > 0) ? t / iteration * (total - iteration) : -1.0;
+  progress_(e);
+}
+
+void StageReporter::message(const std::string& text) {
+  if (!progress_) return;
+  ProgressEvent e;
+  e.stage = stage_;
+  e.elapsed_s = elapsed();
+  e.message = text;
+  progress_(e);
+}
+
+VaeImpl::Encoded encode_all(Vae& vae, const torch::Tensor& x) {
+  torch::NoGradGuard guard;
+  std::vector<torch::Tensor> means, logvars;
+  for (int64_t b = 0; b < x.size(0); b += kChunk) {
+    const auto e = vae->encode(x.slice(0, b, std::min(b + kChunk, x.size(0))));
+    means.push_back(e.mean);
+    logvars.push_back(e.logvar);
+  }
+  if (means.empty()) return {torch::zeros({0, vae->latent()}), torch::zeros({0, vae->latent()})};
+  return {torch::cat(means), torch::cat(logvars)};
+}
+
+torch::Tensor decode_all(Vae& vae, const torch::Tensor& z) {
+  torch::NoGradGuard guard;
+  std::vector<torch::Tensor> out;
+  for (int64_t b = 0; b < z.size(0); b += kChunk) out.push_back(vae->decode(z.slice(0, b, std::min(b + kChunk, z.size(0)))));
+  if (out.empty()) return torch::zeros({0, vae->vertices(), 9});
+  return torch::cat(out);
+}
+
+double reconstruction_error(Vae& vae, const torch::Tensor& x) {
+  if (x.size(0) == 0) return -1.0;
+  const torch::Tensor r = decode_all(vae, encode_all(vae, x).mean);
+  return (r - x).pow(2).sum({1, 2}).mean().item<double>();
+}
+
+VaeStageResult train_vae(Vae& vae, const torch::Tensor& x_train, const torch::Tensor& x_val, const Hyper& h,
+                         StageReporter& reporter) {
+  const long iterations = h.integer("vae.iterations");
+  const long check_every = std::max(1L, h.integer("vae.check_every"));
+  const long patience = h.integer("vae.patience");
+  const int64_t n = x_train.size(0);
+  const int64_t batch = std::min<int64_t>(n, std::max(1L, h.integer("vae.batch")));
+  const double kl_weight = h("vae.kl_weight");
+  FusedAdam adam = make_adam(*vae, h("vae.lr"), h("vae.l2_weight"));
+  const torch::Tensor& x_check = x_val.size(0) > 0 ? x_val : x_train;
+
+  VaeStageResult result;
+  double best = INFINITY;
+  long since_best = 0;
+  std::vector<torch::Tensor> best_weights;
+  std::map<std::string, double> losses;
+  for (long it = 1; it <= iterations; ++it) {
+    const torch::Tensor x = batch < n ? x_train.index_select(0, torch::randperm(n).slice(0, 0, batch)) : x_train;
+    adam.zero_grad();
+    const auto e = vae->encode(x);
+    const torch::Tensor z = e.mean + torch::exp(0.5 * e.logvar) * torch::randn_like(e.mean);
+    const torch::Tensor recon = (vae->decode(z) - x).pow(2).sum({1, 2}).mean();
+    const torch::Tensor kl = kl_divergence(e.mean, e.logvar);
+    (recon + kl_weight * kl).backward();
+    adam.step();
+    result.iterations = it;
+    losses["recon"] = recon.item<double>();
+    losses["kl"] = kl.item<double>();
+    if (it % check_every == 0 || it == iterations) {
+      const double err = reconstruction_error(vae, x_check);
+      losses[x_val.size(0) > 0 ? "val_recon" : "train_recon"] = err;
+      if (err < best * (1.0 - 0.005)) {
+        best = err;
+        since_best = 0;
+        result.best_iteration = it;
+        best_weights = snapshot(*vae);
+      } else if (patience > 0 && ++since_best >= patience) {
+        reporter.step(it, iterations, losses, true);
+        reporter.message("validation error stopped improving: stopped at iteration " + std::to_string(it) +
+                         ", keeping iteration " + std::to_string(result.best_iteration));
+        break;
+      }
+    }
+    reporter.step(it, iterations, losses);
+  }
+  if (!best_weights.empty()) restore(*vae, best_weights);
+  result.train_recon = reconstruction_error(vae, x_train);
+  result.val_recon = reconstruction_error(vae, x_val);
+  return result;
+}
+
+namespace {
+
+// Splits the pairs (i, j) of an Ns x Nt grid into training and held-out index lists (flat i * Nt + j).
+std::pair<torch::Tensor, torch::Tensor> split_pairs(int64_t ns, int64_t nt, double fraction) {
+  const int64_t total = ns * nt;
+  const torch::Tensor perm = torch::randperm(total);
+  const int64_t held = std::min<int64_t>(total - 1, static_cast<int64_t>(std::floor(fraction * total)));
+  return {perm.slice(0, held), perm.slice(0, 0, held)};
+}
+
+template <class Net>
+SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor& zt, const torch::Tensor& d,
+                         const torch::Tensor& train, const torch::Tensor& held, const Hyper& h,
+                         StageReporter& reporter, bool relative) {
+  const int64_t nt = zt.size(0);
+  const torch::Tensor flat_d = d.reshape({-1});
+  FusedAdam adam = make_adam(*sim, h("simnet.lr"), h("simnet.l2_weight"));
+  const long it1 = h.integer("simnet.iterations"), it2 = h.integer("simnet.iterations2");
+  const long total = it1 + it2;
+  SimStageResult result;
+  std::map<std::string, double> losses;
+  auto predict = [&](const torch::Tensor& idx) { return sim->forward(zs.index_select(0, idx.div(nt, "floor")), zt.index_select(0, idx.remainder(nt))); };
+  auto rel_error = [&](const torch::Tensor& idx) {
+    if (idx.numel() == 0) return -1.0;
+    torch::NoGradGuard guard;
+    const torch::Tensor target = flat_d.index_select(0, idx);
+    const torch::Tensor err = (predict(idx) - target).abs();
+    return (relative ? (err / target) : err).mean().item<double>();
+  };
+  for (long it = 1; it <= total; ++it) {
+    const bool first = it <= it1;
+    if (it == it1 + 1) adam.set_lr(h("simnet.lr2"));
+    const int64_t batch = std::min<int64_t>(train.numel(), h.integer(first ? "simnet.batch" : "simnet.batch2"));
+    const torch::Tensor idx = train.index_select(0, torch::randint(train.numel(), {batch}, torch::kLong));
+    adam.zero_grad();
+    const torch::Tensor loss = (predict(idx) - flat_d.index_select(0, idx)).abs().mean();
+    loss.backward();
+    adam.step();
+    result.iterations = it;
+    result.loss = loss.item<double>();
+    losses["l1"] = result.loss;
+    reporter.step(it, total, losses);
+  }
+  result.train_rel_error = rel_error(train);
+  result.val_rel_error = rel_error(held);
+  return result;
+}
+
+}  // namespace
+
+SimStageResult train_simnet(SimNet& sim, const torch::Tensor& zs, const torch::Tensor& zt, const torch::Tensor& d,
+                            const Hyper& h, StageReporter& reporter) {
+  const auto [train, held] = split_pairs(zs.size(0), zt.size(0), h("simnet.validation"));
+  return fit_pairs(sim, zs, zt, d, train, held, h, reporter, true);
+}
+
+SimStageResult train_semantic(SemanticSim& sim, const torch::Tensor& zs, const torch::Tensor& zt,
+                              const std::vector<std::pair<int, int>>& pairs, double far, const Hyper& h,
+                              StageReporter& reporter) {
+  const int64_t ns = zs.size(0), nt = zt.size(0);
+  torch::Tensor d = torch::full({ns, nt}, far);
+  for (auto [i, j] : pairs) d[i][j] = 0.0;
+  // Every given pair is repeated so it weighs as much as the other pairs of its row and column.
+  std::vector<int64_t> idx;
+  for (int64_t k = 0; k < ns * nt; ++k) idx.push_back(k);
+  const int64_t repeat = std::max<int64_t>(1, (ns + nt) / 2);
+  for (auto [i, j] : pairs)
+    for (int64_t r = 0; r < repeat; ++r) idx.push_back(i * nt + j);
+  const torch::Tensor train = torch::tensor(idx, torch::kLong);
+  return fit_pairs(sim, zs, zt, d, train, torch::zeros({0}, torch::kLong), h, reporter, false);
+}
+
+namespace {
+
+torch::Tensor sample_latent(const GanDomain& dom, int64_t batch, double prior_fraction) {
+  const int64_t latent = dom.mean.size(1);
+  const int64_t from_prior = static_cast<int64_t>(std::llround(prior_fraction * batch));
+  torch::Tensor z = torch::randn({batch, latent});
+  if (from_prior < batch) {
+    const int64_t k = batch - from_prior;
+    const torch::Tensor idx = torch::randint(dom.mean.size(0), {k}, torch::kLong);
+    const torch::Tensor post = dom.mean.index_select(0, idx) +
+                               torch::exp(0.5 * dom.logvar.index_select(0, idx)) * torch::randn({k, latent});
+    z = torch::cat({z.slice(0, 0, from_prior), post});
+  }
+  return z;
+}
+
+}  // namespace
+
+std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discriminator& Ds, Discriminator& Dt,
+                                             GanDomain& source, GanDomain& target, const Similarity& sim,
+                                             const Hyper& h, StageReporter& reporter) {
+  const long iterations = h.integer("gan.iterations");
+  const int64_t batch = std::max(1L, h.integer("gan.batch"));
+  const double prior = h("gan.prior_fraction");
+  const double w_sim = h("gan.sim_weight"), w_cyc = h("gan.cycle_weight"), w_adv = h("gan.adv_weight");
+  torch::nn::Module generators;
+  generators.register_module("G", G.ptr());
+  generators.register_module("F", F.ptr());
+  torch::nn::Module discriminators;
+  discriminators.register_module("Ds", Ds.ptr());
+  discriminators.register_module("Dt", Dt.ptr());
+  FusedAdam opt_g = make_adam(generators, h("gan.lr"), 0.0);
+  FusedAdam opt_d = make_adam(discriminators, h("gan.d_lr"), 0.0);
+  for (auto* v : {&source.vae, &target.vae})
+    for (auto& p : (*v)->parameters()) p.requires_grad_(false);
+  G->train();
+  F->train();
+  std::map<std::string, double> losses;
+  for (long it = 1; it <= iterations; ++it) {
+    const torch::Tensor zs = sample_latent(source, batch, prior);
+    const torch::Tensor zt = sample_latent(target, batch, prior);
+    // Generators.
+    opt_g.zero_grad();
+    const torch::Tensor g_zs = G->forward(zs), f_zt = F->forward(zt);
+    const torch::Tensor fake_t = target.vae->decode(g_zs), fake_s = source.vae->decode(f_zt);
+    const torch::Tensor l_sim = sim(zs, g_zs).mean() + sim(f_zt, zt).mean();
+    const torch::Tensor l_cyc = (F->forward(g_zs) - zs).abs().mean() + (G->forward(f_zt) - zt).abs().mean();
+    const torch::Tensor l_adv = (Dt->forward(fake_t) - 1).pow(2).mean() + (Ds->forward(fake_s) - 1).pow(2).mean();
+    (w_sim * l_sim + w_cyc * l_cyc + w_adv * l_adv).backward();
+    opt_g.step();
+    // Discriminators: real = the sets' VAE reconstructions.
+    opt_d.zero_grad();
+    const torch::Tensor rs = source.real.index_select(0, torch::randint(source.real.size(0), {batch}, torch::kLong));
+    const torch::Tensor rt = target.real.index_select(0, torch::randint(target.real.size(0), {batch}, torch::kLong));
+    const torch::Tensor l_d = (Dt->forward(rt) - 1).pow(2).mean() + Dt->forward(fake_t.detach()).pow(2).mean() +
+                              (Ds->forward(rs) - 1).pow(2).mean() + Ds->forward(fake_s.detach()).pow(2).mean();
+    l_d.backward();
+    opt_d.step();
+    losses["sim"] = l_sim.item<double>();
+    losses["cycle"] = l_cyc.item<double>();
+    losses["adv"] = l_adv.item<double>();
+    losses["disc"] = l_d.item<double>();
+    reporter.step(it, iterations, losses);
+  }
+  G->eval();
+  F->eval();
+  return losses;
+}
+
+}  // namespace autodt::vcgan
