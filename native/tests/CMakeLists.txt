@@ -23,3 +23,4 @@ endfunction()
 
 autodt_add_test(test_mesh test_mesh.cpp)
 autodt_add_test(test_cli_core test_cli_core.cpp)
+autodt_add_test(test_eval_synth test_eval_synth.cpp)

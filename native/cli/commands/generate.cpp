@@ -1,0 +1,65 @@
+// autodt generate PAIR --output DIR: a synthetic character pair with ground truth.
+#include <cstdio>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "autodt/synth/synthetic.h"
+#include "command.h"
+
+namespace autodt::cli {
+namespace {
+
+int run_generate(const Args& args) {
+  synth::PairOptions options;
+  options.seed = static_cast<std::uint64_t>(args.get_int("seed", 1, 0));
+  options.train = static_cast<int>(args.get_int("train", 60, 2, 100000));
+  options.test = static_cast<int>(args.get_int("test", 20, 1, 100000));
+  const std::string output = args.required("output");
+  const synth::SyntheticPair pair = synth::make_pair(args.positional[0], options);
+  synth::write_pair(pair, output);
+  if (args.has("json")) {
+    nlohmann::json j = {{"pair", pair.name},
+                        {"seed", pair.seed},
+                        {"output", output},
+                        {"source_vertices", pair.source.rest.V.rows()},
+                        {"target_vertices", pair.target.rest.V.rows()},
+                        {"train", options.train},
+                        {"test", options.test}};
+    std::cout << j.dump() << "\n";
+  } else {
+    std::printf("%s (seed %llu): %s %ld vertices, %s %ld vertices; %d training shapes per side, %d test shapes\n",
+                pair.name.c_str(), static_cast<unsigned long long>(pair.seed), pair.source.name.c_str(),
+                static_cast<long>(pair.source.rest.V.rows()), pair.target.name.c_str(),
+                static_cast<long>(pair.target.rest.V.rows()), options.train, options.test);
+    std::printf("wrote %s/{source_train,target_train,source_test,target_truth}, synthetic.json\n", output.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+AUTODT_REGISTER_COMMAND((CommandSpec{
+    "generate",
+    "a synthetic character pair with ground truth (bars)",
+    "usage: autodt generate PAIR --output DIR [--seed N] [--train N] [--test N] [--json]\n\n"
+    "PAIR is 'bars' (a round tube and a square bar, bending and twisting; a few hundred vertices each).\n"
+    "The two characters share a skeleton and a pose space but not their meshes. Writes into DIR:\n"
+    "  source_train/  target_train/   training poses, drawn independently for each side (000.obj is\n"
+    "                                 the rest pose of each)\n"
+    "  source_test/   target_truth/   test poses: the target posed with exactly each source pose's joint\n"
+    "                                 angles (the answer a transfer should give)\n"
+    "  synthetic.json                 generator version, seed, skeletons and every pose's parameters\n"
+    "DIR is replaced whole (only when empty or an earlier output of this command). Deterministic: the\n"
+    "same seed gives the same files.\n\n"
+    "  --output DIR  where to write (required)\n"
+    "  --seed N      random seed (default 1)\n"
+    "  --train N     shapes per training set (default 60, at least 2)\n"
+    "  --test N      test shapes (default 20)\n"
+    "  --json        print a JSON summary\n",
+    {{"output"}, {"seed"}, {"train"}, {"test"}, {"json", false}},
+    1,
+    1,
+    run_generate}));
+
+}  // namespace autodt::cli

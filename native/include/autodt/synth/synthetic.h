@@ -1,0 +1,93 @@
+// Synthetic character pairs with known answers: two skinned characters that share a skeleton and a
+// pose space but not their meshes (different proportions, vertex counts and connectivity, no vertex
+// correspondence). Posing the target with exactly the joint angles of a source pose gives the ground
+// truth that a deformation transfer should produce (the yardstick of `autodt evaluate`).
+//
+// Everything is deterministic for a seed: the same seed gives bit-identical meshes and parameters on
+// every run (our own random number generator, not the implementation-defined std distributions).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "autodt/mesh/mesh.h"
+
+namespace autodt::synth {
+
+// Bumped whenever the meshes or poses a seed produces change.
+constexpr int kGeneratorVersion = 1;
+
+// A tree of bones. Bone b rotates about its head (a point in rest coordinates) in the frame of its
+// parent (already posed); parent[b] < b, and parent[0] == -1 (the root).
+struct Skeleton {
+  std::vector<std::string> names;
+  std::vector<int> parent;
+  std::vector<Eigen::Vector3d> head;  // rest position of the joint
+  std::vector<Eigen::Vector3d> tail;  // rest position of the bone's end (for weights and drawing)
+  int size() const { return static_cast<int>(parent.size()); }
+};
+
+// A pose: one rotation vector (axis times angle, radians, rest-frame axes: x along the character's
+// length, y up, z to its left) per bone, plus the generator's parameters that produced it.
+struct Pose {
+  std::vector<Eigen::Vector3d> rotations;
+  std::string label;                     // "rest", "random", "walk", "gallop"
+  std::map<std::string, double> params;  // e.g. {"phase": 0.25, "amplitude": 0.9}
+};
+
+// A closed manifold rest mesh bound to a skeleton by linear blend skinning.
+// weights  #V by #bones, rows sum to 1, non-negative, smooth over the surface.
+struct Character {
+  std::string name;
+  Mesh rest;
+  Skeleton skeleton;
+  Eigen::MatrixXd weights;
+};
+
+// Linear blend skinning: the posed vertex positions (#V by 3) of `character` in `pose`.
+// Throws autodt::Error when the pose has another bone count than the skeleton.
+MatrixX3d pose_character(const Character& character, const Pose& pose);
+
+struct PairOptions {
+  std::uint64_t seed = 1;
+  int train = 60;  // shapes per training set (the first is the rest pose)
+  int test = 20;   // test source poses (and their ground-truth targets)
+};
+
+// source_train / target_train: poses drawn independently for each side (shape 0 of each is the rest
+// pose, the reference for ACAP); test: poses applied to both characters (source_test, target_truth).
+struct SyntheticPair {
+  std::string name;  // "bars" or "quadrupeds"
+  std::uint64_t seed = 0;
+  Character source;
+  Character target;
+  std::vector<Pose> source_train;
+  std::vector<Pose> target_train;
+  std::vector<Pose> test;
+};
+
+// The names of the pairs make_pair knows.
+std::vector<std::string> pair_names();
+
+// "bars": a round tube (source) and a longer-or-shorter square bar (target), a few hundred to about a
+// thousand vertices each, on a chain of bones along x; poses bend (y and z) and twist (x) each joint.
+SyntheticPair make_bars_pair(const PairOptions& options);
+
+// make_bars_pair by name; throws autodt::UsageError for another name, and for
+// train < 2 or test < 1.
+SyntheticPair make_pair(const std::string& name, const PairOptions& options);
+
+// Writes the pair under `folder`:
+//   source_train/NNN.obj  target_train/NNN.obj  source_test/NNN.obj  target_truth/NNN.obj
+//   synthetic.json        (generator version, seed, both characters, skeletons, every pose's
+//                          rotations and parameters, keyed by folder and file name)
+// The folder is replaced whole and atomically (written beside it, then swapped in), so a failure
+// leaves what was there. Throws autodt::Error when `folder` exists and is neither empty nor an
+// earlier output of this generator (it has no synthetic.json), so no unrelated folder is replaced.
+void write_pair(const SyntheticPair& pair, const std::filesystem::path& folder);
+
+}  // namespace autodt::synth

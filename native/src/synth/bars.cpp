@@ -1,0 +1,127 @@
+// The "bars" pair: a round tube and a square bar on a chain of bones along x.
+#include <algorithm>
+#include <cmath>
+
+#include "autodt/core/error.h"
+#include "internal.h"
+
+namespace autodt::synth {
+namespace {
+
+constexpr int kBarBones = 6;
+
+// A closed sweep of `ring` (points (y, z), counter-clockwise) along x over `rings` cross-sections
+// spanning [-length/2, length/2], each end closed by a fan around a centre pushed out by `dome`.
+Mesh sweep(const std::vector<Eigen::Vector2d>& ring, int rings, double length, double dome) {
+  const int n = static_cast<int>(ring.size());
+  Mesh m;
+  m.V.resize(static_cast<Eigen::Index>(n) * rings + 2, 3);
+  for (int j = 0; j < rings; ++j) {
+    const double x = -length / 2 + length * j / (rings - 1);
+    for (int k = 0; k < n; ++k) m.V.row(j * n + k) << x, ring[k].x(), ring[k].y();
+  }
+  const int c0 = n * rings, c1 = c0 + 1;
+  m.V.row(c0) << -length / 2 - dome, 0, 0;
+  m.V.row(c1) << length / 2 + dome, 0, 0;
+  m.F.resize(2 * static_cast<Eigen::Index>(n) * (rings - 1) + 2 * n, 3);
+  Eigen::Index f = 0;
+  for (int j = 0; j + 1 < rings; ++j)
+    for (int k = 0; k < n; ++k) {
+      const int a = j * n + k, b = j * n + (k + 1) % n, c = (j + 1) * n + (k + 1) % n, d = (j + 1) * n + k;
+      m.F.row(f++) << a, b, c;
+      m.F.row(f++) << a, c, d;
+    }
+  for (int k = 0; k < n; ++k) {
+    m.F.row(f++) << c0, (k + 1) % n, k;
+    m.F.row(f++) << c1, (rings - 1) * n + k, (rings - 1) * n + (k + 1) % n;
+  }
+  return m;
+}
+
+// A chain of kBarBones equal bones along x; each vertex follows the bones by its position along the
+// length, blended smoothly (smoothstep between neighbouring bone midpoints).
+Character bar_character(std::string name, Mesh rest, double length) {
+  Character c;
+  c.name = std::move(name);
+  c.rest = std::move(rest);
+  for (int b = 0; b < kBarBones; ++b) {
+    c.skeleton.names.push_back("segment" + std::to_string(b));
+    c.skeleton.parent.push_back(b - 1);
+    c.skeleton.head.emplace_back(-length / 2 + length * b / kBarBones, 0, 0);
+    c.skeleton.tail.emplace_back(-length / 2 + length * (b + 1) / kBarBones, 0, 0);
+  }
+  c.weights = Eigen::MatrixXd::Zero(c.rest.V.rows(), kBarBones);
+  for (Eigen::Index v = 0; v < c.rest.V.rows(); ++v) {
+    const double s = std::clamp((c.rest.V(v, 0) + length / 2) / length, 0.0, 1.0) * kBarBones - 0.5;
+    if (s <= 0) {
+      c.weights(v, 0) = 1;
+    } else if (s >= kBarBones - 1) {
+      c.weights(v, kBarBones - 1) = 1;
+    } else {
+      const int b = static_cast<int>(std::floor(s));
+      const double t = s - b, smooth = t * t * (3 - 2 * t);
+      c.weights(v, b) = 1 - smooth;
+      c.weights(v, b + 1) = smooth;
+    }
+  }
+  return c;
+}
+
+Pose rest_pose() {
+  Pose p;
+  p.rotations.assign(kBarBones, Eigen::Vector3d::Zero());
+  p.label = "rest";
+  return p;
+}
+
+// Every joint but the root bends about y and z and twists about x, independently and uniformly.
+Pose random_bar_pose(detail::Rng& rng) {
+  Pose p = rest_pose();
+  p.label = "random";
+  for (int b = 1; b < kBarBones; ++b) {
+    const double twist = rng.uniform(-0.35, 0.35), bend_y = rng.uniform(-0.4, 0.4), bend_z = rng.uniform(-0.4, 0.4);
+    p.rotations[b] = Eigen::Vector3d(twist, bend_y, bend_z);
+  }
+  return p;
+}
+
+}  // namespace
+
+SyntheticPair make_bars_pair(const PairOptions& options) {
+  SyntheticPair pair;
+  pair.name = "bars";
+  pair.seed = options.seed;
+
+  const int tube_sides = 20, tube_rings = 41;
+  const double tube_length = 2.0, tube_radius = 0.16;
+  std::vector<Eigen::Vector2d> circle;
+  for (int k = 0; k < tube_sides; ++k) {
+    const double a = 2 * M_PI * k / tube_sides;
+    circle.emplace_back(tube_radius * std::cos(a), tube_radius * std::sin(a));
+  }
+  pair.source = bar_character("round tube", sweep(circle, tube_rings, tube_length, 0.5 * tube_radius), tube_length);
+
+  // Counter-clockwise around the square, `per_side` segments per side, starting at a corner.
+  const int per_side = 6, bar_rings = 31;
+  const double bar_length = 1.5, half = 0.14;
+  std::vector<Eigen::Vector2d> square;
+  const Eigen::Vector2d corners[4] = {{half, -half}, {half, half}, {-half, half}, {-half, -half}};
+  for (int side = 0; side < 4; ++side)
+    for (int k = 0; k < per_side; ++k)
+      square.push_back(corners[side] + (corners[(side + 1) % 4] - corners[side]) * k / per_side);
+  pair.target = bar_character("square bar", sweep(square, bar_rings, bar_length, 0.3 * half), bar_length);
+
+  detail::Rng source_rng = detail::stream(options.seed, "bars/source_train");
+  detail::Rng target_rng = detail::stream(options.seed, "bars/target_train");
+  detail::Rng test_rng = detail::stream(options.seed, "bars/test");
+  pair.source_train.push_back(rest_pose());
+  pair.target_train.push_back(rest_pose());
+  for (int i = 1; i < options.train; ++i) {
+    pair.source_train.push_back(random_bar_pose(source_rng));
+    pair.target_train.push_back(random_bar_pose(target_rng));
+  }
+  for (int i = 0; i < options.test; ++i) pair.test.push_back(random_bar_pose(test_rng));
+  return pair;
+}
+
+}  // namespace autodt::synth

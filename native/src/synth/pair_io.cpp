@@ -1,0 +1,114 @@
+// Writing a synthetic pair to disk: four mesh folders and synthetic.json, swapped in whole.
+#include <unistd.h>
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <system_error>
+
+#include "autodt/core/error.h"
+#include "autodt/io/staged_output.h"
+#include "internal.h"
+
+namespace fs = std::filesystem;
+
+namespace autodt::synth {
+namespace {
+
+std::string file_name(int i) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%03d.obj", i);
+  return buffer;
+}
+
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json pose_json(const Pose& pose, const std::string& file) {
+  nlohmann::json rotations = nlohmann::json::array();
+  for (const auto& r : pose.rotations) rotations.push_back(vec(r));
+  return {{"file", file}, {"label", pose.label}, {"params", pose.params}, {"rotations", rotations}};
+}
+
+nlohmann::json character_json(const Character& c) {
+  nlohmann::json bones = nlohmann::json::array();
+  for (int b = 0; b < c.skeleton.size(); ++b)
+    bones.push_back({{"name", c.skeleton.names[b]},
+                     {"parent", c.skeleton.parent[b]},
+                     {"head", vec(c.skeleton.head[b])},
+                     {"tail", vec(c.skeleton.tail[b])}});
+  return {{"name", c.name}, {"vertices", c.rest.V.rows()}, {"faces", c.rest.F.rows()}, {"bones", bones}};
+}
+
+// Poses `character` in each of `poses` into folder/NNN.obj; returns the poses' JSON.
+nlohmann::json write_set(const Character& character, const std::vector<Pose>& poses, const fs::path& folder) {
+  fs::create_directories(folder);
+  nlohmann::json list = nlohmann::json::array();
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const std::string name = file_name(static_cast<int>(i));
+    write_obj(folder / name, pose_character(character, poses[i]), character.rest.F);
+    list.push_back(pose_json(poses[i], name));
+  }
+  return list;
+}
+
+}  // namespace
+
+void write_pair(const SyntheticPair& pair, const fs::path& folder) {
+  if (folder.empty()) throw UsageError("output folder is empty");
+  std::error_code ec;
+  if (fs::exists(folder)) {
+    if (!fs::is_directory(folder)) throw Error("output " + folder.string() + " exists and is not a folder");
+    if (!fs::is_empty(folder) && !fs::exists(folder / "synthetic.json"))
+      throw Error("output " + folder.string() +
+                  " is not empty and holds no synthetic.json: refusing to replace a folder this generator did not write");
+  }
+  const fs::path absolute = fs::absolute(folder).lexically_normal();
+  const fs::path parent = absolute.parent_path();
+  fs::create_directories(parent, ec);
+  if (ec) throw Error("cannot create " + parent.string() + ": " + ec.message());
+  const std::string base = absolute.filename().string();
+  const fs::path staging = temporary_sibling(parent / ("." + base + ".new"));
+  struct Cleanup {
+    fs::path path;
+    ~Cleanup() {
+      std::error_code e;
+      fs::remove_all(path, e);
+    }
+  } cleanup{staging};
+  fs::create_directories(staging, ec);
+  if (ec) throw Error("cannot create " + staging.string() + ": " + ec.message());
+
+  nlohmann::json j;
+  j["generator"] = "autodt synthetic pairs";
+  j["version"] = kGeneratorVersion;
+  j["pair"] = pair.name;
+  j["seed"] = pair.seed;
+  j["rest"] = file_name(0);
+  j["source"] = character_json(pair.source);
+  j["target"] = character_json(pair.target);
+  j["rotation_convention"] =
+      "per bone, a rotation vector (axis times angle, radians) about the bone's rest head, in the frame of its posed "
+      "parent; linear blend skinning";
+  j["poses"]["source_train"] = write_set(pair.source, pair.source_train, staging / "source_train");
+  j["poses"]["target_train"] = write_set(pair.target, pair.target_train, staging / "target_train");
+  j["poses"]["test"] = write_set(pair.source, pair.test, staging / "source_test");
+  write_set(pair.target, pair.test, staging / "target_truth");
+  j["test_folders"] = {"source_test", "target_truth"};
+  write_file_atomically(staging / "synthetic.json", j.dump() + "\n");
+
+  // Swap in: the old folder moves aside first, so a failed rename can put it back.
+  const fs::path old = temporary_sibling(parent / ("." + base + ".old"));
+  const bool had_old = fs::exists(absolute);
+  if (had_old) {
+    fs::rename(absolute, old, ec);
+    if (ec) throw Error("cannot replace " + folder.string() + ": " + ec.message());
+  }
+  fs::rename(staging, absolute, ec);
+  if (ec) {
+    std::error_code ignored;
+    if (had_old) fs::rename(old, absolute, ignored);
+    throw Error("cannot write " + folder.string() + ": " + ec.message());
+  }
+  if (had_old) fs::remove_all(old, ec);
+}
+
+}  // namespace autodt::synth

@@ -1,0 +1,148 @@
+// The synthetic pair generator: determinism, distinct characters, ground truth on the target's mesh.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "autodt/core/error.h"
+#include "autodt/mesh/mesh_report.h"
+#include "autodt/mesh/shape_set.h"
+#include "autodt/synth/synthetic.h"
+#include "test_data.h"
+
+namespace fs = std::filesystem;
+using autodt::test::run_cli;
+using autodt::test::TempDir;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+autodt::synth::PairOptions small(std::uint64_t seed) {
+  autodt::synth::PairOptions o;
+  o.seed = seed;
+  o.train = 6;
+  o.test = 4;
+  return o;
+}
+
+void expect_closed_manifold(const autodt::Mesh& m) {
+  const auto r = autodt::mesh_report(m.V, m.F);
+  EXPECT_EQ(r.components, 1);
+  EXPECT_EQ(r.boundary_edges, 0);
+  EXPECT_EQ(r.nonmanifold_edges, 0);
+  EXPECT_EQ(r.degenerate_faces, 0);
+  double volume = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    volume += m.V.row(m.F(f, 0)).dot(m.V.row(m.F(f, 1)).cross(m.V.row(m.F(f, 2))));
+  EXPECT_GT(volume, 0) << "faces must face outwards";
+}
+
+}  // namespace
+
+TEST(EvalSynth, BarsCharactersDifferAndAreClosed) {
+  const auto pair = autodt::synth::make_bars_pair(small(3));
+  EXPECT_NE(pair.source.rest.V.rows(), pair.target.rest.V.rows());
+  EXPECT_NE(pair.source.rest.F.rows(), pair.target.rest.F.rows());
+  EXPECT_GE(pair.source.rest.V.rows(), 300);
+  EXPECT_LE(pair.source.rest.V.rows(), 2000);
+  EXPECT_GE(pair.target.rest.V.rows(), 300);
+  EXPECT_LE(pair.target.rest.V.rows(), 2000);
+  expect_closed_manifold(pair.source.rest);
+  expect_closed_manifold(pair.target.rest);
+  EXPECT_EQ(pair.source.skeleton.size(), pair.target.skeleton.size());
+  for (const auto* c : {&pair.source, &pair.target})
+    for (Eigen::Index v = 0; v < c->weights.rows(); ++v) {
+      ASSERT_NEAR(c->weights.row(v).sum(), 1.0, 1e-12);
+      ASSERT_GE(c->weights.row(v).minCoeff(), 0.0);
+    }
+}
+
+TEST(EvalSynth, RestPoseIsTheRestMeshAndPosesBend) {
+  const auto pair = autodt::synth::make_bars_pair(small(3));
+  EXPECT_EQ(pair.source_train[0].label, "rest");
+  EXPECT_LT((autodt::synth::pose_character(pair.source, pair.source_train[0]) - pair.source.rest.V)
+                .cwiseAbs().maxCoeff(), 1e-12);
+  const auto bent = autodt::synth::pose_character(pair.source, pair.test[0]);
+  EXPECT_GT((bent - pair.source.rest.V).rowwise().norm().maxCoeff(), 0.1);
+  expect_closed_manifold(autodt::Mesh{bent, pair.source.rest.F});
+  autodt::synth::Pose wrong;
+  wrong.rotations.resize(2);
+  EXPECT_THROW(autodt::synth::pose_character(pair.source, wrong), autodt::Error);
+}
+
+TEST(EvalSynth, TrainingPosesAreIndependentPerSide) {
+  const auto pair = autodt::synth::make_bars_pair(small(5));
+  ASSERT_EQ(pair.source_train.size(), 6u);
+  ASSERT_EQ(pair.target_train.size(), 6u);
+  ASSERT_EQ(pair.test.size(), 4u);
+  // Shape 0 is the rest pose of both sides; no other target training pose equals any source pose.
+  for (std::size_t i = 1; i < pair.target_train.size(); ++i)
+    for (const auto& s : pair.source_train) EXPECT_NE(pair.target_train[i].rotations, s.rotations);
+  for (const auto& t : pair.test)
+    for (std::size_t i = 1; i < pair.source_train.size(); ++i) EXPECT_NE(t.rotations, pair.source_train[i].rotations);
+}
+
+TEST(EvalSynth, WrittenPairIsDeterministicAndTruthHasTargetConnectivity) {
+  TempDir tmp;
+  autodt::synth::write_pair(autodt::synth::make_bars_pair(small(7)), tmp / "a");
+  autodt::synth::write_pair(autodt::synth::make_bars_pair(small(7)), tmp / "b");
+  autodt::synth::write_pair(autodt::synth::make_bars_pair(small(8)), tmp / "c");
+  for (const char* folder : {"source_train", "target_train", "source_test", "target_truth"})
+    for (const auto& entry : fs::directory_iterator(tmp / "a" / folder)) {
+      const auto name = entry.path().filename();
+      EXPECT_EQ(slurp(entry.path()), slurp(tmp / "b" / folder / name)) << folder << "/" << name;
+    }
+  EXPECT_EQ(slurp(tmp / "a" / "synthetic.json"), slurp(tmp / "b" / "synthetic.json"));
+  EXPECT_NE(slurp(tmp / "a" / "target_truth" / "001.obj"), slurp(tmp / "c" / "target_truth" / "001.obj"));
+
+  const auto target = autodt::load_shape_set(tmp / "a" / "target_train");
+  const auto truth = autodt::load_shape_set(tmp / "a" / "target_truth");
+  const auto source_test = autodt::load_shape_set(tmp / "a" / "source_test");
+  const auto source = autodt::load_shape_set(tmp / "a" / "source_train");
+  EXPECT_EQ(truth.F, target.F);
+  EXPECT_EQ(source_test.F, source.F);
+  EXPECT_NE(source.vertex_count(), target.vertex_count());
+  EXPECT_EQ(truth.names, source_test.names);
+
+  const auto j = nlohmann::json::parse(slurp(tmp / "a" / "synthetic.json"));
+  EXPECT_EQ(j["version"], autodt::synth::kGeneratorVersion);
+  EXPECT_EQ(j["seed"], 7);
+  EXPECT_EQ(j["pair"], "bars");
+  EXPECT_EQ(j["poses"]["test"].size(), 4u);
+  EXPECT_EQ(j["poses"]["source_train"][0]["label"], "rest");
+}
+
+TEST(EvalSynth, GenerateCommandAndBadInput) {
+  TempDir tmp;
+  const std::string out = (tmp / "bars").string();
+  auto ok = run_cli("generate bars --output '" + out + "' --train 3 --test 2 --seed 4 --json");
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_EQ(nlohmann::json::parse(ok.out)["test"], 2);
+  EXPECT_EQ(autodt::load_shape_set(tmp / "bars" / "source_train").size(), 3);
+  // Regenerating over an earlier output replaces it whole.
+  ASSERT_EQ(run_cli("generate bars --output '" + out + "' --train 2 --test 1").exit_code, 0);
+  EXPECT_EQ(autodt::load_shape_set(tmp / "bars" / "source_train").size(), 2);
+
+  auto unknown = run_cli("generate horses --output '" + out + "'");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("unknown pair 'horses'"), std::string::npos) << unknown.err;
+  EXPECT_EQ(run_cli("generate bars").exit_code, 2);
+  EXPECT_EQ(run_cli("generate bars --output '" + out + "' --train 1").exit_code, 2);
+  EXPECT_EQ(run_cli("generate bars --output '" + out + "' --seed x").exit_code, 2);
+
+  // An unrelated non-empty folder is never replaced.
+  fs::create_directories(tmp / "mine");
+  std::ofstream(tmp / "mine" / "keep.txt") << "precious";
+  auto refused = run_cli("generate bars --output '" + (tmp / "mine").string() + "'");
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("refusing to replace"), std::string::npos) << refused.err;
+  EXPECT_EQ(slurp(tmp / "mine" / "keep.txt"), "precious");
+  EXPECT_EQ(run_cli("generate --help").exit_code, 0);
+}
