@@ -15,10 +15,11 @@ add_subdirectory(src/core)
 add_subdirectory(src/io)
 add_subdirectory(src/mesh)
 add_subdirectory(src/synth)
+add_subdirectory(src/eval)
 
 # Everything the library offers, for the CLI, the Python module and the tests.
 add_library(autodt_all INTERFACE)
-target_link_libraries(autodt_all INTERFACE autodt_core autodt_io autodt_mesh autodt_synth)
+target_link_libraries(autodt_all INTERFACE autodt_core autodt_io autodt_mesh autodt_synth autodt_eval)
 
 add_subdirectory(cli)
 if(AUTODT_BUILD_TESTS)

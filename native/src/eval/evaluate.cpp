@@ -1,0 +1,100 @@
+#include "autodt/eval/evaluate.h"
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <map>
+
+#include "autodt/core/error.h"
+#include "autodt/mesh/shape_set.h"
+
+namespace fs = std::filesystem;
+
+namespace autodt::eval {
+namespace {
+
+double mean_distance(const MatrixX3d& a, const MatrixX3d& b) { return (a - b).rowwise().norm().mean(); }
+
+// Mesh files of a folder by stem, natural order.
+std::map<std::string, fs::path> meshes_by_stem(const fs::path& folder, const std::string& role) {
+  if (!fs::exists(folder)) throw Error(role + " " + folder.string() + ": no such folder");
+  if (!fs::is_directory(folder)) throw Error(role + " " + folder.string() + " is not a folder");
+  std::map<std::string, fs::path> out;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (!entry.is_regular_file() || !is_mesh_file(entry.path())) continue;
+    const std::string stem = entry.path().stem().string();
+    auto [it, inserted] = out.emplace(stem, entry.path());
+    if (!inserted)
+      throw Error(role + " " + folder.string() + " has two meshes named " + stem + ": " +
+                  it->second.filename().string() + " and " + entry.path().filename().string());
+  }
+  return out;
+}
+
+}  // namespace
+
+double unit_cube_scale(const MatrixX3d& truth) {
+  if (truth.rows() == 0) throw Error("truth has no vertices");
+  const double side = (truth.colwise().maxCoeff() - truth.colwise().minCoeff()).maxCoeff();
+  if (!(side > 0)) throw Error("truth has no extent (all vertices coincide)");
+  return 1.0 / side;
+}
+
+MatrixX3d rigid_align(const MatrixX3d& moving, const MatrixX3d& fixed) {
+  const Eigen::RowVector3d cm = moving.colwise().mean(), cf = fixed.colwise().mean();
+  const MatrixX3d m = moving.rowwise() - cm, f = fixed.rowwise() - cf;
+  const Eigen::Matrix3d H = m.transpose() * f;  // sum of m_i f_i^T
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) D(2, 2) = -1;  // no reflection
+  const Eigen::Matrix3d R = svd.matrixV() * D * svd.matrixU().transpose();        // f ~ R m
+  return (m * R.transpose()).rowwise() + cf;
+}
+
+ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, const std::string& name) {
+  const std::string what = name.empty() ? std::string("prediction") : "prediction " + name;
+  if (prediction.rows() != truth.rows())
+    throw Error(what + " has " + std::to_string(prediction.rows()) + " vertices, its truth has " +
+                std::to_string(truth.rows()) + " (a prediction must have the target's connectivity)");
+  const double s = unit_cube_scale(truth);
+  const MatrixX3d t = truth * s, p = prediction * s;
+  const MatrixX3d centred = p.rowwise() + (t.colwise().mean() - p.colwise().mean());
+  ShapeError e;
+  e.name = name;
+  e.error = mean_distance(centred, t);
+  e.error_rigid = mean_distance(rigid_align(p, t), t);
+  return e;
+}
+
+Evaluation evaluate_folders(const fs::path& prediction_folder, const fs::path& truth_folder) {
+  const auto truth = meshes_by_stem(truth_folder, "truth");
+  const auto pred = meshes_by_stem(prediction_folder, "prediction");
+  if (truth.empty()) throw Error("truth " + truth_folder.string() + " holds no mesh files");
+  std::vector<std::string> names;
+  for (const auto& [stem, path] : truth) {
+    if (!pred.count(stem))
+      throw Error("prediction for " + path.filename().string() + " missing: no " + stem + ".* in " +
+                  prediction_folder.string());
+    names.push_back(stem);
+  }
+  std::sort(names.begin(), names.end(), natural_less);
+  Evaluation out;
+  for (const auto& [stem, path] : pred)
+    if (!truth.count(stem)) out.unmatched_predictions.push_back(path.filename().string());
+  for (const auto& stem : names) {
+    const Mesh t = read_mesh(truth.at(stem));
+    const Mesh p = read_mesh(pred.at(stem));
+    if (p.V.rows() != t.V.rows())
+      throw Error("prediction " + pred.at(stem).string() + " has " + std::to_string(p.V.rows()) + " vertices, truth " +
+                  truth.at(stem).string() + " has " + std::to_string(t.V.rows()));
+    ShapeError e = shape_error(p.V, t.V, truth.at(stem).filename().string());
+    out.mean_error += e.error;
+    out.mean_error_rigid += e.error_rigid;
+    out.per_shape.push_back(std::move(e));
+  }
+  out.mean_error /= static_cast<double>(names.size());
+  out.mean_error_rigid /= static_cast<double>(names.size());
+  return out;
+}
+
+}  // namespace autodt::eval

@@ -1,0 +1,114 @@
+// autodt evaluate: the Table 4 error, its rigid variant, and bad input.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "autodt/core/error.h"
+#include "autodt/eval/evaluate.h"
+#include "test_data.h"
+
+namespace fs = std::filesystem;
+using autodt::MatrixX3d;
+using autodt::test::run_cli;
+using autodt::test::TempDir;
+
+namespace {
+
+MatrixX3d rigidly_moved(const MatrixX3d& V) {
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.9, Eigen::Vector3d(1, 2, -0.5).normalized()).toRotationMatrix();
+  return (V * R.transpose()).rowwise() + Eigen::RowVector3d(3.0, -1.5, 0.25);
+}
+
+}  // namespace
+
+TEST(EvalScore, HandComputedCase) {
+  // Truth: a 2 x 1 x 1 box's corners (largest side 2, so everything is halved). The prediction is the
+  // truth with vertex 0 moved by 0.8 along x: after halving, centroids differ by 0.4 / 8 = 0.05 along
+  // x, so vertex 0 is 0.4 - 0.05 = 0.35 off and the other seven 0.05: mean (0.35 + 7 * 0.05) / 8.
+  MatrixX3d truth(8, 3);
+  for (int i = 0; i < 8; ++i) truth.row(i) << 2.0 * (i & 1), (i >> 1) & 1, (i >> 2) & 1;
+  MatrixX3d pred = truth;
+  pred(0, 0) += 0.8;
+  const auto e = autodt::eval::shape_error(pred, truth);
+  EXPECT_NEAR(e.error, (0.35 + 7 * 0.05) / 8, 1e-12);
+  EXPECT_DOUBLE_EQ(autodt::eval::unit_cube_scale(truth), 0.5);
+  // A pure translation costs nothing in either measure.
+  const auto shifted = autodt::eval::shape_error(truth.rowwise() + Eigen::RowVector3d(5, 6, 7), truth);
+  EXPECT_NEAR(shifted.error, 0, 1e-12);
+  EXPECT_NEAR(shifted.error_rigid, 0, 1e-12);
+}
+
+TEST(EvalScore, RigidErrorIsInvariantToARigidMotionOfThePrediction) {
+  const auto sphere = autodt::test::icosphere(2);
+  MatrixX3d truth = sphere.V;
+  truth.col(0) *= 1.7;  // an ellipsoid, so a rotation is visible
+  MatrixX3d pred = truth;
+  for (Eigen::Index i = 0; i < pred.rows(); ++i) pred(i, 1) += 0.05 * std::sin(3.0 * i);
+  const auto before = autodt::eval::shape_error(pred, truth);
+  const auto after = autodt::eval::shape_error(rigidly_moved(pred), truth);
+  EXPECT_GT(before.error_rigid, 0.001);
+  EXPECT_NEAR(after.error_rigid, before.error_rigid, 1e-9);
+  EXPECT_GT(after.error, before.error + 0.1);  // the centroid-only measure sees the rotation
+  // Aligning a rotated copy recovers it exactly, and never reflects.
+  EXPECT_NEAR((autodt::eval::rigid_align(rigidly_moved(truth), truth) - truth).cwiseAbs().maxCoeff(), 0, 1e-9);
+  MatrixX3d mirrored = truth;
+  mirrored.col(2) *= -1;
+  EXPECT_GT((autodt::eval::rigid_align(mirrored, truth) - truth).rowwise().norm().mean(), 0.01);
+}
+
+TEST(EvalScore, IdenticalFoldersScoreZero) {
+  TempDir tmp;
+  fs::create_directories(tmp / "truth");
+  fs::create_directories(tmp / "pred");
+  for (int i = 0; i < 3; ++i) {
+    auto m = autodt::test::icosphere(1);
+    m.V.col(i) *= 2.0;
+    autodt::test::write_fixture(tmp / "truth" / (std::to_string(i) + ".obj"), m);
+    autodt::test::write_fixture(tmp / "pred" / (std::to_string(i) + ".obj"), m);
+  }
+  autodt::test::write_fixture(tmp / "pred" / "extra.obj", autodt::test::icosphere(1));
+  auto r = run_cli("evaluate --pred '" + (tmp / "pred").string() + "' --truth '" + (tmp / "truth").string() + "' --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["shapes"], 3);
+  EXPECT_EQ(j["mean_error"], 0.0);
+  EXPECT_LT(j["mean_error_rigid"].get<double>(), 1e-12);
+  ASSERT_EQ(j["per_shape"].size(), 3u);
+  EXPECT_EQ(j["per_shape"][0]["name"], "0.obj");
+  EXPECT_EQ(j["unmatched_predictions"][0], "extra.obj");
+  auto text = run_cli("evaluate --pred '" + (tmp / "pred").string() + "' --truth '" + (tmp / "truth").string() + "'");
+  EXPECT_EQ(text.exit_code, 0);
+  EXPECT_NE(text.out.find("mean of 3"), std::string::npos) << text.out;
+}
+
+TEST(EvalScore, BadInput) {
+  TempDir tmp;
+  fs::create_directories(tmp / "truth");
+  fs::create_directories(tmp / "pred");
+  autodt::test::write_fixture(tmp / "truth" / "a.obj", autodt::test::icosphere(1));
+  autodt::test::write_fixture(tmp / "truth" / "b.obj", autodt::test::icosphere(1));
+  autodt::test::write_fixture(tmp / "pred" / "a.obj", autodt::test::icosphere(2));
+  const std::string pred = " --pred '" + (tmp / "pred").string() + "'";
+  const std::string truth = " --truth '" + (tmp / "truth").string() + "'";
+
+  auto missing = run_cli("evaluate" + pred + truth);
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("prediction for b.obj missing"), std::string::npos) << missing.err;
+
+  autodt::test::write_fixture(tmp / "pred" / "b.obj", autodt::test::icosphere(1));
+  auto count = run_cli("evaluate" + pred + truth);
+  EXPECT_EQ(count.exit_code, 1);
+  EXPECT_NE(count.err.find("a.obj has 162 vertices"), std::string::npos) << count.err;
+
+  EXPECT_EQ(run_cli("evaluate" + pred).exit_code, 2);
+  auto nofolder = run_cli("evaluate --pred /nonexistent/p" + truth);
+  EXPECT_EQ(nofolder.exit_code, 1);
+  EXPECT_NE(nofolder.err.find("/nonexistent/p: no such folder"), std::string::npos) << nofolder.err;
+  fs::create_directories(tmp / "empty");
+  auto empty = run_cli("evaluate" + pred + " --truth '" + (tmp / "empty").string() + "'");
+  EXPECT_EQ(empty.exit_code, 1);
+  EXPECT_NE(empty.err.find("holds no mesh files"), std::string::npos) << empty.err;
+  EXPECT_THROW(autodt::eval::shape_error(MatrixX3d::Zero(3, 3), MatrixX3d::Zero(4, 3)), autodt::Error);
+  EXPECT_THROW(autodt::eval::unit_cube_scale(MatrixX3d::Ones(4, 3)), autodt::Error);
+}
