@@ -146,3 +146,35 @@ TEST(EvalSynth, GenerateCommandAndBadInput) {
   EXPECT_EQ(slurp(tmp / "mine" / "keep.txt"), "precious");
   EXPECT_EQ(run_cli("generate --help").exit_code, 0);
 }
+
+TEST(EvalSynth, QuadrupedsAreSingleClosedSurfacesOfDifferentSizes) {
+  const auto pair = autodt::synth::make_quadrupeds_pair(small(2));
+  for (const auto* c : {&pair.source, &pair.target}) {
+    SCOPED_TRACE(c->name);
+    EXPECT_GE(c->rest.V.rows(), 3000);
+    EXPECT_LE(c->rest.V.rows(), 10000);
+    expect_closed_manifold(c->rest);
+    EXPECT_EQ(c->skeleton.size(), 13);
+    for (Eigen::Index v = 0; v < c->weights.rows(); ++v) ASSERT_NEAR(c->weights.row(v).sum(), 1.0, 1e-12);
+    // Every bone moves some vertices, and feet (lowest vertices) follow their lower leg bone most.
+    for (int b = 0; b < 13; ++b) EXPECT_GT(c->weights.col(b).maxCoeff(), 0.5) << c->skeleton.names[b];
+    Eigen::Index lowest;
+    c->rest.V.col(1).minCoeff(&lowest);
+    Eigen::Index bone;
+    c->weights.row(lowest).maxCoeff(&bone);
+    EXPECT_NE(c->skeleton.names[bone].find("lower"), std::string::npos);
+  }
+  EXPECT_NE(pair.source.rest.V.rows(), pair.target.rest.V.rows());
+  // The slender one stands taller on longer legs.
+  EXPECT_GT(pair.source.rest.V.col(1).maxCoeff(), pair.target.rest.V.col(1).maxCoeff());
+  for (std::size_t i = 1; i < pair.target_train.size(); ++i)
+    for (const auto& s : pair.source_train) EXPECT_NE(pair.target_train[i].rotations, s.rotations);
+  // A posed shape is still one closed surface, and the same seed gives the same shapes.
+  const auto posed = autodt::synth::pose_character(pair.target, pair.test[1]);
+  expect_closed_manifold(autodt::Mesh{posed, pair.target.rest.F});
+  const auto again = autodt::synth::make_quadrupeds_pair(small(2));
+  EXPECT_EQ(again.target.rest.F, pair.target.rest.F);
+  EXPECT_EQ(autodt::synth::pose_character(again.target, again.test[1]), posed);
+  EXPECT_TRUE(pair.test[0].label == "walk" || pair.test[0].label == "gallop");
+  EXPECT_EQ(pair.test[0].params.count("phase"), 1u);
+}

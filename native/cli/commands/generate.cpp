@@ -41,9 +41,12 @@ int run_generate(const Args& args) {
 
 AUTODT_REGISTER_COMMAND((CommandSpec{
     "generate",
-    "a synthetic character pair with ground truth (bars)",
+    "a synthetic character pair with ground truth (bars, quadrupeds)",
     "usage: autodt generate PAIR --output DIR [--seed N] [--train N] [--test N] [--json]\n\n"
-    "PAIR is 'bars' (a round tube and a square bar, bending and twisting; a few hundred vertices each).\n"
+    "PAIR is one of\n"
+    "  bars        a round tube and a square bar, bending and twisting (under 1k vertices each, instant)\n"
+    "  quadrupeds  a slender long-legged and a stout short-legged animal (about 4.8k and 6.4k vertices,\n"
+    "              one closed surface each), walking and galloping with random joint perturbations\n"
     "The two characters share a skeleton and a pose space but not their meshes. Writes into DIR:\n"
     "  source_train/  target_train/   training poses, drawn independently for each side (000.obj is\n"
     "                                 the rest pose of each)\n"

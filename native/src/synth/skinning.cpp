@@ -42,13 +42,14 @@ MatrixX3d pose_character(const Character& character, const Pose& pose) {
   return posed;
 }
 
-std::vector<std::string> pair_names() { return {"bars"}; }
+std::vector<std::string> pair_names() { return {"bars", "quadrupeds"}; }
 
 SyntheticPair make_pair(const std::string& name, const PairOptions& options) {
   if (options.train < 2) throw UsageError("a training set needs at least 2 shapes, got " + std::to_string(options.train));
   if (options.test < 1) throw UsageError("at least 1 test shape is needed, got " + std::to_string(options.test));
   if (name == "bars") return make_bars_pair(options);
-  throw UsageError("unknown pair '" + name + "' (known: bars)");
+  if (name == "quadrupeds") return make_quadrupeds_pair(options);
+  throw UsageError("unknown pair '" + name + "' (known: bars, quadrupeds)");
 }
 
 namespace detail {

@@ -32,7 +32,7 @@ struct Skeleton {
 };
 
 // A pose: one rotation vector (axis times angle, radians, rest-frame axes: x along the character's
-// length, y up, z to its left) per bone, plus the generator's parameters that produced it.
+// length (forward), y up, z to its right) per bone, plus the generator's parameters that produced it.
 struct Pose {
   std::vector<Eigen::Vector3d> rotations;
   std::string label;                     // "rest", "random", "walk", "gallop"
@@ -77,7 +77,14 @@ std::vector<std::string> pair_names();
 // thousand vertices each, on a chain of bones along x; poses bend (y and z) and twist (x) each joint.
 SyntheticPair make_bars_pair(const PairOptions& options);
 
-// make_bars_pair by name; throws autodt::UsageError for another name, and for
+// "quadrupeds": a slender long-legged animal (source) and a stout short-legged one (target), each a
+// single closed manifold surface of 3k-10k vertices (a smooth union of one round cone per bone,
+// polygonised by surface nets), on one 13-bone skeleton (two spine bones, neck, head, tail, two bones
+// per leg); poses from a walk or gallop cycle at a random phase and amplitude, plus a random
+// perturbation of every joint. Takes about a second (polygonisation).
+SyntheticPair make_quadrupeds_pair(const PairOptions& options);
+
+// make_bars_pair or make_quadrupeds_pair by name; throws autodt::UsageError for another name, and for
 // train < 2 or test < 1.
 SyntheticPair make_pair(const std::string& name, const PairOptions& options);
 
