@@ -15,11 +15,13 @@ endfunction()
 add_subdirectory(src/core)
 add_subdirectory(src/io)
 add_subdirectory(src/mesh)
+add_subdirectory(src/synth)
+add_subdirectory(src/eval)
 add_subdirectory(src/vcgan)
 
 # Everything the library offers, for the CLI, the Python module and the tests.
 add_library(autodt_all INTERFACE)
-target_link_libraries(autodt_all INTERFACE autodt_core autodt_io autodt_mesh)
+target_link_libraries(autodt_all INTERFACE autodt_core autodt_io autodt_mesh autodt_synth autodt_eval)
 target_link_libraries(autodt_all INTERFACE autodt_vcgan)
 
 add_subdirectory(cli)
