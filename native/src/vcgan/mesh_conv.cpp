@@ -10,7 +10,41 @@
 namespace autodt::vcgan {
 namespace {
 
-// y[b, i, :] = sum_k val[k] x[b, idx[k], :] over row i's entries. One output row per task.
+// y[b, i, :] = sum_k val[k] x[b, idx[k], :] over row i's entries, for C channels known at compile
+// time (the networks use 9), so the channel loop is unrolled and vectorised.
+template <int C>
+void csr_rows(const int64_t* ptr, const int32_t* idx, const float* val, const float* xs, float* ys, int64_t V,
+              int64_t begin, int64_t end) {
+  for (int64_t r = begin; r < end; ++r) {
+    const int64_t b = r / V, i = r % V;
+    float acc[C] = {};
+    const float* xb = xs + b * V * C;
+    for (int64_t k = ptr[i]; k < ptr[i + 1]; ++k) {
+      const float w = val[k];
+      const float* xj = xb + static_cast<int64_t>(idx[k]) * C;
+      for (int c = 0; c < C; ++c) acc[c] += w * xj[c];
+    }
+    for (int c = 0; c < C; ++c) ys[r * C + c] = acc[c];
+  }
+}
+
+void csr_rows_any(const int64_t* ptr, const int32_t* idx, const float* val, const float* xs, float* ys, int64_t V,
+                  int64_t C, int64_t begin, int64_t end) {
+  std::vector<float> acc(static_cast<size_t>(C));
+  for (int64_t r = begin; r < end; ++r) {
+    const int64_t b = r / V, i = r % V;
+    std::fill(acc.begin(), acc.end(), 0.0f);
+    const float* xb = xs + b * V * C;
+    for (int64_t k = ptr[i]; k < ptr[i + 1]; ++k) {
+      const float w = val[k];
+      const float* xj = xb + static_cast<int64_t>(idx[k]) * C;
+      for (int64_t c = 0; c < C; ++c) acc[c] += w * xj[c];
+    }
+    std::copy(acc.begin(), acc.end(), ys + r * C);
+  }
+}
+
+// One output row per task; every output element is summed by one thread in a fixed order.
 void csr_apply(const torch::Tensor& ptr_t, const torch::Tensor& idx_t, const torch::Tensor& val_t,
                const torch::Tensor& x, torch::Tensor& y) {
   const int64_t B = x.size(0), V = x.size(1), C = x.size(2);
@@ -21,17 +55,10 @@ void csr_apply(const torch::Tensor& ptr_t, const torch::Tensor& idx_t, const tor
   float* ys = y.data_ptr<float>();
   const int64_t grain = std::max<int64_t>(1, 16384 / std::max<int64_t>(C, 1));
   at::parallel_for(0, B * V, grain, [&](int64_t begin, int64_t end) {
-    std::vector<float> acc(static_cast<size_t>(C));
-    for (int64_t r = begin; r < end; ++r) {
-      const int64_t b = r / V, i = r % V;
-      std::fill(acc.begin(), acc.end(), 0.0f);
-      const float* xb = xs + b * V * C;
-      for (int64_t k = ptr[i]; k < ptr[i + 1]; ++k) {
-        const float w = val[k];
-        const float* xj = xb + static_cast<int64_t>(idx[k]) * C;
-        for (int64_t c = 0; c < C; ++c) acc[c] += w * xj[c];
-      }
-      std::copy(acc.begin(), acc.end(), ys + r * C);
+    if (C == 9) {
+      csr_rows<9>(ptr, idx, val, xs, ys, V, begin, end);
+    } else {
+      csr_rows_any(ptr, idx, val, xs, ys, V, C, begin, end);
     }
   });
 }

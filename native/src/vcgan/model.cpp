@@ -5,6 +5,7 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
+#include "vcgan/allocator.h"
 #include "vcgan/features.h"
 #include "vcgan/model_files.h"
 #include "vcgan/networks.h"
@@ -32,6 +33,7 @@ TransferModel& TransferModel::operator=(TransferModel&&) noexcept = default;
 
 TransferModel TransferModel::load(const fs::path& model_dir) {
   using namespace vcgan;
+  install_caching_allocator();
   TransferModel model;
   Impl& p = *model.impl_;
   p.dir = model_dir;

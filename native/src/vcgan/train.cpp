@@ -10,6 +10,7 @@
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
 #include "autodt/lfd/lfd.h"
+#include "vcgan/allocator.h"
 #include "vcgan/features.h"
 #include "vcgan/model_files.h"
 #include "vcgan/stages.h"
@@ -135,6 +136,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
                         const TrainOptions& options_in, const ProgressCallback& progress, const CancelToken* cancel,
                         bool resume) {
   using namespace vcgan;
+  install_caching_allocator();
   // Every key: the given ones over the preset's.
   TrainOptions options = preset_options(options_in.preset);
   for (const auto& [k, v] : options_in.hyper) {

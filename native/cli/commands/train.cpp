@@ -1,0 +1,129 @@
+// autodt train: trains a VC-GAN model of a source set -> a target set into a model folder.
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "autodt/core/error.h"
+#include "autodt/mesh/shape_set.h"
+#include "autodt/vcgan/train.h"
+#include "command.h"
+#include "progress_display.h"
+
+namespace autodt::cli {
+namespace {
+
+std::vector<std::pair<std::string, std::string>> read_pairs(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw UsageError("cannot read the pairs file " + path);
+  std::vector<std::pair<std::string, std::string>> pairs;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const auto comma = line.find(',');
+    if (comma == std::string::npos || comma == 0 || comma + 1 == line.size()) {
+      throw UsageError("pairs file " + path + " line " + std::to_string(number) + ": expected source_file,target_file");
+    }
+    pairs.push_back({line.substr(0, comma), line.substr(comma + 1)});
+  }
+  if (pairs.empty()) throw UsageError("pairs file " + path + " lists no pairs");
+  return pairs;
+}
+
+void print_params() {
+  std::printf("%-22s %10s %10s %10s  %s\n", "key", "fast", "paper", "tiny", "meaning");
+  for (const auto& d : hyperparameter_docs())
+    std::printf("%-22s %10g %10g %10g  %s\n", d.key.c_str(), d.fast, d.paper, d.tiny, d.meaning.c_str());
+}
+
+int run_train(const Args& args) {
+  if (args.has("list-params")) {
+    print_params();
+    return 0;
+  }
+  TrainOptions options = preset_options(args.get_or("preset", "fast"));
+  options.seed = static_cast<unsigned long>(args.get_int("seed", 0, 0));
+  options.threads = thread_count(args);
+  for (const auto& kv : args.all("set")) set_hyperparameter(options, kv);
+  if (args.has("pairs")) options.semantic_pairs = read_pairs(*args.get("pairs"));
+  const ShapeSet source = load_shape_set(args.required("source"));
+  const ShapeSet target = load_shape_set(args.required("target"));
+  options.rest_source = resolve_rest_index(source, args.get_or("rest-source", "0"));
+  options.rest_target = resolve_rest_index(target, args.get_or("rest-target", "0"));
+  const std::string model = args.required("model");
+
+  const bool json = args.has("json");
+  ProgressDisplay display(json, isatty(STDERR_FILENO) != 0);
+  ScopedInterrupt interrupt;
+  try {
+    const TrainResult r = train_model(source, target, model, options, display.callback(), &interrupt.token(),
+                                      args.has("resume"));
+    display.finish();
+    if (json) {
+      nlohmann::json j = {{"event", "done"},
+                          {"model", model},
+                          {"stages_run", r.stages_run},
+                          {"stage_seconds", r.stage_seconds},
+                          {"final_losses", r.final_losses}};
+      std::cout << j.dump() << std::endl;
+    } else {
+      for (const auto& s : r.stages_run) std::printf("%-12s %8.1f s\n", s.c_str(), r.stage_seconds.at(s));
+      if (r.stages_run.empty()) std::printf("nothing to do: every stage of %s is finished\n", model.c_str());
+      std::printf("model: %s\n", model.c_str());
+    }
+  } catch (const Cancelled&) {
+    display.finish();
+    throw Error("cancelled; the stages finished before are saved in " + model + " (continue with --resume)");
+  }
+  return 0;
+}
+
+}  // namespace
+
+AUTODT_REGISTER_COMMAND((CommandSpec{
+    "train",
+    "train a deformation-transfer model (VAEs, SimNet, CycleGAN) from two shape sets",
+    "usage: autodt train --source SET --target SET --model DIR [options]\n\n"
+    "Trains VC-GAN (Gao et al. 2018) from two unpaired shape sets, each a folder of meshes with one\n"
+    "connectivity: a VAE per set, SimNet on light field distances, then the latent CycleGAN. Each\n"
+    "finished stage is saved in DIR at once; Ctrl-C cancels and keeps what was finished.\n\n"
+    "  --source SET         the source shapes (folder, natural order)\n"
+    "  --target SET         the target shapes\n"
+    "  --model DIR          the model folder to create (must be new or empty unless --resume)\n"
+    "  --preset NAME        fast (default: minutes on a laptop CPU), paper (the paper's iteration\n"
+    "                       counts and batch sizes), tiny (tests)\n"
+    "  --set KEY=VALUE      override one hyperparameter (repeatable); --list-params lists them all\n"
+    "  --seed N             random seed (default 0); the same seed and --threads give the same model\n"
+    "  --threads N          worker threads (default: all cores)\n"
+    "  --rest-source I|FILE the rest shape of the source set (index or file name, default 0)\n"
+    "  --rest-target I|FILE the rest shape of the target set (default 0)\n"
+    "  --pairs FILE         semantic transfer: lines 'source_file,target_file' naming corresponding\n"
+    "                       shapes (section 5.3); replaces the light field distances\n"
+    "  --resume             continue the model in DIR after its last finished stage (same sets and\n"
+    "                       options required)\n"
+    "  --json               JSON lines on stdout: {\"event\":\"progress\",stage,iteration,total,losses,\n"
+    "                       elapsed_s,eta_s}, {\"event\":\"message\",stage,message}, then {\"event\":\"done\"}\n"
+    "  --list-params        print every hyperparameter with its preset values and exit\n",
+    {{"source"},
+     {"target"},
+     {"model"},
+     {"preset"},
+     {"set", true, true},
+     {"seed"},
+     {"threads"},
+     {"rest-source"},
+     {"rest-target"},
+     {"pairs"},
+     {"resume", false},
+     {"json", false},
+     {"list-params", false}},
+    0,
+    0,
+    run_train}));
+
+}  // namespace autodt::cli

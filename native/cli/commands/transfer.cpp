@@ -1,0 +1,90 @@
+// autodt transfer: applies a trained model to source-topology shapes, writing target-topology OBJs.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "autodt/core/error.h"
+#include "autodt/io/staged_output.h"
+#include "autodt/mesh/shape_set.h"
+#include "autodt/vcgan/model.h"
+#include "command.h"
+
+namespace fs = std::filesystem;
+
+namespace autodt::cli {
+namespace {
+
+int run_transfer(const Args& args) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const TransferModel model = TransferModel::load(args.required("model"));
+  const std::vector<std::string>& inputs = args.all("input");
+  if (inputs.empty()) throw UsageError("missing --input (a folder of source-topology meshes, or mesh files)");
+  ShapeSet set;
+  if (inputs.size() == 1) {
+    set = load_shape_set(inputs[0], ShapeSetOptions{1});
+  } else {
+    std::vector<fs::path> files(inputs.begin(), inputs.end());
+    set = load_shape_set(files, ShapeSetOptions{1});
+  }
+  const std::string where = inputs.size() == 1 ? inputs[0] : set.paths.front().string();
+  if (set.vertex_count() != model.info().source_vertices) {
+    throw Error("input " + where + " has " + std::to_string(set.vertex_count()) + " vertices, but the model's source mesh has " +
+                std::to_string(model.info().source_vertices) + " (wrong connectivity for this model)");
+  }
+  if (set.F.rows() != model.source_faces().rows() || set.F != model.source_faces()) {
+    throw Error("input " + where + " has the source's vertex count but another face list (wrong connectivity for this model)");
+  }
+  TransferOptions options;
+  options.root_motion = !args.has("no-root-motion");
+  options.threads = thread_count(args);
+  const auto t1 = std::chrono::steady_clock::now();
+  const std::vector<MatrixX3d> out = model.transfer(set.shapes, options);
+  const double transfer_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+
+  StagedDirectory staged(args.required("output"));
+  std::vector<std::string> written;
+  for (size_t k = 0; k < out.size(); ++k) {
+    const std::string name = fs::path(set.names[k]).replace_extension(".obj").string();
+    write_obj(staged.file(name), out[k], model.target_faces());
+    written.push_back(name);
+  }
+  staged.commit();
+  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double ms_per_frame = 1000.0 * transfer_s / static_cast<double>(out.size());
+  if (args.has("json")) {
+    nlohmann::json j = {{"frames", out.size()},       {"output", args.required("output")}, {"files", written},
+                        {"ms_per_frame", ms_per_frame}, {"seconds", total_s}};
+    std::cout << j.dump() << "\n";
+  } else {
+    std::printf("transferred %zu shape(s) to %s (%.1f ms per shape, %.2f s in all)\n", out.size(),
+                args.required("output").c_str(), ms_per_frame, total_s);
+  }
+  return 0;
+}
+
+}  // namespace
+
+AUTODT_REGISTER_COMMAND((CommandSpec{
+    "transfer",
+    "transfer source-shape deformations onto the target with a trained model",
+    "usage: autodt transfer --model DIR --input SET_OR_FILES --output DIR [options]\n\n"
+    "Each input shape (the model's source connectivity) becomes a target-topology OBJ of the same\n"
+    "file name in --output. The inputs are taken as the frames of one animation in order (a folder in\n"
+    "natural order, or the files as given), so rotations are represented consistently over time.\n"
+    "Nothing is written unless every shape succeeds.\n\n"
+    "  --model DIR        a folder written by autodt train\n"
+    "  --input PATH       a folder of meshes or one mesh file; repeat for several files\n"
+    "  --output DIR       where the OBJs go (created; files of the same name are replaced)\n"
+    "  --no-root-motion   place every output at the target rest centroid (default: the output's\n"
+    "                     centroid follows the input's path relative to the source rest, scaled by\n"
+    "                     the ratio of the rest shapes' bounding-box diagonals)\n"
+    "  --threads N        worker threads (default: all cores)\n"
+    "  --json             one JSON object: frames, output, files, ms_per_frame, seconds\n",
+    {{"model"}, {"input", true, true}, {"output"}, {"no-root-motion", false}, {"threads"}, {"json", false}},
+    0,
+    0,
+    run_transfer}));
+
+}  // namespace autodt::cli
