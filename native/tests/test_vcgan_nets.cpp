@@ -78,6 +78,44 @@ TEST(VcganMeshConv, LayerIsEquationTwoAndItsMirror) {
   EXPECT_LT((conv->transposed(y) - ref_t).abs().max().item<float>(), 1e-5);
 }
 
+// The fused 9 -> 9 kernel (the networks' layers) against the dense formula, values and every gradient,
+// for the layer and its mirror.
+TEST(VcganMeshConv, FusedNineChannelLayerMatchesDenseReferenceWithGradients) {
+  torch::manual_seed(8);
+  MatrixX3i F;
+  auto op = sphere_mean(2, &F);
+  const torch::Tensor A = dense_mean(F, op->vertices);
+  MeshConv conv(op, 9, 9, true);
+  {
+    torch::NoGradGuard guard;
+    conv->bias.uniform_(-1, 1);
+    conv->bias_transposed.uniform_(-1, 1);
+  }
+  for (bool mirror : {false, true}) {
+    const torch::Tensor x = torch::randn({3, op->vertices, 9}, torch::requires_grad());
+    const torch::Tensor w = torch::randn({3, op->vertices, 9});
+    const torch::Tensor P = mirror ? conv->w_point.t() : conv->w_point, N = mirror ? conv->w_neighbour.t() : conv->w_neighbour;
+    const torch::Tensor& b = mirror ? conv->bias_transposed : conv->bias;
+    const torch::Tensor y = mirror ? conv->transposed(x) : conv->forward(x);
+    const auto grads = torch::autograd::grad({(y * w).sum()}, {x, conv->w_point, conv->w_neighbour, b});
+    const torch::Tensor ref = torch::matmul(x, P.t()) + torch::matmul(torch::matmul(A, x), N.t()) + b;
+    const auto ref_grads = torch::autograd::grad({(ref * w).sum()}, {x, conv->w_point, conv->w_neighbour, b});
+    EXPECT_LT((y - ref).abs().max().item<float>(), 1e-4) << mirror;
+    for (size_t k = 0; k < grads.size(); ++k) {
+      const float scale = 1.0f + ref_grads[k].abs().max().item<float>();
+      EXPECT_LT((grads[k] - ref_grads[k]).abs().max().item<float>() / scale, 1e-4) << mirror << " gradient " << k;
+    }
+  }
+  // Weight gradients are summed in a fixed order: the same for any thread count.
+  const torch::Tensor x = torch::randn({4, op->vertices, 9});
+  std::vector<torch::Tensor> per_threads;
+  for (int t : {1, 2}) {
+    torch::set_num_threads(t);
+    per_threads.push_back(torch::autograd::grad({conv->forward(x).pow(2).sum()}, {conv->w_neighbour})[0]);
+  }
+  EXPECT_TRUE(torch::equal(per_threads[0], per_threads[1]));
+}
+
 TEST(VcganMeshConv, FacesOutsideTheVertexRangeAreAnError) {
   MatrixX3i F(1, 3);
   F << 0, 1, 5;

@@ -2,3 +2,8 @@ autodt_library(autodt_vcgan allocator.cpp mesh_conv.cpp adam.cpp networks.cpp st
                train.cpp model.cpp)
 target_link_libraries(autodt_vcgan PUBLIC autodt_core autodt_mesh PRIVATE autodt_io ${TORCH_LIBRARIES}
                       nlohmann_json::nlohmann_json)
+
+# Benchmark helper for scripts/bench-vcgan-quality.sh (needs the private networks).
+add_executable(autodt-vcgan-bench tools/vcgan_bench.cpp)
+target_include_directories(autodt-vcgan-bench PRIVATE ${PROJECT_SOURCE_DIR}/native/src)
+target_link_libraries(autodt-vcgan-bench PRIVATE autodt_vcgan ${TORCH_LIBRARIES})

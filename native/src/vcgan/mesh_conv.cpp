@@ -86,6 +86,122 @@ public:
   }
 };
 
+
+// The whole 9 -> 9 layer in one pass: y_r = P x_r + N m_r + b with m = A x (P, N are W_point,
+// W_neighbour, or their transposes for the mirror layer). Weight gradients are summed per fixed
+// chunk of rows and the chunks added in order, so they do not depend on the thread count.
+constexpr int kC = 9;
+constexpr int64_t kChunks = 64;
+
+class FusedConvFunction : public torch::autograd::Function<FusedConvFunction> {
+public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x_in,
+                               const torch::Tensor& P_in, const torch::Tensor& N_in, const torch::Tensor& b_in,
+                               const NeighbourMean& op) {
+    const torch::Tensor x = x_in.contiguous(), P = P_in.contiguous(), N = N_in.contiguous(), b = b_in.contiguous();
+    const int64_t B = x.size(0), V = x.size(1);
+    torch::Tensor m = torch::empty_like(x), y = torch::empty_like(x);
+    const int64_t* ptr = op.ptr.data_ptr<int64_t>();
+    const int32_t* idx = op.idx.data_ptr<int32_t>();
+    const float* val = op.val.data_ptr<float>();
+    const float *xs = x.data_ptr<float>(), *Pp = P.data_ptr<float>(), *Np = N.data_ptr<float>(), *bp = b.data_ptr<float>();
+    float *ms = m.data_ptr<float>(), *ys = y.data_ptr<float>();
+    at::parallel_for(0, B * V, 2048, [&](int64_t begin, int64_t end) {
+      csr_rows<kC>(ptr, idx, val, xs, ms, V, begin, end);
+      for (int64_t r = begin; r < end; ++r) {
+        const float* xr = xs + r * kC;
+        const float* mr = ms + r * kC;
+        float* yr = ys + r * kC;
+        for (int o = 0; o < kC; ++o) {
+          float acc = bp[o];
+          for (int c = 0; c < kC; ++c) acc += Pp[o * kC + c] * xr[c] + Np[o * kC + c] * mr[c];
+          yr[o] = acc;
+        }
+      }
+    });
+    ctx->save_for_backward({x, m, P, N});
+    ctx->saved_data["t_ptr"] = op.t_ptr;
+    ctx->saved_data["t_idx"] = op.t_idx;
+    ctx->saved_data["t_val"] = op.t_val;
+    return y;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &x = saved[0], &m = saved[1], &P = saved[2], &N = saved[3];
+    const torch::Tensor g = grad[0].contiguous();
+    const int64_t B = x.size(0), V = x.size(1), rows = B * V;
+    const float *xs = x.data_ptr<float>(), *ms = m.data_ptr<float>(), *gs = g.data_ptr<float>();
+    const float *Pp = P.data_ptr<float>(), *Np = N.data_ptr<float>();
+    torch::Tensor u = torch::empty_like(g), gx = torch::empty_like(g);
+    float *us = u.data_ptr<float>(), *gxs = gx.data_ptr<float>();
+    // Pass 1: u_r = N^T g_r, and per-chunk sums of g x^T, g m^T, g.
+    const int64_t chunk = (rows + kChunks - 1) / kChunks;
+    std::vector<double> partial(static_cast<size_t>(kChunks) * (2 * kC * kC + kC), 0.0);
+    at::parallel_for(0, kChunks, 1, [&](int64_t cb, int64_t ce) {
+      for (int64_t k = cb; k < ce; ++k) {
+        float gp[kC * kC] = {}, gn[kC * kC] = {}, gb[kC] = {};
+        for (int64_t r = k * chunk; r < std::min(rows, (k + 1) * chunk); ++r) {
+          const float *gr = gs + r * kC, *xr = xs + r * kC, *mr = ms + r * kC;
+          float* ur = us + r * kC;
+          for (int c = 0; c < kC; ++c) ur[c] = 0.0f;
+          for (int o = 0; o < kC; ++o) {
+            const float go = gr[o];
+            gb[o] += go;
+            for (int c = 0; c < kC; ++c) {
+              gp[o * kC + c] += go * xr[c];
+              gn[o * kC + c] += go * mr[c];
+              ur[c] += Np[o * kC + c] * go;
+            }
+          }
+        }
+        double* out = partial.data() + k * (2 * kC * kC + kC);
+        for (int q = 0; q < kC * kC; ++q) {
+          out[q] = gp[q];
+          out[kC * kC + q] = gn[q];
+        }
+        for (int o = 0; o < kC; ++o) out[2 * kC * kC + o] = gb[o];
+      }
+    });
+    std::vector<double> total(2 * kC * kC + kC, 0.0);
+    for (int64_t k = 0; k < kChunks; ++k)
+      for (size_t q = 0; q < total.size(); ++q) total[q] += partial[k * total.size() + q];
+    torch::Tensor gP = torch::empty({kC, kC}), gN = torch::empty({kC, kC}), gB = torch::empty({kC});
+    for (int q = 0; q < kC * kC; ++q) {
+      gP.data_ptr<float>()[q] = static_cast<float>(total[q]);
+      gN.data_ptr<float>()[q] = static_cast<float>(total[kC * kC + q]);
+    }
+    for (int o = 0; o < kC; ++o) gB.data_ptr<float>()[o] = static_cast<float>(total[2 * kC * kC + o]);
+    // Pass 2: grad_x_r = P^T g_r + (A^T u)_r.
+    const torch::Tensor t_ptr = ctx->saved_data["t_ptr"].toTensor(), t_idx = ctx->saved_data["t_idx"].toTensor(),
+                        t_val = ctx->saved_data["t_val"].toTensor();
+    const int64_t* tp = t_ptr.data_ptr<int64_t>();
+    const int32_t* ti = t_idx.data_ptr<int32_t>();
+    const float* tv = t_val.data_ptr<float>();
+    at::parallel_for(0, rows, 2048, [&](int64_t begin, int64_t end) {
+      csr_rows<kC>(tp, ti, tv, us, gxs, V, begin, end);
+      for (int64_t r = begin; r < end; ++r) {
+        const float* gr = gs + r * kC;
+        float* out = gxs + r * kC;
+        for (int o = 0; o < kC; ++o)
+          for (int c = 0; c < kC; ++c) out[c] += Pp[o * kC + c] * gr[o];
+      }
+    });
+    return {gx, gP, gN, gB, torch::Tensor()};
+  }
+};
+
+// P x + N (A x) + b for [B, #V, in] -> [B, #V, out]: the fused kernel for 9 -> 9, matrix products
+// around the sparse mean otherwise.
+torch::Tensor conv_apply(const NeighbourMean& op, const torch::Tensor& x, const torch::Tensor& P, const torch::Tensor& N,
+                         const torch::Tensor& b) {
+  if (x.dim() == 3 && x.size(2) == kC && P.size(0) == kC && x.scalar_type() == torch::kFloat32) {
+    return FusedConvFunction::apply(x, P, N, b, op);
+  }
+  return torch::matmul(x, P.t()) + op.apply(torch::matmul(x, N.t())) + b;
+}
+
 }  // namespace
 
 NeighbourMean NeighbourMean::from_faces(const MatrixX3i& F, int64_t vertex_count) {
@@ -160,14 +276,11 @@ MeshConvImpl::MeshConvImpl(std::shared_ptr<const NeighbourMean> mean, int64_t in
   if (with_transposed_bias) bias_transposed = register_parameter("bias_transposed", torch::zeros({in}));
 }
 
-torch::Tensor MeshConvImpl::forward(const torch::Tensor& x) {
-  // Mixing channels first keeps the sparse pass at the output width.
-  return torch::matmul(x, w_point.t()) + mean_->apply(torch::matmul(x, w_neighbour.t())) + bias;
-}
+torch::Tensor MeshConvImpl::forward(const torch::Tensor& x) { return conv_apply(*mean_, x, w_point, w_neighbour, bias); }
 
 torch::Tensor MeshConvImpl::transposed(const torch::Tensor& y) {
   TORCH_CHECK(bias_transposed.defined(), "MeshConv: built without a transposed bias");
-  return torch::matmul(y, w_point) + mean_->apply(torch::matmul(y, w_neighbour)) + bias_transposed;
+  return conv_apply(*mean_, y, w_point.t(), w_neighbour.t(), bias_transposed);
 }
 
 torch::Tensor MeshConvImpl::weight_l2() const { return w_point.pow(2).sum() + w_neighbour.pow(2).sum(); }

@@ -26,6 +26,16 @@ struct TransferModel::Impl {
   std::unique_ptr<AcapReconstructor> reconstructor;
 };
 
+ModelInfo read_model_info(const fs::path& model_dir) {
+  const vcgan::Manifest m = vcgan::read_manifest(model_dir);
+  ModelInfo info;
+  info.format_version = m.format_version;
+  info.source_vertices = m.source.vertices;
+  info.target_vertices = m.target.vertices;
+  info.finished_stages = m.finished;
+  return info;
+}
+
 TransferModel::TransferModel() : impl_(std::make_unique<Impl>()) {}
 TransferModel::~TransferModel() = default;
 TransferModel::TransferModel(TransferModel&&) noexcept = default;
@@ -45,10 +55,7 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
                   "' (finish it with autodt train --resume)");
     }
   }
-  p.info.format_version = m.format_version;
-  p.info.source_vertices = m.source.vertices;
-  p.info.target_vertices = m.target.vertices;
-  p.info.finished_stages = m.finished;
+  p.info = read_model_info(model_dir);
   p.source_rest = read_mesh(model_dir / "source_rest.obj");
   p.target_rest = read_mesh(model_dir / "target_rest.obj");
   if (p.source_rest.V.rows() != m.source.vertices || p.target_rest.V.rows() != m.target.vertices) {

@@ -24,6 +24,11 @@ struct ModelInfo {
   std::vector<std::string> finished_stages;
 };
 
+// Reads what a model folder holds without loading its weights: works on a folder whose training was
+// cancelled or is still running (finished_stages lists the stages saved so far). Throws autodt::Error
+// naming the folder when it is missing, not an autodt model, or of an unknown format version.
+ModelInfo read_model_info(const std::filesystem::path& model_dir);
+
 class TransferModel {
 public:
   // Loads a model folder written by train_model. Throws autodt::Error naming the folder when it is

@@ -1,0 +1,193 @@
+// Training and transfer end to end on the synthetic "bars" pair (tiny preset): quality against the
+// rest-pose baseline, determinism, save/load, cancellation and resume, and the errors a user meets.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "autodt/core/error.h"
+#include "autodt/eval/evaluate.h"
+#include "autodt/mesh/shape_set.h"
+#include "autodt/synth/synthetic.h"
+#include "autodt/vcgan/model.h"
+#include "autodt/vcgan/train.h"
+#include "test_data.h"
+
+namespace fs = std::filesystem;
+
+namespace autodt {
+namespace {
+
+struct Bars {
+  test::TempDir dir;
+  ShapeSet source, target, test_source, truth;
+  Bars() {
+    synth::PairOptions o;
+    o.seed = 3;
+    o.train = 30;
+    o.test = 8;
+    synth::write_pair(synth::make_bars_pair(o), dir / "bars");
+    source = load_shape_set(dir / "bars" / "source_train");
+    target = load_shape_set(dir / "bars" / "target_train");
+    test_source = load_shape_set(dir / "bars" / "source_test");
+    truth = load_shape_set(dir / "bars" / "target_truth");
+  }
+};
+
+TrainOptions tiny() {
+  TrainOptions o = preset_options("tiny");
+  o.seed = 7;
+  o.threads = 2;
+  return o;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class VcganTrain : public ::testing::Test {
+protected:
+  static void SetUpTestSuite() {
+    bars_ = new Bars;
+    model_ = new test::TempDir;
+    result_ = new TrainResult(train_model(bars_->source, bars_->target, *model_ / "m", tiny()));
+  }
+  static void TearDownTestSuite() {
+    delete result_;
+    delete model_;
+    delete bars_;
+  }
+  static fs::path model() { return *model_ / "m"; }
+  static Bars* bars_;
+  static test::TempDir* model_;
+  static TrainResult* result_;
+};
+Bars* VcganTrain::bars_ = nullptr;
+test::TempDir* VcganTrain::model_ = nullptr;
+TrainResult* VcganTrain::result_ = nullptr;
+
+TEST_F(VcganTrain, TransferBeatsTheRestPoseBaseline) {
+  ASSERT_EQ(result_->stages_run, (std::vector<std::string>{"vae_source", "vae_target", "simnet", "cyclegan"}));
+  const TransferModel m = TransferModel::load(model());
+  EXPECT_EQ(m.info().source_vertices, bars_->source.vertex_count());
+  EXPECT_EQ(m.info().target_vertices, bars_->target.vertex_count());
+  const auto out = m.transfer(bars_->test_source.shapes);
+  ASSERT_EQ(out.size(), bars_->truth.shapes.size());
+  double ours = 0, rest = 0;
+  for (size_t k = 0; k < out.size(); ++k) {
+    ASSERT_EQ(out[k].rows(), bars_->truth.vertex_count());
+    ours += eval::shape_error(out[k], bars_->truth.shapes[k]).error_rigid;
+    rest += eval::shape_error(bars_->target.shapes[0], bars_->truth.shapes[k]).error_rigid;
+  }
+  ours /= static_cast<double>(out.size());
+  rest /= static_cast<double>(out.size());
+  std::printf("bars, tiny preset: transfer %.4f, rest-pose baseline %.4f (rigid mean error, unit cube)\n", ours, rest);
+  EXPECT_LT(ours, rest);
+}
+
+TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfers) {
+  const std::string manifest = slurp(model() / "manifest.json");
+  for (const char* key : {"format_version", "feature_lo", "feature_hi", "vae.kl_weight", "gan.cycle_weight",
+                          "val_rel_error", "seconds", "fingerprint"}) {
+    EXPECT_NE(manifest.find(key), std::string::npos) << key;
+  }
+  const TransferModel a = TransferModel::load(model());
+  // A copy of the folder elsewhere is the same model.
+  test::TempDir copy;
+  fs::copy(model(), copy / "m", fs::copy_options::recursive);
+  const TransferModel b = TransferModel::load(copy / "m");
+  const auto ta = a.transfer(bars_->test_source.shapes), tb = b.transfer(bars_->test_source.shapes);
+  const auto ta2 = a.transfer(bars_->test_source.shapes);
+  for (size_t k = 0; k < ta.size(); ++k) {
+    EXPECT_TRUE(ta[k] == tb[k]) << k;
+    EXPECT_TRUE(ta[k] == ta2[k]) << k;
+  }
+}
+
+TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {
+  test::TempDir dir;
+  CancelToken token;
+  const ProgressCallback cancel_at_simnet = [&](const ProgressEvent& e) {
+    if (e.stage == "simnet") token.cancel();
+  };
+  EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "m", tiny(), cancel_at_simnet, &token), Cancelled);
+  const ModelInfo info = read_model_info(dir / "m");
+  EXPECT_EQ(info.finished_stages, (std::vector<std::string>{"vae_source", "vae_target"}));
+  EXPECT_TRUE(fs::exists(dir / "m" / "vae_target.pt"));
+  try {
+    TransferModel::load(dir / "m");
+    ADD_FAILURE() << "loaded a model without its CycleGAN";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cyclegan"), std::string::npos) << e.what();
+  }
+  // Without --resume the folder is refused; with it training continues after the VAEs.
+  EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "m", tiny()), UsageError);
+  const TrainResult r = train_model(bars_->source, bars_->target, dir / "m", tiny(), {}, nullptr, true);
+  EXPECT_EQ(r.stages_run, (std::vector<std::string>{"simnet", "cyclegan"}));
+  // Same seed and threads: the same model as the uninterrupted run, bit for bit.
+  const auto a = TransferModel::load(model()).transfer(bars_->test_source.shapes);
+  const auto b = TransferModel::load(dir / "m").transfer(bars_->test_source.shapes);
+  for (size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k]) << k;
+  // Resuming with other options is refused.
+  TrainOptions other = tiny();
+  other.hyper["gan.iterations"] = 5;
+  EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "m", other, {}, nullptr, true), UsageError);
+}
+
+TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {
+  test::TempDir dir;
+  fs::copy(model(), dir / "m", fs::copy_options::recursive);
+  std::string manifest = slurp(dir / "m" / "manifest.json");
+  const auto at = manifest.find("\"format_version\": 1");
+  ASSERT_NE(at, std::string::npos);
+  manifest.replace(at, 19, "\"format_version\": 99");
+  std::ofstream(dir / "m" / "manifest.json") << manifest;
+  try {
+    TransferModel::load(dir / "m");
+    ADD_FAILURE() << "loaded a model of format version 99";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("format version 99"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(VcganTrain, WrongConnectivityInputIsAClearError) {
+  const TransferModel m = TransferModel::load(model());
+  EXPECT_THROW(m.transfer({bars_->target.shapes[0]}), Error);
+  // The CLI names the file and exits 1, writing nothing.
+  test::TempDir out;
+  const auto r = test::run_cli("transfer --model '" + model().string() + "' --input '" +
+                               (bars_->dir / "bars" / "target_train").string() + "' --output '" + (out / "o").string() + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("connectivity"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out / "o"));
+}
+
+TEST_F(VcganTrain, CliTransferWritesOneObjPerInputWithTheSameNames) {
+  test::TempDir out;
+  const auto r = test::run_cli("transfer --json --model '" + model().string() + "' --input '" +
+                               (bars_->dir / "bars" / "source_test").string() + "' --output '" + (out / "o").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const auto& name : bars_->test_source.names) {
+    const Mesh mesh = read_mesh(out / "o" / fs::path(name).replace_extension(".obj"));
+    EXPECT_EQ(mesh.V.rows(), bars_->target.vertex_count());
+    EXPECT_TRUE(mesh.F == bars_->target.F);
+  }
+}
+
+TEST(VcganCli, BadArgumentsAreUsageErrors) {
+  EXPECT_EQ(test::run_cli("train --target x --model y").exit_code, 2);
+  EXPECT_EQ(test::run_cli("train --source a --target b --model c --preset huge").exit_code, 2);
+  EXPECT_EQ(test::run_cli("train --source a --target b --model c --set no.such=1").exit_code, 2);
+  const auto r = test::run_cli("train --list-params");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("gan.cycle_weight"), std::string::npos);
+  const auto missing = test::run_cli("transfer --model /nonexistent/model --input x --output y");
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("/nonexistent/model"), std::string::npos) << missing.err;
+}
+
+}  // namespace
+}  // namespace autodt
