@@ -23,3 +23,6 @@ endfunction()
 
 autodt_add_test(test_mesh test_mesh.cpp)
 autodt_add_test(test_cli_core test_cli_core.cpp)
+autodt_add_test(test_acap test_acap.cpp)
+autodt_add_test(test_acap_real test_acap_real.cpp)
+autodt_add_test(test_acap_cli test_acap_cli.cpp)

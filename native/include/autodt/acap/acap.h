@@ -3,6 +3,18 @@
 // Implements section 3.2 of Gao et al. 2018, "Automatic Unpaired Shape Deformation Transfer", after
 // Gao et al. 2017, "Sparse Data Driven Mesh Deformation"; our notes: shared/specs/acap.md.
 // (This header is the contract the rest of autodt codes against; see the .cpp files for the method.)
+//
+// Conventions shared by everything below:
+// - Edge weights are the rest shape's cotangent weights c = (cot a + cot b) / 2 mapped through the
+//   authors' guard c -> sqrt(sexp(c)) (sexp(x) = exp(x) for x <= 0, 1 + x above), 1 where the value is
+//   not finite or above 1e5: always positive, so obtuse and degenerate triangles stay well posed.
+// - The rotation of vertex i is stored as the vector r_i = phi_i a_i (K = [r]x), a_i a unit axis and
+//   phi_i an angle that may leave [-pi, pi]: axis signs and angle cycles are chosen so that neighbours
+//   agree (breadth-first propagation from the first vertex of each connected component, then local
+//   sweeps that flip one axis or shift one cycle while that lowers the energy).
+// - Each connected component's remaining global freedom (shifting every cycle by the same integer) is
+//   fixed by taking the representative nearest to a reference: the previous frame of a sequence, or the
+//   rest shape (zero rotation) for a single shape or a sequence's first frame.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,7 +30,32 @@ namespace autodt {
 // relative to the rest shape. The rest shape itself gives [0,0,0, 1,0,0, 1,0, 1] everywhere.
 using AcapFeatures = Eigen::Matrix<double, Eigen::Dynamic, 9, Eigen::RowMajor>;
 
+// The identity features (#V rows of [0,0,0, 1,0,0, 1,0, 1]).
+AcapFeatures identity_features(int vertex_count);
+
+// Edges of the rest shape with their guarded cotangent weights (see the conventions above).
+// edges  #E by 2 (i < j), weights  #E, every weight finite and > 0.
+struct AcapEdgeWeights {
+  Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> edges;
+  Eigen::VectorXd weights;
+};
+// Throws autodt::Error when F refers to vertices outside rest.
+AcapEdgeWeights acap_edge_weights(const MatrixX3d& rest, const MatrixX3i& F);
+
+// How rotation representatives are made consistent between neighbouring vertices.
+enum class AcapConsistency {
+  // Ours (default): each vertex's representative (theta + 2 pi k) omega, over all integers k (which
+  // covers the axis sign too), chosen to minimise sum over edges |r_i - r_j|^2 -- the smoothness of
+  // the stored numbers themselves. Measured on the real sets it leaves far fewer neighbour jumps than
+  // the authors' scheme, whose axis step lets small, noisy rotations flip a large one's axis.
+  kRotationVectors,
+  // The authors' scheme: axis signs maximising sum s_i s_j omega_i . omega_j, then angle cycles
+  // minimising sum (phi_i - phi_j)^2.
+  kAxesThenCycles,
+};
+
 struct AcapOptions {
+  AcapConsistency consistency = AcapConsistency::kRotationVectors;
   // Upper bound on local refinement sweeps after the breadth-first propagation (each sweep flips an
   // axis sign or shifts an angle cycle wherever that lowers the consistency energy).
   int max_refinement_sweeps = 100;
@@ -26,50 +63,32 @@ struct AcapOptions {
 
 // Computes features of deformed shapes relative to one rest shape. Factors what depends only on
 // the rest shape (edge weights, rest one-rings) once. Thread-safe for concurrent const calls.
+//
+// Per vertex, T_i = argmin sum_j c_ij |e'_ij - T e_ij|^2 + |n'_i - T n_i|^2 over the one-ring edges
+// e = p_i - p_j, with one extra unweighted edge along the vertex normal (n_i, n'_i scaled to 0.3 x the
+// mean one-ring edge length of their own shape) so that flat one-rings are well posed; then the polar
+// decomposition T = R S (R a proper rotation) and the consistent rotation representatives above.
 class AcapExtractor {
 public:
   // rest  #V by 3, F  #F by 3 (the set's connectivity). Throws autodt::Error when F refers to
-  // vertices outside rest.
+  // vertices outside rest or rest has non-finite coordinates.
   AcapExtractor(const MatrixX3d& rest, const MatrixX3i& F, const AcapOptions& options = {});
   ~AcapExtractor();
   AcapExtractor(AcapExtractor&&) noexcept;
   AcapExtractor& operator=(AcapExtractor&&) noexcept;
 
   // Features of one deformed shape (#V by 3, same connectivity). When `previous` is given (the
-  // features of the previous frame of an animation), the seed vertex's rotation representative is
-  // chosen nearest to it, so features vary smoothly over time.
-  // Throws autodt::Error when deformed has the wrong vertex count or non-finite coordinates.
+  // features of the previous frame of an animation), each component's seed takes the representative
+  // nearest to it (otherwise nearest to zero rotation), so features vary smoothly over time. Throws autodt::Error when deformed has the wrong vertex count or non-finite coordinates, or
+  // previous has the wrong row count.
   AcapFeatures features(const MatrixX3d& deformed, const AcapFeatures* previous = nullptr) const;
 
   // Features of a sequence of shapes (a set or an animation), each frame's representatives chosen
-  // consistently with the frame before. `threads` 0 means all cores.
+  // consistently with the frame before (the first nearest to zero rotation). `threads` 0 means all
+  // cores. Same errors as above, naming the frame index.
   std::vector<AcapFeatures> features(const std::vector<MatrixX3d>& shapes, int threads = 0) const;
 
   int vertex_count() const;
-
-private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
-
-struct AcapReconstructorOptions {};
-
-// Rebuilds positions from features by the sparse least-squares solve of shared/specs/acap.md §7,
-// with the rest shape's weighted Laplacian factored once in the constructor.
-class AcapReconstructor {
-public:
-  AcapReconstructor(const MatrixX3d& rest, const MatrixX3i& F, const AcapReconstructorOptions& options = {});
-  ~AcapReconstructor();
-  AcapReconstructor(AcapReconstructor&&) noexcept;
-  AcapReconstructor& operator=(AcapReconstructor&&) noexcept;
-
-  // features  #V by 9. Returns #V by 3 positions whose centroid (mean of vertices) is `centroid`,
-  // or the rest shape's centroid when centroid is null. Throws autodt::Error on a wrong row count
-  // or non-finite features.
-  MatrixX3d reconstruct(const AcapFeatures& features, const Eigen::RowVector3d* centroid = nullptr) const;
-
-  // Seconds the factorisation took (for benchmarks).
-  double factorization_seconds() const;
   const MatrixX3d& rest() const;
   const MatrixX3i& faces() const;
 
@@ -78,7 +97,46 @@ private:
   std::unique_ptr<Impl> impl_;
 };
 
+struct AcapReconstructorOptions {};
+
+// Rebuilds positions from features by the sparse least-squares solve of shared/specs/acap.md §7:
+//   min over p' of sum over edges c_ij |(p'_i - p'_j) - (T_i + T_j)/2 (p_i - p_j)|^2,  T = exp(K) S,
+// with the rest shape's weighted Laplacian (one vertex pinned per connected component) factored once
+// in the constructor (sparse LDLT); each reconstruction is then one back-substitution.
+class AcapReconstructor {
+public:
+  // rest  #V by 3, F  #F by 3. Throws autodt::Error when F refers to vertices outside rest, rest has
+  // non-finite coordinates or the factorisation fails.
+  AcapReconstructor(const MatrixX3d& rest, const MatrixX3i& F, const AcapReconstructorOptions& options = {});
+  ~AcapReconstructor();
+  AcapReconstructor(AcapReconstructor&&) noexcept;
+  AcapReconstructor& operator=(AcapReconstructor&&) noexcept;
+
+  // features  #V by 9. Returns #V by 3 positions whose centroid (mean of vertices) is `centroid`,
+  // or the rest shape's centroid when centroid is null. A mesh of several connected components keeps
+  // each component's rest centroid relative to the whole (the features do not say where pieces sit).
+  // Throws autodt::Error on a wrong row count or non-finite features.
+  MatrixX3d reconstruct(const AcapFeatures& features, const Eigen::RowVector3d* centroid = nullptr) const;
+
+  // Reconstructs many shapes (each at the rest centroid), `threads` 0 meaning all cores.
+  std::vector<MatrixX3d> reconstruct(const std::vector<AcapFeatures>& features, int threads = 0) const;
+
+  // Seconds the factorisation took (for benchmarks).
+  double factorization_seconds() const;
+  int vertex_count() const;
+  const MatrixX3d& rest() const;
+  const MatrixX3i& faces() const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The deformation gradient T = exp(K) S of one vertex's features (9 numbers, the order above).
+Eigen::Matrix3d features_to_gradient(const double* f9);
+
 // Packs N feature arrays into one float32 buffer of shape [N, V, 9] (C order), and back.
+// unpack_features throws autodt::Error when data.size() != n * v * 9.
 std::vector<float> pack_features(const std::vector<AcapFeatures>& features);
 std::vector<AcapFeatures> unpack_features(const std::vector<float>& data, std::size_t n, std::size_t v);
 

@@ -1,0 +1,126 @@
+// ACAP reconstruction (shared/specs/acap.md §7): positions from per-vertex deformation gradients by
+// one sparse least-squares solve with the rest shape's weighted Laplacian, factored once.
+#include <chrono>
+#include <cmath>
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
+
+#include "autodt/acap/acap.h"
+#include "autodt/core/error.h"
+#include "topology.h"
+
+namespace autodt {
+
+struct AcapReconstructor::Impl {
+  MatrixX3d rest;
+  MatrixX3i F;
+  acap_detail::Topology topo;
+  // Each component's seed is pinned (the Laplacian is singular along each component's translation);
+  // reduced[i] is vertex i's unknown, -1 for a pinned vertex.
+  std::vector<int> reduced;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
+  double factorization_seconds = 0.0;
+  // Where each component's centroid sits relative to the whole rest centroid.
+  Eigen::RowVector3d rest_centroid;
+  std::vector<Eigen::RowVector3d> component_offset;
+  std::vector<int> component_size;
+};
+
+AcapReconstructor::AcapReconstructor(const MatrixX3d& rest, const MatrixX3i& F, const AcapReconstructorOptions&)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.rest = rest;
+  m.F = F;
+  m.topo = acap_detail::build_topology(rest, F);
+  const int nv = m.topo.vertex_count;
+  const int nc = static_cast<int>(m.topo.seed.size());
+  m.reduced.assign(nv, 0);
+  for (int s : m.topo.seed) m.reduced[s] = -1;
+  int unknowns = 0;
+  for (int i = 0; i < nv; ++i)
+    if (m.reduced[i] >= 0) m.reduced[i] = unknowns++;
+
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(static_cast<std::size_t>(m.topo.edges.weights.size()) * 3 + nv);
+  for (Eigen::Index e = 0; e < m.topo.edges.weights.size(); ++e) {
+    const int i = m.reduced[m.topo.edges.edges(e, 0)], j = m.reduced[m.topo.edges.edges(e, 1)];
+    const double w = m.topo.edges.weights(e);
+    if (i >= 0) entries.emplace_back(i, i, w);
+    if (j >= 0) entries.emplace_back(j, j, w);
+    if (i >= 0 && j >= 0) entries.emplace_back(std::max(i, j), std::min(i, j), -w);
+  }
+  Eigen::SparseMatrix<double> L(unknowns, unknowns);
+  L.setFromTriplets(entries.begin(), entries.end());
+  if (unknowns > 0) {
+    m.solver.compute(L);
+    if (m.solver.info() != Eigen::Success)
+      throw Error("ACAP reconstruction: factorising the rest shape's Laplacian failed");
+  }
+  m.factorization_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  m.rest_centroid = rest.colwise().mean();
+  m.component_offset.assign(nc, Eigen::RowVector3d::Zero());
+  m.component_size.assign(nc, 0);
+  for (int i = 0; i < nv; ++i) {
+    m.component_offset[m.topo.component[i]] += rest.row(i);
+    ++m.component_size[m.topo.component[i]];
+  }
+  for (int c = 0; c < nc; ++c) m.component_offset[c] = m.component_offset[c] / m.component_size[c] - m.rest_centroid;
+}
+
+AcapReconstructor::~AcapReconstructor() = default;
+AcapReconstructor::AcapReconstructor(AcapReconstructor&&) noexcept = default;
+AcapReconstructor& AcapReconstructor::operator=(AcapReconstructor&&) noexcept = default;
+
+double AcapReconstructor::factorization_seconds() const { return impl_->factorization_seconds; }
+int AcapReconstructor::vertex_count() const { return impl_->topo.vertex_count; }
+const MatrixX3d& AcapReconstructor::rest() const { return impl_->rest; }
+const MatrixX3i& AcapReconstructor::faces() const { return impl_->F; }
+
+MatrixX3d AcapReconstructor::reconstruct(const AcapFeatures& features, const Eigen::RowVector3d* centroid) const {
+  const Impl& m = *impl_;
+  const int nv = m.topo.vertex_count;
+  if (features.rows() != nv)
+    throw Error("ACAP reconstruction: features have " + std::to_string(features.rows()) + " rows, the rest shape " +
+                std::to_string(nv) + " vertices");
+  if (!features.allFinite()) throw Error("ACAP reconstruction: features contain NaN or infinite values");
+
+  std::vector<Eigen::Matrix3d> T(nv);
+  for (int i = 0; i < nv; ++i) T[i] = features_to_gradient(features.row(i).data());
+  // Right-hand side of L p' = b, b_i = sum_j c_ij (T_i + T_j)/2 (p_i - p_j).
+  Eigen::Matrix<double, Eigen::Dynamic, 3> b = Eigen::Matrix<double, Eigen::Dynamic, 3>::Zero(nv, 3);
+  for (Eigen::Index e = 0; e < m.topo.edges.weights.size(); ++e) {
+    const int i = m.topo.edges.edges(e, 0), j = m.topo.edges.edges(e, 1);
+    const Eigen::Vector3d d =
+        (0.5 * m.topo.edges.weights(e)) * ((T[i] + T[j]) * (m.rest.row(i) - m.rest.row(j)).transpose());
+    b.row(i) += d.transpose();
+    b.row(j) -= d.transpose();
+  }
+  Eigen::Matrix<double, Eigen::Dynamic, 3> rhs(m.solver.rows(), 3);
+  for (int i = 0; i < nv; ++i)
+    if (m.reduced[i] >= 0) rhs.row(m.reduced[i]) = b.row(i);
+  Eigen::Matrix<double, Eigen::Dynamic, 3> x;
+  if (rhs.rows() > 0) x = m.solver.solve(rhs);
+
+  MatrixX3d P(nv, 3);
+  for (int i = 0; i < nv; ++i) P.row(i) = m.reduced[i] >= 0 ? Eigen::RowVector3d(x.row(m.reduced[i])) : Eigen::RowVector3d::Zero();
+  const int nc = static_cast<int>(m.topo.seed.size());
+  std::vector<Eigen::RowVector3d> mean(nc, Eigen::RowVector3d::Zero());
+  for (int i = 0; i < nv; ++i) mean[m.topo.component[i]] += P.row(i);
+  const Eigen::RowVector3d target = centroid ? *centroid : m.rest_centroid;
+  for (int c = 0; c < nc; ++c) mean[c] = target + m.component_offset[c] - mean[c] / m.component_size[c];
+  for (int i = 0; i < nv; ++i) P.row(i) += mean[m.topo.component[i]];
+  if (!P.allFinite()) throw Error("ACAP reconstruction: the solve produced non-finite positions");
+  return P;
+}
+
+std::vector<MatrixX3d> AcapReconstructor::reconstruct(const std::vector<AcapFeatures>& features, int threads) const {
+  std::vector<MatrixX3d> out(features.size());
+  acap_detail::parallel_for(static_cast<int>(features.size()), threads,
+                            [&](int s) { out[s] = reconstruct(features[s]); });
+  return out;
+}
+
+}  // namespace autodt
