@@ -1,0 +1,192 @@
+"""Reading shape sets out of a Blender scene and writing transfer results into it (bpy only; the
+checks and the data live in core/)."""
+
+import array
+import re
+
+import bpy
+
+from .core.shapes import RESULT_KEY_PREFIX, InputError, ShapeData, check_members, triangulate
+
+
+def natural_key(name):
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", name)]
+
+
+def polygons(mesh):
+    """The mesh's polygons as a tuple of vertex-index tuples."""
+    loops = array.array("i", [0]) * len(mesh.loops)
+    mesh.loops.foreach_get("vertex_index", loops)
+    starts = array.array("i", [0]) * len(mesh.polygons)
+    totals = array.array("i", [0]) * len(mesh.polygons)
+    mesh.polygons.foreach_get("loop_start", starts)
+    mesh.polygons.foreach_get("loop_total", totals)
+    return tuple(tuple(loops[s:s + t]) for s, t in zip(starts, totals))
+
+
+def coordinates(vertices):
+    """array('f') of #V*3 coordinates of mesh vertices or shape-key points."""
+    co = array.array("f", [0.0]) * (3 * len(vertices))
+    vertices.foreach_get("co", co)
+    return co
+
+
+def describe(spec):
+    """A short label of what a set spec points at, for messages and model names."""
+    if spec.kind == "OBJECTS":
+        return spec.collection.name if spec.collection else "(no collection)"
+    return spec.object.name if spec.object else "(no object)"
+
+
+def frame_range(spec, scene):
+    if spec.use_scene_range:
+        return list(range(scene.frame_start, scene.frame_end + 1, max(1, scene.frame_step)))
+    return list(range(spec.frame_start, spec.frame_end + 1, spec.frame_step))
+
+
+def read_set(spec, label, context):
+    """The ShapeData of a set spec (properties.AutodtSetSpec); raises InputError for a missing object,
+    an object that is not a mesh, no shape keys, objects of different meshes or a changing vertex count."""
+    if spec.kind == "SHAPE_KEYS":
+        return _read_shape_keys(spec.object, label)
+    if spec.kind == "OBJECTS":
+        return _read_objects(spec.collection, label)
+    return _read_animation(spec.object, frame_range(spec, context.scene), label, context)
+
+
+def _require_mesh(obj, label, what="an object"):
+    if obj is None:
+        raise InputError(f"{label}: choose {what}")
+    if obj.type != "MESH":
+        raise InputError(f"{label}: '{obj.name}' is a {obj.type.lower()}, not a mesh")
+
+
+def _read_shape_keys(obj, label):
+    _require_mesh(obj, label, "a mesh object with shape keys")
+    keys = obj.data.shape_keys
+    blocks = [kb for kb in keys.key_blocks if not kb.name.startswith(RESULT_KEY_PREFIX)] if keys else []
+    if not blocks:
+        raise InputError(f"{label} is empty: '{obj.name}' has no shape keys")
+    return ShapeData(f"{label} ('{obj.name}')", [kb.name for kb in blocks], [coordinates(kb.data) for kb in blocks],
+                     triangulate(polygons(obj.data)))
+
+
+def _read_objects(collection, label):
+    if collection is None:
+        raise InputError(f"{label}: choose a collection of mesh objects")
+    objects = sorted((o for o in collection.all_objects if o.type == "MESH"), key=lambda o: natural_key(o.name))
+    if not objects:
+        raise InputError(f"{label} is empty: collection '{collection.name}' has no mesh objects")
+    polys = [polygons(o.data) for o in objects]
+    check_members(f"{label} (collection '{collection.name}')",
+                  [(o.name, len(o.data.vertices), p) for o, p in zip(objects, polys)])
+    return ShapeData(f"{label} (collection '{collection.name}')", [o.name for o in objects],
+                     [coordinates(o.data.vertices) for o in objects], triangulate(polys[0]))
+
+
+def _read_animation(obj, frames, label, context):
+    if obj is None:
+        raise InputError(f"{label}: choose an animated object")
+    if obj.type != "MESH":
+        raise InputError(f"{label}: '{obj.name}' is a {obj.type.lower()}; choose the mesh object it deforms")
+    if not frames:
+        raise InputError(f"{label}: the frame range is empty")
+    scene = context.scene
+    current = scene.frame_current, scene.frame_subframe
+    shapes, faces, first_count = [], None, None
+    try:
+        for frame in frames:
+            scene.frame_set(frame)
+            depsgraph = context.evaluated_depsgraph_get()
+            evaluated = obj.evaluated_get(depsgraph)
+            mesh = evaluated.to_mesh()
+            try:
+                count = len(mesh.vertices)
+                if first_count is None:
+                    first_count = count
+                    faces = triangulate(polygons(mesh))
+                elif count != first_count:
+                    raise InputError(f"{label}: '{obj.name}' has {count} vertices at frame {frame} but {first_count} "
+                                     f"at frame {frames[0]}; its modifiers must keep the vertex count")
+                shapes.append(coordinates(mesh.vertices))
+            finally:
+                evaluated.to_mesh_clear()
+    finally:
+        scene.frame_set(current[0], subframe=current[1])
+    return ShapeData(f"{label} ('{obj.name}', frames {frames[0]}-{frames[-1]})", [f"frame {f}" for f in frames],
+                     shapes, faces, frames=frames)
+
+
+def result_object(settings):
+    """The object that receives results: the explicit choice, else the target set's object."""
+    if settings.result_object:
+        return settings.result_object
+    spec = settings.target
+    if spec.kind == "OBJECTS":
+        if spec.collection:
+            objects = sorted((o for o in spec.collection.all_objects if o.type == "MESH"),
+                             key=lambda o: natural_key(o.name))
+            return objects[0] if objects else None
+        return None
+    return spec.object
+
+
+def make_copy(obj, context):
+    """A copy of obj (own mesh, shape keys and shape-key action) beside it, in the same collections."""
+    copy = obj.copy()
+    copy.data = obj.data.copy()
+    copy.name = f"{obj.name} (autodt)"
+    keys = copy.data.shape_keys
+    if keys and keys.animation_data and keys.animation_data.action:
+        keys.animation_data.action = keys.animation_data.action.copy()
+    collections = obj.users_collection or (context.scene.collection,)
+    for collection in collections:
+        collection.objects.link(copy)
+    copy.location.x += 1.25 * max(obj.dimensions.x, 1e-3)
+    return copy
+
+
+def result_key_name(tag, frame):
+    return f"{RESULT_KEY_PREFIX}{tag} {frame:04d}"
+
+
+def write_result(obj, results, frames, tag):
+    """Adds one shape key per frame to obj (results: array('f') of obj's #V*3 coordinates each) and
+    keys each one's value to 1 on its frame and 0 on the neighbouring frames (the previous and next
+    result frames), with constant interpolation, so each frame shows its key and only its key. Keys of an earlier result with the same tag are
+    replaced; every other shape key (and its animation) is kept. Returns the new keys' names."""
+    mesh = obj.data
+    if mesh.shape_keys is None:
+        obj.shape_key_add(name="Basis", from_mix=False)
+    keys = mesh.shape_keys
+    prefix = f"{RESULT_KEY_PREFIX}{tag} "
+    old = [kb for kb in keys.key_blocks if kb.name.startswith(prefix)]
+    old_paths = {f'key_blocks["{kb.name}"].value' for kb in old}
+    for kb in old:
+        obj.shape_key_remove(kb)
+    animation = keys.animation_data or keys.animation_data_create()
+    if animation.action is None:
+        animation.action = bpy.data.actions.new(name=f"{obj.name} AutoDT")
+    action = animation.action
+    for fcurve in [fc for fc in action.fcurves if fc.data_path in old_paths]:
+        action.fcurves.remove(fcurve)
+
+    names = []
+    frames = list(frames)
+    for i, (coords, frame) in enumerate(zip(results, frames)):
+        kb = obj.shape_key_add(name=result_key_name(tag, frame), from_mix=False)
+        kb.data.foreach_set("co", coords)
+        kb.value = 0.0
+        kb.slider_max = 1.0
+        fcurve = action.fcurves.new(data_path=f'key_blocks["{kb.name}"].value', action_group="AutoDT")
+        before = frames[i - 1] if i > 0 else frame - 1
+        after = frames[i + 1] if i + 1 < len(frames) else frame + 1
+        points = ((before, 0.0), (frame, 1.0), (after, 0.0))
+        fcurve.keyframe_points.add(len(points))
+        for point, (x, y) in zip(fcurve.keyframe_points, points):
+            point.co = (x, y)
+            point.interpolation = "CONSTANT"
+        fcurve.update()
+        names.append(kb.name)
+    mesh.update()
+    return names
