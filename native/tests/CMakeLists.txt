@@ -23,3 +23,5 @@ endfunction()
 
 autodt_add_test(test_mesh test_mesh.cpp)
 autodt_add_test(test_cli_core test_cli_core.cpp)
+autodt_add_test(test_eval_synth test_eval_synth.cpp)
+autodt_add_test(test_eval_score test_eval_score.cpp)
