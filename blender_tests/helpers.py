@@ -1,0 +1,89 @@
+"""Shared by the Blender tests: enabling the add-on from the build tree, making scenes, and running a
+test module so that a failure reaches Blender's exit code (with --python-exit-code 1, an uncaught
+exception does; unittest.main(exit=False) alone would not)."""
+
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import addon_utils
+import bpy
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BUILD = os.environ.get("AUTODT_BUILD_DIR", os.path.join(ROOT, "build"))
+ADDON_DIR = os.path.join(BUILD, "addon")
+SCENE_SCRIPT = os.path.join(ROOT, "scripts", "make_sample_scenes.py")
+BATCH_SCRIPT = os.path.join(ROOT, "scripts", "batch_transfer.py")
+BLENDER = bpy.app.binary_path
+
+
+def enable_addon():
+    if ADDON_DIR not in sys.path:
+        sys.path.insert(0, ADDON_DIR)
+    module = addon_utils.enable("autodt_blender", default_set=True, handle_error=None)
+    if module is None:
+        raise RuntimeError(f"cannot enable the add-on from {ADDON_DIR}")
+    return module
+
+
+def disable_addon():
+    addon_utils.disable("autodt_blender", default_set=True)
+
+
+def sample_scene_path():
+    """The sample scene, made once per test run into the build tree."""
+    folder = os.path.join(BUILD, "blender_tests", "scenes")
+    path = os.path.join(folder, "tube_to_bar.blend")
+    if not os.path.exists(path):
+        subprocess.run([BLENDER, "--background", "--factory-startup", "--python-exit-code", "1",
+                        "--python", SCENE_SCRIPT, "--", "--output", folder],
+                       check=True, stdout=subprocess.DEVNULL)
+    return path
+
+
+def open_sample_scene():
+    bpy.ops.wm.open_mainfile(filepath=sample_scene_path())
+
+
+def new_scene():
+    """An empty scene (the add-on stays enabled: read_homefile keeps the preferences)."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    if not hasattr(bpy.types.Scene, "autodt"):
+        enable_addon()
+
+
+def mesh_object(name, verts, faces, location=(0, 0, 0)):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.update()
+    obj = bpy.data.objects.new(name, mesh)
+    obj.location = location
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def grid(n=3, scale=1.0, lift=0.0):
+    """A closed box-like mesh: an n by n grid folded into a tetrahedron is overkill; a cube of quads is
+    enough for the set readers (8 vertices, 6 quads)."""
+    s = scale
+    verts = [(-s, -s, -s + lift), (s, -s, -s), (s, s, -s), (-s, s, -s),
+             (-s, -s, s), (s, -s, s), (s, s, s + lift), (-s, s, s)]
+    faces = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
+    return verts, faces
+
+
+def temp_dir():
+    return tempfile.mkdtemp(prefix="autodt-blender-test-")
+
+
+def run(*cases):
+    """Runs the test cases; raises when any fails (the exit code then says so)."""
+    suite = unittest.TestSuite()
+    loader = unittest.TestLoader()
+    for case in cases:
+        suite.addTests(loader.loadTestsFromTestCase(case))
+    result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
+    if not result.wasSuccessful():
+        raise SystemExit(1)

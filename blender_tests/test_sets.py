@@ -1,0 +1,178 @@
+"""Reading the three kinds of set out of a scene, writing results as keyed shape keys, and every bad
+input's message (shown in the panel by the operators)."""
+
+import array
+import os
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import helpers  # noqa: E402
+
+import bpy  # noqa: E402
+
+helpers.enable_addon()
+from autodt_blender import native, operators, scene_io  # noqa: E402
+
+
+def keyed_cube(name, keys=3):
+    verts, faces = helpers.grid()
+    obj = helpers.mesh_object(name, verts, faces)
+    obj.shape_key_add(name="Basis", from_mix=False)
+    for k in range(1, keys):
+        kb = obj.shape_key_add(name=f"k{k}", from_mix=False)
+        kb.data[6].co.z += 0.1 * k
+    return obj
+
+
+class Sets(unittest.TestCase):
+    def setUp(self):
+        helpers.new_scene()
+        self.settings = bpy.context.scene.autodt
+
+    def read(self, spec, label="source set"):
+        return scene_io.read_set(spec, label, bpy.context)
+
+    def test_shape_keys(self):
+        self.settings.source.object = keyed_cube("Cube", keys=3)
+        d = self.read(self.settings.source)
+        self.assertEqual(d.names, ["Basis", "k1", "k2"])
+        self.assertEqual(d.vertex_count, 8)
+        self.assertEqual(len(d.faces), 12 * 3)  # 6 quads, 2 triangles each
+        self.assertAlmostEqual(d.shapes[2][6 * 3 + 2] - d.shapes[0][6 * 3 + 2], 0.2, places=5)
+        s = native.shape_set(d)
+        self.assertEqual((len(s), s.vertex_count, s.face_count), (3, 8, 12))
+
+    def test_result_keys_are_not_part_of_a_set(self):
+        obj = keyed_cube("Cube", keys=2)
+        scene_io.write_result(obj, [array.array("f", [0.0] * 24)], [5], "walk")
+        self.settings.source.object = obj
+        self.assertEqual(self.read(self.settings.source).names, ["Basis", "k1"])
+
+    def test_collection_of_objects_in_natural_order(self):
+        coll = bpy.data.collections.new("Poses")
+        bpy.context.scene.collection.children.link(coll)
+        verts, faces = helpers.grid()
+        for name, lift in (("pose10", 0.3), ("pose2", 0.2), ("pose1", 0.1)):
+            obj = helpers.mesh_object(name, helpers.grid(lift=lift)[0], faces)
+            bpy.context.scene.collection.objects.unlink(obj)
+            coll.objects.link(obj)
+        self.settings.source.kind = "OBJECTS"
+        self.settings.source.collection = coll
+        d = self.read(self.settings.source)
+        self.assertEqual(d.names, ["pose1", "pose2", "pose10"])
+        self.assertAlmostEqual(d.shapes[2][2], -0.7, places=5)
+
+    def test_animated_object_over_a_frame_range(self):
+        obj = keyed_cube("Anim", keys=2)
+        kb = obj.data.shape_keys.key_blocks["k1"]
+        kb.value = 0.0
+        kb.keyframe_insert("value", frame=1)
+        kb.value = 1.0
+        kb.keyframe_insert("value", frame=5)
+        obj.modifiers.new("Displace", "DISPLACE").strength = 0.0
+        spec = self.settings.animation
+        spec.kind, spec.object, spec.use_scene_range = "ANIMATION", obj, False
+        spec.frame_start, spec.frame_end, spec.frame_step = 1, 5, 2
+        bpy.context.scene.frame_set(3)
+        d = self.read(spec, "animation")
+        self.assertEqual(d.frames, [1, 3, 5])
+        self.assertEqual(bpy.context.scene.frame_current, 3)  # restored
+        z = [shape[6 * 3 + 2] for shape in d.shapes]
+        self.assertAlmostEqual(z[2] - z[0], 0.1, places=5)
+        self.assertTrue(z[0] < z[1] < z[2])
+
+    def test_write_result_keys_each_frame_and_keeps_existing_keys(self):
+        obj = keyed_cube("Target", keys=3)
+        before = [(kb.name, list(scene_io.coordinates(kb.data))) for kb in obj.data.shape_keys.key_blocks]
+        results = [array.array("f", [float(f)] * 24) for f in range(3)]
+        names = scene_io.write_result(obj, results, [10, 11, 12], "walk")
+        self.assertEqual(names, ["autodt walk 0010", "autodt walk 0011", "autodt walk 0012"])
+        blocks = obj.data.shape_keys.key_blocks
+        self.assertEqual([(kb.name, list(scene_io.coordinates(kb.data))) for kb in list(blocks)[:3]], before)
+        scene = bpy.context.scene
+        for frame, name in zip([10, 11, 12], names):
+            scene.frame_set(frame)
+            values = {kb.name: kb.value for kb in blocks if kb.name.startswith("autodt")}
+            self.assertEqual(values, {n: (1.0 if n == name else 0.0) for n in names})
+        fcurve = obj.data.shape_keys.animation_data.action.fcurves.find('key_blocks["autodt walk 0011"].value')
+        self.assertEqual({p.interpolation for p in fcurve.keyframe_points}, {"CONSTANT"})
+        # Writing again replaces this result's keys, not the others.
+        scene_io.write_result(obj, results[:2], [10, 11], "walk")
+        self.assertEqual([kb.name for kb in blocks], ["Basis", "k1", "k2", "autodt walk 0010", "autodt walk 0011"])
+
+    def test_copy_has_its_own_mesh_and_action(self):
+        obj = keyed_cube("Target", keys=2)
+        copy = scene_io.make_copy(obj, bpy.context)
+        scene_io.write_result(copy, [array.array("f", [0.0] * 24)], [1], "walk")
+        self.assertEqual(len(obj.data.shape_keys.key_blocks), 2)
+        self.assertEqual(len(copy.data.shape_keys.key_blocks), 3)
+        self.assertIsNone(obj.data.shape_keys.animation_data)
+
+
+class BadInput(unittest.TestCase):
+    def setUp(self):
+        helpers.new_scene()
+        self.settings = bpy.context.scene.autodt
+
+    def message(self, operator=None):
+        """Runs the Train operator (or `operator`); returns the panel's message, which must also be the
+        operator's error report (in background mode a reported error raises RuntimeError)."""
+        operators.set_message("", "")
+        with self.assertRaises(RuntimeError) as raised:
+            bpy.ops.autodt.train() if operator is None else operator()
+        level, text = operators.state.message
+        self.assertEqual(str(raised.exception).strip(), f"Error: {text}")
+        self.assertEqual(level, "ERROR")
+        return text
+
+    def test_no_object_chosen(self):
+        self.assertEqual(self.message(), "source set: choose a mesh object with shape keys")
+
+    def test_object_without_shape_keys_is_an_empty_set(self):
+        verts, faces = helpers.grid()
+        self.settings.source.object = helpers.mesh_object("Plain", verts, faces)
+        self.assertEqual(self.message(), "source set is empty: 'Plain' has no shape keys")
+
+    def test_one_shape_set(self):
+        self.settings.source.object = keyed_cube("Source", keys=3)
+        self.settings.target.object = keyed_cube("Lonely", keys=1)
+        self.assertEqual(self.message(), "target set ('Lonely') has only 1 shape ('Basis'); a set needs at least 2 "
+                                         "to learn deformations from")
+
+    def test_objects_with_other_vertex_counts_are_named(self):
+        coll = bpy.data.collections.new("Mixed")
+        bpy.context.scene.collection.children.link(coll)
+        verts, faces = helpers.grid()
+        coll.objects.link(helpers.mesh_object("A", verts, faces))
+        coll.objects.link(helpers.mesh_object("B", verts + [(0, 0, 3)], faces))
+        self.settings.source.kind, self.settings.source.collection = "OBJECTS", coll
+        self.assertEqual(self.message(), "source set (collection 'Mixed'): 'B' has 9 vertices but 'A' has 8; "
+                                         "every shape of a set needs the same mesh")
+
+    def test_empty_collection(self):
+        coll = bpy.data.collections.new("Nothing")
+        self.settings.source.kind, self.settings.source.collection = "OBJECTS", coll
+        self.assertEqual(self.message(), "source set is empty: collection 'Nothing' has no mesh objects")
+
+    def test_transfer_without_model(self):
+        self.assertEqual(self.message(bpy.ops.autodt.transfer), "no model: train one or load a trained model first")
+
+    def test_native_module_missing_or_for_another_python(self):
+        saved = native.VENDORED_DIR
+        try:
+            native.VENDORED_DIR = os.path.join(tempfile.mkdtemp(), "autodt")
+            self.assertIn("native module is missing", native._diagnose(ImportError("x")))
+            self.assertIn("bash scripts/build.sh && bash scripts/install-addon.sh", native._diagnose(ImportError("x")))
+            os.makedirs(native.VENDORED_DIR)
+            open(os.path.join(native.VENDORED_DIR, "_autodt.cpython-310-x86_64-linux-gnu.so"), "w").close()
+            text = native._diagnose(ImportError("x"))
+            self.assertIn("built for another Python (_autodt.cpython-310-x86_64-linux-gnu.so)", text)
+            self.assertIn(f"Blender runs Python {sys.version_info[0]}.{sys.version_info[1]}", text)
+            self.assertIn("-DAUTODT_PYTHON_EXECUTABLE=", text)
+        finally:
+            native.VENDORED_DIR = saved
+
+
+helpers.run(Sets, BadInput)

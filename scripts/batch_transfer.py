@@ -1,0 +1,219 @@
+"""Headless AutoDT: train (or reuse) a model and transfer an animation, without the UI.
+
+    blender --background SCENE.blend --python scripts/batch_transfer.py -- \\
+        --source OBJ_OR_COLLECTION --target OBJ --animation OBJ_OR_COLLECTION \\
+        [--model DIR | --cache DIR] [--preset fast|paper|tiny] [--seed N] [--threads N] \\
+        [--frames START:END[:STEP]] [--copy] [--no-root-motion] --output OUT.blend
+
+Sets: a collection gives its mesh objects (same topology, name order); an object gives its shape keys,
+except that --animation (and --source without shape keys) gives an object deformed by modifiers or an
+armature evaluated over the scene's frame range (or --frames).
+--target OBJ: its shape keys are the target set, and the result (one shape key per frame, keyed with
+constant interpolation) is added to it (to a copy with --copy).
+--model DIR: use the model in DIR when there is one, else train into DIR. --cache DIR: keep models in
+DIR keyed on the sets and options, so a repeated run reuses its model. Default: the add-on's models
+folder, keyed the same way.
+Training runs synchronously (timers do not run in background mode) and prints its progress. The scene
+file is never written; OUT.blend appears only when everything succeeded. Exit status: 0 success,
+1 failure (one line naming the problem), 2 bad arguments.
+"""
+
+import argparse
+import os
+import sys
+import time
+import traceback
+
+import addon_utils
+import bpy
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class Usage(Exception):
+    pass
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise Usage(message)
+
+
+def parse(argv):
+    p = Parser(prog="batch_transfer.py", description="Headless AutoDT train + transfer")
+    p.add_argument("--source", required=True, help="source set: collection or object")
+    p.add_argument("--target", required=True, help="target object (its shape keys are the target set)")
+    p.add_argument("--animation", required=True, help="animation: animated object or collection")
+    p.add_argument("--output", required=True, help="the .blend file to write")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--model", help="model folder: used when it holds a model, else trained into")
+    group.add_argument("--cache", help="folder of models keyed on the inputs")
+    p.add_argument("--preset", default="fast", choices=["fast", "paper", "tiny"])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=0)
+    p.add_argument("--frames", help="START:END[:STEP] for animated objects (default: the scene's range)")
+    p.add_argument("--copy", action="store_true", help="write the result on a copy of the target")
+    p.add_argument("--no-root-motion", action="store_true")
+    return p.parse_args(argv)
+
+
+def enable_addon():
+    """The add-on from the build tree (scripts/package-addon.sh) when there is one, else the installed one."""
+    staged = os.environ.get("AUTODT_ADDON_DIR") or os.path.join(ROOT, "build", "addon")
+    if os.path.isdir(os.path.join(staged, "autodt_blender")) and staged not in sys.path:
+        sys.path.insert(0, staged)
+    module = addon_utils.enable("autodt_blender", default_set=False, handle_error=lambda e: None)
+    if module is None:
+        raise RuntimeError("the AutoDT add-on is not available: run bash scripts/package-addon.sh "
+                           "(or scripts/install-addon.sh)")
+    return module
+
+
+def has_animation(obj):
+    if obj.animation_data and obj.animation_data.action:
+        return True
+    for modifier in obj.modifiers:
+        if modifier.type == "ARMATURE" and modifier.object is not None:
+            return True
+    return bool(obj.modifiers) or (obj.parent is not None and obj.parent.type == "ARMATURE")
+
+
+def has_shape_keys(obj, shapes):
+    keys = obj.data.shape_keys if obj.type == "MESH" else None
+    return bool(keys) and any(not kb.name.startswith(shapes.RESULT_KEY_PREFIX) for kb in keys.key_blocks)
+
+
+def configure(spec, name, role, args, shapes):
+    """Points a set spec at the collection or object `name`."""
+    collection = bpy.data.collections.get(name)
+    obj = bpy.data.objects.get(name)
+    if collection is not None and obj is None:
+        spec.kind, spec.collection = "OBJECTS", collection
+        return
+    if obj is None:
+        raise shapes.InputError(f"--{role}: no object or collection named '{name}' in {bpy.data.filepath}")
+    spec.object = obj if obj.type == "MESH" else None
+    if obj.type != "MESH":
+        raise shapes.InputError(f"--{role}: '{name}' is a {obj.type.lower()}, not a mesh object")
+    prefer_animation = role == "animation"
+    if (prefer_animation and has_animation(obj)) or (not has_shape_keys(obj, shapes) and has_animation(obj)):
+        spec.kind = "ANIMATION"
+        if args.frames:
+            parts = [int(x) for x in args.frames.split(":")]
+            if len(parts) not in (2, 3):
+                raise Usage(f"--frames: expected START:END[:STEP], got '{args.frames}'")
+            spec.use_scene_range = False
+            spec.frame_start, spec.frame_end = parts[0], parts[1]
+            spec.frame_step = parts[2] if len(parts) == 3 else 1
+    else:
+        spec.kind = "SHAPE_KEYS"
+
+
+class ProgressPrinter:
+    def __init__(self):
+        self.stage, self.last = None, 0.0
+
+    def __call__(self, event):
+        now = time.monotonic()
+        stage_changed = event["stage"] != self.stage
+        done = event["total"] and event["iteration"] >= event["total"]
+        if event.get("message"):
+            print(f"autodt: {event['stage']}: {event['message']}", flush=True)
+        if not (stage_changed or done or now - self.last >= 1.0):
+            return
+        self.stage, self.last = event["stage"], now
+        losses = " ".join(f"{k}={v:.4g}" for k, v in sorted(event["losses"].items()))
+        eta = f" eta {event['eta_s']:.0f}s" if event["eta_s"] >= 0 else ""
+        total = f"/{event['total']}" if event["total"] else ""
+        print(f"autodt: [{event['stage']}] {event['iteration']}{total} {losses}{eta}", flush=True)
+
+
+def run(argv):
+    args = parse(argv)
+    addon = enable_addon()
+    from autodt_blender import native, pipeline
+    from autodt_blender.core import shapes
+
+    native.load()
+    settings = bpy.context.scene.autodt
+    settings.preset, settings.seed, settings.threads = args.preset, args.seed, args.threads
+    settings.root_motion = not args.no_root_motion
+    settings.result_mode = "COPY" if args.copy else "TARGET"
+    configure(settings.source, args.source, "source", args, shapes)
+    configure(settings.target, args.target, "target", args, shapes)
+    configure(settings.animation, args.animation, "animation", args, shapes)
+    settings.target.kind = "SHAPE_KEYS"
+    settings.result_object = bpy.data.objects[args.target]
+
+    if args.model:
+        folder = os.path.abspath(args.model)
+        model = pipeline.try_load_model(folder)
+    else:
+        source, target = pipeline.training_sets(settings, bpy.context)
+        options = pipeline.training_options(settings, bpy.context)
+        if args.cache:
+            settings.models_dir = os.path.abspath(args.cache)
+        folder = pipeline.model_folder(settings, bpy.context, source, target, options)
+        model = pipeline.try_load_model(folder)
+    if model is not None:
+        print(f"autodt: using the trained model {folder}", flush=True)
+    else:
+        if not native.has_training():
+            raise shapes.InputError("this build of the autodt native module has no training")
+        source, target = pipeline.training_sets(settings, bpy.context)
+        options = pipeline.training_options(settings, bpy.context)
+        print(f"autodt: training {len(source)} source shapes ({source.vertex_count} vertices) and "
+              f"{len(target)} target shapes ({target.vertex_count} vertices), preset {args.preset}, into {folder}",
+              flush=True)
+        started = time.monotonic()
+        native.train(source, target, folder, options, progress=ProgressPrinter(), resume=True)
+        print(f"autodt: trained in {time.monotonic() - started:.1f} s", flush=True)
+
+    obj, names = pipeline.transfer(settings, bpy.context, folder,
+                                   progress=lambda text: print(f"autodt: {text}", flush=True))
+    output = os.path.abspath(args.output)
+    os.makedirs(os.path.dirname(output), exist_ok=True)
+    tmp = output + ".tmp.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, compress=True)
+    os.replace(tmp, output)
+    print(f"autodt: wrote {len(names)} shape keys to '{obj.name}'; saved {output}", flush=True)
+    del addon
+    return EXIT_OK
+
+
+def main():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    try:
+        code = run(argv)
+    except Usage as error:
+        print(f"batch_transfer: {error}", file=sys.stderr)
+        code = EXIT_USAGE
+    except KeyboardInterrupt:
+        print("batch_transfer: cancelled", file=sys.stderr)
+        code = EXIT_FAILED
+    except Exception as error:  # noqa: B902 - every failure ends with exit status 1
+        if isinstance(error, _user_error_types()):
+            print(f"batch_transfer: {error}", file=sys.stderr)
+        else:
+            traceback.print_exc()
+        code = EXIT_FAILED
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if code:
+        os._exit(code)  # Blender would otherwise go on and exit with status 0
+
+
+def _user_error_types():
+    types = [RuntimeError, OSError]
+    try:
+        from autodt_blender import native
+        from autodt_blender.core import shapes
+        types += [shapes.InputError, native.NativeUnavailable]
+        types += list(native.errors())
+    except Exception:  # noqa: B902 - the add-on itself failed to load: RuntimeError covers it
+        pass
+    return tuple(types)
+
+
+main()
