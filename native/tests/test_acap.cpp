@@ -138,6 +138,23 @@ TEST(Acap, ObtuseTrianglesStayFinite) {
   EXPECT_LT(max_error(rebuilt, bent, sheet.V), 1e-2);
 }
 
+TEST(Acap, MirroredShapeGoesThroughTheReflectionBranch) {
+  // A mirror image has det T < 0 everywhere: R must still be a proper rotation (S takes the sign).
+  const auto mesh = autodt::test::icosphere(2);
+  const AcapExtractor extractor(mesh.V, mesh.F);
+  MatrixX3d mirrored = mesh.V;
+  mirrored.col(0) *= -1.0;
+  const AcapFeatures f = extractor.features(mirrored);
+  ASSERT_TRUE(f.allFinite());
+  for (Eigen::Index i = 0; i < f.rows(); ++i) {
+    const Eigen::Matrix3d T = autodt::features_to_gradient(f.row(i).data());
+    ASSERT_LT(T.determinant(), 0.0) << "vertex " << i;
+  }
+  const AcapReconstructor reconstructor(mesh.V, mesh.F);
+  // (Not exact: the mirrored normal edge points inwards, which no linear T maps the rest normal to.)
+  EXPECT_LT(max_error(reconstructor.reconstruct(f), mirrored, mesh.V), 2e-2);
+}
+
 TEST(Acap, ReconstructionPlacesTheResult) {
   auto mesh = autodt::test::icosphere(2);
   const AcapReconstructor reconstructor(mesh.V, mesh.F);

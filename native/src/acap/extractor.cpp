@@ -45,6 +45,50 @@ void rotation_log(const Matrix3d& R, double& theta, Vector3d& omega) {
   if (omega.dot(v) < 0.0) omega = -omega;
 }
 
+// The SVD route of polar() below, for any T.
+// GCC 12 wrongly sees Eigen's 3x3 JacobiSVD read uninitialised singular values once inlined.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((noinline)) void polar_svd(const Matrix3d& T, Matrix3d& R, Matrix3d& S) {
+  Eigen::JacobiSVD<Matrix3d> svd(T, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Matrix3d U = svd.matrixU();
+  Vector3d sigma = svd.singularValues();
+  const Matrix3d& W = svd.matrixV();
+  if ((U * W.transpose()).determinant() < 0.0) {
+    U.col(2) = -U.col(2);
+    sigma(2) = -sigma(2);
+  }
+  R = U * W.transpose();
+  S = W * sigma.asDiagonal() * W.transpose();
+}
+#pragma GCC diagnostic pop
+
+// Polar decomposition T = R S, R a proper rotation and S symmetric (shared/specs/acap.md §3).
+// Well-conditioned T with det T > 0 (nearly every vertex) take Higham's scaled Newton iteration
+// X <- (g X + X^-T / g) / 2, g = (|X^-1|_F / |X|_F)^(1/2), which converges quadratically to the
+// rotation in a handful of 3x3 inverses, several times faster than an SVD. The rest go through the
+// SVD T = U Sigma W^T: R = U W^T, S = W Sigma W^T, a reflection turned into a rotation by negating
+// the smallest singular value and its column of U.
+void polar(const Matrix3d& T, Matrix3d& R, Matrix3d& S) {
+  const double scale = T.squaredNorm();
+  if (T.determinant() > 1e-6 * scale * std::sqrt(scale)) {
+    Matrix3d X = T;
+    for (int k = 0; k < 40; ++k) {
+      const Matrix3d inverse = X.inverse();
+      const double g = std::sqrt(std::sqrt(inverse.squaredNorm() / X.squaredNorm()));
+      const Matrix3d next = 0.5 * (g * X + inverse.transpose() / g);
+      const double change = (next - X).squaredNorm();
+      X = next;
+      if (change < 1e-20) break;
+    }
+    R = X;
+    const Matrix3d RtT = R.transpose() * T;
+    S = 0.5 * (RtT + RtT.transpose());
+    return;
+  }
+  polar_svd(T, R, S);
+}
+
 // One frame between the fit and the choice of rotation representatives: the stretch columns of f
 // are final, the rotations are the principal logarithms theta_i omega_i.
 struct Frame {
@@ -157,24 +201,14 @@ Frame AcapExtractor::Impl::fit(const MatrixX3d& deformed) const {
       }
       T.noalias() = B * rest_inverse[i];
     }
-    // Polar decomposition through the SVD T = U Sigma W^T: R = U W^T, S = W Sigma W^T; a reflection is
-    // turned into a rotation by negating the smallest singular value and its column of U.
-    Eigen::JacobiSVD<Matrix3d> svd(T, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Matrix3d U = svd.matrixU();
-    Vector3d sigma = svd.singularValues();
-    const Matrix3d& W = svd.matrixV();
-    if ((U * W.transpose()).determinant() < 0.0) {
-      U.col(2) = -U.col(2);
-      sigma(2) = -sigma(2);
-    }
-    const Matrix3d R = U * W.transpose();
-    const Matrix3d S = W * sigma.asDiagonal() * W.transpose();
+    Matrix3d R, S;
+    polar(T, R, S);
     rotation_log(R, frame.theta[i], frame.omega[i]);
     frame.f(i, 3) = S(0, 0);
-    frame.f(i, 4) = 0.5 * (S(0, 1) + S(1, 0));
-    frame.f(i, 5) = 0.5 * (S(0, 2) + S(2, 0));
+    frame.f(i, 4) = S(0, 1);
+    frame.f(i, 5) = S(0, 2);
     frame.f(i, 6) = S(1, 1);
-    frame.f(i, 7) = 0.5 * (S(1, 2) + S(2, 1));
+    frame.f(i, 7) = S(1, 2);
     frame.f(i, 8) = S(2, 2);
   }
   return frame;
