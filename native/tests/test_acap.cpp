@@ -77,27 +77,58 @@ TEST(Acap, FeaturesToGradientInvertsTheLayout) {
   EXPECT_LT((autodt::features_to_gradient(f) - R * S).cwiseAbs().maxCoeff(), 1e-12);
 }
 
-TEST(Acap, TwistBeyondTwoPiStaysContinuousAndRoundTrips) {
+// Twists a closed bar by 2.6 pi along its length; returns the largest angle jump between neighbours,
+// the largest angle and the round-trip error (relative to the bounding-box diagonal).
+struct TwistResult {
+  double max_jump = 0.0, max_angle = 0.0, error = 0.0;
+};
+TwistResult twist_bar(const autodt::AcapOptions& options) {
   const double length = 10.0, total = 2.6 * M_PI;
   const auto bar = autodt::test::capped_bar(24, 121, length, 0.5);
   const MatrixX3d twisted = autodt::test::twist(bar.V, total, length);
-  const AcapExtractor extractor(bar.V, bar.F);
+  const AcapExtractor extractor(bar.V, bar.F, options);
   const AcapFeatures f = extractor.features(twisted);
   const auto edges = autodt::acap_edge_weights(bar.V, bar.F).edges;
   // The angle of vertex i is |r_i| (r_i = phi_i a_i). (The rotation vectors themselves cannot all be
   // continuous: where the twist passes a full turn the small shear rotation left sets the axis.)
-  double max_jump = 0.0, max_angle = 0.0;
+  TwistResult r;
   for (Eigen::Index e = 0; e < edges.rows(); ++e)
-    max_jump = std::max(max_jump, std::abs(rotation_vector(f, edges(e, 0)).norm() - rotation_vector(f, edges(e, 1)).norm()));
-  for (Eigen::Index i = 0; i < f.rows(); ++i) max_angle = std::max(max_angle, rotation_vector(f, static_cast<int>(i)).norm());
-  EXPECT_LT(max_jump, M_PI);
-  EXPECT_LT(max_jump, 0.5);  // neighbours are 1/120 of the twist apart; a wrapped angle would jump by ~2 pi
-  // Principal logarithms never exceed pi; the consistent representatives follow the twist beyond it.
-  // (Past a full turn the axis swings through the shear rotation's, so the angle need not exceed 2 pi.)
-  EXPECT_GT(max_angle, 1.5 * M_PI);
+    r.max_jump = std::max(r.max_jump, std::abs(rotation_vector(f, edges(e, 0)).norm() - rotation_vector(f, edges(e, 1)).norm()));
+  for (Eigen::Index i = 0; i < f.rows(); ++i) r.max_angle = std::max(r.max_angle, rotation_vector(f, static_cast<int>(i)).norm());
   const AcapReconstructor reconstructor(bar.V, bar.F);
-  const MatrixX3d rebuilt = reconstructor.reconstruct(f);
-  EXPECT_LT(max_error(rebuilt, twisted, bar.V), 1e-3);
+  r.error = max_error(reconstructor.reconstruct(f), twisted, bar.V);
+  return r;
+}
+
+TEST(Acap, TwistBeyondTwoPiStaysContinuousAndRoundTrips) {
+  for (auto consistency : {autodt::AcapConsistency::kRotationVectors, autodt::AcapConsistency::kAxesThenCycles}) {
+    autodt::AcapOptions options;
+    options.consistency = consistency;
+    const TwistResult r = twist_bar(options);
+    SCOPED_TRACE(consistency == autodt::AcapConsistency::kRotationVectors ? "rotation vectors" : "axes then cycles");
+    EXPECT_LT(r.max_jump, M_PI);
+    EXPECT_LT(r.max_jump, 0.5);  // neighbours are 1/120 of the twist apart; a wrapped angle would jump by ~2 pi
+    // Principal logarithms never exceed pi; the consistent representatives follow the twist beyond it.
+    // (Past a full turn the axis swings through the shear rotation's, so the angle need not exceed 2 pi.)
+    EXPECT_GT(r.max_angle, 1.5 * M_PI);
+    EXPECT_LT(r.error, 1e-3);
+  }
+}
+
+TEST(Acap, RefinementMakesTheRoundTripExact) {
+  autodt::AcapOptions options;
+  options.refine_integrable = true;
+  const TwistResult twist = twist_bar(options);
+  EXPECT_LT(twist.error, 1e-9);
+  EXPECT_LT(twist.max_jump, 0.5);
+  // What is already exact stays as it is: the rest shape and a rigid rotation.
+  const auto mesh = autodt::test::icosphere(2);
+  const AcapExtractor extractor(mesh.V, mesh.F, options);
+  const int nv = static_cast<int>(mesh.V.rows());
+  EXPECT_LT((extractor.features(mesh.V) - autodt::identity_features(nv)).cwiseAbs().maxCoeff(), 1e-9);
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, -1, 2).normalized();
+  const AcapFeatures f = extractor.features(transform(mesh.V, Eigen::AngleAxisd(1.1, axis).toRotationMatrix(), {0, 0, 0}));
+  for (int i = 0; i < nv; ++i) ASSERT_LT((rotation_vector(f, i) - 1.1 * axis).norm(), 1e-8);
 }
 
 TEST(Acap, SequenceKeepsRotationsContinuousOverTime) {

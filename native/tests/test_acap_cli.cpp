@@ -68,6 +68,9 @@ TEST(AcapCli, FeaturesReconstructRoundTrip) {
   EXPECT_EQ(j["vertices"], 162);
   EXPECT_LT(j["max_error"].get<double>(), 1e-2);
   EXPECT_EQ(j["rest"], "1.obj");
+  r = run_cli("roundtrip " + q(set) + " --json --refine --consistency paper --normal-edge-scale 0.1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT(nlohmann::json::parse(r.out)["max_error"].get<double>(), 1e-9);
 
   // --rest by file name and by index give the same features.
   ASSERT_EQ(run_cli("features " + q(set) + " --output " + q(tmp / "g.npy") + " --rest 2.obj --quiet").exit_code, 0);
@@ -152,6 +155,11 @@ TEST(AcapCli, RoundtripBadInput) {
   const fs::path set = write_set(tmp);
   EXPECT_EQ(run_cli("roundtrip " + q(set) + " --rest nothere.obj").exit_code, 2);
   EXPECT_EQ(run_cli("roundtrip " + q(set) + " --bogus").exit_code, 2);
+  auto bad = run_cli("roundtrip " + q(set) + " --consistency magic");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--consistency"), std::string::npos) << bad.err;
+  EXPECT_EQ(run_cli("roundtrip " + q(set) + " --normal-edge-scale -1").exit_code, 2);
+  EXPECT_EQ(run_cli("roundtrip " + q(set) + " --sweeps many").exit_code, 2);
 }
 
 }  // namespace

@@ -78,6 +78,10 @@ TEST(AcapReal, Scape) {
   EXPECT_EQ(r.shapes, 71);
   EXPECT_LE(r.mean_error, 7e-4);
   EXPECT_LE(r.max_error, 8e-3);
+  autodt::AcapOptions refined;
+  refined.refine_integrable = true;
+  const auto exact = autodt::acap_round_trip(set.shapes, set.F, set.shapes.front(), 2, refined);
+  EXPECT_LE(exact.max_error, 1e-9);
 }
 
 TEST(AcapReal, CraneSubset) {

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "autodt/core/error.h"
 #include "autodt/acap/acap.h"
 #include "autodt/io/npy.h"
 #include "autodt/io/staged_output.h"
@@ -18,6 +19,15 @@ int run_features(const Args& args) {
   const int threads = thread_count(args);
   AcapOptions options;
   options.max_refinement_sweeps = static_cast<int>(args.get_int("sweeps", options.max_refinement_sweeps, 0, 1000000));
+  options.normal_edge_scale = args.get_double("normal-edge-scale", options.normal_edge_scale);
+  if (!(options.normal_edge_scale > 0.0) || options.normal_edge_scale > 1e3)
+    throw UsageError("--normal-edge-scale must be a positive number");
+  options.refine_integrable = args.has("refine");
+  const std::string consistency = args.get_or("consistency", "vectors");
+  if (consistency == "paper")
+    options.consistency = AcapConsistency::kAxesThenCycles;
+  else if (consistency != "vectors")
+    throw UsageError("--consistency must be 'vectors' or 'paper', got '" + consistency + "'");
   const ShapeSet set = load_shape_set(args.positional[0]);
   std::string rest_label;
   const MatrixX3d rest = rest_shape(args, set, &rest_label);
@@ -43,7 +53,7 @@ int run_features(const Args& args) {
 AUTODT_REGISTER_COMMAND((CommandSpec{
     "features",
     "ACAP deformation features of a shape set, as an .npy array",
-    "usage: autodt features SET --output F.npy [--rest FILE|INDEX] [--names NAMES.txt] [--threads N]\n\n"
+    "usage: autodt features SET --output F.npy [--rest FILE|INDEX] [--names NAMES.txt] [--refine] [--threads N]\n\n"
     "Computes the ACAP features (Gao et al. 2018, sec. 3.2) of every shape of SET (a folder of meshes with\n"
     "one connectivity, natural sort order) relative to the rest shape, and writes them as a float32 .npy\n"
     "array of shape [N, V, 9]: per vertex [K01, K02, K12, S00, S01, S02, S11, S12, S22], K = log R and S\n"
@@ -54,10 +64,17 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  --rest FILE|INDEX  the rest shape: an index or file name of a member of SET, or another mesh file\n"
     "                     with the same connectivity (default: 0, the first shape)\n"
     "  --names FILE       also write the shapes' file names, one per line (for autodt reconstruct --names)\n"
+    "  --refine           refinement step: correct the fitted gradients minimally so that the\n"
+    "                     reconstruction reproduces each shape exactly (round trip = identity)\n"
+    "  --normal-edge-scale X  length of the normal edge that regularises flat one-rings, relative to\n"
+    "                     the mean one-ring edge (default 0.3, the authors'; smaller fits edges closer)\n"
+    "  --consistency vectors|paper  how rotation representatives are made consistent: 'vectors'\n"
+    "                     (default) minimises the neighbour differences of the stored rotation vectors,\n"
+    "                     'paper' the authors' axis signs then angle cycles\n"
     "  --sweeps N         at most N local refinement sweeps for axis signs and angle cycles (default 100)\n"
     "  --threads N        worker threads (default: all cores)\n"
     "  --quiet            no summary line on stderr\n",
-    {{"output"}, {"rest"}, {"names"}, {"sweeps"}, {"threads"}, {"quiet", false}},
+    {{"output"}, {"rest"}, {"names"}, {"sweeps"}, {"normal-edge-scale"}, {"refine", false}, {"consistency"}, {"threads"}, {"quiet", false}},
     1,
     1,
     run_features}));

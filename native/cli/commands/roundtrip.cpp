@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "autodt/core/error.h"
 #include "autodt/acap/roundtrip.h"
 #include "autodt/mesh/shape_set.h"
 #include "command.h"
@@ -16,6 +17,15 @@ int run_roundtrip(const Args& args) {
   const int threads = thread_count(args);
   AcapOptions options;
   options.max_refinement_sweeps = static_cast<int>(args.get_int("sweeps", options.max_refinement_sweeps, 0, 1000000));
+  options.normal_edge_scale = args.get_double("normal-edge-scale", options.normal_edge_scale);
+  if (!(options.normal_edge_scale > 0.0) || options.normal_edge_scale > 1e3)
+    throw UsageError("--normal-edge-scale must be a positive number");
+  options.refine_integrable = args.has("refine");
+  const std::string consistency = args.get_or("consistency", "vectors");
+  if (consistency == "paper")
+    options.consistency = AcapConsistency::kAxesThenCycles;
+  else if (consistency != "vectors")
+    throw UsageError("--consistency must be 'vectors' or 'paper', got '" + consistency + "'");
   const ShapeSet set = load_shape_set(args.positional[0]);
   std::string rest_label;
   const MatrixX3d rest = rest_shape(args, set, &rest_label);
@@ -54,7 +64,7 @@ int run_roundtrip(const Args& args) {
 AUTODT_REGISTER_COMMAND((CommandSpec{
     "roundtrip",
     "mesh -> ACAP features -> mesh: errors and timings of a shape set",
-    "usage: autodt roundtrip SET [--json] [--rest FILE|INDEX] [--threads N]\n\n"
+    "usage: autodt roundtrip SET [--json] [--rest FILE|INDEX] [--refine] [--threads N]\n\n"
     "Computes the ACAP features of every shape of SET, reconstructs each shape from them and compares it\n"
     "with the original (placed at the original's centroid). Errors are vertex distances divided by the\n"
     "rest shape's bounding-box diagonal: per shape and over the whole set, mean and max. Timings are\n"
@@ -63,9 +73,16 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "                     ms_features_per_shape, ms_reconstruct_per_shape, ms_factorization, ms_setup,\n"
     "                     threads, per_shape [{name, mean_error, max_error}]\n"
     "  --rest FILE|INDEX  the rest shape (as for autodt features; default the first shape)\n"
+    "  --refine           refinement step: correct the fitted gradients minimally so that the\n"
+    "                     reconstruction reproduces each shape exactly (round trip = identity)\n"
+    "  --normal-edge-scale X  length of the normal edge that regularises flat one-rings, relative to\n"
+    "                     the mean one-ring edge (default 0.3, the authors'; smaller fits edges closer)\n"
+    "  --consistency vectors|paper  how rotation representatives are made consistent: 'vectors'\n"
+    "                     (default) minimises the neighbour differences of the stored rotation vectors,\n"
+    "                     'paper' the authors' axis signs then angle cycles\n"
     "  --sweeps N         at most N local refinement sweeps (default 100)\n"
     "  --threads N        worker threads (default: all cores)\n",
-    {{"json", false}, {"rest"}, {"sweeps"}, {"threads"}},
+    {{"json", false}, {"rest"}, {"sweeps"}, {"normal-edge-scale"}, {"refine", false}, {"consistency"}, {"threads"}},
     1,
     1,
     run_roundtrip}));

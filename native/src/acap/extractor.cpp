@@ -5,6 +5,7 @@
 #include <deque>
 
 #include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
 
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
@@ -22,8 +23,6 @@ constexpr double kTwoPi = 2.0 * kPi;
 // Below this angle a rotation's axis is numerically meaningless: such vertices take their
 // neighbours' axis and stay out of the axis-sign energy.
 constexpr double kNearZeroAngle = 1e-4;
-// The normal edge's length relative to the mean one-ring edge (the authors' 0.3).
-constexpr double kNormalEdgeScale = 0.3;
 
 // The principal logarithm of a rotation: R = exp(theta [omega]x), theta in [0, pi], |omega| = 1.
 // Near 0 the axis comes from the skew part (whose length is sin theta), near pi from the symmetric
@@ -112,7 +111,7 @@ struct AcapExtractor::Impl {
   MatrixX3i F;
   AcapOptions options;
   Topology topo;
-  std::vector<Matrix3d> rest_inverse;  // (sum c e e^T + n n^T)^-1 per vertex
+  std::vector<Matrix3d> rest_inverse;  // A_i^-1, A_i = sum c e e^T + n n^T per vertex
   MatrixX3d rest_normal;               // the normal edges n_i
 
   void check_shape(const MatrixX3d& deformed, const std::string& what) const {
@@ -122,10 +121,17 @@ struct AcapExtractor::Impl {
     if (!deformed.allFinite()) throw Error("ACAP: " + what + " has non-finite coordinates");
   }
 
+  // refine_integrable: the Gram matrix D D^T of the map D from gradients to the reconstruction's
+  // right-hand side (one row per vertex and coordinate; each component's seed pinned), factored.
+  std::vector<Vector3d> half_edge;  // (w_e / 2) (p_i - p_j) per edge: b_i += (T_i + T_j) half_edge
+  std::vector<int> reduced;         // vertex -> unknown of the Gram system, -1 for a seed
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> gram;
   std::vector<int> order;   // breadth-first order from each component's seed, parents first
   std::vector<int> parent;  // -1 for seeds
 
   Frame fit(const MatrixX3d& deformed) const;
+  void make_integrable(const MatrixX3d& deformed, std::vector<Matrix3d>& T) const;
+  void factor_gram();
   // Fills the rotation columns of frame.f (see AcapConsistency); `reference` the previous frame.
   void choose_rotations(Frame& frame, const AcapFeatures* reference) const;
   void rotation_vectors(const Frame& frame, const std::vector<Vector3d>& seed_target, std::vector<Vector3d>& r) const;
@@ -139,7 +145,9 @@ AcapExtractor::AcapExtractor(const MatrixX3d& rest, const MatrixX3i& F, const Ac
   m.F = F;
   m.options = options;
   m.topo = acap_detail::build_topology(rest, F);
-  m.rest_normal = acap_detail::scaled_normals(m.topo, rest, F, kNormalEdgeScale);
+  if (!(options.normal_edge_scale > 0.0) || !std::isfinite(options.normal_edge_scale))
+    throw UsageError("ACAP normal_edge_scale must be a positive number");
+  m.rest_normal = acap_detail::scaled_normals(m.topo, rest, F, options.normal_edge_scale);
   const int nv = m.topo.vertex_count;
   m.rest_inverse.resize(nv);
   for (int i = 0; i < nv; ++i) {
@@ -157,6 +165,7 @@ AcapExtractor::AcapExtractor(const MatrixX3d& rest, const MatrixX3i& F, const Ac
       if (lambda(k) > 1e-12 * lambda.cwiseAbs().maxCoeff()) inv(k) = 1.0 / lambda(k);
     m.rest_inverse[i] = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
   }
+  if (options.refine_integrable) m.factor_gram();
   m.parent.assign(nv, -1);
   m.order.reserve(nv);
   std::vector<char> seen(nv, 0);
@@ -184,12 +193,76 @@ int AcapExtractor::vertex_count() const { return impl_->topo.vertex_count; }
 const MatrixX3d& AcapExtractor::rest() const { return impl_->rest; }
 const MatrixX3i& AcapExtractor::faces() const { return impl_->F; }
 
+void AcapExtractor::Impl::factor_gram() {
+  const int nv = topo.vertex_count;
+  const Eigen::Index ne = topo.edges.weights.size();
+  half_edge.resize(ne);
+  reduced.assign(nv, 0);
+  for (int s : topo.seed) reduced[s] = -1;
+  int unknowns = 0;
+  for (int i = 0; i < nv; ++i)
+    if (reduced[i] >= 0) reduced[i] = unknowns++;
+  // D: row of vertex i (reduced), columns 3k + a for component a of row c of T_k (the same for
+  // every c). b_i = sum over edges (i, j) of (T_i + T_j) g_e, b_j the negative.
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(static_cast<std::size_t>(ne) * 12);
+  for (Eigen::Index e = 0; e < ne; ++e) {
+    const int i = topo.edges.edges(e, 0), j = topo.edges.edges(e, 1);
+    half_edge[e] = 0.5 * topo.edges.weights(e) * (rest.row(i) - rest.row(j)).transpose();
+    for (int a = 0; a < 3; ++a) {
+      if (reduced[i] >= 0) {
+        entries.emplace_back(reduced[i], 3 * i + a, half_edge[e](a));
+        entries.emplace_back(reduced[i], 3 * j + a, half_edge[e](a));
+      }
+      if (reduced[j] >= 0) {
+        entries.emplace_back(reduced[j], 3 * i + a, -half_edge[e](a));
+        entries.emplace_back(reduced[j], 3 * j + a, -half_edge[e](a));
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> D(unknowns, 3 * nv);
+  D.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SparseMatrix<double> G = D * D.transpose();
+  if (unknowns > 0) {
+    gram.compute(G);
+    if (gram.info() != Eigen::Success) throw Error("ACAP refinement: factorising the rest shape's Gram matrix failed");
+  }
+}
+
+// The smallest dT (sum of squared Frobenius norms) with D(T + dT) = L p, i.e. dT = D^T lambda with
+// (D D^T) lambda = L p - D T: then the reconstruction's normal equations L p' = D(T + dT) have the
+// deformed shape as their solution.
+void AcapExtractor::Impl::make_integrable(const MatrixX3d& deformed, std::vector<Matrix3d>& T) const {
+  const int nv = topo.vertex_count;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> residual = Eigen::Matrix<double, Eigen::Dynamic, 3>::Zero(nv, 3);
+  for (Eigen::Index e = 0; e < topo.edges.weights.size(); ++e) {
+    const int i = topo.edges.edges(e, 0), j = topo.edges.edges(e, 1);
+    const Eigen::RowVector3d s = topo.edges.weights(e) * (deformed.row(i) - deformed.row(j)) -
+                                 ((T[i] + T[j]) * half_edge[e]).transpose();
+    residual.row(i) += s;
+    residual.row(j) -= s;
+  }
+  Eigen::Matrix<double, Eigen::Dynamic, 3> rhs(gram.rows(), 3);
+  for (int i = 0; i < nv; ++i)
+    if (reduced[i] >= 0) rhs.row(reduced[i]) = residual.row(i);
+  if (rhs.rows() == 0) return;
+  const Eigen::Matrix<double, Eigen::Dynamic, 3> x = gram.solve(rhs);
+  auto lambda = [&](int i) { return reduced[i] < 0 ? Vector3d::Zero().eval() : Vector3d(x.row(reduced[i]).transpose()); };
+  for (Eigen::Index e = 0; e < topo.edges.weights.size(); ++e) {
+    const int i = topo.edges.edges(e, 0), j = topo.edges.edges(e, 1);
+    const Matrix3d d = (lambda(i) - lambda(j)) * half_edge[e].transpose();
+    T[i] += d;
+    T[j] += d;
+  }
+}
+
 Frame AcapExtractor::Impl::fit(const MatrixX3d& deformed) const {
   const int nv = topo.vertex_count;
-  const MatrixX3d normal = acap_detail::scaled_normals(topo, deformed, F, kNormalEdgeScale);
+  const MatrixX3d normal = acap_detail::scaled_normals(topo, deformed, F, options.normal_edge_scale);
   Frame frame{AcapFeatures(nv, 9), std::vector<double>(nv), std::vector<Vector3d>(nv)};
+  std::vector<Matrix3d> gradient(nv);
   for (int i = 0; i < nv; ++i) {
-    Matrix3d T;
+    Matrix3d& T = gradient[i];
     if (topo.degree(i) == 0) {
       T.setIdentity();
     } else {
@@ -201,8 +274,11 @@ Frame AcapExtractor::Impl::fit(const MatrixX3d& deformed) const {
       }
       T.noalias() = B * rest_inverse[i];
     }
+  }
+  if (options.refine_integrable) make_integrable(deformed, gradient);
+  for (int i = 0; i < nv; ++i) {
     Matrix3d R, S;
-    polar(T, R, S);
+    polar(gradient[i], R, S);
     rotation_log(R, frame.theta[i], frame.omega[i]);
     frame.f(i, 3) = S(0, 0);
     frame.f(i, 4) = S(0, 1);

@@ -56,6 +56,16 @@ enum class AcapConsistency {
 
 struct AcapOptions {
   AcapConsistency consistency = AcapConsistency::kRotationVectors;
+  // Length of the normal edge relative to the mean one-ring edge (the authors' 0.3). Smaller values
+  // let the fit follow the one-ring edges more closely (lower round-trip error) at the price of a
+  // less regularised normal direction.
+  double normal_edge_scale = 0.3;
+  // Refinement step: add to the fitted gradients T_i the smallest correction (least squares over all
+  // vertices) that makes AcapReconstructor reproduce the shape exactly, so mesh -> features -> mesh is
+  // the identity up to rounding. The features stay deformation gradients (identity, rigid motions
+  // and uniform scales are unchanged: their fits are already exact). Costs one extra factorisation in
+  // the constructor and one back-substitution per shape.
+  bool refine_integrable = false;
   // Upper bound on local refinement sweeps after the breadth-first propagation (each sweep flips an
   // axis sign or shifts an angle cycle wherever that lowers the consistency energy).
   int max_refinement_sweeps = 100;
