@@ -168,7 +168,8 @@ Pose gait_pose(detail::Rng& rng) {
   const double cycle = 2 * M_PI * phase;
   // Leg order: front left, front right, hind left, hind right.
   const double walk_offsets[4] = {0.25, 0.75, 0.0, 0.5}, gallop_offsets[4] = {0.45, 0.55, 0.0, 0.1};
-  const double upper_amplitude = gallop ? 0.45 : 0.32, lower_amplitude = gallop ? 0.9 : 0.55;
+  // Small enough that a front and a hind leg swinging towards each other do not cross.
+  const double upper_amplitude = gallop ? 0.36 : 0.3, lower_amplitude = gallop ? 0.8 : 0.55;
   for (int leg = 0; leg < 4; ++leg) {
     const double psi = cycle + 2 * M_PI * (gallop ? gallop_offsets[leg] : walk_offsets[leg]);
     const double swing = 0.5 + 0.5 * std::cos(psi);  // 1 mid-swing, when the leg moves forward
