@@ -14,10 +14,14 @@ endfunction()
 add_subdirectory(src/core)
 add_subdirectory(src/io)
 add_subdirectory(src/mesh)
+add_subdirectory(src/render)
+add_subdirectory(src/lfd)
 
 # Everything the library offers, for the CLI, the Python module and the tests.
 add_library(autodt_all INTERFACE)
 target_link_libraries(autodt_all INTERFACE autodt_core autodt_io autodt_mesh)
+target_link_libraries(autodt_all INTERFACE autodt_render)
+target_link_libraries(autodt_all INTERFACE autodt_lfd)
 
 add_subdirectory(cli)
 if(AUTODT_BUILD_TESTS)

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ccache pkg-config
   libeigen3-dev libopenmesh-dev nlohmann-json3-dev
   libtorch-dev libopenblas0-openmp
-  libosmesa6-dev
+  libosmesa6-dev zlib1g-dev
   pybind11-dev python3-dev
   libgtest-dev
   blender xvfb xauth

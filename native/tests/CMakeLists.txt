@@ -23,3 +23,7 @@ endfunction()
 
 autodt_add_test(test_mesh test_mesh.cpp)
 autodt_add_test(test_cli_core test_cli_core.cpp)
+autodt_add_test(test_render test_render.cpp)
+autodt_add_test(test_lfd test_lfd.cpp)
+autodt_add_test(test_lfd_cli test_lfd_cli.cpp)
+autodt_add_test(test_lfd_data test_lfd_data.cpp)

@@ -1,5 +1,10 @@
 // Offscreen rendering of triangle meshes: silhouettes for the light field descriptor and shaded
-// images for contact sheets. The interface hides the backend (OSMesa, see osmesa_renderer.h).
+// images for contact sheets. The interface hides the backend (OSMesa, native/src/render/).
+//
+// Conventions shared by every method: orthographic projection; the camera's right axis is
+// normalize(up x back) with back = normalize(eye - target), so +x is right and +up is up in the
+// image; the depth range always encloses the whole mesh (nothing is clipped by near/far planes,
+// whatever the eye's distance). Images are rows top to bottom.
 #pragma once
 
 #include <Eigen/Core>
@@ -39,21 +44,34 @@ struct ShadedStyle {
   Eigen::Vector3f background{1.0f, 1.0f, 1.0f};
 };
 
+// V  #V by 3 vertex positions; F  #F by 3 vertex indices (any orientation: both sides are drawn).
+// Precondition: indices in [0, #V); throws autodt::Error otherwise, and for size < 1.
 class Renderer {
 public:
   virtual ~Renderer() = default;
-  // 1-channel coverage image: 255 where any triangle covers the pixel, 0 elsewhere.
+  // 1-channel size x size coverage image: 255 where any triangle covers the pixel centre (the
+  // depth buffer holds something nearer than the far plane), 0 elsewhere. The view shows
+  // [-half_extent, half_extent]^2.
   virtual Image silhouette(const MatrixX3d& V, const MatrixX3i& F, const OrthoCamera& camera, int size) = 0;
-  // 3-channel lit image.
+  // silhouette() for several cameras, sending the mesh to the GL once (the LFD's 100 views).
+  virtual std::vector<Image> silhouettes(const MatrixX3d& V, const MatrixX3i& F,
+                                         const std::vector<OrthoCamera>& cameras, int size) = 0;
+  // 3-channel width x height image: Lambert shading by a key light from the upper left of the
+  // camera plus a weaker fill light, both sides of every face lit alike, 2 x 2 supersampled. The
+  // vertical extent is [-half_extent, half_extent]; the horizontal one scales with width / height.
+  // Flat: one normal per face; Smooth: area-weighted vertex normals.
   virtual Image shaded(const MatrixX3d& V, const MatrixX3i& F, const OrthoCamera& camera, int width,
                        int height, const ShadedStyle& style) = 0;
 };
 
-// The default backend (OSMesa). One renderer per thread: each owns its GL context.
-// Throws autodt::Error when no context can be created.
+// The default backend (OSMesa, software). One renderer per thread: each owns its GL context, and
+// its methods must be called from one thread at a time. Throws autodt::Error when no context can
+// be created.
 std::unique_ptr<Renderer> make_renderer();
 
-// Writes an image as PNG (atomically). Throws autodt::Error on an I/O failure.
+// Writes an image as PNG (8-bit gray or RGB, zlib-compressed) through a temporary sibling and a
+// rename, so a failure leaves no partial file. Throws autodt::Error naming the file on an I/O
+// failure, and for an image whose pixel count does not match its size.
 void write_png(const std::filesystem::path& path, const Image& image);
 
 }  // namespace autodt

@@ -1,0 +1,16 @@
+find_package(PkgConfig)
+if(PkgConfig_FOUND)
+  pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
+endif()
+if(NOT OSMESA_FOUND)
+  message(FATAL_ERROR "OSMesa (offscreen Mesa) not found through pkg-config: install it with "
+                      "`apt-get install libosmesa6-dev pkg-config` (or run scripts/install-deps.sh)")
+endif()
+find_package(ZLIB)
+if(NOT ZLIB_FOUND)
+  message(FATAL_ERROR "zlib not found: install it with `apt-get install zlib1g-dev` (or run scripts/install-deps.sh)")
+endif()
+
+autodt_library(autodt_render osmesa_renderer.cpp png.cpp)
+target_link_libraries(autodt_render PUBLIC autodt_core autodt_io autodt_mesh Eigen3::Eigen
+                                    PRIVATE PkgConfig::OSMESA ZLIB::ZLIB)

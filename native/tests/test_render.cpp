@@ -1,0 +1,155 @@
+// The OSMesa renderer and the PNG writer.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <thread>
+
+#include "autodt/core/error.h"
+#include "autodt/render/renderer.h"
+#include "test_data.h"
+
+using namespace autodt;
+
+namespace {
+
+long count_nonzero(const Image& im) {
+  long n = 0;
+  for (auto p : im.pixels) n += p != 0;
+  return n;
+}
+
+OrthoCamera front_camera() {
+  OrthoCamera c;
+  c.eye = {0, 0, 3};
+  c.target = {0, 0, 0};
+  c.half_extent = 2.0;
+  return c;
+}
+
+}  // namespace
+
+TEST(Render, SilhouetteOfASphereIsADiscOfTheRightArea) {
+  const Mesh sphere = test::icosphere(3);
+  auto r = make_renderer();
+  const Image im = r->silhouette(sphere.V, sphere.F, front_camera(), 200);
+  ASSERT_EQ(im.width, 200);
+  ASSERT_EQ(im.channels, 1);
+  // Radius 1 of a half extent of 2: 50 pixels; an icosphere is slightly smaller than its sphere.
+  const double area = count_nonzero(im), disc = M_PI * 50 * 50;
+  EXPECT_GT(area, 0.95 * disc);
+  EXPECT_LT(area, 1.01 * disc);
+  EXPECT_EQ(im.at(100, 100)[0], 255);
+  EXPECT_EQ(im.at(5, 5)[0], 0);
+}
+
+TEST(Render, ImageOrientationFollowsTheCameraUpAndRight) {
+  // A triangle in the upper-right quadrant seen from +z with up +y.
+  MatrixX3d V(3, 3);
+  V << 0.2, 0.2, 0, 0.9, 0.2, 0, 0.2, 0.9, 0;
+  MatrixX3i F(1, 3);
+  F << 0, 1, 2;
+  auto r = make_renderer();
+  OrthoCamera c;
+  c.eye = {0, 0, 1};
+  const Image im = r->silhouette(V, F, c, 100);
+  EXPECT_EQ(im.at(70, 30)[0], 255);  // upper right: small y (rows top to bottom), large x
+  EXPECT_EQ(im.at(30, 70)[0], 0);
+  EXPECT_EQ(im.at(30, 30)[0], 0);
+}
+
+TEST(Render, ViewAlongUpStillRenders) {
+  const Mesh sphere = test::icosphere(2);
+  auto r = make_renderer();
+  OrthoCamera c;
+  c.eye = {0, 5, 0};  // parallel to the default up
+  c.half_extent = 2;
+  const Image im = r->silhouette(sphere.V, sphere.F, c, 64);
+  EXPECT_GT(count_nonzero(im), 400);
+}
+
+TEST(Render, BatchEqualsSingleViews) {
+  const Mesh sphere = test::icosphere(2);
+  MatrixX3d V = sphere.V;
+  V.col(0) *= 0.5;
+  auto r = make_renderer();
+  std::vector<OrthoCamera> cams(3);
+  cams[0].eye = {0, 0, 2};
+  cams[1].eye = {2, 0.3, 0};
+  cams[2].eye = {0.5, 1, 1};
+  const auto batch = r->silhouettes(V, sphere.F, cams, 64);
+  ASSERT_EQ(batch.size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(batch[i].pixels, r->silhouette(V, sphere.F, cams[i], 64).pixels);
+}
+
+TEST(Render, ShadedIsLitOnBackgroundAndSmoothDiffersFromFlat) {
+  const Mesh sphere = test::icosphere(2);
+  auto r = make_renderer();
+  ShadedStyle style;
+  const Image smooth = r->shaded(sphere.V, sphere.F, front_camera(), 120, 80, style);
+  ASSERT_EQ(smooth.channels, 3);
+  ASSERT_EQ(smooth.width, 120);
+  ASSERT_EQ(smooth.height, 80);
+  const auto* corner = smooth.at(0, 0);
+  EXPECT_EQ(corner[0], 255);  // white background
+  const auto* centre = smooth.at(60, 40);
+  EXPECT_LT(centre[0], 250);
+  EXPECT_GT(centre[0], 40);
+  // The key light comes from the upper left: that side is brighter than the lower right.
+  EXPECT_GT(smooth.at(52, 32)[0], smooth.at(68, 48)[0]);
+  style.shading = Shading::Flat;
+  const Image flat = r->shaded(sphere.V, sphere.F, front_camera(), 120, 80, style);
+  EXPECT_NE(flat.pixels, smooth.pixels);
+}
+
+TEST(Render, OneRendererPerThread) {
+  const Mesh sphere = test::icosphere(2);
+  auto reference = make_renderer()->silhouette(sphere.V, sphere.F, front_camera(), 64);
+  std::vector<Image> got(3);
+  std::vector<std::thread> pool;
+  for (int t = 0; t < 3; ++t)
+    pool.emplace_back([&, t] { got[t] = make_renderer()->silhouette(sphere.V, sphere.F, front_camera(), 64); });
+  for (auto& th : pool) th.join();
+  for (const auto& im : got) EXPECT_EQ(im.pixels, reference.pixels);
+}
+
+TEST(Render, BadInput) {
+  MatrixX3d V(3, 3);
+  V.setZero();
+  MatrixX3i F(1, 3);
+  F << 0, 1, 3;
+  auto r = make_renderer();
+  EXPECT_THROW(r->silhouette(V, F, front_camera(), 32), Error);
+  F << 0, 1, 2;
+  EXPECT_THROW(r->silhouette(V, F, front_camera(), 0), Error);
+  OrthoCamera bad;
+  bad.eye = bad.target;
+  EXPECT_THROW(r->silhouette(V, F, bad, 32), Error);
+  // A zero-area triangle covers nothing.
+  EXPECT_EQ(count_nonzero(r->silhouette(V, F, front_camera(), 32)), 0);
+}
+
+TEST(Png, WritesAValidHeaderAndRejectsBadImages) {
+  test::TempDir tmp;
+  Image im;
+  im.width = 7;
+  im.height = 5;
+  im.channels = 3;
+  im.pixels.assign(7 * 5 * 3, 128);
+  write_png(tmp / "a.png", im);
+  std::ifstream in(tmp / "a.png", std::ios::binary);
+  const std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(s.size(), 33u + 12u);
+  EXPECT_EQ(s.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  EXPECT_EQ(s.substr(12, 4), "IHDR");
+  EXPECT_EQ(static_cast<unsigned char>(s[19]), 7);   // width, big-endian
+  EXPECT_EQ(static_cast<unsigned char>(s[23]), 5);   // height
+  EXPECT_EQ(static_cast<unsigned char>(s[25]), 2);   // RGB
+  EXPECT_EQ(s.substr(s.size() - 8, 4), "IEND");
+  im.pixels.pop_back();
+  EXPECT_THROW(write_png(tmp / "b.png", im), Error);
+  EXPECT_FALSE(std::filesystem::exists(tmp / "b.png"));
+  im.pixels.push_back(0);
+  EXPECT_THROW(write_png(tmp / "no-such-folder" / "c.png", im), Error);
+}
