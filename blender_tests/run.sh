@@ -18,7 +18,7 @@ for t in $tests; do
   start=$(date +%s%N)
   if [[ $name == test_ui_* ]]; then
     if ! command -v xvfb-run >/dev/null; then echo "SKIP $name (no xvfb-run)"; continue; fi
-    cmd=(xvfb-run -a -s "-screen 0 1600x1000x24" "$blender" --factory-startup --python-exit-code 1 --python "$t")
+    cmd=(xvfb-run -a -s "-screen 0 1600x1000x24" "$blender" --factory-startup --enable-event-simulate --python-exit-code 1 --python "$t")
   else
     cmd=("$blender" --background --factory-startup --python-exit-code 1 --python "$t")
   fi

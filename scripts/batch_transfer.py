@@ -55,6 +55,8 @@ def parse(argv):
     p.add_argument("--frames", help="START:END[:STEP] for animated objects (default: the scene's range)")
     p.add_argument("--copy", action="store_true", help="write the result on a copy of the target")
     p.add_argument("--no-root-motion", action="store_true")
+    p.add_argument("--export", metavar="DIR",
+                   help="also write the animation's frames (DIR/source/) and the result (DIR/result/) as OBJ")
     return p.parse_args(argv)
 
 
@@ -172,6 +174,8 @@ def run(argv):
 
     obj, names = pipeline.transfer(settings, bpy.context, folder,
                                    progress=lambda text: print(f"autodt: {text}", flush=True))
+    if args.export:
+        export(args.export, settings, obj, names, native)
     output = os.path.abspath(args.output)
     os.makedirs(os.path.dirname(output), exist_ok=True)
     tmp = output + ".tmp.blend"
@@ -180,6 +184,23 @@ def run(argv):
     print(f"autodt: wrote {len(names)} shape keys to '{obj.name}'; saved {output}", flush=True)
     del addon
     return EXIT_OK
+
+
+def export(folder, settings, obj, names, native):
+    """Writes the animation frames and the result keys as numbered OBJ files (for contact sheets)."""
+    from autodt_blender import scene_io
+    from autodt_blender.core.shapes import triangulate
+    animation = scene_io.read_set(settings.animation, "animation", bpy.context)
+    m = native.load()
+    frames = animation.frames or list(range(1, len(animation) + 1))
+    faces = triangulate(scene_io.polygons(obj.data))
+    for sub in ("source", "result"):
+        os.makedirs(os.path.join(folder, sub), exist_ok=True)
+    for frame, shape, name in zip(frames, animation.shapes, names):
+        m.write_obj(os.path.join(folder, "source", f"{frame:04d}.obj"), shape, animation.faces)
+        coords = scene_io.coordinates(obj.data.shape_keys.key_blocks[name].data)
+        m.write_obj(os.path.join(folder, "result", f"{frame:04d}.obj"), coords, faces)
+    print(f"autodt: exported {len(names)} source and result frames to {folder}", flush=True)
 
 
 def main():

@@ -19,7 +19,7 @@ import sys
 
 import bpy
 
-SCRIPT_VERSION = 1
+SCRIPT_VERSION = 2
 POSES = 40
 FRAMES = 48
 
@@ -139,7 +139,7 @@ def make_tube_to_bar(path):
     crawl(tube_rig, FRAMES, 0.04)
 
     bar = tube_mesh("Bar", 3.0, 0.3, rings=21, segments=12, square=True)
-    bar.location.x = tube_rig.location.x + 2.0
+    bar.location.x = 3.0
     bar_rig = rig(bar, 5, 3.0)
     bar_rig.location = bar.location
     bake_poses(bar, bar_rig, rng, POSES, math.radians(40), math.radians(20))

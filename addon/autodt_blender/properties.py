@@ -45,7 +45,7 @@ class AutodtSettings(bpy.types.PropertyGroup):
         name="Models Folder", subtype="DIR_PATH", default="",
         description="Where trained models are kept (empty: the add-on preferences' folder)")
     model_dir: bpy.props.StringProperty(
-        name="Model", subtype="DIR_PATH", default="",
+        name="Model", default="",
         description="The trained model used for transfer (set by Train or Load Model)")
     result_mode: bpy.props.EnumProperty(
         name="Result", default="TARGET",

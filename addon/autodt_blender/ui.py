@@ -18,15 +18,15 @@ def wrapped(layout, context, text, icon="NONE"):
 
 def draw_set(layout, spec, title, context):
     box = layout.box()
-    box.label(text=title)
-    box.row().prop(spec, "kind", expand=True)
+    row = box.row()
+    row.label(text=title)
+    row.prop(spec, "kind", text="")
     if spec.kind == "OBJECTS":
         box.prop(spec, "collection", text="")
     else:
         box.prop(spec, "object", text="")
     if spec.kind == "ANIMATION":
-        row = box.row(align=True)
-        row.prop(spec, "use_scene_range")
+        box.prop(spec, "use_scene_range")
         if not spec.use_scene_range:
             row = box.row(align=True)
             row.prop(spec, "frame_start")
@@ -54,12 +54,13 @@ class AUTODT_PT_panel(bpy.types.Panel):
         draw_set(layout, settings.target, "Target Set", context)
 
         box = layout.box()
-        box.label(text="Training")
-        row = box.row(align=True)
+        row = box.row()
+        row.label(text="Training")
         row.prop(settings, "preset", text="")
+        row = box.row(align=True)
         row.prop(settings, "seed")
         row.prop(settings, "threads")
-        box.prop(settings, "models_dir")
+        box.prop(settings, "models_dir", text="Models")
         job = operators.state.job
         if job is None:
             box.operator("autodt.train", icon="PLAY")
@@ -80,13 +81,14 @@ class AUTODT_PT_panel(bpy.types.Panel):
 
         box = layout.box()
         box.label(text="Transfer")
-        row = box.row(align=True)
-        row.prop(settings, "model_dir", text="Model")
-        row.operator("autodt.load_model", text="", icon="FILEBROWSER")
+        row = box.row()
         if settings.model_dir:
-            box.label(text=os.path.basename(settings.model_dir.rstrip(os.sep)), icon="CHECKMARK")
+            row.label(text=os.path.basename(settings.model_dir.rstrip(os.sep)), icon="CHECKMARK")
+        else:
+            row.label(text="No model yet", icon="DOT")
+        row.operator("autodt.load_model", text="Load", icon="FILEBROWSER")
         draw_set(box, settings.animation, "Animation", context)
-        box.prop(settings, "result_object")
+        box.prop(settings, "result_object", text="Result On")
         row = box.row()
         row.prop(settings, "result_mode", expand=True)
         box.prop(settings, "root_motion")
