@@ -97,7 +97,7 @@ def configure(spec, name, role, args, shapes):
         raise shapes.InputError(f"--{role}: no object or collection named '{name}' in {bpy.data.filepath}")
     spec.object = obj if obj.type == "MESH" else None
     if obj.type != "MESH":
-        raise shapes.InputError(f"--{role}: '{name}' is a {obj.type.lower()}, not a mesh object")
+        raise shapes.InputError(f"--{role}: '{name}' is not a mesh object (it is of type {obj.type})")
     prefer_animation = role == "animation"
     if (prefer_animation and has_animation(obj)) or (not has_shape_keys(obj, shapes) and has_animation(obj)):
         spec.kind = "ANIMATION"

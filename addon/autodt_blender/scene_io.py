@@ -58,7 +58,7 @@ def _require_mesh(obj, label, what="an object"):
     if obj is None:
         raise InputError(f"{label}: choose {what}")
     if obj.type != "MESH":
-        raise InputError(f"{label}: '{obj.name}' is a {obj.type.lower()}, not a mesh")
+        raise InputError(f"{label}: '{obj.name}' is not a mesh object (it is of type {obj.type})")
 
 
 def _read_shape_keys(obj, label):
@@ -88,7 +88,8 @@ def _read_animation(obj, frames, label, context):
     if obj is None:
         raise InputError(f"{label}: choose an animated object")
     if obj.type != "MESH":
-        raise InputError(f"{label}: '{obj.name}' is a {obj.type.lower()}; choose the mesh object it deforms")
+        raise InputError(f"{label}: '{obj.name}' is not a mesh object (it is of type {obj.type}); choose the mesh "
+                         f"it deforms")
     if not frames:
         raise InputError(f"{label}: the frame range is empty")
     scene = context.scene
