@@ -148,7 +148,7 @@ class Interpreter(unittest.TestCase):
         self.assertIsNone(job.find_python(version=(2, 1), candidates=[python]))
 
 
-if __name__ == "__main__" or "bpy" in sys.modules:
+if __name__ == "__main__":
     if "bpy" in sys.modules:
         sys.path.insert(0, HERE)
         import helpers
