@@ -1,6 +1,7 @@
 """The panel's operators: Train (a background worker process polled by a timer), Cancel, Load Model,
 Transfer (one undo step). Problems become a message in the panel and an operator report."""
 
+import atexit
 import os
 import shutil
 import tempfile
@@ -88,7 +89,8 @@ def start_training(context):
     state.job = jobs.TrainJob(job_dir, command, env)
     state.job_scene = context.scene.name
     context.window_manager.autodt.progress = 0.0
-    bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S)
+    # Persistent: the job goes on (and reports) when another file is opened meanwhile.
+    bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S, persistent=True)
     return f"training {len(source)} source and {len(target)} target shapes in the background"
 
 
@@ -216,14 +218,8 @@ class AUTODT_OT_dismiss(bpy.types.Operator):
 classes = (AUTODT_OT_train, AUTODT_OT_cancel, AUTODT_OT_load_model, AUTODT_OT_transfer, AUTODT_OT_dismiss)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    if bpy.app.timers.is_registered(poll_job):
-        bpy.app.timers.unregister(poll_job)
+def stop_job():
+    """Cancels a running job and waits for its worker to end (add-on disabled, Blender quitting)."""
     if state.job is not None:
         state.job.cancel()
         try:
@@ -231,5 +227,18 @@ def unregister():
         except TimeoutError:
             state.job.process.kill()
         state.job = None
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    atexit.register(stop_job)
+
+
+def unregister():
+    atexit.unregister(stop_job)
+    if bpy.app.timers.is_registered(poll_job):
+        bpy.app.timers.unregister(poll_job)
+    stop_job()
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

@@ -31,6 +31,7 @@ from .shapes import ShapeData
 CANCEL_GRACE_S = 1.5
 
 STAGE_TITLES = {
+    "prepare": "Preparing (ACAP features)",
     "lfd": "Light field descriptors",
     "vae_source": "Source VAE",
     "vae_target": "Target VAE",
