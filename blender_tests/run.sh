@@ -2,7 +2,8 @@
 # Runs every blender_tests/test_*.py in a fresh background Blender (the add-on from the build tree,
 # packaged first) and prints "N passed, N failed"; exit status 1 when any failed.
 # BLENDER_TESTS="test_a.py test_b.py" runs a subset. Tests named test_ui_*.py need a display and run
-# under xvfb-run when it is installed (skipped otherwise).
+# under xvfb-run when it is installed (skipped otherwise); test_py_*.py run outside Blender in the
+# Python the module was built for (Blender's: AUTODT_PYTHON, default /usr/bin/python3).
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 blender="${BLENDER:-blender}"
@@ -16,7 +17,9 @@ tests=${BLENDER_TESTS:-$(ls test_*.py)}
 for t in $tests; do
   name=${t%.py}
   start=$(date +%s%N)
-  if [[ $name == test_ui_* ]]; then
+  if [[ $name == test_py_* ]]; then
+    cmd=("${AUTODT_PYTHON:-/usr/bin/python3}" "$t")
+  elif [[ $name == test_ui_* ]]; then
     if ! command -v xvfb-run >/dev/null; then echo "SKIP $name (no xvfb-run)"; continue; fi
     cmd=(xvfb-run -a -s "-screen 0 1600x1000x24" "$blender" --factory-startup --enable-event-simulate --python-exit-code 1 --python "$t")
   else

@@ -117,6 +117,8 @@ class ProgressPrinter:
         self.stage, self.last = None, 0.0
 
     def __call__(self, event):
+        if event.get("event") != "progress":
+            return
         now = time.monotonic()
         stage_changed = event["stage"] != self.stage
         done = event["total"] and event["iteration"] >= event["total"]
@@ -129,6 +131,31 @@ class ProgressPrinter:
         eta = f" eta {event['eta_s']:.0f}s" if event["eta_s"] >= 0 else ""
         total = f"/{event['total']}" if event["total"] else ""
         print(f"autodt: [{event['stage']}] {event['iteration']}{total} {losses}{eta}", flush=True)
+
+
+def train_in_worker(source, target, folder, options):
+    """Trains in the add-on's worker process, as the panel does (LFD rendering does not work inside
+    Blender's process), waiting for it and printing its progress. Ctrl-C cancels it."""
+    import shutil
+    import tempfile
+
+    from autodt_blender import operators
+    from autodt_blender.core import job as jobs
+    from autodt_blender.core.shapes import InputError
+
+    job_dir = tempfile.mkdtemp(prefix="autodt-job-")
+    jobs.write_job(job_dir, source, target, folder, options, resume=True)
+    command, env = operators.worker_command()
+    job = jobs.TrainJob(job_dir, command, env, on_event=ProgressPrinter())
+    try:
+        status = job.wait(interval=0.1)
+    except KeyboardInterrupt:
+        job.cancel()
+        job.wait(timeout=jobs.CANCEL_GRACE_S + 5)
+        raise
+    if status.state != "done":
+        raise InputError(status.error or f"training {status.state}")
+    shutil.rmtree(job_dir, ignore_errors=True)
 
 
 def run(argv):
@@ -169,7 +196,7 @@ def run(argv):
               f"{len(target)} target shapes ({target.vertex_count} vertices), preset {args.preset}, into {folder}",
               flush=True)
         started = time.monotonic()
-        native.train(source, target, folder, options, progress=ProgressPrinter(), resume=True)
+        train_in_worker(source, target, folder, options)
         print(f"autodt: trained in {time.monotonic() - started:.1f} s", flush=True)
 
     obj, names = pipeline.transfer(settings, bpy.context, folder,

@@ -152,10 +152,12 @@ class JobStatus:
 
 class TrainJob:
     """A running worker process. `command` is the interpreter part of the command line (see
-    worker_command); the job folder is appended."""
+    worker_command); the job folder is appended. `on_event(dict)`, when given, sees every event
+    poll() applies (the batch script prints them)."""
 
-    def __init__(self, folder, command, env=None):
+    def __init__(self, folder, command, env=None, on_event=None):
         self.folder = folder
+        self.on_event = on_event
         self.model_dir = read_job_model_dir(folder)
         self.status = JobStatus()
         self._lines = queue.Queue()
@@ -194,6 +196,8 @@ class TrainJob:
                 self.status.messages.append(raw.decode("utf-8", "replace").rstrip())
                 continue
             self.status.apply(event)
+            if self.on_event is not None:
+                self.on_event(event)
         if self._cancel_requested_at is not None and self.process.poll() is None:
             if time.monotonic() - self._cancel_requested_at > CANCEL_GRACE_S:
                 self.process.kill()

@@ -1,5 +1,9 @@
-"""The Python module in Blender's Python: buffers in and out, the library's errors as exceptions with
-the same messages, progress callbacks, cancel tokens and the GIL released during native work."""
+"""The Python module (as the add-on vendors it) in a Python of Blender's version outside Blender, as
+the training worker uses it: buffers in and out, the library's errors as exceptions with the same
+messages, progress callbacks, cancel tokens and the GIL released during native work.
+
+Outside Blender because offscreen rendering (LFD) inside Blender's process draws nothing: Blender's
+libGL takes the OSMesa renderer's GL calls (a known issue; training never runs inside Blender)."""
 
 import array
 import os
@@ -8,10 +12,9 @@ import tempfile
 import threading
 import unittest
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import helpers  # noqa: E402
-
-helpers.enable_addon()
+HERE = os.path.dirname(os.path.abspath(__file__))
+BUILD = os.environ.get("AUTODT_BUILD_DIR", os.path.join(os.path.dirname(HERE), "build"))
+sys.path.insert(0, os.path.join(BUILD, "addon"))
 from autodt_blender import native  # noqa: E402
 
 autodt = native.load()
@@ -106,4 +109,69 @@ class Tokens(unittest.TestCase):
         self.assertTrue(token.cancelled)
 
 
-helpers.run(Buffers, Tokens)
+def small_set(n=4):
+    v, f = icosphere_like(16)
+    shapes = [icosphere_like(16, lift=1.5 * i)[0] for i in range(n)]
+    return autodt.ShapeSet(shapes, f)
+
+
+class Lfd(unittest.TestCase):
+    def test_descriptors_distances_and_progress(self):
+        s = small_set(3)
+        events = []
+        d = autodt.lfd_descriptors(s, threads=1, progress=events.append)
+        self.assertEqual([len(x) for x in d], [autodt.LFD_DESCRIPTOR_BYTES] * 3)
+        self.assertTrue(all(isinstance(x, bytes) for x in d))
+        self.assertTrue(events)
+        self.assertEqual(events[-1]["stage"], "lfd")
+        self.assertEqual(set(events[-1]), {"stage", "iteration", "total", "losses", "elapsed_s", "eta_s", "message"})
+        self.assertEqual(autodt.lfd_distance(d[0], d[0]), 0)
+        self.assertGreater(autodt.lfd_distance(d[0], d[2]), 0)
+        m = autodt.lfd_distance_matrix(d, d, threads=1)
+        self.assertEqual([m[i][i] for i in range(3)], [0, 0, 0])
+        self.assertEqual(m[0][2], m[2][0])
+        with self.assertRaisesRegex(ValueError, "expected 4700 bytes, got 3"):
+            autodt.lfd_distance(d[0], b"abc")
+
+    def test_an_exception_in_the_callback_cancels_and_propagates(self):
+        calls = []
+
+        def progress(event):
+            calls.append(event)
+            raise KeyError("stop here")
+
+        token = autodt.CancelToken()
+        with self.assertRaisesRegex(KeyError, "stop here"):
+            autodt.lfd_descriptors(small_set(6), threads=1, progress=progress, cancel=token)
+        self.assertEqual(len(calls), 1)
+        self.assertTrue(token.cancelled)
+
+    def test_a_cancelled_token_raises_cancelled(self):
+        token = autodt.CancelToken()
+        token.cancel()
+        with self.assertRaises(autodt.Cancelled):
+            autodt.lfd_descriptors(small_set(3), threads=1, cancel=token)
+
+    def test_the_gil_is_released_while_native_code_runs(self):
+        ticks = []
+        stop = threading.Event()
+
+        def ticker():
+            while not stop.is_set():
+                ticks.append(1)
+                stop.wait(0.001)
+
+        s = small_set(3)
+        thread = threading.Thread(target=ticker)
+        thread.start()
+        try:
+            autodt.lfd_descriptors(s, threads=1)
+        finally:
+            stop.set()
+            thread.join()
+        # Without the release, the ticker would not run at all during the native call.
+        self.assertGreater(len(ticks), 5)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
