@@ -55,6 +55,8 @@ def parse(argv):
     p.add_argument("--frames", help="START:END[:STEP] for animated objects (default: the scene's range)")
     p.add_argument("--copy", action="store_true", help="write the result on a copy of the target")
     p.add_argument("--no-root-motion", action="store_true")
+    p.add_argument("--export", metavar="DIR",
+                   help="also write the animation's frames (DIR/source/) and the result (DIR/result/) as OBJ")
     return p.parse_args(argv)
 
 
@@ -95,7 +97,7 @@ def configure(spec, name, role, args, shapes):
         raise shapes.InputError(f"--{role}: no object or collection named '{name}' in {bpy.data.filepath}")
     spec.object = obj if obj.type == "MESH" else None
     if obj.type != "MESH":
-        raise shapes.InputError(f"--{role}: '{name}' is a {obj.type.lower()}, not a mesh object")
+        raise shapes.InputError(f"--{role}: '{name}' is not a mesh object (it is of type {obj.type})")
     prefer_animation = role == "animation"
     if (prefer_animation and has_animation(obj)) or (not has_shape_keys(obj, shapes) and has_animation(obj)):
         spec.kind = "ANIMATION"
@@ -115,6 +117,8 @@ class ProgressPrinter:
         self.stage, self.last = None, 0.0
 
     def __call__(self, event):
+        if event.get("event") != "progress":
+            return
         now = time.monotonic()
         stage_changed = event["stage"] != self.stage
         done = event["total"] and event["iteration"] >= event["total"]
@@ -127,6 +131,31 @@ class ProgressPrinter:
         eta = f" eta {event['eta_s']:.0f}s" if event["eta_s"] >= 0 else ""
         total = f"/{event['total']}" if event["total"] else ""
         print(f"autodt: [{event['stage']}] {event['iteration']}{total} {losses}{eta}", flush=True)
+
+
+def train_in_worker(source, target, folder, options):
+    """Trains in the add-on's worker process, as the panel does (LFD rendering does not work inside
+    Blender's process), waiting for it and printing its progress. Ctrl-C cancels it."""
+    import shutil
+    import tempfile
+
+    from autodt_blender import operators
+    from autodt_blender.core import job as jobs
+    from autodt_blender.core.shapes import InputError
+
+    job_dir = tempfile.mkdtemp(prefix="autodt-job-")
+    jobs.write_job(job_dir, source, target, folder, options, resume=True)
+    command, env = operators.worker_command()
+    job = jobs.TrainJob(job_dir, command, env, on_event=ProgressPrinter())
+    try:
+        status = job.wait(interval=0.1)
+    except KeyboardInterrupt:
+        job.cancel()
+        job.wait(timeout=jobs.CANCEL_GRACE_S + 5)
+        raise
+    if status.state != "done":
+        raise InputError(status.error or f"training {status.state}")
+    shutil.rmtree(job_dir, ignore_errors=True)
 
 
 def run(argv):
@@ -167,11 +196,13 @@ def run(argv):
               f"{len(target)} target shapes ({target.vertex_count} vertices), preset {args.preset}, into {folder}",
               flush=True)
         started = time.monotonic()
-        native.train(source, target, folder, options, progress=ProgressPrinter(), resume=True)
+        train_in_worker(source, target, folder, options)
         print(f"autodt: trained in {time.monotonic() - started:.1f} s", flush=True)
 
     obj, names = pipeline.transfer(settings, bpy.context, folder,
                                    progress=lambda text: print(f"autodt: {text}", flush=True))
+    if args.export:
+        export(args.export, settings, obj, names, native)
     output = os.path.abspath(args.output)
     os.makedirs(os.path.dirname(output), exist_ok=True)
     tmp = output + ".tmp.blend"
@@ -180,6 +211,23 @@ def run(argv):
     print(f"autodt: wrote {len(names)} shape keys to '{obj.name}'; saved {output}", flush=True)
     del addon
     return EXIT_OK
+
+
+def export(folder, settings, obj, names, native):
+    """Writes the animation frames and the result keys as numbered OBJ files (for contact sheets)."""
+    from autodt_blender import scene_io
+    from autodt_blender.core.shapes import triangulate
+    animation = scene_io.read_set(settings.animation, "animation", bpy.context)
+    m = native.load()
+    frames = animation.frames or list(range(1, len(animation) + 1))
+    faces = triangulate(scene_io.polygons(obj.data))
+    for sub in ("source", "result"):
+        os.makedirs(os.path.join(folder, sub), exist_ok=True)
+    for frame, shape, name in zip(frames, animation.shapes, names):
+        m.write_obj(os.path.join(folder, "source", f"{frame:04d}.obj"), shape, animation.faces)
+        coords = scene_io.coordinates(obj.data.shape_keys.key_blocks[name].data)
+        m.write_obj(os.path.join(folder, "result", f"{frame:04d}.obj"), coords, faces)
+    print(f"autodt: exported {len(names)} source and result frames to {folder}", flush=True)
 
 
 def main():
