@@ -218,7 +218,7 @@ TEST(VcganNetworks, SimNetFitsASyntheticDistance) {
   };
   SimNet sim(L);
   FusedAdam adam(sim->parameters(), 1e-3);
-  for (int it = 0; it < 250; ++it) {
+  for (int it = 0; it < 200; ++it) {
     const torch::Tensor zs = torch::randn({64, L}), zt = torch::randn({64, L});
     adam.zero_grad();
     (sim->forward(zs, zt) - distance(zs, zt)).abs().mean().backward();

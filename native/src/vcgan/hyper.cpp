@@ -19,7 +19,7 @@ const std::vector<HyperParameterDoc>& hyperparameter_docs() {
       {"vae.iterations", "VAE training iterations (upper bound with early stopping)", 1500, 5000, 150},
       {"vae.batch", "VAE batch size (the whole set when smaller)", 128, 128, 16},
       {"vae.lr", "VAE Adam learning rate", 1e-3, 1e-3, 1e-3},
-      {"vae.kl_weight", "alpha1: weight of the KL divergence (eq. 3)", 1, 1, 1},
+      {"vae.kl_weight", "alpha1: weight of the KL divergence (eq. 3)", 0.01, 1, 0.01},
       {"vae.l2_weight", "alpha2: weight of the squared L2 norm of the VAE weights (eq. 3)", 0.01, 0.01, 0.01},
       {"vae.validation", "fraction of each set's shapes held out to measure reconstruction of unseen shapes "
                          "(early stopping); they are still used by the later stages", 0.1, 0, 0},
@@ -38,7 +38,7 @@ const std::vector<HyperParameterDoc>& hyperparameter_docs() {
       {"simnet.lfd_high", "the largest light field distance is scaled to this value", 2, 2, 2},
       {"semantic.embedding", "embedding dimension of the semantic variant (with --pairs)", 64, 64, 16},
       {"gan.iterations", "CycleGAN iterations", 400, 7000, 60},
-      {"gan.batch", "CycleGAN batch size", 64, 128, 16},
+      {"gan.batch", "CycleGAN batch size", 32, 128, 16},
       {"gan.lr", "learning rate of the generators G and F", 1e-3, 1e-3, 1e-3},
       {"gan.d_lr", "learning rate of the discriminators", 1e-3, 1e-3, 1e-3},
       {"gan.sim_weight", "weight of the visual similarity loss L_Sim (eq. 9)", 1, 1, 1},
@@ -46,7 +46,7 @@ const std::vector<HyperParameterDoc>& hyperparameter_docs() {
       {"gan.adv_weight", "gamma2: weight of the adversarial loss (eq. 9)", 2, 2, 2},
       {"gan.residual", "1: the generators add their input back (z + tanh(net(z))); 0: plain MLP", 1, 1, 1},
       {"gan.prior_fraction", "share of each latent batch drawn from N(0, I); the rest are posterior samples "
-                             "of the sets' shapes", 1, 1, 1},
+                             "of the sets' shapes", 0, 1, 0},
   };
   return docs;
 }

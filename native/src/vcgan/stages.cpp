@@ -263,6 +263,7 @@ std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discrim
   discriminators.register_module("Dt", Dt.ptr());
   FusedAdam opt_g = make_adam(generators, h("gan.lr"), 0.0);
   FusedAdam opt_d = make_adam(discriminators, h("gan.d_lr"), 0.0);
+  const std::vector<torch::Tensor> d_params = discriminators.parameters();
   for (auto* v : {&source.vae, &target.vae})
     for (auto& p : (*v)->parameters()) p.requires_grad_(false);
   G->train();
@@ -271,23 +272,32 @@ std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discrim
   for (long it = 1; it <= iterations; ++it) {
     const torch::Tensor zs = sample_latent(source, batch, prior);
     const torch::Tensor zt = sample_latent(target, batch, prior);
-    // Generators.
+    // One forward pass of the fakes through the discriminators serves both players: the
+    // discriminators' gradients of their fake terms are taken first (through D only), then the
+    // generators' loss is backpropagated.
     opt_g.zero_grad();
     const torch::Tensor g_zs = G->forward(zs), f_zt = F->forward(zt);
     const torch::Tensor fake_t = target.vae->decode(g_zs), fake_s = source.vae->decode(f_zt);
+    const torch::Tensor dt_fake = Dt->forward(fake_t), ds_fake = Ds->forward(fake_s);
+    const torch::Tensor l_d_fake = dt_fake.pow(2).mean() + ds_fake.pow(2).mean();
+    const auto d_fake_grads = torch::autograd::grad({l_d_fake}, d_params, {}, /*retain_graph=*/true);
     const torch::Tensor l_sim = sim(zs, g_zs).mean() + sim(f_zt, zt).mean();
     const torch::Tensor l_cyc = (F->forward(g_zs) - zs).abs().mean() + (G->forward(f_zt) - zt).abs().mean();
-    const torch::Tensor l_adv = (Dt->forward(fake_t) - 1).pow(2).mean() + (Ds->forward(fake_s) - 1).pow(2).mean();
+    const torch::Tensor l_adv = (dt_fake - 1).pow(2).mean() + (ds_fake - 1).pow(2).mean();
     (w_sim * l_sim + w_cyc * l_cyc + w_adv * l_adv).backward();
     opt_g.step();
     // Discriminators: real = the sets' VAE reconstructions.
     opt_d.zero_grad();
     const torch::Tensor rs = source.real.index_select(0, torch::randint(source.real.size(0), {batch}, torch::kLong));
     const torch::Tensor rt = target.real.index_select(0, torch::randint(target.real.size(0), {batch}, torch::kLong));
-    const torch::Tensor l_d = (Dt->forward(rt) - 1).pow(2).mean() + Dt->forward(fake_t.detach()).pow(2).mean() +
-                              (Ds->forward(rs) - 1).pow(2).mean() + Ds->forward(fake_s.detach()).pow(2).mean();
-    l_d.backward();
+    const torch::Tensor l_d_real = (Dt->forward(rt) - 1).pow(2).mean() + (Ds->forward(rs) - 1).pow(2).mean();
+    l_d_real.backward();
+    {
+      torch::NoGradGuard guard;
+      for (size_t k = 0; k < d_params.size(); ++k) d_params[k].mutable_grad().add_(d_fake_grads[k]);
+    }
     opt_d.step();
+    const torch::Tensor l_d = l_d_real + l_d_fake;
     losses["sim"] = l_sim.item<double>();
     losses["cycle"] = l_cyc.item<double>();
     losses["adv"] = l_adv.item<double>();

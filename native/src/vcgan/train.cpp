@@ -240,6 +240,8 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
 
   // Stage 2: SimNet on the light field distances of the decoded shapes (or the semantic variant).
   const bool semantic = !pairs.empty();
+  // Seeded before the networks are made, so a resumed run initialises them as an uninterrupted one.
+  stage_seed(2);
   SimNet simnet(latent);
   SemanticSim semsim(latent, h.integer("semantic.embedding"));
   const std::string sim_file = semantic ? "semantic.pt" : "simnet.pt";
@@ -248,7 +250,6 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   if (m.has("simnet")) {
     load_module(sim_module, model_dir / sim_file);
   } else {
-    stage_seed(2);
     StageReporter rep("simnet", progress, cancel);
     std::map<std::string, double> values;
     SimStageResult r;
