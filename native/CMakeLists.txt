@@ -27,6 +27,7 @@ target_link_libraries(autodt_all INTERFACE autodt_render)
 target_link_libraries(autodt_all INTERFACE autodt_lfd)
 
 add_subdirectory(cli)
+add_subdirectory(bench)
 if(AUTODT_BUILD_PYTHON)
   add_subdirectory(python)
 endif()

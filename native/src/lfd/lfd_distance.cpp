@@ -126,10 +126,19 @@ bool have_avx2() {
 }
 #endif
 
+// Per thread, so that the padding lanes are filled once; the cost stages only write lanes 0..9.
+CostTable& cost_table() {
+  alignas(32) thread_local CostTable cost;
+  thread_local const bool padded = [] {
+    std::fill(std::begin(cost), std::end(cost), static_cast<std::uint16_t>(0xffff));
+    return true;
+  }();
+  (void)padded;
+  return cost;
+}
+
 int distance_packed(const Packed& a, const Packed& b) {
-  alignas(32) CostTable cost;
-  for (int i = 0; i < kViewsPerModel * kLfdViews; ++i)
-    for (int lane = kLfdLightFields; lane < kLanes; ++lane) cost[i * kLanes + lane] = 0xffff;
+  CostTable& cost = cost_table();
 #ifdef AUTODT_LFD_X86
   if (have_avx2()) {
     costs_avx2(a, b, cost);

@@ -6,7 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
+#include <cstring>
 
 namespace autodt::lfd_detail {
 namespace {
@@ -61,65 +61,71 @@ struct ViewGeometry {
   bool empty = true;
   double cx = 0, cy = 0;  // middle of the silhouette's pixel bounding box
   long count = 0;
+  int min_x = 0, max_x = -1, min_y = 0, max_y = -1;
+  std::vector<int> first, last;  // per row of the box: extreme foreground columns (first > last: none)
 };
 
-ViewGeometry geometry(const Mask& m) {
-  ViewGeometry g;
-  int min_x = m.size, max_x = -1, min_y = m.size, max_y = -1;
+// Bounding box, pixel count and row extents in one pass; all later loops stay inside the box.
+void measure(const Mask& m, ViewGeometry& g) {
+  g.empty = true;
+  g.count = 0;
+  g.min_y = m.size;
+  g.max_y = -1;
+  g.min_x = m.size;
+  g.max_x = -1;
+  g.first.assign(static_cast<std::size_t>(m.size), m.size);
+  g.last.assign(static_cast<std::size_t>(m.size), -1);
   for (int y = 0; y < m.size; ++y) {
     const std::uint8_t* row = &m.fg[static_cast<std::size_t>(y) * m.size];
-    for (int x = 0; x < m.size; ++x)
-      if (row[x]) {
-        min_x = std::min(min_x, x);
-        max_x = std::max(max_x, x);
-        min_y = std::min(min_y, y);
-        max_y = std::max(max_y, y);
-        ++g.count;
-      }
+    const void* hit = std::memchr(row, 1, static_cast<std::size_t>(m.size));
+    if (!hit) continue;
+    const int first = static_cast<int>(static_cast<const std::uint8_t*>(hit) - row);
+    int last = m.size - 1;
+    while (!row[last]) --last;
+    long count = 0;
+    for (int x = first; x <= last; ++x) count += row[x];
+    g.first[y] = first;
+    g.last[y] = last;
+    g.count += count;
+    g.min_y = std::min(g.min_y, y);
+    g.max_y = y;
+    g.min_x = std::min(g.min_x, first);
+    g.max_x = std::max(g.max_x, last);
   }
-  if (g.count == 0) return g;
+  if (g.count == 0) return;
   g.empty = false;
-  g.cx = (min_x + max_x) / 2.0;
-  g.cy = (min_y + max_y) / 2.0;
-  return g;
+  g.cx = (g.min_x + g.max_x) / 2.0;
+  g.cy = (g.min_y + g.max_y) / 2.0;
 }
 
 // The largest distance from a view's centre to its foreground, over the light field. Along a row
 // the distance is convex in x, so each row's extreme pixels suffice.
-double light_field_radius(const std::array<Mask, kLfdViews>& views, const std::array<ViewGeometry, kLfdViews>& g) {
+double light_field_radius(const std::array<ViewGeometry, kLfdViews>& g) {
   double radius = 0;
-  for (int v = 0; v < kLfdViews; ++v) {
-    if (g[v].empty) continue;
-    const Mask& m = views[v];
-    for (int y = 0; y < m.size; ++y) {
-      const std::uint8_t* row = &m.fg[static_cast<std::size_t>(y) * m.size];
-      int first = -1, last = -1;
-      for (int x = 0; x < m.size; ++x)
-        if (row[x]) {
-          if (first < 0) first = x;
-          last = x;
-        }
-      if (first < 0) continue;
-      radius = std::max(radius, std::hypot(first - g[v].cx, y - g[v].cy));
-      radius = std::max(radius, std::hypot(last - g[v].cx, y - g[v].cy));
+  for (const ViewGeometry& v : g) {
+    if (v.empty) continue;
+    for (int y = v.min_y; y <= v.max_y; ++y) {
+      if (v.first[y] > v.last[y]) continue;
+      radius = std::max(radius, std::hypot(v.first[y] - v.cx, y - v.cy));
+      radius = std::max(radius, std::hypot(v.last[y] - v.cx, y - v.cy));
     }
   }
   return radius;
 }
 
-void art(const Mask& m, const ViewGeometry& g, double to_table, std::uint8_t* out) {
+void art(const Mask& m, const ViewGeometry& g, double to_table, std::vector<double>& weight, std::uint8_t* out) {
   if (g.empty) {
     std::fill(out, out + kLfdArtBytes, 0);
     return;
   }
-  std::vector<double> weight(static_cast<std::size_t>(kArtGrid) * kArtGrid, 0.0);
+  weight.assign(static_cast<std::size_t>(kArtGrid) * kArtGrid, 0.0);
   int lo_x = kArtGrid, hi_x = -1, lo_y = kArtGrid, hi_y = -1;
-  for (int y = 0; y < m.size; ++y) {
+  for (int y = g.min_y; y <= g.max_y; ++y) {
     const std::uint8_t* row = &m.fg[static_cast<std::size_t>(y) * m.size];
     const double ty = (y - g.cy) * to_table + kArtLutRadius;
     const int iy = std::clamp(static_cast<int>(ty), 0, kArtLutSize - 1);
     const double fy = ty - iy;
-    for (int x = 0; x < m.size; ++x) {
+    for (int x = g.first[y]; x <= g.last[y]; ++x) {
       if (!row[x]) continue;
       const double tx = (x - g.cx) * to_table + kArtLutRadius;
       const int ix = std::clamp(static_cast<int>(tx), 0, kArtLutSize - 1);
@@ -156,6 +162,18 @@ void art(const Mask& m, const ViewGeometry& g, double to_table, std::uint8_t* ou
 }
 
 // ---------------------------------------------------------------------------------------------
+// The window of a view in which the Fourier stage works: the silhouette's box grown by 4 pixels
+// (the merging grows it by 3 at most), clamped to the image. Nothing outside it is ever foreground,
+// so every operation below is restricted to it and gives the full-image result.
+struct Window {
+  int x0, y0, x1, y1;  // inclusive
+};
+
+Window window_of(const ViewGeometry& g, int size) {
+  return {std::max(0, g.min_x - 4), std::max(0, g.min_y - 4), std::min(size - 1, g.max_x + 4),
+          std::min(size - 1, g.max_y + 4)};
+}
+
 // Contour tracing: the program's square tracer (Pavlidis' algorithm) starting at the first
 // foreground pixel in raster order and facing down (+y). Directions: 0 +y, 1 +x, 2 -y, 3 -x. In
 // each direction it tries the pixels front-left, front, front-right; stepping front-left turns
@@ -166,21 +184,17 @@ struct Point {
 
 class Tracer {
 public:
-  explicit Tracer(int size) : size_(size), on_contour_(static_cast<std::size_t>(size) * size) {}
+  explicit Tracer(int size) : size_(size), on_contour_(static_cast<std::size_t>(size) * size, 0) {}
 
   // Traces the contour of `img` into points(); returns the point count (the start point counted
   // again on return), or -1 when there is no foreground, the start pixel is isolated, or the trace
   // does not close.
   int trace(const std::vector<std::uint8_t>& img) {
+    for (const Point& p : points_) on_contour_[static_cast<std::size_t>(p.y) * size_ + p.x] = 0;
     points_.clear();
-    int start = -1;
-    for (std::size_t i = 0; i < img.size(); ++i)
-      if (img[i]) {
-        start = static_cast<int>(i);
-        break;
-      }
-    if (start < 0) return -1;
-    std::fill(on_contour_.begin(), on_contour_.end(), 0);
+    const void* hit = std::memchr(img.data(), 1, img.size());
+    if (!hit) return -1;
+    const int start = static_cast<int>(static_cast<const std::uint8_t*>(hit) - img.data());
     auto fg = [&](int x, int y) {
       return x >= 0 && y >= 0 && x < size_ && y < size_ && img[static_cast<std::size_t>(y) * size_ + x];
     };
@@ -229,79 +243,90 @@ private:
   std::vector<Point> points_;
 };
 
+// Buffers reused across the views of a light field.
+struct Scratch {
+  std::vector<double> art_weight;
+  std::vector<std::uint8_t> outside, merged, flag, before;
+  std::vector<int> stack, removed;
+  std::vector<double> signal, cosines, sines;
+};
+
 // True when more than 5% of the foreground lies outside the last traced contour: the pixels that
-// the image frame reaches through 4-connected non-contour pixels.
-bool is_multi_part(const std::vector<std::uint8_t>& on_contour, const std::vector<std::uint8_t>& img, int size) {
-  std::vector<std::uint8_t> outside(img.size(), 0);
-  std::deque<int> queue;
-  for (int y = 0; y < size; ++y)
-    for (int x = 0; x < size; ++x)
-      if (x == 0 || y == 0 || x == size - 1 || y == size - 1) {
-        outside[static_cast<std::size_t>(y) * size + x] = 1;
-        queue.push_back(y * size + x);
+// the image frame reaches through 4-connected non-contour pixels. Within the window: its border
+// lies outside the contour's box (or on the image frame), so it is all outside.
+bool is_multi_part(const std::vector<std::uint8_t>& on_contour, const std::vector<std::uint8_t>& img, int size,
+                   const Window& w, Scratch& s) {
+  s.outside.assign(img.size(), 0);
+  s.stack.clear();
+  for (int y = w.y0; y <= w.y1; ++y)
+    for (int x = w.x0; x <= w.x1; ++x)
+      if (x == w.x0 || y == w.y0 || x == w.x1 || y == w.y1) {
+        s.outside[static_cast<std::size_t>(y) * size + x] = 1;
+        s.stack.push_back(y * size + x);
       }
-  while (!queue.empty()) {
-    const int i = queue.front();
-    queue.pop_front();
+  while (!s.stack.empty()) {
+    const int i = s.stack.back();
+    s.stack.pop_back();
     const int x = i % size, y = i / size;
     const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
     for (const auto& n : nb) {
-      if (n[0] < 1 || n[1] < 1 || n[0] > size - 2 || n[1] > size - 2) continue;
+      if (n[0] <= w.x0 || n[1] <= w.y0 || n[0] >= w.x1 || n[1] >= w.y1) continue;
       const std::size_t j = static_cast<std::size_t>(n[1]) * size + n[0];
-      if (outside[j] || on_contour[j]) continue;
-      outside[j] = 1;
-      queue.push_back(static_cast<int>(j));
+      if (s.outside[j] || on_contour[j]) continue;
+      s.outside[j] = 1;
+      s.stack.push_back(static_cast<int>(j));
     }
   }
   long inside = 0, out = 0;
-  for (std::size_t i = 0; i < img.size(); ++i)
-    if (img[i]) (outside[i] ? out : inside) += 1;
+  for (int y = w.y0; y <= w.y1; ++y)
+    for (int x = w.x0; x <= w.x1; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * size + x;
+      if (img[i]) (s.outside[i] ? out : inside) += 1;
+    }
   return !(static_cast<double>(inside) / static_cast<double>(inside + out) > 0.95);
 }
 
 // Grows the foreground by a structuring element (offsets), away from a 2-pixel frame as the
 // original does.
-void grow(std::vector<std::uint8_t>& img, int size, const std::vector<Point>& element) {
-  const std::vector<std::uint8_t> before = img;
-  for (int y = 2; y < size - 2; ++y)
-    for (int x = 2; x < size - 2; ++x) {
+void grow(std::vector<std::uint8_t>& img, int size, const Window& w, const std::vector<Point>& element,
+          Scratch& s) {
+  s.before = img;
+  for (int y = std::max(2, w.y0); y <= std::min(size - 3, w.y1); ++y)
+    for (int x = std::max(2, w.x0); x <= std::min(size - 3, w.x1); ++x) {
       std::uint8_t& p = img[static_cast<std::size_t>(y) * size + x];
       if (p) continue;
       for (const Point& e : element)
-        if (before[static_cast<std::size_t>(y + e.y) * size + x + e.x]) {
+        if (s.before[static_cast<std::size_t>(y + e.y) * size + x + e.x]) {
           p = 1;
           break;
         }
     }
 }
 
-void grow_3x3(std::vector<std::uint8_t>& img, int size) {
-  std::vector<Point> e;
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx) e.push_back({dx, dy});
-  grow(img, size, e);
+const std::vector<Point>& square_3x3() {
+  static const std::vector<Point> e = [] {
+    std::vector<Point> v;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) v.push_back({dx, dy});
+    return v;
+  }();
+  return e;
 }
 
-void grow_5x5(std::vector<std::uint8_t>& img, int size) {  // 5 x 5 without its corners
-  std::vector<Point> e;
-  for (int dy = -2; dy <= 2; ++dy)
-    for (int dx = -2; dx <= 2; ++dx)
-      if (std::abs(dx) + std::abs(dy) < 4) e.push_back({dx, dy});
-  grow(img, size, e);
+const std::vector<Point>& disc_5x5() {  // 5 x 5 without its corners
+  static const std::vector<Point> e = [] {
+    std::vector<Point> v;
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx)
+        if (std::abs(dx) + std::abs(dy) < 4) v.push_back({dx, dy});
+    return v;
+  }();
+  return e;
 }
 
-void fill_bounding_box(std::vector<std::uint8_t>& img, int size) {
-  int min_x = size, max_x = -1, min_y = size, max_y = -1;
-  for (int y = 0; y < size; ++y)
-    for (int x = 0; x < size; ++x)
-      if (img[static_cast<std::size_t>(y) * size + x]) {
-        min_x = std::min(min_x, x);
-        max_x = std::max(max_x, x);
-        min_y = std::min(min_y, y);
-        max_y = std::max(max_y, y);
-      }
-  for (int y = min_y; y <= max_y; ++y)
-    for (int x = min_x; x <= max_x; ++x) img[static_cast<std::size_t>(y) * size + x] = 1;
+void fill_bounding_box(std::vector<std::uint8_t>& img, int size, const ViewGeometry& g) {
+  for (int y = g.min_y; y <= g.max_y; ++y)
+    for (int x = g.min_x; x <= g.max_x; ++x) img[static_cast<std::size_t>(y) * size + x] = 1;
 }
 
 // Neighbourhood codes: bit k set when ring neighbour k is foreground, ring order E, NE, N, NW, W,
@@ -327,64 +352,75 @@ const std::array<std::uint8_t, 256>& deletable_table() {
 // Thins the merged foreground `img` back towards the silhouette `silhouette` without changing its
 // topology: repeated passes from the four sides (-y, +y, -x, +x), each deleting in parallel the
 // border pixels that are deletable and background in the silhouette.
-void thin_towards(std::vector<std::uint8_t>& img, const std::vector<std::uint8_t>& silhouette, int size) {
+void thin_towards(std::vector<std::uint8_t>& img, const std::vector<std::uint8_t>& silhouette, int size,
+                  const Window& w, Scratch& s) {
   const auto& deletable = deletable_table();
   const int ring[8] = {1, 1 - size, -size, -size - 1, -1, size - 1, size, size + 1};
   const int sides[4] = {-size, size, -1, 1};
-  std::vector<std::uint8_t> flag = img;
-  std::vector<int> removed;
+  s.flag = img;
+  const int y0 = std::max(1, w.y0), y1 = std::min(size - 2, w.y1);
+  const int x0 = std::max(1, w.x0), x1 = std::min(size - 2, w.x1);
   bool change = true;
   while (change) {
     change = false;
     for (const int side : sides) {
-      removed.clear();
-      for (int y = 1; y < size - 1; ++y)
-        for (int x = 1; x < size - 1; ++x) {
+      s.removed.clear();
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
           const int i = y * size + x;
-          if (!flag[i] || flag[i + side] || silhouette[i]) continue;
+          if (!s.flag[i] || s.flag[i + side] || silhouette[i]) continue;
           int code = 0;
-          for (int k = 0; k < 8; ++k) code |= flag[i + ring[k]] << k;
-          if (deletable[code]) removed.push_back(i);
+          for (int k = 0; k < 8; ++k) code |= s.flag[i + ring[k]] << k;
+          if (deletable[code]) s.removed.push_back(i);
         }
-      for (const int i : removed) img[i] = flag[i] = 0;
-      if (!removed.empty()) change = true;
+      for (const int i : s.removed) img[i] = s.flag[i] = 0;
+      if (!s.removed.empty()) change = true;
     }
   }
 }
 
-void fourier(const Mask& m, const ViewGeometry& g, Tracer& tracer, std::uint8_t* out) {
+void fourier(const Mask& m, const ViewGeometry& g, Tracer& tracer, Scratch& s, std::uint8_t* out) {
   std::fill(out, out + kLfdFourierBytes, 0);
   if (g.empty) return;
+  const Window w = window_of(g, m.size);
   int n = tracer.trace(m.fg);
-  if (is_multi_part(tracer.on_contour(), m.fg, m.size)) {
-    std::vector<std::uint8_t> merged = m.fg;
-    grow_3x3(merged, m.size);
+  if (is_multi_part(tracer.on_contour(), m.fg, m.size, w, s)) {
+    std::vector<std::uint8_t>& merged = s.merged;
+    merged = m.fg;
+    grow(merged, m.size, w, square_3x3(), s);
     tracer.trace(merged);
-    if (is_multi_part(tracer.on_contour(), merged, m.size)) {
-      grow_5x5(merged, m.size);
+    if (is_multi_part(tracer.on_contour(), merged, m.size, w, s)) {
+      grow(merged, m.size, w, disc_5x5(), s);
       tracer.trace(merged);
-      if (is_multi_part(tracer.on_contour(), merged, m.size)) {
+      if (is_multi_part(tracer.on_contour(), merged, m.size, w, s)) {
         merged = m.fg;
-        fill_bounding_box(merged, m.size);
+        fill_bounding_box(merged, m.size, g);
       }
     }
-    thin_towards(merged, m.fg, m.size);
+    thin_towards(merged, m.fg, m.size, w, s);
     n = tracer.trace(merged);
   }
   if (n < 8) return;
-  // Centroid distance signal, its DFT magnitudes |X_k| for k = 0..10 (k <= n/2 only).
+  // Centroid distance signal and its DFT magnitudes |X_k|, k = 0..10 (k <= n/2 only), from one
+  // table of the n-th roots of unity.
   const auto& pts = tracer.points();
-  std::vector<double> signal(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) signal[i] = std::hypot(pts[i].x - g.cx, pts[i].y - g.cy);
+  s.signal.resize(static_cast<std::size_t>(n));
+  s.cosines.resize(static_cast<std::size_t>(n));
+  s.sines.resize(static_cast<std::size_t>(n));
   double dc = 0;
-  for (double s : signal) dc += s;
-  dc = std::abs(dc);
+  for (int i = 0; i < n; ++i) {
+    s.signal[i] = std::hypot(pts[i].x - g.cx, pts[i].y - g.cy);
+    dc += s.signal[i];
+    s.cosines[i] = std::cos(2 * kPi * i / n);
+    s.sines[i] = std::sin(2 * kPi * i / n);
+  }
   for (int k = 1; k <= kLfdFourierBytes && k < n / 2 + 1; ++k) {
     double re = 0, im = 0;
-    const double w = -2 * kPi * k / n;
-    for (int i = 0; i < n; ++i) {
-      re += signal[i] * std::cos(w * i);
-      im += signal[i] * std::sin(w * i);
+    for (int i = 0, j = 0; i < n; ++i) {
+      re += s.signal[i] * s.cosines[j];
+      im -= s.signal[i] * s.sines[j];
+      j += k;
+      if (j >= n) j -= n;
     }
     out[k - 1] = quantise(std::hypot(re, im) / dc, 512);
   }
@@ -394,8 +430,8 @@ std::uint8_t circularity(const Mask& m, const ViewGeometry& g) {
   if (g.empty) return 0;
   long perimeter = 0;
   const int s = m.size;
-  for (int y = 0; y < s; ++y)
-    for (int x = 0; x < s; ++x) {
+  for (int y = g.min_y; y <= g.max_y; ++y)
+    for (int x = g.first[y]; x <= g.last[y]; ++x) {
       if (!m.fg[static_cast<std::size_t>(y) * s + x]) continue;
       bool edge = false;
       for (int dy = -1; dy <= 1 && !edge; ++dy)
@@ -414,8 +450,8 @@ std::uint8_t circularity(const Mask& m, const ViewGeometry& g) {
 std::uint8_t eccentricity(const Mask& m, const ViewGeometry& g) {
   if (g.count < 2) return 0;
   double i11 = 0, i02 = 0, i20 = 0;
-  for (int y = 0; y < m.size; ++y)
-    for (int x = 0; x < m.size; ++x)
+  for (int y = g.min_y; y <= g.max_y; ++y)
+    for (int x = g.first[y]; x <= g.last[y]; ++x)
       if (m.fg[static_cast<std::size_t>(y) * m.size + x]) {
         const double dx = x - g.cx, dy = y - g.cy;
         i02 += dy * dy;
@@ -429,16 +465,18 @@ std::uint8_t eccentricity(const Mask& m, const ViewGeometry& g) {
 }  // namespace
 
 void describe_light_field(const std::array<Mask, kLfdViews>& views, std::uint8_t* out) {
-  std::array<ViewGeometry, kLfdViews> g;
-  for (int v = 0; v < kLfdViews; ++v) g[v] = geometry(views[v]);
-  const double radius = light_field_radius(views, g);
+  thread_local std::array<ViewGeometry, kLfdViews> g;
+  thread_local Scratch scratch;
+  for (int v = 0; v < kLfdViews; ++v) measure(views[v], g[v]);
+  const double radius = light_field_radius(g);
   // A light field of single pixels has radius 0: every pixel then sits at the table's centre.
   const double to_table = radius > 0 ? kArtLutRadius / radius : 0.0;
-  Tracer tracer(views[0].size);
+  thread_local Tracer tracer(views[0].size);
+  if (tracer.on_contour().size() != views[0].fg.size()) tracer = Tracer(views[0].size);
   for (int v = 0; v < kLfdViews; ++v) {
     std::uint8_t* o = out + v * kLfdBytesPerView;
-    art(views[v], g[v], to_table, o);
-    fourier(views[v], g[v], tracer, o + kLfdArtBytes);
+    art(views[v], g[v], to_table, scratch.art_weight, o);
+    fourier(views[v], g[v], tracer, scratch, o + kLfdArtBytes);
     o[kLfdArtBytes + kLfdFourierBytes] = circularity(views[v], g[v]);
     o[kLfdArtBytes + kLfdFourierBytes + 1] = eccentricity(views[v], g[v]);
   }

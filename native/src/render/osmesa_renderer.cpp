@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <mutex>
 #include <string>
 
@@ -110,47 +111,57 @@ public:
   }
 
   Image silhouette(const MatrixX3d& V, const MatrixX3i& F, const OrthoCamera& camera, int size) override {
-    return silhouettes(V, F, {camera}, size).front();
+    return silhouettes(V, F, {camera}, size, SilhouetteOptions{}).front();
   }
 
+  // Each view sends only the triangles that can cover a pixel centre: llvmpipe's cost is per
+  // triangle, and most of a dense mesh's triangles are back faces (culled when allowed) or slivers
+  // between pixel centres. Coverage is written as colour, without a depth test, straight into our
+  // own buffer (nothing to read back).
   std::vector<Image> silhouettes(const MatrixX3d& V, const MatrixX3i& F, const std::vector<OrthoCamera>& cameras,
-                                 int size) override {
+                                 int size, const SilhouetteOptions& options) override {
     check_mesh(V, F);
     if (size < 1) throw Error("renderer: image size must be positive");
-    make_current(size, size);
+    std::vector<ViewBasis> bases;
+    for (const OrthoCamera& camera : cameras) bases.push_back(view_basis(camera));
     upload(V, F);
+    make_current(size, size);
     glDisable(GL_LIGHTING);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_DITHER);
+    glDisable(GL_BLEND);
     glDisable(GL_CULL_FACE);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    glClearDepth(1.0);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glClearColor(0, 0, 0, 0);
+    glColor4f(1, 1, 1, 1);
     glEnableClientState(GL_VERTEX_ARRAY);
     glDisableClientState(GL_NORMAL_ARRAY);
     glVertexPointer(3, GL_FLOAT, 0, xyz_.data());
-
     std::vector<Image> images;
     images.reserve(cameras.size());
-    depth_.resize(static_cast<std::size_t>(size) * size);
-    for (const OrthoCamera& camera : cameras) {
-      const ViewBasis b = view_basis(camera);
-      load_matrices(camera, b, camera.half_extent, camera.half_extent);
-      glClear(GL_DEPTH_BUFFER_BIT);
-      if (!index_.empty()) glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(index_.size()), GL_UNSIGNED_INT, index_.data());
+    for (std::size_t k = 0; k < cameras.size(); ++k) {
+      const OrthoCamera& camera = cameras[k];
+      load_matrices(camera, bases[k], camera.half_extent, camera.half_extent);
+      select_faces(camera, bases[k], size, options.cull_back_faces);
+      glClear(GL_COLOR_BUFFER_BIT);
+      if (!visible_.empty())
+        glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(visible_.size()), GL_UNSIGNED_INT, visible_.data());
       glFinish();
-      glReadPixels(0, 0, size, size, GL_DEPTH_COMPONENT, GL_FLOAT, depth_.data());
       Image image;
       image.width = image.height = size;
       image.channels = 1;
-      image.pixels.resize(depth_.size());
-      for (int y = 0; y < size; ++y) {  // GL rows run bottom to top
-        const float* src = &depth_[static_cast<std::size_t>(size - 1 - y) * size];
+      image.pixels.resize(static_cast<std::size_t>(size) * size);
+      for (int y = 0; y < size; ++y) {  // the buffer's rows run bottom to top
+        const std::uint8_t* src = &color_[static_cast<std::size_t>(size - 1 - y) * size * 4];
         std::uint8_t* dst = image.at(0, y);
-        for (int x = 0; x < size; ++x) dst[x] = src[x] < 1.0f ? 255 : 0;
+        for (int x = 0; x < size; ++x) {
+          std::uint32_t rgba;
+          std::memcpy(&rgba, src + 4 * x, 4);
+          dst[x] = rgba ? 255 : 0;
+        }
       }
       images.push_back(std::move(image));
     }
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     return images;
   }
 
@@ -255,6 +266,50 @@ private:
     glLoadMatrixd(mv.data());
   }
 
+  // visible_ = the triangles of index_ that may cover a pixel centre of a size x size view: not
+  // back-facing (when culling; GL's front faces are counter-clockwise in window coordinates), and
+  // with a window bounding box that contains a pixel centre. The box is widened by a margin well
+  // above llvmpipe's 1/256-pixel vertex snapping, so no triangle GL would draw is dropped.
+  void select_faces(const OrthoCamera& camera, const ViewBasis& b, int size, bool cull) {
+    const float half = static_cast<float>(0.5 * size / camera.half_extent);
+    const float centre = 0.5f * static_cast<float>(size);
+    const Eigen::Vector3f right = b.right.cast<float>(), up = b.up.cast<float>();
+    const float ox = right.dot(camera.eye.cast<float>()), oy = up.dot(camera.eye.cast<float>());
+    const std::size_t nv = xyz_.size() / 3;
+    window_.resize(nv * 2);
+    for (std::size_t i = 0; i < nv; ++i) {
+      const float* p = &xyz_[3 * i];
+      window_[2 * i] = (right.x() * p[0] + right.y() * p[1] + right.z() * p[2] - ox) * half + centre;
+      window_[2 * i + 1] = (up.x() * p[0] + up.y() * p[1] + up.z() * p[2] - oy) * half + centre;
+    }
+    constexpr float margin = 1.0f / 32;
+    const float limit = static_cast<float>(size);
+    // floor(v) for v > -1 without a libm call.
+    auto floor_above_minus_one = [](float v) { return static_cast<float>(static_cast<int>(v + 1.0f)) - 1.0f; };
+    visible_.resize(index_.size() + 3);
+    std::size_t kept = 0;
+    // Branch-free: every triangle is written, and kept only when it passes (the tests are
+    // unpredictable, mispredicted branches cost more than the stores).
+    for (std::size_t f = 0; f + 2 < index_.size(); f += 3) {
+      const float* a = &window_[2 * index_[f]];
+      const float* c = &window_[2 * index_[f + 1]];
+      const float* d = &window_[2 * index_[f + 2]];
+      const bool front = !cull || (c[0] - a[0]) * (d[1] - a[1]) - (c[1] - a[1]) * (d[0] - a[0]) >= 0;
+      const float x0 = std::max(0.0f, std::min(a[0], std::min(c[0], d[0])) - margin);
+      const float x1 = std::min(limit, std::max(a[0], std::max(c[0], d[0])) + margin);
+      const float y0 = std::max(0.0f, std::min(a[1], std::min(c[1], d[1])) - margin);
+      const float y1 = std::min(limit, std::max(a[1], std::max(c[1], d[1])) + margin);
+      // Some pixel centre i + 0.5 in [x0, x1] and some j + 0.5 in [y0, y1] (then the box is also
+      // inside the image): the largest integer below x1 - 0.5 is not below x0 - 0.5, likewise y.
+      const bool centre = (floor_above_minus_one(x1 - 0.5f) >= x0 - 0.5f) & (floor_above_minus_one(y1 - 0.5f) >= y0 - 0.5f);
+      visible_[kept] = index_[f];
+      visible_[kept + 1] = index_[f + 1];
+      visible_[kept + 2] = index_[f + 2];
+      kept += 3 * static_cast<std::size_t>(front & centre);
+    }
+    visible_.resize(kept);
+  }
+
   void upload(const MatrixX3d& V, const MatrixX3i& F) {
     xyz_.resize(static_cast<std::size_t>(V.rows()) * 3);
     for (Eigen::Index i = 0; i < V.rows(); ++i)
@@ -303,9 +358,9 @@ private:
   OSMesaContext context_ = nullptr;
   int width_ = 0, height_ = 0;
   std::vector<std::uint8_t> color_;
-  std::vector<float> depth_;
   std::vector<float> xyz_, normals_;
-  std::vector<GLuint> index_;
+  std::vector<GLuint> index_, visible_;
+  std::vector<float> window_;
 };
 
 }  // namespace
