@@ -13,17 +13,16 @@ using namespace autodt;
 
 namespace {
 
-// A few shapes of a set, spread over it.
+// A few shapes of a set, spread over it (only those are read).
 ShapeSet pick(const std::filesystem::path& folder, int count) {
-  ShapeSet all = load_shape_set(folder, ShapeSetOptions{1});
-  ShapeSet s;
-  s.F = all.F;
-  for (int k = 0; k < count; ++k) {
-    const int i = static_cast<int>(static_cast<long>(k) * all.size() / count);
-    s.names.push_back(all.names[i]);
-    s.shapes.push_back(all.shapes[i]);
-  }
-  return s;
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(folder))
+    if (is_mesh_file(e.path())) files.push_back(e.path());
+  std::sort(files.begin(), files.end(),
+            [](const auto& a, const auto& b) { return natural_less(a.filename().string(), b.filename().string()); });
+  std::vector<std::filesystem::path> chosen;
+  for (int k = 0; k < count; ++k) chosen.push_back(files[static_cast<std::size_t>(k) * files.size() / count]);
+  return load_shape_set(chosen, ShapeSetOptions{1});
 }
 
 int max_within(const std::vector<std::vector<int>>& d) {

@@ -1,5 +1,8 @@
 // autodt lfd A B: the light field distance between two meshes (or cached descriptors).
+#include <array>
+#include <filesystem>
 #include <iostream>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -10,14 +13,27 @@ namespace autodt::cli {
 namespace {
 
 int run_lfd(const Args& args) {
-  auto renderer = make_renderer();
-  const LfdDescriptor a = lfd_descriptor_of(args.positional[0], *renderer);
-  const LfdDescriptor b = lfd_descriptor_of(args.positional[1], *renderer);
-  const int d = lfd_distance(a, b);
+  // Meshes are described in parallel; cached descriptors are only read.
+  std::vector<Mesh> meshes;
+  std::array<LfdDescriptor, 2> d;
+  std::array<int, 2> slot{-1, -1};
+  for (int i = 0; i < 2; ++i) {
+    const std::filesystem::path p = args.positional[static_cast<std::size_t>(i)];
+    if (p.extension() == ".lfd") {
+      d[i] = read_lfd_descriptor(p);
+    } else {
+      slot[i] = static_cast<int>(meshes.size());
+      meshes.push_back(read_mesh(p));
+    }
+  }
+  const auto computed = lfd_descriptors(meshes, 2);
+  for (int i = 0; i < 2; ++i)
+    if (slot[i] >= 0) d[i] = computed[static_cast<std::size_t>(slot[i])];
+  const int distance = lfd_distance(d[0], d[1]);
   if (args.has("json"))
-    std::cout << nlohmann::json{{"lfd", d}}.dump() << "\n";
+    std::cout << nlohmann::json{{"lfd", distance}}.dump() << "\n";
   else
-    std::cout << d << "\n";
+    std::cout << distance << "\n";
   return 0;
 }
 
