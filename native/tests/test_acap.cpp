@@ -235,6 +235,52 @@ TEST(Acap, RoundTripOfASmoothDeformationIsClose) {
   EXPECT_LT(r.max_error, 1e-2);
 }
 
+TEST(Acap, DegenerateAndNonManifoldMeshesStayFinite) {
+  // A sheet with one zero-area triangle (a vertex moved onto its neighbour's edge) and a fin: a
+  // third triangle on one interior edge, which makes that edge non-manifold.
+  auto sheet = autodt::test::obtuse_sheet(8, 8, 0.8);
+  const int a = sheet.F(10, 0), b = sheet.F(10, 1), c = sheet.F(10, 2);
+  sheet.V.row(c) = 0.5 * (sheet.V.row(a) + sheet.V.row(b));
+  const Eigen::Index n = sheet.V.rows();
+  sheet.V.conservativeResize(n + 1, 3);
+  sheet.V.row(n) = 0.5 * (sheet.V.row(sheet.F(30, 0)) + sheet.V.row(sheet.F(30, 1))) + Eigen::RowVector3d(0, 0, 1);
+  sheet.F.conservativeResize(sheet.F.rows() + 1, 3);
+  sheet.F.row(sheet.F.rows() - 1) << sheet.F(30, 0), sheet.F(30, 1), static_cast<int>(n);
+  const AcapExtractor extractor(sheet.V, sheet.F);
+  const AcapReconstructor reconstructor(sheet.V, sheet.F);
+  const int nv = static_cast<int>(sheet.V.rows());
+  EXPECT_LT((extractor.features(sheet.V) - autodt::identity_features(nv)).cwiseAbs().maxCoeff(), 1e-8);
+  MatrixX3d bent = sheet.V;
+  for (Eigen::Index i = 0; i < bent.rows(); ++i) bent(i, 2) += 0.05 * sheet.V(i, 0) * sheet.V(i, 0);
+  const AcapFeatures f = extractor.features(bent);
+  ASSERT_TRUE(f.allFinite());
+  const MatrixX3d rebuilt = reconstructor.reconstruct(f);
+  ASSERT_TRUE(rebuilt.allFinite());
+  EXPECT_LT(max_error(rebuilt, bent, sheet.V), 5e-2);
+}
+
+TEST(Acap, SequencesReportProgressAndCancel) {
+  const auto mesh = autodt::test::icosphere(2);
+  const AcapExtractor extractor(mesh.V, mesh.F);
+  const AcapReconstructor reconstructor(mesh.V, mesh.F);
+  const std::vector<MatrixX3d> shapes(6, mesh.V * 1.2);
+  std::vector<long> seen;
+  const auto features = extractor.features(shapes, 2, [&](const autodt::ProgressEvent& e) {
+    EXPECT_EQ(e.stage, "acap_features");
+    EXPECT_EQ(e.total, 6);
+    seen.push_back(e.iteration);
+  });
+  EXPECT_EQ(seen, (std::vector<long>{1, 2, 3, 4, 5, 6}));
+  autodt::CancelToken cancel;
+  cancel.cancel();
+  EXPECT_THROW(extractor.features(shapes, 2, {}, &cancel), autodt::Cancelled);
+  EXPECT_THROW(reconstructor.reconstruct(features, 2, {}, &cancel), autodt::Cancelled);
+  long last = 0;
+  const auto meshes = reconstructor.reconstruct(features, 1, [&](const autodt::ProgressEvent& e) { last = e.iteration; });
+  EXPECT_EQ(last, 6);
+  EXPECT_LT(max_error(meshes[3], shapes[3], mesh.V), 1e-9);
+}
+
 TEST(Acap, BadInputIsRejected) {
   const auto mesh = autodt::test::icosphere(1);
   const AcapExtractor extractor(mesh.V, mesh.F);

@@ -474,11 +474,13 @@ AcapFeatures AcapExtractor::features(const MatrixX3d& deformed, const AcapFeatur
   return std::move(frame.f);
 }
 
-std::vector<AcapFeatures> AcapExtractor::features(const std::vector<MatrixX3d>& shapes, int threads) const {
+std::vector<AcapFeatures> AcapExtractor::features(const std::vector<MatrixX3d>& shapes, int threads,
+                                                  const ProgressCallback& progress, const CancelToken* cancel) const {
   for (std::size_t s = 0; s < shapes.size(); ++s) impl_->check_shape(shapes[s], "shape " + std::to_string(s));
   std::vector<Frame> frames(shapes.size());
-  acap_detail::parallel_for(static_cast<int>(shapes.size()), threads,
-                            [&](int s) { frames[s] = impl_->fit(shapes[s]); });
+  acap_detail::parallel_for(
+      static_cast<int>(shapes.size()), threads, [&](int s) { frames[s] = impl_->fit(shapes[s]); }, "acap_features",
+      progress, cancel);
   // Each frame's representatives depend on the previous frame's, so this part runs in order.
   std::vector<AcapFeatures> out(shapes.size());
   for (std::size_t s = 0; s < shapes.size(); ++s) {

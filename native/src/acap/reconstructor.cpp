@@ -116,10 +116,13 @@ MatrixX3d AcapReconstructor::reconstruct(const AcapFeatures& features, const Eig
   return P;
 }
 
-std::vector<MatrixX3d> AcapReconstructor::reconstruct(const std::vector<AcapFeatures>& features, int threads) const {
+std::vector<MatrixX3d> AcapReconstructor::reconstruct(const std::vector<AcapFeatures>& features, int threads,
+                                                      const ProgressCallback& progress,
+                                                      const CancelToken* cancel) const {
   std::vector<MatrixX3d> out(features.size());
-  acap_detail::parallel_for(static_cast<int>(features.size()), threads,
-                            [&](int s) { out[s] = reconstruct(features[s]); });
+  acap_detail::parallel_for(
+      static_cast<int>(features.size()), threads, [&](int s) { out[s] = reconstruct(features[s]); },
+      "acap_reconstruct", progress, cancel);
   return out;
 }
 

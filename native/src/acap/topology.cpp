@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <mutex>
@@ -44,22 +45,32 @@ int resolve_threads(int threads) {
   return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
-void parallel_for(int n, int threads, const std::function<void(int)>& fn) {
-  const int workers = std::min(resolve_threads(threads), n);
-  if (workers <= 1) {
-    for (int i = 0; i < n; ++i) fn(i);
-    return;
-  }
+void parallel_for(int n, int threads, const std::function<void(int)>& fn, const std::string& stage,
+                  const ProgressCallback& progress, const CancelToken* cancel) {
+  const int workers = std::max(1, std::min(resolve_threads(threads), n));
+  const auto start = std::chrono::steady_clock::now();
   std::atomic<int> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
-  std::mutex error_mutex;
+  std::mutex mutex;  // guards error, finished and the progress callback
+  long finished = 0;
   auto work = [&] {
     for (int i; !failed.load() && (i = next.fetch_add(1)) < n;) {
       try {
+        if (cancel) cancel->throw_if_cancelled();
         fn(i);
+        if (progress) {
+          std::lock_guard<std::mutex> lock(mutex);
+          ProgressEvent event;
+          event.stage = stage;
+          event.iteration = ++finished;
+          event.total = n;
+          event.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          event.eta_s = event.elapsed_s / event.iteration * (n - event.iteration);
+          progress(event);
+        }
       } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
+        std::lock_guard<std::mutex> lock(mutex);
         if (!error) error = std::current_exception();
         failed = true;
       }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "autodt/acap/acap.h"
@@ -30,8 +31,10 @@ Topology build_topology(const MatrixX3d& rest, const MatrixX3i& F);
 MatrixX3d scaled_normals(const Topology& topo, const MatrixX3d& V, const MatrixX3i& F, double scale);
 
 // Runs fn(i) for i in [0, n) on `threads` threads (0: all cores). The first exception thrown by any
-// call is rethrown after every thread has stopped.
-void parallel_for(int n, int threads, const std::function<void(int)>& fn);
+// call is rethrown after every thread has stopped. Before each call `cancel` is polled (throws
+// autodt::Cancelled); after each, `progress` gets {stage, finished count, n, elapsed}, serialised.
+void parallel_for(int n, int threads, const std::function<void(int)>& fn, const std::string& stage = {},
+                  const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr);
 
 int resolve_threads(int threads);
 

@@ -21,6 +21,7 @@
 #include <memory>
 #include <vector>
 
+#include "autodt/core/cancel.h"
 #include "autodt/mesh/mesh.h"
 
 namespace autodt {
@@ -95,8 +96,11 @@ public:
 
   // Features of a sequence of shapes (a set or an animation), each frame's representatives chosen
   // consistently with the frame before (the first nearest to zero rotation). `threads` 0 means all
-  // cores. Same errors as above, naming the frame index.
-  std::vector<AcapFeatures> features(const std::vector<MatrixX3d>& shapes, int threads = 0) const;
+  // cores. `progress` gets stage "acap_features" after each fitted shape (called from the worker
+  // threads, one call at a time); `cancel` is polled between shapes (throws autodt::Cancelled).
+  // Same errors as above, naming the frame index.
+  std::vector<AcapFeatures> features(const std::vector<MatrixX3d>& shapes, int threads = 0,
+                                     const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr) const;
 
   int vertex_count() const;
   const MatrixX3d& rest() const;
@@ -128,8 +132,10 @@ public:
   // Throws autodt::Error on a wrong row count or non-finite features.
   MatrixX3d reconstruct(const AcapFeatures& features, const Eigen::RowVector3d* centroid = nullptr) const;
 
-  // Reconstructs many shapes (each at the rest centroid), `threads` 0 meaning all cores.
-  std::vector<MatrixX3d> reconstruct(const std::vector<AcapFeatures>& features, int threads = 0) const;
+  // Reconstructs many shapes (each at the rest centroid), `threads` 0 meaning all cores; progress
+  // (stage "acap_reconstruct") and cancellation as for AcapExtractor::features.
+  std::vector<MatrixX3d> reconstruct(const std::vector<AcapFeatures>& features, int threads = 0,
+                                     const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr) const;
 
   // Seconds the factorisation took (for benchmarks).
   double factorization_seconds() const;
