@@ -41,6 +41,8 @@ int run_roundtrip(const Args& args) {
                         {"max_error", r.max_error},
                         {"ms_features_per_shape", r.ms_features_per_shape},
                         {"ms_reconstruct_per_shape", r.ms_reconstruct_per_shape},
+                        {"cpu_ms_features_per_shape", r.cpu_ms_features_per_shape},
+                        {"cpu_ms_reconstruct_per_shape", r.cpu_ms_reconstruct_per_shape},
                         {"ms_factorization", r.ms_factorization},
                         {"ms_setup", r.ms_setup},
                         {"threads", threads},
@@ -70,7 +72,9 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "rest shape's bounding-box diagonal: per shape and over the whole set, mean and max. Timings are\n"
     "wall-clock milliseconds per shape with the given threads.\n\n"
     "  --json             one JSON object: shapes, vertices, rest, mean_error, max_error,\n"
-    "                     ms_features_per_shape, ms_reconstruct_per_shape, ms_factorization, ms_setup,\n"
+    "                     ms_features_per_shape, ms_reconstruct_per_shape (wall clock),\n"
+    "                     cpu_ms_features_per_shape, cpu_ms_reconstruct_per_shape (CPU time, all threads),\n"
+    "                     ms_factorization, ms_setup,\n"
     "                     threads, per_shape [{name, mean_error, max_error}]\n"
     "  --rest FILE|INDEX  the rest shape (as for autodt features; default the first shape)\n"
     "  --refine           refinement step: correct the fitted gradients minimally so that the\n"

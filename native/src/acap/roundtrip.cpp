@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 
 namespace autodt {
 namespace {
@@ -9,6 +10,8 @@ namespace {
 double ms_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
+
+double cpu_ms() { return 1e3 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 }  // namespace
 
@@ -23,12 +26,17 @@ AcapRoundTrip acap_round_trip(const std::vector<MatrixX3d>& shapes, const Matrix
   const AcapReconstructor reconstructor(rest, F);
   r.ms_factorization = 1e3 * reconstructor.factorization_seconds();
 
+  const int n = std::max(1, r.shapes);
   start = std::chrono::steady_clock::now();
+  double cpu = cpu_ms();
   const std::vector<AcapFeatures> features = extractor.features(shapes, threads);
-  r.ms_features_per_shape = ms_since(start) / std::max(1, r.shapes);
+  r.ms_features_per_shape = ms_since(start) / n;
+  r.cpu_ms_features_per_shape = (cpu_ms() - cpu) / n;
   start = std::chrono::steady_clock::now();
+  cpu = cpu_ms();
   const std::vector<MatrixX3d> rebuilt = reconstructor.reconstruct(features, threads);
-  r.ms_reconstruct_per_shape = ms_since(start) / std::max(1, r.shapes);
+  r.ms_reconstruct_per_shape = ms_since(start) / n;
+  r.cpu_ms_reconstruct_per_shape = (cpu_ms() - cpu) / n;
 
   const double diagonal = (rest.colwise().maxCoeff() - rest.colwise().minCoeff()).norm();
   double sum = 0.0;

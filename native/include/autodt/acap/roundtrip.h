@@ -19,6 +19,10 @@ struct AcapRoundTrip {
   // Wall-clock milliseconds per shape with the given thread count (throughput, not latency).
   double ms_features_per_shape = 0.0;
   double ms_reconstruct_per_shape = 0.0;
+  // Process CPU milliseconds per shape (all threads): what a shape costs, less sensitive than the
+  // wall clock to other load on a shared machine.
+  double cpu_ms_features_per_shape = 0.0;
+  double cpu_ms_reconstruct_per_shape = 0.0;
   double ms_setup = 0.0;          // building the extractor (rest one-rings, weights)
   double ms_factorization = 0.0;  // factorising the rest Laplacian
 };
