@@ -76,6 +76,11 @@ TEST(AcapCli, FeaturesReconstructRoundTrip) {
   ASSERT_EQ(run_cli("features " + q(set) + " --output " + q(tmp / "g.npy") + " --rest 2.obj --quiet").exit_code, 0);
   ASSERT_EQ(run_cli("features " + q(set) + " --output " + q(tmp / "h.npy") + " --rest 1 --quiet").exit_code, 0);
   EXPECT_EQ(autodt::read_npy(tmp / "g.npy").data, autodt::read_npy(tmp / "h.npy").data);
+  // --rest may also name a mesh outside the set with its connectivity.
+  fs::copy_file(set / "2.obj", tmp / "outside.obj");
+  ASSERT_EQ(run_cli("features " + q(set) + " --output " + q(tmp / "o.npy") + " --rest " + q(tmp / "outside.obj") +
+                    " --quiet").exit_code, 0);
+  EXPECT_EQ(autodt::read_npy(tmp / "o.npy").data, autodt::read_npy(tmp / "g.npy").data);
 }
 
 TEST(AcapCli, FeaturesBadInput) {
@@ -96,6 +101,13 @@ TEST(AcapCli, FeaturesBadInput) {
   EXPECT_NE(r.err.find("3.obj"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(tmp / "f.npy"));
   EXPECT_EQ(run_cli("features " + q(set) + " --output x.npy --threads 0").exit_code, 2);
+  // An outside rest mesh with another vertex count.
+  fs::remove(set / "3.obj");
+  autodt::test::write_fixture(tmp / "small.obj", autodt::test::icosphere(1));
+  r = run_cli("features " + q(set) + " --output " + q(tmp / "f.npy") + " --rest " + q(tmp / "small.obj"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("small.obj"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "f.npy"));
 }
 
 TEST(AcapCli, ReconstructBadInput) {
