@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/wait.h>
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -22,6 +25,14 @@ std::optional<fs::path> real_set(const std::string& name) {
   const fs::path archives = AUTODT_SHARED_DATA_DIR;
   if (!fs::exists(archives / (name + ".tar.xz"))) return std::nullopt;
   const fs::path cache = AUTODT_TEST_DATA_CACHE;
+  fs::create_directories(cache);
+  // ctest runs tests in parallel and unpack.sh reuses one staging folder per set: serialise.
+  const int lock = ::open((cache / ".unpack.lock").c_str(), O_CREAT | O_RDWR, 0644);
+  if (lock < 0 || ::flock(lock, LOCK_EX) != 0) throw Error("cannot lock " + (cache / ".unpack.lock").string());
+  struct Unlock {
+    int fd;
+    ~Unlock() { ::close(fd); }
+  } unlock{lock};
   if (!fs::exists(cache / name / ".complete")) {
     const std::string command = "bash '" + (archives / "unpack.sh").string() + "' '" + cache.string() + "' " +
                                 name + " >/dev/null";
