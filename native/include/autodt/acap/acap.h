@@ -10,11 +10,11 @@
 //   not finite or above 1e5: always positive, so obtuse and degenerate triangles stay well posed.
 // - The rotation of vertex i is stored as the vector r_i = phi_i a_i (K = [r]x), a_i a unit axis and
 //   phi_i an angle that may leave [-pi, pi]: axis signs and angle cycles are chosen so that neighbours
-//   agree (breadth-first propagation from the first vertex of each connected component, then local
-//   sweeps that flip one axis or shift one cycle while that lowers the energy).
-// - Each connected component's remaining global freedom (shifting every cycle by the same integer) is
-//   fixed by taking the representative nearest to a reference: the previous frame of a sequence, or the
-//   rest shape (zero rotation) for a single shape or a sequence's first frame.
+//   agree (breadth-first propagation from the first vertex of each connected component, the seed, then
+//   local sweeps that change one vertex's representative while that lowers the energy; see
+//   AcapConsistency).
+// - The seed's representative is the one nearest to a reference: the same vertex in the previous
+//   frame of a sequence, or zero rotation for a single shape or a sequence's first frame.
 #pragma once
 
 #include <Eigen/Core>
@@ -59,16 +59,19 @@ struct AcapOptions {
   AcapConsistency consistency = AcapConsistency::kRotationVectors;
   // Length of the normal edge relative to the mean one-ring edge (the authors' 0.3). Smaller values
   // let the fit follow the one-ring edges more closely (lower round-trip error) at the price of a
-  // less regularised normal direction.
+  // less regularised normal direction: on horse-gallop 0.05 lowers the mean round-trip error by 28%
+  // but makes the features 2-3x rougher between neighbours.
   double normal_edge_scale = 0.3;
   // Refinement step: add to the fitted gradients T_i the smallest correction (least squares over all
   // vertices) that makes AcapReconstructor reproduce the shape exactly, so mesh -> features -> mesh is
   // the identity up to rounding. The features stay deformation gradients (identity, rigid motions
   // and uniform scales are unchanged: their fits are already exact). Costs one extra factorisation in
-  // the constructor and one back-substitution per shape.
+  // the constructor and one back-substitution per shape. The corrections are not small where the fit
+  // is not integrable (horse-gallop: median |dT|_F 0.04 against median |T - I|_F 0.27), so features
+  // become rougher; off by default, the features then being the paper's.
   bool refine_integrable = false;
-  // Upper bound on local refinement sweeps after the breadth-first propagation (each sweep flips an
-  // axis sign or shifts an angle cycle wherever that lowers the consistency energy).
+  // Upper bound on local sweeps after the breadth-first propagation (each sweep changes a vertex's
+  // rotation representative wherever that lowers the consistency energy; they stop when none does).
   int max_refinement_sweeps = 100;
 };
 
@@ -76,8 +79,8 @@ struct AcapOptions {
 // the rest shape (edge weights, rest one-rings) once. Thread-safe for concurrent const calls.
 //
 // Per vertex, T_i = argmin sum_j c_ij |e'_ij - T e_ij|^2 + |n'_i - T n_i|^2 over the one-ring edges
-// e = p_i - p_j, with one extra unweighted edge along the vertex normal (n_i, n'_i scaled to 0.3 x the
-// mean one-ring edge length of their own shape) so that flat one-rings are well posed; then the polar
+// e = p_i - p_j, with one extra unweighted edge along the vertex normal (n_i, n'_i scaled to
+// normal_edge_scale x the mean one-ring edge length of their own shape) so that flat one-rings are well posed; then the polar
 // decomposition T = R S (R a proper rotation) and the consistent rotation representatives above.
 class AcapExtractor {
 public:
