@@ -330,19 +330,52 @@ void fill_bounding_box(std::vector<std::uint8_t>& img, int size, const ViewGeome
 }
 
 // Neighbourhood codes: bit k set when ring neighbour k is foreground, ring order E, NE, N, NW, W,
-// SW, S, SE. A pixel may be thinned away when it has no foreground neighbour, or when it is simple
-// (its 8-connected foreground neighbours form one component and its removal joins no background
-// components: Yokoi's 8-connectivity number is 1) and is not an end point (two or more neighbours).
+// SW, S, SE. The original program's deletion rule (its 256-entry table, re-derived): a pixel may be
+// thinned away when it has no foreground neighbour; never when it has exactly one (an end point);
+// otherwise when none of its neighbours is a 4-neighbour, or when it is simple for 4-connected
+// foreground and 8-connected background: its foreground 4-neighbours are one 4-connected component
+// within the neighbourhood and its background neighbours one 8-connected component. (The table
+// also allows a pixel with all 8 neighbours; such a pixel is never on a border, so never asked.)
 const std::array<std::uint8_t, 256>& deletable_table() {
   static const auto table = [] {
+    static const int ring[8][2] = {{1, 0}, {1, -1}, {0, -1}, {-1, -1}, {-1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+    // Components of the ring cells with (code >> k & 1) == want; `four`: 4- else 8-adjacency. Only
+    // components containing a 4-neighbour of the centre count when `touching4` is set.
+    auto components = [](int code, int want, bool four, bool touching4) {
+      int seen = 0, count = 0;
+      for (int start = 0; start < 8; ++start) {
+        if (((code >> start) & 1) != want || (seen >> start & 1)) continue;
+        int stack[8], top = 0;
+        stack[top++] = start;
+        seen |= 1 << start;
+        bool has4 = false;
+        while (top) {
+          const int a = stack[--top];
+          has4 |= a % 2 == 0;
+          for (int b = 0; b < 8; ++b) {
+            if (((code >> b) & 1) != want || (seen >> b & 1)) continue;
+            const int dx = std::abs(ring[a][0] - ring[b][0]), dy = std::abs(ring[a][1] - ring[b][1]);
+            if (four ? dx + dy == 1 : std::max(dx, dy) == 1) {
+              seen |= 1 << b;
+              stack[top++] = b;
+            }
+          }
+        }
+        count += !touching4 || has4;
+      }
+      return count;
+    };
     std::array<std::uint8_t, 256> t{};
     for (int code = 0; code < 256; ++code) {
-      auto bit = [&](int k) { return (code >> (k % 8)) & 1; };
-      int neighbours = 0;
-      for (int k = 0; k < 8; ++k) neighbours += bit(k);
-      int yokoi = 0;  // on complements: sum over the 4-neighbours k of x'k - x'k x'k+1 x'k+2
-      for (int k = 0; k < 8; k += 2) yokoi += (1 - bit(k)) - (1 - bit(k)) * (1 - bit(k + 1)) * (1 - bit(k + 2));
-      t[code] = neighbours == 0 || (yokoi == 1 && neighbours >= 2);
+      int neighbours = 0, four = 0;
+      for (int k = 0; k < 8; ++k) {
+        neighbours += (code >> k) & 1;
+        if (k % 2 == 0) four += (code >> k) & 1;
+      }
+      if (neighbours == 0) t[code] = 1;
+      else if (neighbours == 1) t[code] = 0;
+      else if (four == 0) t[code] = 1;
+      else t[code] = components(code, 1, true, true) == 1 && components(code, 0, false, false) == 1;
     }
     return t;
   }();
