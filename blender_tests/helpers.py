@@ -2,7 +2,9 @@
 test module so that a failure reaches Blender's exit code (with --python-exit-code 1, an uncaught
 exception does; unittest.main(exit=False) alone would not)."""
 
+import atexit
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -17,6 +19,12 @@ ADDON_DIR = os.path.join(BUILD, "addon")
 SCENE_SCRIPT = os.path.join(ROOT, "scripts", "make_sample_scenes.py")
 BATCH_SCRIPT = os.path.join(ROOT, "scripts", "batch_transfer.py")
 BLENDER = bpy.app.binary_path
+#: The tests' sample scene has fewer example poses than the real one, and training runs with tiny
+#: iteration counts (TRAIN_OVERRIDES), so that the suite stays quick.
+POSES = 12
+SHAPES = POSES + 1  # the poses and the rest shape ("Basis")
+FRAMES = 48
+TRAIN_OVERRIDES = "vae.iterations=30 simnet.iterations=20 simnet.iterations2=10 gan.iterations=10"
 
 
 def enable_addon():
@@ -33,13 +41,12 @@ def disable_addon():
 
 
 def sample_scene_path():
-    """The sample scene, made once per test run into the build tree."""
+    """The tests' sample scene in the build tree (the script keeps it when it is up to date)."""
     folder = os.path.join(BUILD, "blender_tests", "scenes")
     path = os.path.join(folder, "tube_to_bar.blend")
-    if not os.path.exists(path):
-        subprocess.run([BLENDER, "--background", "--factory-startup", "--python-exit-code", "1",
-                        "--python", SCENE_SCRIPT, "--", "--output", folder],
-                       check=True, stdout=subprocess.DEVNULL)
+    subprocess.run([BLENDER, "--background", "--factory-startup", "--python-exit-code", "1",
+                    "--python", SCENE_SCRIPT, "--", "--output", folder, "--poses", str(POSES)],
+                   check=True, stdout=subprocess.DEVNULL)
     return path
 
 
@@ -74,8 +81,20 @@ def grid(n=3, scale=1.0, lift=0.0):
     return verts, faces
 
 
+_temp_dirs = []
+
+
 def temp_dir():
-    return tempfile.mkdtemp(prefix="autodt-blender-test-")
+    """A fresh folder, removed when Blender exits."""
+    path = tempfile.mkdtemp(prefix="autodt-blender-test-")
+    _temp_dirs.append(path)
+    return path
+
+
+@atexit.register
+def _remove_temp_dirs():
+    for path in _temp_dirs:
+        shutil.rmtree(path, ignore_errors=True)
 
 
 def run(*cases):

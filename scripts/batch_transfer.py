@@ -2,7 +2,7 @@
 
     blender --background SCENE.blend --python scripts/batch_transfer.py -- \\
         --source OBJ_OR_COLLECTION --target OBJ --animation OBJ_OR_COLLECTION \\
-        [--model DIR | --cache DIR] [--preset fast|paper|tiny] [--seed N] [--threads N] \\
+        [--model DIR | --cache DIR] [--preset fast|paper|tiny] [--seed N] [--threads N] [--set KEY=VALUE]... \\
         [--frames START:END[:STEP]] [--copy] [--no-root-motion] --output OUT.blend
 
 Sets: a collection gives its mesh objects (same topology, name order); an object gives its shape keys,
@@ -52,6 +52,8 @@ def parse(argv):
     p.add_argument("--preset", default="fast", choices=["fast", "paper", "tiny"])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=0)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a hyperparameter of the preset (repeatable; see autodt train --list-params)")
     p.add_argument("--frames", help="START:END[:STEP] for animated objects (default: the scene's range)")
     p.add_argument("--copy", action="store_true", help="write the result on a copy of the target")
     p.add_argument("--no-root-motion", action="store_true")
@@ -114,7 +116,7 @@ def configure(spec, name, role, args, shapes):
 
 class ProgressPrinter:
     def __init__(self):
-        self.stage, self.last = None, 0.0
+        self.stage, self.last, self.message = None, 0.0, ""
 
     def __call__(self, event):
         if event.get("event") != "progress":
@@ -122,7 +124,8 @@ class ProgressPrinter:
         now = time.monotonic()
         stage_changed = event["stage"] != self.stage
         done = event["total"] and event["iteration"] >= event["total"]
-        if event.get("message"):
+        if event.get("message") and event["message"] != self.message:
+            self.message = event["message"]
             print(f"autodt: {event['stage']}: {event['message']}", flush=True)
         if not (stage_changed or done or now - self.last >= 1.0):
             return
@@ -167,6 +170,7 @@ def run(argv):
     native.load()
     settings = bpy.context.scene.autodt
     settings.preset, settings.seed, settings.threads = args.preset, args.seed, args.threads
+    settings.hyper = " ".join(args.set)
     settings.root_motion = not args.no_root_motion
     settings.result_mode = "COPY" if args.copy else "TARGET"
     configure(settings.source, args.source, "source", args, shapes)

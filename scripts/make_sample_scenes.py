@@ -1,9 +1,11 @@
 """Builds the sample scenes in sample_scenes/ procedurally (nothing is downloaded or committed):
 
-    blender --background --factory-startup --python scripts/make_sample_scenes.py [-- --output DIR] [--force]
+    blender --background --factory-startup --python scripts/make_sample_scenes.py \
+        [-- [--output DIR] [--poses N] [--force]]
 
 sample_scenes/tube_to_bar.blend
     "Tube"  the source character: a round tube on a 4-bone chain ("Tube Rig"), with 40 example poses
+            (--poses)
             as shape keys (after "Basis") and a 48-frame crawl (a travelling bend wave moving forward)
             on its rig, frames 1-48.
     "Bar"   the target character: a square bar of other proportions and vertex count on its own 5-bone
@@ -127,7 +129,7 @@ def crawl(arm, frames, step):
         bones[0].keyframe_insert("location", frame=frame)
 
 
-def make_tube_to_bar(path):
+def make_tube_to_bar(path, poses=POSES):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, FRAMES
@@ -135,19 +137,19 @@ def make_tube_to_bar(path):
 
     tube = tube_mesh("Tube", 4.0, 0.35, rings=33, segments=16)
     tube_rig = rig(tube, 4, 4.0)
-    bake_poses(tube, tube_rig, rng, POSES, math.radians(50), math.radians(25))
+    bake_poses(tube, tube_rig, rng, poses, math.radians(50), math.radians(25))
     crawl(tube_rig, FRAMES, 0.04)
 
     bar = tube_mesh("Bar", 3.0, 0.3, rings=21, segments=12, square=True)
     bar.location.x = 3.0
     bar_rig = rig(bar, 5, 3.0)
     bar_rig.location = bar.location
-    bake_poses(bar, bar_rig, rng, POSES, math.radians(40), math.radians(20))
+    bake_poses(bar, bar_rig, rng, poses, math.radians(40), math.radians(20))
     bar.modifiers.remove(bar.modifiers["Armature"])
     bpy.data.objects.remove(bar_rig)
     bar.vertex_groups.clear()
     scene.frame_set(1)
-    scene["autodt_sample_version"] = SCRIPT_VERSION
+    scene["autodt_sample_version"] = [SCRIPT_VERSION, poses]
     tmp = path + ".tmp.blend"
     bpy.ops.wm.save_as_mainfile(filepath=tmp, compress=True)
     os.replace(tmp, path)
@@ -160,12 +162,13 @@ def main(argv):
     force = "--force" in args
     if "--output" in args:
         output = args[args.index("--output") + 1]
+    poses = int(args[args.index("--poses") + 1]) if "--poses" in args else POSES
     os.makedirs(output, exist_ok=True)
     path = os.path.join(output, "tube_to_bar.blend")
-    if not force and os.path.exists(path) and _version(path) == SCRIPT_VERSION:
+    if not force and os.path.exists(path) and _version(path) == [SCRIPT_VERSION, poses]:
         print(f"make_sample_scenes: {path} is up to date")
         return 0
-    make_tube_to_bar(path)
+    make_tube_to_bar(path, poses)
     print(f"make_sample_scenes: wrote {path}")
     return 0
 
@@ -175,7 +178,8 @@ def _version(path):
         bpy.ops.wm.open_mainfile(filepath=path)
     except RuntimeError:
         return None
-    return bpy.context.scene.get("autodt_sample_version")
+    version = bpy.context.scene.get("autodt_sample_version")
+    return list(version) if version is not None and hasattr(version, "__len__") else None
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import bpy
 
 from . import native, preferences, scene_io
 from .core import cache
-from .core.shapes import InputError, check_against_model, check_set
+from .core.shapes import InputError, check_against_model, check_set, parse_overrides
 
 _models = {}  # model folder -> (modification time, TransferModel)
 
@@ -17,7 +17,14 @@ def threads(settings, context):
 
 
 def training_options(settings, context):
-    return {"preset": settings.preset, "seed": settings.seed, "threads": threads(settings, context)}
+    options = {"preset": settings.preset, "seed": settings.seed, "threads": threads(settings, context)}
+    overrides = parse_overrides(settings.hyper)
+    known = native.preset_options(settings.preset)
+    for key in overrides:
+        if key not in known or key in ("preset", "seed", "threads", "semantic_pairs"):
+            raise InputError(f"unknown hyperparameter '{key}' (see autodt train --list-params)")
+    options.update(overrides)
+    return options
 
 
 def models_dir(settings, context):

@@ -41,6 +41,10 @@ class AutodtSettings(bpy.types.PropertyGroup):
     threads: bpy.props.IntProperty(
         name="Threads", default=0, min=0, max=256,
         description="Threads for training and transfer (0: the add-on preferences' value)")
+    hyper: bpy.props.StringProperty(
+        name="Hyperparameters", default="",
+        description="Overrides of the preset, as KEY=VALUE separated by spaces (e.g. gan.iterations=200 "
+                    "vae.lr=0.0005); the keys are those of autodt train --list-params")
     models_dir: bpy.props.StringProperty(
         name="Models Folder", subtype="DIR_PATH", default="",
         description="Where trained models are kept (empty: the add-on preferences' folder)")

@@ -11,7 +11,7 @@ from .core.job import format_duration
 
 def wrapped(layout, context, text, icon="NONE"):
     """Labels of `text` wrapped to the panel's width (the first line carries the icon)."""
-    width = max(20, int((context.region.width if context.region else 300) / 7.5))
+    width = max(16, int((context.region.width if context.region else 300) / 9.5))
     for i, line in enumerate(textwrap.wrap(text, width) or [""]):
         layout.label(text=line, icon=icon if i == 0 else "BLANK1")
 
@@ -60,6 +60,7 @@ class AUTODT_PT_panel(bpy.types.Panel):
         row = box.row(align=True)
         row.prop(settings, "seed")
         row.prop(settings, "threads")
+        box.prop(settings, "hyper", text="", icon="PREFERENCES")
         box.prop(settings, "models_dir", text="Models")
         job = operators.state.job
         if job is None:
@@ -71,12 +72,12 @@ class AUTODT_PT_panel(bpy.types.Panel):
             col.prop(context.window_manager.autodt, "progress", text=f"{status.iteration} / {status.total}"
                      if status.total else "starting", slider=True)
             if status.eta_s is not None and status.eta_s >= 0:
-                col.label(text=f"{format_duration(status.eta_s)} left in this stage "
-                               f"({format_duration(status.elapsed_s)} so far)")
+                wrapped(col, context, f"{format_duration(status.eta_s)} left in this stage, "
+                                      f"{format_duration(status.elapsed_s)} so far")
             if status.losses:
                 wrapped(col, context, status.losses_text(6))
-            if status.messages:
-                wrapped(col, context, status.messages[-1], icon="INFO")
+            if status.stage_message:
+                wrapped(col, context, status.stage_message, icon="INFO")
             box.operator("autodt.cancel", icon="CANCEL")
 
         box = layout.box()

@@ -102,7 +102,8 @@ class JobStatus:
         self.elapsed_s = 0.0
         self.eta_s = -1.0
         self.stage_eta = {}
-        self.messages = []   # log lines of the worker (e.g. augmentation)
+        self.messages = []   # log lines of the worker (e.g. augmentation), without repeats
+        self.message_stage = ""  # the stage of the last message
         self.error = ""
         self.result = None
 
@@ -124,9 +125,9 @@ class JobStatus:
             self.elapsed_s = event.get("elapsed_s", 0.0)
             self.eta_s = event.get("eta_s", -1.0)
             if event.get("message"):
-                self.messages.append(event["message"])
+                self._message(event["message"])
         elif kind == "log":
-            self.messages.append(event.get("message", ""))
+            self._message(event.get("message", ""))
         elif kind == "done":
             self.state = "done"
             self.result = event.get("result")
@@ -135,6 +136,16 @@ class JobStatus:
         elif kind == "error":
             self.state = "failed"
             self.error = event.get("message", "training failed")
+
+    def _message(self, text):
+        if not self.messages or self.messages[-1] != text:
+            self.messages.append(text)
+        self.message_stage = self.stage
+
+    @property
+    def stage_message(self):
+        """The last message if it belongs to the current stage, else ""."""
+        return self.messages[-1] if self.messages and self.message_stage == self.stage else ""
 
     def summary(self):
         """One line: stage, iteration/total, time left."""
@@ -163,6 +174,7 @@ class TrainJob:
         self._lines = queue.Queue()
         self._log = open(os.path.join(folder, "worker.log"), "wb")
         self._cancel_requested_at = None
+        self._settled = False
         self.process = subprocess.Popen(
             list(command) + [folder], stdout=subprocess.PIPE, stderr=self._log, stdin=subprocess.DEVNULL,
             env=env, start_new_session=True)
@@ -176,7 +188,8 @@ class TrainJob:
 
     @property
     def finished(self):
-        return self.status.state != "running"
+        """True once the worker has exited and the final state is known."""
+        return self._settled
 
     def poll(self):
         """Applies every line the worker printed since the last call; returns the status. When the worker
@@ -201,11 +214,13 @@ class TrainJob:
         if self._cancel_requested_at is not None and self.process.poll() is None:
             if time.monotonic() - self._cancel_requested_at > CANCEL_GRACE_S:
                 self.process.kill()
-        if eof or (self.process.poll() is not None and self._lines.empty() and not self._reader.is_alive()):
+        if not self._settled and (eof or (self.process.poll() is not None and self._lines.empty()
+                                          and not self._reader.is_alive())):
             self._settle(self.process.wait())
         return self.status
 
     def _settle(self, code):
+        self._settled = True
         self._log.close()
         if self.status.state == "running":
             if self._cancel_requested_at is not None:

@@ -81,3 +81,18 @@ def check_against_model(info, source=None, target_vertices=None, target_name=Non
     if target_vertices is not None and target_vertices != info["target_vertices"]:
         raise InputError(f"the model was trained for other meshes: its target has {info['target_vertices']} "
                          f"vertices but '{target_name}' has {target_vertices}")
+
+
+def parse_overrides(text):
+    """{key: float} of "KEY=VALUE KEY=VALUE" (spaces or commas between); InputError on bad syntax.
+    Whether a key exists is for training to say."""
+    out = {}
+    for item in text.replace(",", " ").split():
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            raise InputError(f"hyperparameters: expected KEY=VALUE, got '{item}'")
+        try:
+            out[key] = float(value)
+        except ValueError:
+            raise InputError(f"hyperparameters: '{key}' needs a number, got '{value}'") from None
+    return out
