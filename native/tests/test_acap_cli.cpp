@@ -68,11 +68,19 @@ TEST(AcapCli, FeaturesReconstructRoundTrip) {
   EXPECT_EQ(j["vertices"], 162);
   EXPECT_LT(j["max_error"].get<double>(), 1e-2);
   EXPECT_EQ(j["rest"], "1.obj");
+  r = run_cli("roundtrip " + q(set) + " --json --refine --consistency paper --normal-edge-scale 0.1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT(nlohmann::json::parse(r.out)["max_error"].get<double>(), 1e-9);
 
   // --rest by file name and by index give the same features.
   ASSERT_EQ(run_cli("features " + q(set) + " --output " + q(tmp / "g.npy") + " --rest 2.obj --quiet").exit_code, 0);
   ASSERT_EQ(run_cli("features " + q(set) + " --output " + q(tmp / "h.npy") + " --rest 1 --quiet").exit_code, 0);
   EXPECT_EQ(autodt::read_npy(tmp / "g.npy").data, autodt::read_npy(tmp / "h.npy").data);
+  // --rest may also name a mesh outside the set with its connectivity.
+  fs::copy_file(set / "2.obj", tmp / "outside.obj");
+  ASSERT_EQ(run_cli("features " + q(set) + " --output " + q(tmp / "o.npy") + " --rest " + q(tmp / "outside.obj") +
+                    " --quiet").exit_code, 0);
+  EXPECT_EQ(autodt::read_npy(tmp / "o.npy").data, autodt::read_npy(tmp / "g.npy").data);
 }
 
 TEST(AcapCli, FeaturesBadInput) {
@@ -93,6 +101,13 @@ TEST(AcapCli, FeaturesBadInput) {
   EXPECT_NE(r.err.find("3.obj"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(tmp / "f.npy"));
   EXPECT_EQ(run_cli("features " + q(set) + " --output x.npy --threads 0").exit_code, 2);
+  // An outside rest mesh with another vertex count.
+  fs::remove(set / "3.obj");
+  autodt::test::write_fixture(tmp / "small.obj", autodt::test::icosphere(1));
+  r = run_cli("features " + q(set) + " --output " + q(tmp / "f.npy") + " --rest " + q(tmp / "small.obj"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("small.obj"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "f.npy"));
 }
 
 TEST(AcapCli, ReconstructBadInput) {
@@ -152,6 +167,11 @@ TEST(AcapCli, RoundtripBadInput) {
   const fs::path set = write_set(tmp);
   EXPECT_EQ(run_cli("roundtrip " + q(set) + " --rest nothere.obj").exit_code, 2);
   EXPECT_EQ(run_cli("roundtrip " + q(set) + " --bogus").exit_code, 2);
+  auto bad = run_cli("roundtrip " + q(set) + " --consistency magic");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--consistency"), std::string::npos) << bad.err;
+  EXPECT_EQ(run_cli("roundtrip " + q(set) + " --normal-edge-scale -1").exit_code, 2);
+  EXPECT_EQ(run_cli("roundtrip " + q(set) + " --sweeps many").exit_code, 2);
 }
 
 }  // namespace
