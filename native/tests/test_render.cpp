@@ -83,6 +83,48 @@ TEST(Render, BatchEqualsSingleViews) {
   for (int i = 0; i < 3; ++i) EXPECT_EQ(batch[i].pixels, r->silhouette(V, sphere.F, cams[i], 64).pixels);
 }
 
+// The renderer skips back faces that cannot change a pixel (all of them on a closed mesh, those
+// outside the holes' reach on an open one). Reference: the same faces plus their reversed copies,
+// which is no oriented surface, so every face is drawn.
+TEST(Render, SkippedFacesNeverChangeAPixel) {
+  const Mesh sphere = test::icosphere(3);
+  auto r = make_renderer();
+  std::vector<OrthoCamera> cams;
+  for (int i = 0; i < 12; ++i) {
+    OrthoCamera c;
+    c.eye = Eigen::Vector3d(std::cos(i * 0.9), std::sin(i * 1.7), std::cos(i * 2.3)).normalized() * 3;
+    c.half_extent = 1.2;
+    cams.push_back(c);
+  }
+  // A closed sphere, the sphere with holes, and a tube open at both ends (seen through along z).
+  std::vector<MatrixX3i> meshes = {sphere.F};
+  MatrixX3i holes(sphere.F.rows(), 3);
+  Eigen::Index n = 0;
+  for (Eigen::Index f = 0; f < sphere.F.rows(); ++f)
+    if (sphere.V.row(sphere.F(f, 0)).x() < 0.7 && sphere.V.row(sphere.F(f, 1)).y() > -0.8) holes.row(n++) = sphere.F.row(f);
+  meshes.push_back(holes.topRows(n));
+  MatrixX3i tube(sphere.F.rows(), 3);
+  n = 0;
+  for (Eigen::Index f = 0; f < sphere.F.rows(); ++f)
+    if (std::abs(sphere.V.row(sphere.F(f, 0)).z()) < 0.6 && std::abs(sphere.V.row(sphere.F(f, 1)).z()) < 0.6 &&
+        std::abs(sphere.V.row(sphere.F(f, 2)).z()) < 0.6)
+      tube.row(n++) = sphere.F.row(f);
+  meshes.push_back(tube.topRows(n));
+  OrthoCamera along;
+  along.eye = {0, 0, 3};
+  cams.push_back(along);
+  for (const MatrixX3i& F : meshes) {
+    MatrixX3i both(2 * F.rows(), 3);
+    both.topRows(F.rows()) = F;
+    both.bottomRows(F.rows()) = F.rowwise().reverse();
+    const auto got = r->silhouettes(sphere.V, F, cams, 128);
+    const auto want = r->silhouettes(sphere.V, both, cams, 128);
+    for (std::size_t i = 0; i < cams.size(); ++i) EXPECT_EQ(got[i].pixels, want[i].pixels) << "camera " << i;
+  }
+  // Seen along its axis the tube shows a hole in the middle.
+  EXPECT_EQ(r->silhouette(sphere.V, meshes[2], along, 128).at(64, 64)[0], 0);
+}
+
 TEST(Render, ShadedIsLitOnBackgroundAndSmoothDiffersFromFlat) {
   const Mesh sphere = test::icosphere(2);
   auto r = make_renderer();

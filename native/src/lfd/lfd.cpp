@@ -36,27 +36,7 @@ MatrixX3d lfd_normalize(const MatrixX3d& V, const MatrixX3i& F) {
   return ((V.rowwise() - centre) * scale).eval();
 }
 
-namespace {
-
-// True when every directed edge of F appears once and its reverse once: a closed, consistently
-// oriented surface, whose silhouettes back-face culling does not change.
-bool closed_and_oriented(const MatrixX3i& F) {
-  std::vector<std::uint64_t> edges;
-  edges.reserve(static_cast<std::size_t>(F.rows()) * 3);
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const auto a = static_cast<std::uint32_t>(F(f, k)), b = static_cast<std::uint32_t>(F(f, (k + 1) % 3));
-      if (a == b) return false;
-      edges.push_back(static_cast<std::uint64_t>(a) << 32 | b);
-    }
-  std::sort(edges.begin(), edges.end());
-  if (std::adjacent_find(edges.begin(), edges.end()) != edges.end()) return false;
-  for (const std::uint64_t e : edges)
-    if (!std::binary_search(edges.begin(), edges.end(), (e << 32) | (e >> 32))) return false;
-  return true;
-}
-
-std::vector<Image> silhouettes_of(const MatrixX3d& V, const MatrixX3i& F, bool closed, Renderer& renderer) {
+std::vector<Image> lfd_silhouettes(const MatrixX3d& V, const MatrixX3i& F, Renderer& renderer) {
   const MatrixX3d normalized = lfd_normalize(V, F);
   std::vector<OrthoCamera> cameras;
   cameras.reserve(kLfdLightFields * kLfdViews);
@@ -69,15 +49,7 @@ std::vector<Image> silhouettes_of(const MatrixX3d& V, const MatrixX3i& F, bool c
       c.half_extent = 1.0;
       cameras.push_back(c);
     }
-  SilhouetteOptions options;
-  options.cull_back_faces = closed;
-  return renderer.silhouettes(normalized, F, cameras, kLfdImageSize, options);
-}
-
-}  // namespace
-
-std::vector<Image> lfd_silhouettes(const MatrixX3d& V, const MatrixX3i& F, Renderer& renderer) {
-  return silhouettes_of(V, F, closed_and_oriented(F), renderer);
+  return renderer.silhouettes(normalized, F, cameras, kLfdImageSize);
 }
 
 LfdDescriptor lfd_descriptor_from_silhouettes(const std::vector<Image>& silhouettes) {
@@ -114,8 +86,8 @@ LfdDescriptor lfd_descriptor(const MatrixX3d& V, const MatrixX3i& F, Renderer& r
 
 namespace {
 
-template <class GetMesh, class IsClosed>
-std::vector<LfdDescriptor> descriptors_parallel(std::size_t n, const GetMesh& get, const IsClosed& is_closed, int threads,
+template <class GetMesh>
+std::vector<LfdDescriptor> descriptors_parallel(std::size_t n, const GetMesh& get, int threads,
                                                 const ProgressCallback& progress, const CancelToken* cancel) {
   std::vector<LfdDescriptor> out(n);
   std::mutex progress_mutex;
@@ -125,7 +97,7 @@ std::vector<LfdDescriptor> descriptors_parallel(std::size_t n, const GetMesh& ge
     std::unique_ptr<Renderer> renderer = make_renderer();
     for (std::size_t i; next(i);) {
       const auto& [V, F] = get(i);
-      out[i] = lfd_descriptor_from_silhouettes(silhouettes_of(V, F, is_closed(i), *renderer));
+      out[i] = lfd_descriptor(V, F, *renderer);
       const long finished = ++done;
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
@@ -147,10 +119,9 @@ std::vector<LfdDescriptor> descriptors_parallel(std::size_t n, const GetMesh& ge
 
 std::vector<LfdDescriptor> lfd_descriptors(const std::vector<MatrixX3d>& shapes, const MatrixX3i& F, int threads,
                                            const ProgressCallback& progress, const CancelToken* cancel) {
-  const bool closed = closed_and_oriented(F);
   return descriptors_parallel(
       shapes.size(), [&](std::size_t i) { return std::pair<const MatrixX3d&, const MatrixX3i&>(shapes[i], F); },
-      [&](std::size_t) { return closed; }, threads, progress, cancel);
+      threads, progress, cancel);
 }
 
 std::vector<LfdDescriptor> lfd_descriptors(const std::vector<Mesh>& meshes, int threads,
@@ -158,7 +129,7 @@ std::vector<LfdDescriptor> lfd_descriptors(const std::vector<Mesh>& meshes, int 
   return descriptors_parallel(
       meshes.size(),
       [&](std::size_t i) { return std::pair<const MatrixX3d&, const MatrixX3i&>(meshes[i].V, meshes[i].F); },
-      [&](std::size_t i) { return closed_and_oriented(meshes[i].F); }, threads, progress, cancel);
+      threads, progress, cancel);
 }
 
 // ------------------------------------------------------------------------------------------------

@@ -111,20 +111,20 @@ public:
   }
 
   Image silhouette(const MatrixX3d& V, const MatrixX3i& F, const OrthoCamera& camera, int size) override {
-    return silhouettes(V, F, {camera}, size, SilhouetteOptions{}).front();
+    return silhouettes(V, F, {camera}, size).front();
   }
 
-  // Each view sends only the triangles that can cover a pixel centre: llvmpipe's cost is per
-  // triangle, and most of a dense mesh's triangles are back faces (culled when allowed) or slivers
-  // between pixel centres. Coverage is written as colour, without a depth test, straight into our
-  // own buffer (nothing to read back).
+  // Each view sends only the triangles that can change a pixel (llvmpipe's cost is per triangle;
+  // see select_faces). Coverage is written as colour, without a depth test, straight into our own
+  // buffer (nothing to read back).
   std::vector<Image> silhouettes(const MatrixX3d& V, const MatrixX3i& F, const std::vector<OrthoCamera>& cameras,
-                                 int size, const SilhouetteOptions& options) override {
+                                 int size) override {
     check_mesh(V, F);
     if (size < 1) throw Error("renderer: image size must be positive");
     std::vector<ViewBasis> bases;
     for (const OrthoCamera& camera : cameras) bases.push_back(view_basis(camera));
     upload(V, F);
+    analyse_topology();
     make_current(size, size);
     glDisable(GL_LIGHTING);
     glDisable(GL_DEPTH_TEST);
@@ -142,7 +142,7 @@ public:
     for (std::size_t k = 0; k < cameras.size(); ++k) {
       const OrthoCamera& camera = cameras[k];
       load_matrices(camera, bases[k], camera.half_extent, camera.half_extent);
-      select_faces(camera, bases[k], size, options.cull_back_faces);
+      select_faces(camera, bases[k], size);
       glClear(GL_COLOR_BUFFER_BIT);
       if (!visible_.empty())
         glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(visible_.size()), GL_UNSIGNED_INT, visible_.data());
@@ -266,11 +266,8 @@ private:
     glLoadMatrixd(mv.data());
   }
 
-  // visible_ = the triangles of index_ that may cover a pixel centre of a size x size view: not
-  // back-facing (when culling; GL's front faces are counter-clockwise in window coordinates), and
-  // with a window bounding box that contains a pixel centre. The box is widened by a margin well
-  // above llvmpipe's 1/256-pixel vertex snapping, so no triangle GL would draw is dropped.
-  void select_faces(const OrthoCamera& camera, const ViewBasis& b, int size, bool cull) {
+  // window_ = the window coordinates (x right, y up, in pixels) of the mesh's vertices.
+  void project(const OrthoCamera& camera, const ViewBasis& b, int size) {
     const float half = static_cast<float>(0.5 * size / camera.half_extent);
     const float centre = 0.5f * static_cast<float>(size);
     const Eigen::Vector3f right = b.right.cast<float>(), up = b.up.cast<float>();
@@ -282,7 +279,73 @@ private:
       window_[2 * i] = (right.x() * p[0] + right.y() * p[1] + right.z() * p[2] - ox) * half + centre;
       window_[2 * i + 1] = (up.x() * p[0] + up.y() * p[1] + up.z() * p[2] - oy) * half + centre;
     }
+  }
+
+  // oriented_: every directed edge of index_ appears at most once, so the faces form an oriented
+  // surface; loops_: its boundary (the directed edges without a reverse) as closed vertex loops.
+  void analyse_topology() {
+    const std::size_t ne = index_.size();
+    std::vector<std::uint64_t> edges(ne);
+    for (std::size_t e = 0; e < ne; ++e)
+      edges[e] = static_cast<std::uint64_t>(index_[e]) << 32 | index_[e % 3 == 2 ? e - 2 : e + 1];
+    std::sort(edges.begin(), edges.end());
+    loops_.clear();
+    oriented_ = std::adjacent_find(edges.begin(), edges.end()) == edges.end();
+    if (!oriented_) return;
+    std::vector<std::pair<GLuint, GLuint>> boundary;
+    for (const std::uint64_t e : edges)
+      if (!std::binary_search(edges.begin(), edges.end(), (e << 32) | (e >> 32)))
+        boundary.push_back({static_cast<GLuint>(e >> 32), static_cast<GLuint>(e & 0xffffffffu)});
+    // Chain into loops (sorted by start vertex; every boundary vertex has as many boundary edges
+    // leaving as arriving, so following unused leaving edges closes each loop).
+    std::vector<std::uint8_t> used(boundary.size(), 0);
+    auto leaving = [&](GLuint v) {
+      std::size_t i = static_cast<std::size_t>(
+          std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(v, GLuint{0})) - boundary.begin());
+      while (i < boundary.size() && boundary[i].first == v && used[i]) ++i;
+      return i < boundary.size() && boundary[i].first == v ? i : boundary.size();
+    };
+    for (std::size_t start = 0; start < boundary.size(); ++start) {
+      if (used[start]) continue;
+      loops_.emplace_back();
+      for (std::size_t e = start; e < boundary.size(); e = leaving(boundary[e].second)) {
+        used[e] = 1;
+        loops_.back().push_back(boundary[e].first);
+      }
+    }
+  }
+
+  // visible_ = the triangles of index_ that can change a pixel of this view:
+  // - their window bounding box contains a pixel centre (widened by a margin well above
+  //   llvmpipe's 1/256-pixel vertex snapping, so no triangle that GL would draw is dropped);
+  // - and, on an oriented surface, they face the camera (counter-clockwise in window
+  //   coordinates, as GL's front faces), or they lie within the box of a projected boundary loop.
+  //   Over any point, (front faces) - (back faces) covering it is the winding number of the
+  //   projected boundary around it; outside every loop's box that is 0, so a back face there
+  //   always has a front face over it. A closed mesh thus loses all its back faces, a horse with one
+  //   small hole nearly all, and the pixels stay exactly those of drawing every face.
+  void select_faces(const OrthoCamera& camera, const ViewBasis& b, int size) {
+    project(camera, b, size);
+    const bool cull = oriented_;
     constexpr float margin = 1.0f / 32;
+    // The loops' window boxes; many loops are merged into one box (still a superset).
+    boxes_.clear();
+    for (const auto& loop : loops_) {
+      std::array<float, 4> box{window_[2 * loop[0]], window_[2 * loop[0]], window_[2 * loop[0] + 1],
+                               window_[2 * loop[0] + 1]};
+      for (const GLuint v : loop) {
+        box[0] = std::min(box[0], window_[2 * v]);
+        box[1] = std::max(box[1], window_[2 * v]);
+        box[2] = std::min(box[2], window_[2 * v + 1]);
+        box[3] = std::max(box[3], window_[2 * v + 1]);
+      }
+      boxes_.push_back({box[0] - margin, box[1] + margin, box[2] - margin, box[3] + margin});
+    }
+    if (boxes_.size() > 8) {
+      std::array<float, 4> all = boxes_[0];
+      for (const auto& q : boxes_) all = {std::min(all[0], q[0]), std::max(all[1], q[1]), std::min(all[2], q[2]), std::max(all[3], q[3])};
+      boxes_.assign(1, all);
+    }
     const float limit = static_cast<float>(size);
     // floor(v) for v > -1 without a libm call.
     auto floor_above_minus_one = [](float v) { return static_cast<float>(static_cast<int>(v + 1.0f)) - 1.0f; };
@@ -294,18 +357,20 @@ private:
       const float* a = &window_[2 * index_[f]];
       const float* c = &window_[2 * index_[f + 1]];
       const float* d = &window_[2 * index_[f + 2]];
-      const bool front = !cull || (c[0] - a[0]) * (d[1] - a[1]) - (c[1] - a[1]) * (d[0] - a[0]) >= 0;
-      const float x0 = std::max(0.0f, std::min(a[0], std::min(c[0], d[0])) - margin);
-      const float x1 = std::min(limit, std::max(a[0], std::max(c[0], d[0])) + margin);
-      const float y0 = std::max(0.0f, std::min(a[1], std::min(c[1], d[1])) - margin);
-      const float y1 = std::min(limit, std::max(a[1], std::max(c[1], d[1])) + margin);
+      const float lo_x = std::min(a[0], std::min(c[0], d[0])), hi_x = std::max(a[0], std::max(c[0], d[0]));
+      const float lo_y = std::min(a[1], std::min(c[1], d[1])), hi_y = std::max(a[1], std::max(c[1], d[1]));
+      // Near-degenerate faces count as front faces: their sign is not trusted.
+      bool keep = !cull || (c[0] - a[0]) * (d[1] - a[1]) - (c[1] - a[1]) * (d[0] - a[0]) >= -1e-4f;
+      for (const auto& q : boxes_) keep |= (lo_x <= q[1]) & (hi_x >= q[0]) & (lo_y <= q[3]) & (hi_y >= q[2]);
+      const float x0 = std::max(0.0f, lo_x - margin), x1 = std::min(limit, hi_x + margin);
+      const float y0 = std::max(0.0f, lo_y - margin), y1 = std::min(limit, hi_y + margin);
       // Some pixel centre i + 0.5 in [x0, x1] and some j + 0.5 in [y0, y1] (then the box is also
       // inside the image): the largest integer below x1 - 0.5 is not below x0 - 0.5, likewise y.
       const bool centre = (floor_above_minus_one(x1 - 0.5f) >= x0 - 0.5f) & (floor_above_minus_one(y1 - 0.5f) >= y0 - 0.5f);
       visible_[kept] = index_[f];
       visible_[kept + 1] = index_[f + 1];
       visible_[kept + 2] = index_[f + 2];
-      kept += 3 * static_cast<std::size_t>(front & centre);
+      kept += 3 * static_cast<std::size_t>(keep & centre);
     }
     visible_.resize(kept);
   }
@@ -360,6 +425,9 @@ private:
   std::vector<std::uint8_t> color_;
   std::vector<float> xyz_, normals_;
   std::vector<GLuint> index_, visible_;
+  bool oriented_ = false;
+  std::vector<std::vector<GLuint>> loops_;
+  std::vector<std::array<float, 4>> boxes_;
   std::vector<float> window_;
 };
 

@@ -44,13 +44,6 @@ struct ShadedStyle {
   Eigen::Vector3f background{1.0f, 1.0f, 1.0f};
 };
 
-struct SilhouetteOptions {
-  // Skip the faces turned away from the camera: about twice as fast, and exact for a closed,
-  // consistently oriented mesh (any ray that meets it crosses a front and a back face, whichever way
-  // the faces are oriented). Wrong for open meshes.
-  bool cull_back_faces = false;
-};
-
 // V  #V by 3 vertex positions; F  #F by 3 vertex indices (any orientation: both sides are drawn).
 // Precondition: indices in [0, #V); throws autodt::Error otherwise, and for size < 1.
 class Renderer {
@@ -62,8 +55,7 @@ public:
   virtual Image silhouette(const MatrixX3d& V, const MatrixX3i& F, const OrthoCamera& camera, int size) = 0;
   // silhouette() for several cameras, sending the mesh to the GL once (the LFD's 100 views).
   virtual std::vector<Image> silhouettes(const MatrixX3d& V, const MatrixX3i& F,
-                                         const std::vector<OrthoCamera>& cameras, int size,
-                                         const SilhouetteOptions& options = {}) = 0;
+                                         const std::vector<OrthoCamera>& cameras, int size) = 0;
   // 3-channel width x height image: Lambert shading by a key light from the upper left of the
   // camera plus a weaker fill light, both sides of every face lit alike, 2 x 2 supersampled. The
   // vertical extent is [-half_extent, half_extent]; the horizontal one scales with width / height.
