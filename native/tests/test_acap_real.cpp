@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
 
 #include "autodt/acap/acap.h"
 #include "autodt/acap/roundtrip.h"
@@ -17,9 +18,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Every `step`-th mesh of a set folder, in natural order (the large sets are thinned to keep the
-// suite fast).
-autodt::ShapeSet thinned(const fs::path& folder, int step) {
+// Every `step`-th of the first `count` meshes of a set folder, in natural order (the large sets are
+// thinned to keep the suite fast).
+autodt::ShapeSet thinned(const fs::path& folder, int step, std::size_t count = SIZE_MAX) {
   std::vector<fs::path> files;
   for (const auto& entry : fs::directory_iterator(folder))
     if (autodt::is_mesh_file(entry.path())) files.push_back(entry.path());
@@ -27,7 +28,7 @@ autodt::ShapeSet thinned(const fs::path& folder, int step) {
     return autodt::natural_less(a.filename().string(), b.filename().string());
   });
   std::vector<fs::path> kept;
-  for (std::size_t k = 0; k < files.size(); k += step) kept.push_back(files[k]);
+  for (std::size_t k = 0; k < std::min(count, files.size()); k += step) kept.push_back(files[k]);
   return autodt::load_shape_set(kept);
 }
 
@@ -35,20 +36,24 @@ autodt::AcapRoundTrip round_trip(const autodt::ShapeSet& set) {
   return autodt::acap_round_trip(set.shapes, set.F, set.shapes.front(), 2);
 }
 
-// The largest jump of a rotation vector between neighbours or between consecutive frames, counted:
-// how many neighbour pairs per shape differ by more than pi.
-double jumps_above_pi_per_shape(const autodt::ShapeSet& set) {
+// How many neighbour pairs per shape, and how many vertices per pair of consecutive frames, have
+// rotation vectors more than pi apart (a wrapped angle or a flipped axis).
+struct Jumps {
+  double spatial = 0.0, temporal = 0.0;
+};
+Jumps jumps_above_pi(const autodt::ShapeSet& set) {
   const autodt::AcapExtractor extractor(set.shapes.front(), set.F);
   const auto features = extractor.features(set.shapes, 2);
   const auto edges = autodt::acap_edge_weights(set.shapes.front(), set.F).edges;
-  long count = 0;
-  for (const auto& f : features)
-    for (Eigen::Index e = 0; e < edges.rows(); ++e) {
-      const Eigen::Vector3d a(-f(edges(e, 0), 2), f(edges(e, 0), 1), -f(edges(e, 0), 0));
-      const Eigen::Vector3d b(-f(edges(e, 1), 2), f(edges(e, 1), 1), -f(edges(e, 1), 0));
-      count += (a - b).norm() > M_PI;
-    }
-  return static_cast<double>(count) / features.size();
+  auto r = [](const autodt::AcapFeatures& f, int i) { return Eigen::Vector3d(-f(i, 2), f(i, 1), -f(i, 0)); };
+  long spatial = 0, temporal = 0;
+  for (std::size_t s = 0; s < features.size(); ++s) {
+    for (Eigen::Index e = 0; e < edges.rows(); ++e)
+      spatial += (r(features[s], edges(e, 0)) - r(features[s], edges(e, 1))).norm() > M_PI;
+    if (s > 0)
+      for (int i = 0; i < set.vertex_count(); ++i) temporal += (r(features[s], i) - r(features[s - 1], i)).norm() > M_PI;
+  }
+  return {static_cast<double>(spatial) / features.size(), static_cast<double>(temporal) / (features.size() - 1)};
 }
 
 TEST(AcapReal, HorseGallop) {
@@ -59,8 +64,12 @@ TEST(AcapReal, HorseGallop) {
   EXPECT_LE(r.mean_error, 1.5e-3);
   EXPECT_LE(r.max_error, 2.5e-2);
   EXPECT_LT(r.shape_max_error.front(), 1e-9);  // the rest shape itself
-  // Consistency: the authors' scheme leaves ~18 neighbour pairs per shape more than pi apart here.
-  EXPECT_LT(jumps_above_pi_per_shape(set), 10.0);
+  // Consistency over the mesh and over the gallop: the authors' scheme (AcapConsistency::kAxesThenCycles)
+  // leaves ~18 neighbour pairs per shape and ~17 vertices per frame step more than pi apart here,
+  // the rotation-vector scheme ~4 and ~0.2.
+  const Jumps jumps = jumps_above_pi(set);
+  EXPECT_LT(jumps.spatial, 10.0);
+  EXPECT_LT(jumps.temporal, 2.0);
 }
 
 TEST(AcapReal, HorseCollapse) {
@@ -91,6 +100,8 @@ TEST(AcapReal, CraneSubset) {
   EXPECT_EQ(r.vertices, 10002);
   EXPECT_LE(r.mean_error, 3e-4);
   EXPECT_LE(r.max_error, 1e-2);
+  // Along the animation (consecutive frames; measured ~0.1 vertices per step over all 175).
+  EXPECT_LT(jumps_above_pi(thinned(folder, 1, 30)).temporal, 5.0);
 }
 
 }  // namespace

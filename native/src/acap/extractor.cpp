@@ -134,7 +134,8 @@ struct AcapExtractor::Impl {
   void factor_gram();
   // Fills the rotation columns of frame.f (see AcapConsistency); `reference` the previous frame.
   void choose_rotations(Frame& frame, const AcapFeatures* reference) const;
-  void rotation_vectors(const Frame& frame, const std::vector<Vector3d>& seed_target, std::vector<Vector3d>& r) const;
+  void rotation_vectors(const Frame& frame, const std::vector<Vector3d>& seed_target, const AcapFeatures* reference,
+                        std::vector<Vector3d>& r) const;
   void axes_then_cycles(const Frame& frame, const std::vector<Vector3d>& seed_target, std::vector<Vector3d>& r) const;
 };
 
@@ -300,8 +301,9 @@ Frame AcapExtractor::Impl::fit(const MatrixX3d& deformed) const {
 // usable axis; its representatives are taken as base + 2 pi k u with u the direction of the target
 // (every full turn is the identity), which is off by at most its tiny angle.
 void AcapExtractor::Impl::rotation_vectors(const Frame& frame, const std::vector<Vector3d>& seed_target,
-                                           std::vector<Vector3d>& r) const {
+                                           const AcapFeatures* reference, std::vector<Vector3d>& r) const {
   const int nv = topo.vertex_count;
+  const double lambda = reference ? options.temporal_weight : 0.0;
   auto nearest = [&](int i, const Vector3d& target) -> Vector3d {
     const Vector3d base = frame.theta[i] * frame.omega[i];
     if (frame.theta[i] >= kNearZeroAngle) {
@@ -312,16 +314,18 @@ void AcapExtractor::Impl::rotation_vectors(const Frame& frame, const std::vector
     const double k = std::round(n / kTwoPi);
     return k == 0.0 ? base : Vector3d(base + (kTwoPi * k / n) * target);
   };
+  // The minimiser's target for vertex i: the mean of its (placed) neighbours and, with weight lambda,
+  // its own rotation in the previous frame.
   auto neighbour_mean = [&](int i, const std::vector<char>* placed) {
-    Vector3d sum = Vector3d::Zero();
-    int count = 0;
+    Vector3d sum = lambda > 0.0 ? Vector3d(lambda * get_rotation(*reference, i)) : Vector3d::Zero();
+    double count = lambda;
     for (int k = topo.ring_begin[i]; k < topo.ring_begin[i + 1]; ++k) {
       const int j = topo.neighbour[k];
       if (placed && !(*placed)[j]) continue;
       sum += r[j];
-      ++count;
+      count += 1.0;
     }
-    return Vector3d(sum / std::max(count, 1));
+    return Vector3d(count > 0.0 ? Vector3d(sum / count) : sum);
   };
   r.assign(nv, Vector3d::Zero());
   std::vector<char> placed(nv, 0);
@@ -460,7 +464,7 @@ void AcapExtractor::Impl::choose_rotations(Frame& frame, const AcapFeatures* ref
   if (options.consistency == AcapConsistency::kAxesThenCycles)
     axes_then_cycles(frame, seed_target, r);
   else
-    rotation_vectors(frame, seed_target, r);
+    rotation_vectors(frame, seed_target, reference, r);
   for (int i = 0; i < topo.vertex_count; ++i) set_rotation(frame.f, i, r[i]);
 }
 

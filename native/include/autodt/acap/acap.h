@@ -14,7 +14,8 @@
 //   local sweeps that change one vertex's representative while that lowers the energy; see
 //   AcapConsistency).
 // - The seed's representative is the one nearest to a reference: the same vertex in the previous
-//   frame of a sequence, or zero rotation for a single shape or a sequence's first frame.
+//   frame of a sequence, or zero rotation for a single shape or a sequence's first frame; with
+//   kRotationVectors every vertex also leans towards its previous frame (AcapOptions::temporal_weight).
 #pragma once
 
 #include <Eigen/Core>
@@ -57,6 +58,10 @@ enum class AcapConsistency {
 
 struct AcapOptions {
   AcapConsistency consistency = AcapConsistency::kRotationVectors;
+  // kRotationVectors with a previous frame: the energy also counts lambda |r_i - r_i(previous)|^2, so
+  // a vertex's representative leans towards its own one frame before, as lambda extra neighbours
+  // (horse-gallop: vertices jumping more than pi between frames 1.2 -> 0.2 per frame at lambda 1).
+  double temporal_weight = 1.0;
   // Length of the normal edge relative to the mean one-ring edge (the authors' 0.3). Smaller values
   // let the fit follow the one-ring edges more closely (lower round-trip error) at the price of a
   // less regularised normal direction: on horse-gallop 0.05 lowers the mean round-trip error by 28%
