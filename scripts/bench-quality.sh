@@ -51,6 +51,7 @@ for pair in $pairs; do
       pca)
         "$autodt" baseline pca --source "$data/source_train" "${sets[@]}" --output "$pred" --threads "$threads" >"$log" 2>&1 ;;
       vcgan)
+        rm -rf "$out/$pair/model"  # a fresh model each run: the wall time is the whole training
         # shellcheck disable=SC2086
         "$autodt" train --source "$data/source_train" --target "$data/target_train" --model "$out/$pair/model" \
           --threads "$threads" ${AUTODT_TRAIN_ARGS:-} >"$log" 2>&1 &&
