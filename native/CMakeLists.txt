@@ -30,6 +30,7 @@ target_link_libraries(autodt_all INTERFACE autodt_lfd)
 target_link_libraries(autodt_all INTERFACE autodt_vcgan)
 
 add_subdirectory(cli)
+add_subdirectory(bench)
 if(AUTODT_BUILD_PYTHON)
   add_subdirectory(python)
 endif()

@@ -10,17 +10,19 @@
 //   not finite or above 1e5: always positive, so obtuse and degenerate triangles stay well posed.
 // - The rotation of vertex i is stored as the vector r_i = phi_i a_i (K = [r]x), a_i a unit axis and
 //   phi_i an angle that may leave [-pi, pi]: axis signs and angle cycles are chosen so that neighbours
-//   agree (breadth-first propagation from the first vertex of each connected component, then local
-//   sweeps that flip one axis or shift one cycle while that lowers the energy).
-// - Each connected component's remaining global freedom (shifting every cycle by the same integer) is
-//   fixed by taking the representative nearest to a reference: the previous frame of a sequence, or the
-//   rest shape (zero rotation) for a single shape or a sequence's first frame.
+//   agree (breadth-first propagation from the first vertex of each connected component, the seed, then
+//   local sweeps that change one vertex's representative while that lowers the energy; see
+//   AcapConsistency).
+// - The seed's representative is the one nearest to a reference: the same vertex in the previous
+//   frame of a sequence, or zero rotation for a single shape or a sequence's first frame; with
+//   kRotationVectors every vertex also leans towards its previous frame (AcapOptions::temporal_weight).
 #pragma once
 
 #include <Eigen/Core>
 #include <memory>
 #include <vector>
 
+#include "autodt/core/cancel.h"
 #include "autodt/mesh/mesh.h"
 
 namespace autodt {
@@ -56,18 +58,25 @@ enum class AcapConsistency {
 
 struct AcapOptions {
   AcapConsistency consistency = AcapConsistency::kRotationVectors;
+  // kRotationVectors with a previous frame: the energy also counts lambda |r_i - r_i(previous)|^2, so
+  // a vertex's representative leans towards its own one frame before, as lambda extra neighbours
+  // (horse-gallop: vertices jumping more than pi between frames 1.2 -> 0.2 per frame at lambda 1).
+  double temporal_weight = 1.0;
   // Length of the normal edge relative to the mean one-ring edge (the authors' 0.3). Smaller values
   // let the fit follow the one-ring edges more closely (lower round-trip error) at the price of a
-  // less regularised normal direction.
+  // less regularised normal direction: on horse-gallop 0.05 lowers the mean round-trip error by 28%
+  // but makes the features 2-3x rougher between neighbours.
   double normal_edge_scale = 0.3;
   // Refinement step: add to the fitted gradients T_i the smallest correction (least squares over all
   // vertices) that makes AcapReconstructor reproduce the shape exactly, so mesh -> features -> mesh is
   // the identity up to rounding. The features stay deformation gradients (identity, rigid motions
   // and uniform scales are unchanged: their fits are already exact). Costs one extra factorisation in
-  // the constructor and one back-substitution per shape.
+  // the constructor and one back-substitution per shape. The corrections are not small where the fit
+  // is not integrable (horse-gallop: median |dT|_F 0.04 against median |T - I|_F 0.27), so features
+  // become rougher; off by default, the features then being the paper's.
   bool refine_integrable = false;
-  // Upper bound on local refinement sweeps after the breadth-first propagation (each sweep flips an
-  // axis sign or shifts an angle cycle wherever that lowers the consistency energy).
+  // Upper bound on local sweeps after the breadth-first propagation (each sweep changes a vertex's
+  // rotation representative wherever that lowers the consistency energy; they stop when none does).
   int max_refinement_sweeps = 100;
 };
 
@@ -75,8 +84,8 @@ struct AcapOptions {
 // the rest shape (edge weights, rest one-rings) once. Thread-safe for concurrent const calls.
 //
 // Per vertex, T_i = argmin sum_j c_ij |e'_ij - T e_ij|^2 + |n'_i - T n_i|^2 over the one-ring edges
-// e = p_i - p_j, with one extra unweighted edge along the vertex normal (n_i, n'_i scaled to 0.3 x the
-// mean one-ring edge length of their own shape) so that flat one-rings are well posed; then the polar
+// e = p_i - p_j, with one extra unweighted edge along the vertex normal (n_i, n'_i scaled to
+// normal_edge_scale x the mean one-ring edge length of their own shape) so that flat one-rings are well posed; then the polar
 // decomposition T = R S (R a proper rotation) and the consistent rotation representatives above.
 class AcapExtractor {
 public:
@@ -95,8 +104,11 @@ public:
 
   // Features of a sequence of shapes (a set or an animation), each frame's representatives chosen
   // consistently with the frame before (the first nearest to zero rotation). `threads` 0 means all
-  // cores. Same errors as above, naming the frame index.
-  std::vector<AcapFeatures> features(const std::vector<MatrixX3d>& shapes, int threads = 0) const;
+  // cores. `progress` gets stage "acap_features" after each fitted shape (called from the worker
+  // threads, one call at a time); `cancel` is polled between shapes (throws autodt::Cancelled).
+  // Same errors as above, naming the frame index.
+  std::vector<AcapFeatures> features(const std::vector<MatrixX3d>& shapes, int threads = 0,
+                                     const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr) const;
 
   int vertex_count() const;
   const MatrixX3d& rest() const;
@@ -128,8 +140,10 @@ public:
   // Throws autodt::Error on a wrong row count or non-finite features.
   MatrixX3d reconstruct(const AcapFeatures& features, const Eigen::RowVector3d* centroid = nullptr) const;
 
-  // Reconstructs many shapes (each at the rest centroid), `threads` 0 meaning all cores.
-  std::vector<MatrixX3d> reconstruct(const std::vector<AcapFeatures>& features, int threads = 0) const;
+  // Reconstructs many shapes (each at the rest centroid), `threads` 0 meaning all cores; progress
+  // (stage "acap_reconstruct") and cancellation as for AcapExtractor::features.
+  std::vector<MatrixX3d> reconstruct(const std::vector<AcapFeatures>& features, int threads = 0,
+                                     const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr) const;
 
   // Seconds the factorisation took (for benchmarks).
   double factorization_seconds() const;

@@ -49,9 +49,9 @@ struct ShadedStyle {
 class Renderer {
 public:
   virtual ~Renderer() = default;
-  // 1-channel size x size coverage image: 255 where any triangle covers the pixel centre (the
-  // depth buffer holds something nearer than the far plane), 0 elsewhere. The view shows
-  // [-half_extent, half_extent]^2.
+  // 1-channel size x size coverage image: 255 where any triangle covers the pixel centre (what
+  // the original LFD program reads from its depth buffer as "nearer than the far plane"), 0
+  // elsewhere. The view shows [-half_extent, half_extent]^2.
   virtual Image silhouette(const MatrixX3d& V, const MatrixX3i& F, const OrthoCamera& camera, int size) = 0;
   // silhouette() for several cameras, sending the mesh to the GL once (the LFD's 100 views).
   virtual std::vector<Image> silhouettes(const MatrixX3d& V, const MatrixX3i& F,
