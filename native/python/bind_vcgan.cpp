@@ -13,6 +13,15 @@ namespace {
 
 // TrainOptions <-> one flat dict: preset, seed, threads, rest_source, rest_target, semantic_pairs, and
 // every hyperparameter by name.
+py::dict info_to_dict(const ModelInfo& info) {
+  py::dict d;
+  d["format_version"] = info.format_version;
+  d["source_vertices"] = info.source_vertices;
+  d["target_vertices"] = info.target_vertices;
+  d["finished_stages"] = info.finished_stages;
+  return d;
+}
+
 py::dict options_to_dict(const TrainOptions& o) {
   py::dict d;
   d["preset"] = o.preset;
@@ -54,6 +63,27 @@ void bind_vcgan(py::module_& m) {
         py::arg("preset") = "fast",
         "Every training option of a preset (\"fast\", \"paper\", \"tiny\") as one flat dict.");
 
+  m.def("hyperparameters",
+        [] {
+          py::list out;
+          for (const auto& h : hyperparameter_docs()) {
+            py::dict d;
+            d["key"] = h.key;
+            d["meaning"] = h.meaning;
+            d["fast"] = h.fast;
+            d["paper"] = h.paper;
+            d["tiny"] = h.tiny;
+            out.append(d);
+          }
+          return out;
+        },
+        "Every hyperparameter: [{key, meaning, fast, paper, tiny}] (the presets' values).");
+
+  m.def("read_model_info", [](const std::filesystem::path& dir) { return info_to_dict(read_model_info(dir)); },
+        py::arg("model_dir"),
+        "What a model folder holds, without loading weights (also for a cancelled or running training):\n"
+        "{format_version, source_vertices, target_vertices, finished_stages}.");
+
   m.def("train",
         [](const ShapeSet& source, const ShapeSet& target, const std::filesystem::path& model_dir,
            const py::object& options, py::object progress, CancelToken* cancel, bool resume) {
@@ -77,15 +107,7 @@ void bind_vcgan(py::module_& m) {
 
   py::class_<TransferModel>(m, "TransferModel", "A trained model folder, loaded for transfer.")
       .def_static("load", &TransferModel::load, py::arg("model_dir"), py::call_guard<py::gil_scoped_release>())
-      .def_property_readonly("info",
-                             [](const TransferModel& t) {
-                               py::dict d;
-                               d["format_version"] = t.info().format_version;
-                               d["source_vertices"] = t.info().source_vertices;
-                               d["target_vertices"] = t.info().target_vertices;
-                               d["finished_stages"] = t.info().finished_stages;
-                               return d;
-                             })
+      .def_property_readonly("info", [](const TransferModel& t) { return info_to_dict(t.info()); })
       .def("source_rest", [](const TransferModel& t) { return from_vertices(t.source_rest()); })
       .def("source_faces", [](const TransferModel& t) { return from_faces(t.source_faces()); })
       .def("target_rest", [](const TransferModel& t) { return from_vertices(t.target_rest()); })
