@@ -53,7 +53,9 @@ public:
   // the original LFD program reads from its depth buffer as "nearer than the far plane"), 0
   // elsewhere. The view shows [-half_extent, half_extent]^2.
   virtual Image silhouette(const MatrixX3d& V, const MatrixX3i& F, const OrthoCamera& camera, int size) = 0;
-  // silhouette() for several cameras, sending the mesh to the GL once (the LFD's 100 views).
+  // silhouette() for several cameras, sending the mesh to the GL once (the LFD's 100 views). The
+  // OSMesa backend draws only the faces that can change a pixel (see osmesa_renderer.cpp): the
+  // images are those of drawing every face, several times faster on dense meshes.
   virtual std::vector<Image> silhouettes(const MatrixX3d& V, const MatrixX3i& F,
                                          const std::vector<OrthoCamera>& cameras, int size) = 0;
   // 3-channel width x height image: Lambert shading by a key light from the upper left of the
