@@ -91,11 +91,25 @@ torch::Tensor SemanticSimImpl::weight_l2() const { return weight_l2_of(*this); }
 
 GeneratorImpl::GeneratorImpl(int64_t latent, bool residual) : residual_(residual) {
   net_ = register_module("net", mlp({latent, 512, 1024, 2048, 1024, latent}, true));
+  in_mean_ = register_buffer("in_mean", torch::zeros({latent}));
+  in_std_ = register_buffer("in_std", torch::ones({latent}));
+  out_mean_ = register_buffer("out_mean", torch::zeros({latent}));
+  out_std_ = register_buffer("out_std", torch::ones({latent}));
+}
+
+void GeneratorImpl::set_statistics(const torch::Tensor& in, const torch::Tensor& out) {
+  torch::NoGradGuard guard;
+  auto spread = [](const torch::Tensor& z) { return z.size(0) > 1 ? z.std(0).clamp_min(1e-3) : torch::ones({z.size(1)}); };
+  in_mean_.copy_(in.mean(0));
+  in_std_.copy_(spread(in));
+  out_mean_.copy_(out.mean(0));
+  out_std_.copy_(spread(out));
 }
 
 torch::Tensor GeneratorImpl::forward(const torch::Tensor& z) {
-  const torch::Tensor y = net_->forward(z);
-  return residual_ ? z + torch::tanh(y) : y;
+  const torch::Tensor u = (z - in_mean_) / in_std_;
+  const torch::Tensor y = net_->forward(u);
+  return out_mean_ + out_std_ * (residual_ ? u + torch::tanh(y) : y);
 }
 
 DiscriminatorImpl::DiscriminatorImpl(std::shared_ptr<const NeighbourMean> mean) {

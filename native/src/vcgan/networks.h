@@ -64,15 +64,21 @@ private:
 TORCH_MODULE(SemanticSim);
 
 // Generator (Fig. 8): latent -> 512 -> 1024 -> 2048 -> 1024 -> latent; hidden layers batch norm +
-// LeakyReLU. Residual (the authors' code): z + tanh(net(z)); otherwise net(z), a linear output.
+// LeakyReLU. It works on standardised codes: u = (z - in_mean) / in_std, then v = u + tanh(net(u))
+// (residual, as in the authors' code) or v = net(u), and returns out_mean + out_std v. The four
+// buffers hold the per-dimension mean and spread of the two sets' encoder means (set_statistics),
+// so the tanh-bounded residual can reach every part of the target latent space whatever its scale.
 class GeneratorImpl : public torch::nn::Module {
 public:
   GeneratorImpl(int64_t latent, bool residual);
   torch::Tensor forward(const torch::Tensor& z);
+  // in / out: encoder means [N, latent] of the input and output sets.
+  void set_statistics(const torch::Tensor& in, const torch::Tensor& out);
 
 private:
   bool residual_;
   torch::nn::Sequential net_{nullptr};
+  torch::Tensor in_mean_, in_std_, out_mean_, out_std_;
 };
 TORCH_MODULE(Generator);
 

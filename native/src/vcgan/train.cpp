@@ -291,6 +291,8 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
     StageReporter rep("cyclegan", progress, cancel);
     const bool residual = h.integer("gan.residual") != 0;
     Generator G(latent, residual), F(latent, residual);
+    G->set_statistics(enc_s.mean, enc_t.mean);
+    F->set_statistics(enc_t.mean, enc_s.mean);
     Discriminator Ds(S.mean), Dt(T.mean);
     GanDomain ds{vae_s, enc_s.mean, enc_s.logvar, decode_all(vae_s, enc_s.mean)};
     GanDomain dt{vae_t, enc_t.mean, enc_t.logvar, decode_all(vae_t, enc_t.mean)};
