@@ -192,8 +192,6 @@ def run(argv):
     if model is not None:
         print(f"autodt: using the trained model {folder}", flush=True)
     else:
-        if not native.has_training():
-            raise shapes.InputError("this build of the autodt native module has no training")
         source, target = pipeline.training_sets(settings, bpy.context)
         options = pipeline.training_options(settings, bpy.context)
         print(f"autodt: training {len(source)} source shapes ({source.vertex_count} vertices) and "

@@ -69,18 +69,6 @@ def problem():
         return str(error)
 
 
-def has_training():
-    return hasattr(load(), "train")
-
-
-def _training():
-    m = load()
-    if not hasattr(m, "train"):
-        raise NativeUnavailable("this build of the autodt native module has no VC-GAN training or transfer; "
-                                f"rebuild it with: {FIX_COMMAND}")
-    return m
-
-
 def errors():
     """The exception classes native calls raise with a message meant for the user."""
     return (load().Error,)
@@ -101,13 +89,13 @@ def preset_options(preset):
 
 def train(source, target, model_dir, options, progress=None, cancel=None, resume=True):
     """Trains ShapeData `source` -> `target` into model_dir (blocking; GIL released while training)."""
-    m = _training()
+    m = load()
     return m.train(shape_set(source), shape_set(target), model_dir, options, progress=progress, cancel=cancel,
                    resume=resume)
 
 
 def load_model(model_dir):
-    return _training().TransferModel.load(model_dir)
+    return load().TransferModel.load(model_dir)
 
 
 def transfer(model, frames, root_motion=True, threads=0):

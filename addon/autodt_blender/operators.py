@@ -76,8 +76,6 @@ def start_training(context):
     settings = context.scene.autodt
     native.load()
     source, target = pipeline.training_sets(settings, context)
-    if not native.has_training():
-        raise InputError("this build of the autodt native module has no training (rebuild it: bash scripts/build.sh)")
     options = pipeline.training_options(settings, context)
     folder = pipeline.model_folder(settings, context, source, target, options)
     if pipeline.try_load_model(folder) is not None:

@@ -37,10 +37,6 @@ PYBIND11_MODULE(_autodt, m) {
       .def_property_readonly("cancelled", &autodt::CancelToken::cancelled);
 
   autodt::python::bind_mesh(m);
-#ifdef AUTODT_PYTHON_LFD
   autodt::python::bind_lfd(m);
-#endif
-#ifdef AUTODT_PYTHON_VCGAN
   autodt::python::bind_vcgan(m);
-#endif
 }

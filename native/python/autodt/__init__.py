@@ -21,8 +21,3 @@ __all__ = [name for name in dir() if not name.startswith("_")]
 #: Presets training understands (TrainOptions.preset).
 PRESETS = ("fast", "paper", "tiny")
 
-
-def has_training():
-    """True when this build includes VC-GAN training and transfer."""
-    from . import _autodt
-    return hasattr(_autodt, "train")

@@ -1,0 +1,115 @@
+"""Training and transfer through the Python module, in Blender's Python outside Blender (as the worker
+runs them): options as dicts, progress, cancellation from the callback, model info, transfer, and the
+library's errors."""
+
+import array
+import math
+import os
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+BUILD = os.environ.get("AUTODT_BUILD_DIR", os.path.join(os.path.dirname(HERE), "build"))
+sys.path.insert(0, os.path.join(BUILD, "addon"))
+from autodt_blender import native  # noqa: E402
+
+autodt = native.load()
+QUICK = {"preset": "tiny", "seed": 1, "threads": 1, "vae.iterations": 20, "simnet.iterations": 10,
+         "simnet.iterations2": 5, "gan.iterations": 5}
+
+
+def tube(rings, segments, bend, radius=0.3, length=2.0):
+    """A closed tube along z bent by `bend` radians over its length (rings x segments + 2 caps)."""
+    v = array.array("f")
+    for r in range(rings):
+        t = r / (rings - 1)
+        a = bend * t
+        cx, cz = (length * (1 - math.cos(a)) / bend, length * math.sin(a) / bend) if bend else (0.0, length * t)
+        for s in range(segments):
+            p = 2 * math.pi * s / segments
+            ox, oy = radius * math.cos(p), radius * math.sin(p)
+            v.extend((cx + ox * math.cos(a), oy, cz - ox * math.sin(a)))
+    v.extend((0.0, 0.0, 0.0))
+    end = (length * (1 - math.cos(bend)) / bend, length * math.sin(bend) / bend) if bend else (0.0, length)
+    v.extend((end[0], 0.0, end[1]))
+    f = array.array("i")
+    for r in range(rings - 1):
+        for s in range(segments):
+            a, b = r * segments + s, r * segments + (s + 1) % segments
+            f.extend((a, b, b + segments, a, b + segments, a + segments))
+    start, last = rings * segments, (rings - 1) * segments
+    for s in range(segments):
+        f.extend((start, (s + 1) % segments, s, start + 1, last + s, last + (s + 1) % segments))
+    return v, f
+
+
+def shape_set(rings, segments, n):
+    faces = tube(rings, segments, 0.0)[1]
+    return autodt.ShapeSet([tube(rings, segments, 0.1 + 1.2 * i / n)[0] for i in range(n)], faces)
+
+
+SOURCE, TARGET = shape_set(8, 8, 6), shape_set(6, 10, 6)
+
+
+class Training(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.model = tempfile.mkdtemp()
+        cls.events = []
+        cls.result = autodt.train(SOURCE, TARGET, cls.model, QUICK, progress=cls.events.append)
+
+    def test_options(self):
+        tiny = autodt.preset_options("tiny")
+        self.assertEqual(tiny["preset"], "tiny")
+        keys = {h["key"] for h in autodt.hyperparameters()}
+        self.assertEqual(keys, set(tiny) - {"preset", "seed", "threads", "rest_source", "rest_target",
+                                            "semantic_pairs"})
+        with self.assertRaisesRegex(autodt.UsageError, "unknown preset 'huge'"):
+            autodt.preset_options("huge")
+
+    def test_trained_every_stage_with_progress(self):
+        self.assertEqual(self.result["stages_run"], ["vae_source", "vae_target", "simnet", "cyclegan"])
+        stages = {e["stage"] for e in self.events}
+        self.assertTrue({"vae_source", "vae_target", "simnet", "cyclegan"} <= stages, stages)
+        info = autodt.read_model_info(self.model)
+        self.assertEqual((info["source_vertices"], info["target_vertices"]), (66, 62))
+        self.assertEqual(info["finished_stages"], ["vae_source", "vae_target", "simnet", "cyclegan"])
+
+    def test_transfer(self):
+        model = autodt.TransferModel.load(self.model)
+        self.assertEqual(model.info["target_vertices"], 62)
+        frames = [SOURCE.shape(i) for i in range(3)]
+        out = model.transfer(frames)
+        self.assertEqual([len(x) for x in out], [62 * 3] * 3)
+        self.assertEqual(out[0].typecode, "f")
+        self.assertEqual(model.transfer(frames), out)  # deterministic
+        self.assertEqual(len(model.target_faces()), TARGET.face_count * 3)
+        with self.assertRaisesRegex(autodt.Error, "vertices|vertex"):
+            model.transfer([TARGET.shape(0)])
+
+    def test_unknown_hyperparameter_is_the_library_error(self):
+        with self.assertRaisesRegex(autodt.Error, "vae.nope"):
+            autodt.train(SOURCE, TARGET, tempfile.mkdtemp(), dict(QUICK, **{"vae.nope": 1}))
+
+    def test_an_exception_in_progress_cancels_and_keeps_finished_stages(self):
+        folder = tempfile.mkdtemp()
+
+        def progress(event):
+            if event["stage"] == "vae_target":
+                raise KeyboardInterrupt
+
+        token = autodt.CancelToken()
+        with self.assertRaises(KeyboardInterrupt):
+            autodt.train(SOURCE, TARGET, folder, QUICK, progress=progress, cancel=token)
+        self.assertTrue(token.cancelled)
+        self.assertEqual(autodt.read_model_info(folder)["finished_stages"], ["vae_source"])
+        with self.assertRaises(autodt.Error):
+            autodt.TransferModel.load(folder)
+        # Resuming runs only the stages left.
+        result = autodt.train(SOURCE, TARGET, folder, QUICK, resume=True)
+        self.assertEqual(result["stages_run"], ["vae_target", "simnet", "cyclegan"])
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)

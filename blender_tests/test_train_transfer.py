@@ -1,0 +1,187 @@
+"""Train (tiny preset, through the real background worker) and transfer end to end on the sample
+scene; model reuse, copies, cancel, and the model-related bad inputs."""
+
+import os
+import sys
+import tempfile
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import helpers  # noqa: E402
+
+import bpy  # noqa: E402
+
+helpers.enable_addon()
+from autodt_blender import operators, scene_io  # noqa: E402
+
+MODELS = helpers.temp_dir()
+FRAMES = helpers.FRAMES
+
+
+def configure():
+    helpers.open_sample_scene()
+    if not hasattr(bpy.context.scene, "autodt"):
+        helpers.enable_addon()
+    s = bpy.context.scene.autodt
+    s.source.kind, s.source.object = "SHAPE_KEYS", bpy.data.objects["Tube"]
+    s.target.kind, s.target.object = "SHAPE_KEYS", bpy.data.objects["Bar"]
+    s.animation.kind, s.animation.object = "ANIMATION", bpy.data.objects["Tube"]
+    s.preset, s.seed, s.models_dir, s.hyper = "tiny", 1, MODELS, helpers.TRAIN_OVERRIDES
+    return s
+
+
+def run_job():
+    """Runs the job Train started to its end (timers do not run in background mode) and applies it."""
+    job = operators.state.job
+    status = job.wait(timeout=600)
+    operators.finish_job(job)
+    return job, status
+
+
+def keys_of(obj):
+    return obj.data.shape_keys.key_blocks
+
+
+class TrainAndTransfer(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        settings = configure()
+        started = time.monotonic()
+        if bpy.ops.autodt.train() != {"FINISHED"}:
+            raise RuntimeError(operators.state.message)
+        cls.job, cls.status = run_job()
+        print(f"trained through the worker in {time.monotonic() - started:.1f} s", flush=True)
+        cls.model_dir = settings.model_dir
+        bpy.ops.wm.save_as_mainfile(filepath=os.path.join(MODELS, "trained.blend"), copy=True)
+
+    def setUp(self):
+        bpy.ops.wm.open_mainfile(filepath=os.path.join(MODELS, "trained.blend"))
+        self.settings = bpy.context.scene.autodt
+
+    def test_training_finished_and_set_the_model(self):
+        self.assertEqual(self.status.state, "done", self.status.error)
+        self.assertTrue(self.model_dir.startswith(MODELS))
+        self.assertTrue(os.path.isdir(self.model_dir))
+        self.assertFalse(os.path.exists(self.job.folder))  # job folder removed after success
+        self.assertGreater(self.status.iteration, 0)
+
+    def test_transfer_writes_one_keyed_shape_key_per_frame(self):
+        bar = bpy.data.objects["Bar"]
+        before = [(kb.name, list(scene_io.coordinates(kb.data))) for kb in keys_of(bar)]
+        self.assertEqual(bpy.ops.autodt.transfer(), {"FINISHED"})
+        blocks = keys_of(bar)
+        self.assertEqual(len(blocks), len(before) + FRAMES)
+        self.assertEqual([(kb.name, list(scene_io.coordinates(kb.data))) for kb in list(blocks)[:len(before)]],
+                         before)
+        new = [kb for kb in blocks if kb.name.startswith("autodt ")]
+        self.assertEqual([kb.name for kb in new], [f"autodt Tube {f:04d}" for f in range(1, FRAMES + 1)])
+        for kb in new:
+            self.assertEqual(len(kb.data), len(bar.data.vertices))
+        # The keys differ from the rest shape and from each other (the animation moves).
+        rest = scene_io.coordinates(blocks[0].data)
+        k1, k20 = scene_io.coordinates(new[0].data), scene_io.coordinates(new[19].data)
+        self.assertGreater(max(abs(a - b) for a, b in zip(k1, rest)), 1e-3)
+        self.assertGreater(max(abs(a - b) for a, b in zip(k1, k20)), 1e-3)
+        action = bar.data.shape_keys.animation_data.action
+        for frame in (1, 20, FRAMES):
+            fcurve = action.fcurves.find(f'key_blocks["autodt Tube {frame:04d}"].value')
+            self.assertEqual([tuple(p.co) for p in fcurve.keyframe_points],
+                             [(frame - 1, 0.0), (frame, 1.0), (frame + 1, 0.0)])
+            self.assertEqual({p.interpolation for p in fcurve.keyframe_points}, {"CONSTANT"})
+            bpy.context.scene.frame_set(frame)
+            shown = [kb.name for kb in new if kb.value > 0.5]
+            self.assertEqual(shown, [f"autodt Tube {frame:04d}"])
+        # Transferring again replaces the result instead of adding to it.
+        self.assertEqual(bpy.ops.autodt.transfer(), {"FINISHED"})
+        self.assertEqual(len(keys_of(bar)), len(before) + FRAMES)
+
+    def test_transfer_onto_a_copy_leaves_the_target_alone(self):
+        bar = bpy.data.objects["Bar"]
+        count = len(keys_of(bar))
+        self.settings.result_mode = "COPY"
+        self.assertEqual(bpy.ops.autodt.transfer(), {"FINISHED"})
+        copy = bpy.data.objects["Bar (autodt)"]
+        self.assertEqual(len(keys_of(bar)), count)
+        self.assertEqual(len(keys_of(copy)), count + FRAMES)
+        self.assertIsNot(copy.data, bar.data)
+
+    def test_training_again_reuses_the_model(self):
+        operators.set_message("", "")
+        self.assertEqual(bpy.ops.autodt.train(), {"FINISHED"})
+        self.assertIsNone(operators.state.job)
+        self.assertIn("reused the model", operators.state.message[1])
+        self.assertEqual(self.settings.model_dir, self.model_dir)
+
+    def test_load_model(self):
+        self.settings.model_dir = ""
+        self.assertEqual(bpy.ops.autodt.load_model(directory=self.model_dir), {"FINISHED"})
+        self.assertEqual(self.settings.model_dir, self.model_dir)
+        self.assertIn("source 530 vertices, target 254 vertices", operators.state.message[1])
+
+    def error(self, operator):
+        operators.set_message("", "")
+        with self.assertRaises(RuntimeError) as raised:
+            operator()
+        level, text = operators.state.message
+        self.assertEqual(level, "ERROR")
+        self.assertEqual(str(raised.exception).strip(), f"Error: {text}")
+        return text
+
+    def test_animation_of_another_mesh(self):
+        self.settings.animation.kind, self.settings.animation.object = "SHAPE_KEYS", bpy.data.objects["Bar"]
+        text = self.error(bpy.ops.autodt.transfer)
+        self.assertEqual(text, "the model was trained for other meshes: its source has 530 vertices but the "
+                               "animation ('Bar') ('Basis') has 254")
+
+    def test_result_object_of_another_mesh(self):
+        verts, faces = helpers.grid()
+        self.settings.result_object = helpers.mesh_object("Cube", verts, faces)
+        text = self.error(bpy.ops.autodt.transfer)
+        self.assertEqual(text, "the model was trained for other meshes: its target has 254 vertices but 'Cube' has 8")
+
+    def test_load_model_from_a_folder_without_model(self):
+        folder = tempfile.mkdtemp()
+        self.assertIn(folder, self.error(lambda: bpy.ops.autodt.load_model(directory=folder)))
+        self.assertEqual(self.settings.model_dir, self.model_dir)
+
+
+class Cancel(unittest.TestCase):
+    def test_cancel_ends_the_worker_within_two_seconds(self):
+        settings = configure()
+        settings.seed = 2  # another model than the one trained above
+        settings.hyper = "vae.iterations=100000"  # long enough to be cancelled for sure
+        self.assertEqual(bpy.ops.autodt.train(), {"FINISHED"})
+        job = operators.state.job
+        deadline = time.monotonic() + 120
+        while job.poll().iteration == 0 and not job.finished and time.monotonic() < deadline:
+            time.sleep(0.05)
+        self.assertFalse(job.finished, job.status.error)
+        started = time.monotonic()
+        self.assertEqual(bpy.ops.autodt.cancel(), {"FINISHED"})
+        status = job.wait(timeout=10)
+        took = time.monotonic() - started
+        operators.finish_job(job)
+        print(f"cancel took {took:.2f} s", flush=True)
+        self.assertEqual(status.state, "cancelled")
+        self.assertLess(took, 2.0)
+        self.assertIsNotNone(job.process.poll())  # the worker has exited
+        self.assertFalse(os.path.exists(job.folder))
+        self.assertIn("training cancelled", operators.state.message[1])
+        self.assertIsNone(operators.state.job)
+
+
+class Disable(unittest.TestCase):
+    def test_disabling_the_addon_stops_a_running_worker(self):
+        settings = configure()
+        settings.seed, settings.hyper = 3, "vae.iterations=100000"
+        self.assertEqual(bpy.ops.autodt.train(), {"FINISHED"})
+        job = operators.state.job
+        while job.poll().iteration == 0 and not job.finished:
+            time.sleep(0.05)
+        helpers.disable_addon()
+        self.assertIsNotNone(job.process.poll())
+        self.assertIsNone(operators.state.job)
+
+
+helpers.run(TrainAndTransfer, Cancel, Disable)
