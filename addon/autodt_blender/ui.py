@@ -11,7 +11,7 @@ from .core.job import format_duration
 
 def wrapped(layout, context, text, icon="NONE"):
     """Labels of `text` wrapped to the panel's width (the first line carries the icon)."""
-    width = max(16, int((context.region.width if context.region else 300) / 9.5))
+    width = max(16, int((context.region.width if context.region else 300) / 11))
     for i, line in enumerate(textwrap.wrap(text, width) or [""]):
         layout.label(text=line, icon=icon if i == 0 else "BLANK1")
 
