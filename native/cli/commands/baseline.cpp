@@ -12,6 +12,7 @@
 #include "autodt/lfd/lfd.h"
 #include "autodt/mesh/shape_set.h"
 #include "command.h"
+#include "progress_display.h"
 
 namespace fs = std::filesystem;
 
@@ -41,6 +42,9 @@ int run_baseline(const Args& args) {
   const ShapeSet target = load_shape_set(target_path, ShapeSetOptions{method == "pca" ? 2 : 1});
   const ShapeSet input = load_shape_set(input_path, ShapeSetOptions{1});
 
+  // Ctrl-C cancels at the next shape; the staged output is then discarded, leaving DIR as it was.
+  const ScopedInterrupt interrupt;
+  const CancelToken& cancel = interrupt.token();
   StagedDirectory staged(output);
   nlohmann::json results = nlohmann::json::array();
   if (method == "rest-pose") {
@@ -49,10 +53,10 @@ int run_baseline(const Args& args) {
       results.push_back({{"input", name}, {"output", output_name(name)}});
     }
   } else if (method == "nearest-lfd") {
-    const auto input_lfd = lfd_descriptors(input.shapes, input.F, threads, lfd_progress("input", input.size()));
-    const auto target_lfd = lfd_descriptors(target.shapes, target.F, threads, lfd_progress("target", target.size()));
+    const auto input_lfd = lfd_descriptors(input.shapes, input.F, threads, lfd_progress("input", input.size()), &cancel);
+    const auto target_lfd = lfd_descriptors(target.shapes, target.F, threads, lfd_progress("target", target.size()), &cancel);
     std::vector<int> distances;
-    const auto chosen = eval::nearest_lfd(input_lfd, target_lfd, &distances, threads);
+    const auto chosen = eval::nearest_lfd(input_lfd, target_lfd, &distances, threads, &cancel);
     for (std::size_t i = 0; i < chosen.size(); ++i) {
       write_obj(staged.file(output_name(input.names[i])), target.shapes[chosen[i]], target.F);
       results.push_back({{"input", input.names[i]},
@@ -69,6 +73,7 @@ int run_baseline(const Args& args) {
     const int components = static_cast<int>(args.get_int("components", 0, 0, 100000));
     const eval::PcaTransfer pca(source, target, components, threads);
     for (int i = 0; i < input.size(); ++i) {
+      cancel.throw_if_cancelled();
       write_obj(staged.file(output_name(input.names[i])), pca.transfer(input.shapes[i]), target.F);
       results.push_back({{"input", input.names[i]}, {"output", output_name(input.names[i])}});
     }
