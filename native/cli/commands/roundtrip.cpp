@@ -8,24 +8,14 @@
 #include "autodt/acap/roundtrip.h"
 #include "autodt/mesh/shape_set.h"
 #include "command.h"
-#include "rest_shape.h"
+#include "acap_args.h"
 
 namespace autodt::cli {
 namespace {
 
 int run_roundtrip(const Args& args) {
   const int threads = thread_count(args);
-  AcapOptions options;
-  options.max_refinement_sweeps = static_cast<int>(args.get_int("sweeps", options.max_refinement_sweeps, 0, 1000000));
-  options.normal_edge_scale = args.get_double("normal-edge-scale", options.normal_edge_scale);
-  if (!(options.normal_edge_scale > 0.0) || options.normal_edge_scale > 1e3)
-    throw UsageError("--normal-edge-scale must be a positive number");
-  options.refine_integrable = args.has("refine");
-  const std::string consistency = args.get_or("consistency", "vectors");
-  if (consistency == "paper")
-    options.consistency = AcapConsistency::kAxesThenCycles;
-  else if (consistency != "vectors")
-    throw UsageError("--consistency must be 'vectors' or 'paper', got '" + consistency + "'");
+  const AcapOptions options = acap_options(args);
   const ShapeSet set = load_shape_set(args.positional[0]);
   std::string rest_label;
   const MatrixX3d rest = rest_shape(args, set, &rest_label);

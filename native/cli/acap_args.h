@@ -1,9 +1,10 @@
-// The `--rest FILE|INDEX` choice shared by the ACAP commands.
+// Arguments shared by the ACAP commands: `--rest FILE|INDEX` and the feature options.
 #pragma once
 
 #include <filesystem>
 #include <string>
 
+#include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
 #include "autodt/mesh/shape_set.h"
 #include "command.h"
@@ -31,6 +32,22 @@ inline MatrixX3d rest_shape(const Args& args, const ShapeSet& set, std::string* 
   if (mesh.F != set.F) throw Error(choice + ": rest shape's face list differs from the set's");
   if (label) *label = choice;
   return mesh.V;
+}
+
+// AcapOptions from --sweeps, --normal-edge-scale, --refine and --consistency vectors|paper.
+inline AcapOptions acap_options(const Args& args) {
+  AcapOptions options;
+  options.max_refinement_sweeps = static_cast<int>(args.get_int("sweeps", options.max_refinement_sweeps, 0, 1000000));
+  options.normal_edge_scale = args.get_double("normal-edge-scale", options.normal_edge_scale);
+  if (!(options.normal_edge_scale > 0.0) || options.normal_edge_scale > 1e3)
+    throw UsageError("--normal-edge-scale must be a positive number");
+  options.refine_integrable = args.has("refine");
+  const std::string consistency = args.get_or("consistency", "vectors");
+  if (consistency == "paper")
+    options.consistency = AcapConsistency::kAxesThenCycles;
+  else if (consistency != "vectors")
+    throw UsageError("--consistency must be 'vectors' or 'paper', got '" + consistency + "'");
+  return options;
 }
 
 }  // namespace autodt::cli
