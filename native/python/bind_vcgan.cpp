@@ -11,8 +11,6 @@
 namespace autodt::python {
 namespace {
 
-// TrainOptions <-> one flat dict: preset, seed, threads, rest_source, rest_target, semantic_pairs, and
-// every hyperparameter by name.
 py::dict info_to_dict(const ModelInfo& info) {
   py::dict d;
   d["format_version"] = info.format_version;
@@ -22,6 +20,8 @@ py::dict info_to_dict(const ModelInfo& info) {
   return d;
 }
 
+// TrainOptions <-> one flat dict: preset, seed, threads, rest_source, rest_target, semantic_pairs, and
+// every hyperparameter by name.
 py::dict options_to_dict(const TrainOptions& o) {
   py::dict d;
   d["preset"] = o.preset;
