@@ -11,14 +11,16 @@ namespace {
 constexpr int kBarBones = 6;
 
 // A closed sweep of `ring` (points (y, z), counter-clockwise) along x over `rings` cross-sections
-// spanning [-length/2, length/2], each end closed by a fan around a centre pushed out by `dome`.
-Mesh sweep(const std::vector<Eigen::Vector2d>& ring, int rings, double length, double dome) {
+// spanning [-length/2, length/2], the ring shrinking linearly by the fraction `taper` from the first to
+// the last, each end closed by a fan around a centre pushed out by `dome`.
+Mesh sweep(const std::vector<Eigen::Vector2d>& ring, int rings, double length, double dome, double taper) {
   const int n = static_cast<int>(ring.size());
   Mesh m;
   m.V.resize(static_cast<Eigen::Index>(n) * rings + 2, 3);
   for (int j = 0; j < rings; ++j) {
     const double x = -length / 2 + length * j / (rings - 1);
-    for (int k = 0; k < n; ++k) m.V.row(j * n + k) << x, ring[k].x(), ring[k].y();
+    const double scale = 1.0 - taper * j / (rings - 1);
+    for (int k = 0; k < n; ++k) m.V.row(j * n + k) << x, scale * ring[k].x(), scale * ring[k].y();
   }
   const int c0 = n * rings, c1 = c0 + 1;
   m.V.row(c0) << -length / 2 - dome, 0, 0;
@@ -74,13 +76,20 @@ Pose rest_pose() {
   return p;
 }
 
-// Every joint but the root bends about y and z and twists about x, independently and uniformly.
-Pose random_bar_pose(detail::Rng& rng) {
+// A swimming motion: an upward (one-sided) bend wave about z travels along the chain, at a random
+// phase of the cycle and a random amplitude, with a small twist riding on it and a small random
+// perturbation of every joint. The poses of an animation lie on such a low-dimensional family;
+// independent random angles per joint (generator version 2) filled a 15-dimensional space so
+// sparsely that even the true nearest training pose was hardly nearer than the rest pose.
+Pose swim_bar_pose(detail::Rng& rng) {
   Pose p = rest_pose();
-  p.label = "random";
+  p.label = "swim";
+  const double phase = rng.uniform(0.0, 2 * M_PI), amplitude = rng.uniform(0.15, 0.45);
+  p.params = {{"phase", phase / (2 * M_PI)}, {"amplitude", amplitude}};
   for (int b = 1; b < kBarBones; ++b) {
-    const double twist = rng.uniform(-0.35, 0.35), bend_y = rng.uniform(-0.4, 0.4), bend_z = rng.uniform(-0.4, 0.4);
-    p.rotations[b] = Eigen::Vector3d(twist, bend_y, bend_z);
+    const double wave = std::sin(phase - 1.1 * b);
+    const Eigen::Vector3d noise(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03));
+    p.rotations[b] = Eigen::Vector3d(0.25 * amplitude * std::cos(phase - 1.1 * b), 0.0, amplitude * 0.5 * (1.0 + wave)) + noise;
   }
   return p;
 }
@@ -99,7 +108,7 @@ SyntheticPair make_bars_pair(const PairOptions& options) {
     const double a = 2 * M_PI * k / tube_sides;
     circle.emplace_back(tube_radius * std::cos(a), tube_radius * std::sin(a));
   }
-  pair.source = bar_character("round tube", sweep(circle, tube_rings, tube_length, 0.5 * tube_radius), tube_length);
+  pair.source = bar_character("round tube", sweep(circle, tube_rings, tube_length, 0.5 * tube_radius, 0.5), tube_length);
 
   // Counter-clockwise around the square, `per_side` segments per side, starting at a corner.
   const int per_side = 6, bar_rings = 31;
@@ -109,7 +118,7 @@ SyntheticPair make_bars_pair(const PairOptions& options) {
   for (int side = 0; side < 4; ++side)
     for (int k = 0; k < per_side; ++k)
       square.push_back(corners[side] + (corners[(side + 1) % 4] - corners[side]) * k / per_side);
-  pair.target = bar_character("square bar", sweep(square, bar_rings, bar_length, 0.3 * half), bar_length);
+  pair.target = bar_character("square bar", sweep(square, bar_rings, bar_length, 0.3 * half, 0.5), bar_length);
 
   detail::Rng source_rng = detail::stream(options.seed, "bars/source_train");
   detail::Rng target_rng = detail::stream(options.seed, "bars/target_train");
@@ -117,10 +126,10 @@ SyntheticPair make_bars_pair(const PairOptions& options) {
   pair.source_train.push_back(rest_pose());
   pair.target_train.push_back(rest_pose());
   for (int i = 1; i < options.train; ++i) {
-    pair.source_train.push_back(random_bar_pose(source_rng));
-    pair.target_train.push_back(random_bar_pose(target_rng));
+    pair.source_train.push_back(swim_bar_pose(source_rng));
+    pair.target_train.push_back(swim_bar_pose(target_rng));
   }
-  for (int i = 0; i < options.test; ++i) pair.test.push_back(random_bar_pose(test_rng));
+  for (int i = 0; i < options.test; ++i) pair.test.push_back(swim_bar_pose(test_rng));
   return pair;
 }
 

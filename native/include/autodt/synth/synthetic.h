@@ -19,7 +19,7 @@
 namespace autodt::synth {
 
 // Bumped whenever the meshes or poses a seed produces change.
-constexpr int kGeneratorVersion = 2;
+constexpr int kGeneratorVersion = 3;
 
 // A tree of bones. Bone b rotates about its head (a point in rest coordinates) in the frame of its
 // parent (already posed); parent[b] < b, and parent[0] == -1 (the root).
@@ -35,7 +35,7 @@ struct Skeleton {
 // length (forward), y up, z to its right) per bone, plus the generator's parameters that produced it.
 struct Pose {
   std::vector<Eigen::Vector3d> rotations;
-  std::string label;                     // "rest", "random", "walk", "gallop"
+  std::string label;                     // "rest", "swim", "walk", "gallop"
   std::map<std::string, double> params;  // e.g. {"phase": 0.25, "amplitude": 0.9}
 };
 
@@ -73,8 +73,13 @@ struct SyntheticPair {
 // The names of the pairs make_pair knows.
 std::vector<std::string> pair_names();
 
-// "bars": a round tube (source) and a longer-or-shorter square bar (target), a few hundred to about a
-// thousand vertices each, on a chain of bones along x; poses bend (y and z) and twist (x) each joint.
+// "bars": a round tube (source) and a shorter square bar (target), both tapering to half their
+// thickness along x, a few hundred to about a thousand vertices each, on a chain of six bones along x;
+// poses are a swimming cycle: an upward bend wave (about z) travelling along the chain at a random
+// phase and amplitude, a small twist riding on it, and a small random perturbation of every joint.
+// The taper and the one-sided bends keep poses apart that a rotation would otherwise make look alike
+// (the light field distance is rotation-invariant by design, and rigid scoring keeps vertex
+// correspondence, so a symmetric bar's reversed or mirrored pose would count as a large error).
 SyntheticPair make_bars_pair(const PairOptions& options);
 
 // "quadrupeds": a slender long-legged animal (source) and a stout short-legged one (target), each a
