@@ -11,14 +11,21 @@ target_compile_definitions(autodt_test_support PRIVATE
   AUTODT_TEST_DATA_CACHE="${AUTODT_TEST_DATA_CACHE}"
   AUTODT_CLI_PATH="$<TARGET_FILE:autodt>")
 
-# autodt_add_test(NAME source.cpp... [LIBS lib...]): one GoogleTest executable, registered with ctest.
+# autodt_add_test(NAME source.cpp... [LIBS lib...] [ONE_PROCESS]): one GoogleTest executable, registered
+# with ctest one test case per ctest test, or with ONE_PROCESS as a single ctest test, for suites whose
+# cases share a fixture that is expensive to set up once per process (a trained model).
 function(autodt_add_test name)
-  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(T "ONE_PROCESS" "" "LIBS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE autodt_test_support GTest::gtest_main ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(${name} autodt)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  if(T_ONE_PROCESS)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES TIMEOUT 900)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  endif()
 endfunction()
 
 autodt_add_test(test_mesh test_mesh.cpp)
@@ -36,4 +43,4 @@ autodt_add_test(test_eval_render test_eval_render.cpp)
 autodt_add_test(test_eval_baselines test_eval_baselines.cpp)
 autodt_add_test(test_vcgan_nets test_vcgan_nets.cpp LIBS ${TORCH_LIBRARIES})
 target_include_directories(test_vcgan_nets PRIVATE ${PROJECT_SOURCE_DIR}/native/src)
-autodt_add_test(test_vcgan_train test_vcgan_train.cpp)
+autodt_add_test(test_vcgan_train test_vcgan_train.cpp ONE_PROCESS)

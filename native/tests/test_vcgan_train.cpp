@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "autodt/core/error.h"
+#include "autodt/eval/evaluate.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/synth/synthetic.h"
 #include "autodt/vcgan/model.h"
@@ -86,6 +87,19 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
     EXPECT_TRUE(ta[k] == tb[k]) << k;
     EXPECT_TRUE(ta[k] == ta2[k]) << k;
   }
+}
+
+// The answer a transfer must beat: doing nothing (the target's rest shape for every input), scored
+// like the transfers, after the least-squares rigid alignment (the paper's Table 4 protocol).
+TEST_F(VcganTrain, TransferBeatsTheRestPoseBaseline) {
+  const auto out = TransferModel::load(model()).transfer(bars_->test_source.shapes);
+  ASSERT_EQ(out.size(), bars_->truth.shapes.size());
+  double transfer = 0, rest = 0;
+  for (size_t k = 0; k < out.size(); ++k) {
+    transfer += eval::shape_error(out[k], bars_->truth.shapes[k]).error_rigid / out.size();
+    rest += eval::shape_error(bars_->target.shapes[0], bars_->truth.shapes[k]).error_rigid / out.size();
+  }
+  EXPECT_LT(transfer, 0.5 * rest) << "rigid mean error " << transfer << ", rest-pose baseline " << rest;
 }
 
 TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {

@@ -44,6 +44,9 @@ const std::vector<HyperParameterDoc>& hyperparameter_docs() {
       {"gan.sim_weight", "weight of the visual similarity loss L_Sim (eq. 9)", 1, 1, 1},
       {"gan.cycle_weight", "gamma1: weight of the cycle-consistency loss (eq. 9)", 2, 2, 2},
       {"gan.adv_weight", "gamma2: weight of the adversarial loss (eq. 9)", 2, 2, 2},
+      {"gan.retrieval_weight", "weight of our retrieval anchor: the L1 distance of G's (F's) image of a training "
+                               "shape's code to the code of the other set's shape nearest to it by light field "
+                               "distance (0: the paper's losses only; ignored with --pairs)", 1, 0, 1},
       {"gan.residual", "1: the generators add their input back (z + tanh(net(z))); 0: plain MLP", 1, 1, 1},
       {"gan.prior_fraction", "share of each latent batch drawn from N(0, I); the rest are posterior samples "
                              "of the sets' shapes", 0, 1, 0},

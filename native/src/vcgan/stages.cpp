@@ -232,18 +232,34 @@ SimStageResult train_semantic(SemanticSim& sim, const torch::Tensor& zs, const t
 
 namespace {
 
-torch::Tensor sample_latent(const GanDomain& dom, int64_t batch, double prior_fraction) {
+// A latent batch: `z` [batch, latent], and for the posterior samples the rows of the shapes they
+// were drawn around (`shape`, Long [batch - prior samples], the last rows of z).
+struct LatentBatch {
+  torch::Tensor z, shape;
+};
+
+LatentBatch sample_latent(const GanDomain& dom, int64_t batch, double prior_fraction) {
   const int64_t latent = dom.mean.size(1);
   const int64_t from_prior = static_cast<int64_t>(std::llround(prior_fraction * batch));
-  torch::Tensor z = torch::randn({batch, latent});
+  LatentBatch b{torch::randn({batch, latent}), torch::zeros({0}, torch::kLong)};
   if (from_prior < batch) {
     const int64_t k = batch - from_prior;
-    const torch::Tensor idx = torch::randint(dom.mean.size(0), {k}, torch::kLong);
-    const torch::Tensor post = dom.mean.index_select(0, idx) +
-                               torch::exp(0.5 * dom.logvar.index_select(0, idx)) * torch::randn({k, latent});
-    z = torch::cat({z.slice(0, 0, from_prior), post});
+    b.shape = torch::randint(dom.mean.size(0), {k}, torch::kLong);
+    const torch::Tensor post = dom.mean.index_select(0, b.shape) +
+                               torch::exp(0.5 * dom.logvar.index_select(0, b.shape)) * torch::randn({k, latent});
+    b.z = torch::cat({b.z.slice(0, 0, from_prior), post});
   }
-  return z;
+  return b;
+}
+
+// L_Retrieval of one direction: mapped [batch, latent] (the generator's images of `from`'s batch)
+// against the encoder means of `to`'s shapes nearest to the sampled shapes.
+torch::Tensor retrieval_loss(const torch::Tensor& mapped, const LatentBatch& batch, const GanDomain& from,
+                             const GanDomain& to) {
+  const int64_t k = batch.shape.numel();
+  if (k == 0 || !from.nearest.defined()) return torch::zeros({});
+  const torch::Tensor anchor = to.mean.index_select(0, from.nearest.index_select(0, batch.shape));
+  return (mapped.slice(0, mapped.size(0) - k) - anchor).abs().mean();
 }
 
 }  // namespace
@@ -255,6 +271,7 @@ std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discrim
   const int64_t batch = std::max(1L, h.integer("gan.batch"));
   const double prior = h("gan.prior_fraction");
   const double w_sim = h("gan.sim_weight"), w_cyc = h("gan.cycle_weight"), w_adv = h("gan.adv_weight");
+  const double w_ret = h("gan.retrieval_weight");
   torch::nn::Module generators;
   generators.register_module("G", G.ptr());
   generators.register_module("F", F.ptr());
@@ -270,8 +287,8 @@ std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discrim
   F->train();
   std::map<std::string, double> losses;
   for (long it = 1; it <= iterations; ++it) {
-    const torch::Tensor zs = sample_latent(source, batch, prior);
-    const torch::Tensor zt = sample_latent(target, batch, prior);
+    const LatentBatch bs = sample_latent(source, batch, prior), bt = sample_latent(target, batch, prior);
+    const torch::Tensor &zs = bs.z, &zt = bt.z;
     // One forward pass of the fakes through the discriminators serves both players: the
     // discriminators' gradients of their fake terms are taken first (through D only), then the
     // generators' loss is backpropagated.
@@ -284,7 +301,13 @@ std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discrim
     const torch::Tensor l_sim = sim(zs, g_zs).mean() + sim(f_zt, zt).mean();
     const torch::Tensor l_cyc = (F->forward(g_zs) - zs).abs().mean() + (G->forward(f_zt) - zt).abs().mean();
     const torch::Tensor l_adv = (dt_fake - 1).pow(2).mean() + (ds_fake - 1).pow(2).mean();
-    (w_sim * l_sim + w_cyc * l_cyc + w_adv * l_adv).backward();
+    torch::Tensor l_g = w_sim * l_sim + w_cyc * l_cyc + w_adv * l_adv;
+    torch::Tensor l_ret = torch::zeros({});
+    if (w_ret > 0) {
+      l_ret = retrieval_loss(g_zs, bs, source, target) + retrieval_loss(f_zt, bt, target, source);
+      l_g = l_g + w_ret * l_ret;
+    }
+    l_g.backward();
     opt_g.step();
     // Discriminators: real = the sets' VAE reconstructions.
     opt_d.zero_grad();
@@ -301,6 +324,7 @@ std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discrim
     losses["sim"] = l_sim.item<double>();
     losses["cycle"] = l_cyc.item<double>();
     losses["adv"] = l_adv.item<double>();
+    if (w_ret > 0) losses["retrieval"] = l_ret.item<double>();
     losses["disc"] = l_d.item<double>();
     reporter.step(it, iterations, losses);
   }

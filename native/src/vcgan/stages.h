@@ -86,11 +86,13 @@ SimStageResult train_semantic(SemanticSim& sim, const torch::Tensor& zs, const t
                               StageReporter& reporter);
 
 // The frozen parts CycleGAN training works with, per set: the VAE, encoder means and log-variances of
-// the set's shapes (for posterior samples), and the "real" examples for its discriminator (the VAE
-// reconstructions of the set's shapes).
+// the set's shapes (for posterior samples), the "real" examples for its discriminator (the VAE
+// reconstructions of the set's shapes), and for each shape the row of the other set's shape nearest
+// to it by light field distance (Long [N]; undefined when there are no distances, as in semantic
+// transfer).
 struct GanDomain {
   Vae vae{nullptr};
-  torch::Tensor mean, logvar, real;
+  torch::Tensor mean, logvar, real, nearest;
 };
 
 using Similarity = std::function<torch::Tensor(const torch::Tensor& zs, const torch::Tensor& zt)>;
@@ -98,7 +100,11 @@ using Similarity = std::function<torch::Tensor(const torch::Tensor& zs, const to
 // Eqs. 4-10 with a least-squares GAN: L_Sim + gan.cycle_weight L_Cycle + gan.adv_weight L_GAN for
 // G and F, the discriminators trained against them, gan.iterations at gan.batch. Latent batches are
 // drawn from N(0, I) (the VAE prior), a 1 - gan.prior_fraction share from the posteriors of the
-// sets' shapes instead. Returns the last iteration's losses.
+// sets' shapes instead. Our addition, weighted by gan.retrieval_weight (0 in the paper preset):
+// L_Retrieval, the L1 distance of G's image of a posterior sample of source shape i to the encoder
+// mean of the target shape nearest to i by light field distance (and likewise for F), anchors the
+// generators to what the exact distances say on the training shapes, where SimNet is only an
+// approximation of them. Returns the last iteration's losses.
 std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discriminator& Ds, Discriminator& Dt,
                                              GanDomain& source, GanDomain& target, const Similarity& sim,
                                              const Hyper& h, StageReporter& reporter);

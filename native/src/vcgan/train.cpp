@@ -9,6 +9,7 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
+#include "autodt/io/npy.h"
 #include "autodt/lfd/lfd.h"
 #include "vcgan/allocator.h"
 #include "vcgan/features.h"
@@ -247,8 +248,19 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   const std::string sim_file = semantic ? "semantic.pt" : "simnet.pt";
   const std::shared_ptr<torch::nn::Module> sim_module =
       semantic ? std::static_pointer_cast<torch::nn::Module>(semsim.ptr()) : std::static_pointer_cast<torch::nn::Module>(simnet.ptr());
+  // The raw light field distances of the training shapes [#S, #T], kept in the model folder for the
+  // CycleGAN's retrieval anchor (and for a person to inspect).
+  const fs::path lfd_file = model_dir / "lfd.npy";
+  torch::Tensor lfd;
   if (m.has("simnet")) {
     load_module(sim_module, model_dir / sim_file);
+    if (!semantic) {
+      const NpyArray a = read_npy(lfd_file);
+      if (a.shape.size() != 2 || static_cast<int64_t>(a.shape[0]) != S.x.size(0) || static_cast<int64_t>(a.shape[1]) != T.x.size(0)) {
+        throw Error("model " + model_dir.string() + ": lfd.npy does not match the training sets (train into a new folder)");
+      }
+      lfd = torch::from_blob(const_cast<float*>(a.data.data()), {S.x.size(0), T.x.size(0)}, torch::kFloat).clone();
+    }
   } else {
     StageReporter rep("simnet", progress, cancel);
     std::map<std::string, double> values;
@@ -264,9 +276,11 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
       const auto lfd_s = lfd_descriptors(shapes_s, S.F, threads, progress, cancel);
       const auto lfd_t = lfd_descriptors(shapes_t, T.F, threads, progress, cancel);
       const auto dist = lfd_distance_matrix(lfd_s, lfd_t, threads, cancel);
-      torch::Tensor d = torch::empty({static_cast<int64_t>(dist.size()), static_cast<int64_t>(dist[0].size())});
-      for (size_t i = 0; i < dist.size(); ++i)
-        for (size_t j = 0; j < dist[i].size(); ++j) d[i][j] = static_cast<float>(dist[i][j]);
+      std::vector<float> flat;
+      for (const auto& row : dist) flat.insert(flat.end(), row.begin(), row.end());
+      write_npy(lfd_file, flat, {dist.size(), dist[0].size()});
+      lfd = torch::tensor(flat).reshape({static_cast<int64_t>(dist.size()), static_cast<int64_t>(dist[0].size())});
+      torch::Tensor d = lfd.clone();
       m.lfd_min = d.min().item<double>();
       m.lfd_max = d.max().item<double>();
       const double lo = h("simnet.lfd_low"), hi = h("simnet.lfd_high");
@@ -294,8 +308,12 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
     G->set_statistics(enc_s.mean, enc_t.mean);
     F->set_statistics(enc_t.mean, enc_s.mean);
     Discriminator Ds(S.mean), Dt(T.mean);
-    GanDomain ds{vae_s, enc_s.mean, enc_s.logvar, decode_all(vae_s, enc_s.mean)};
-    GanDomain dt{vae_t, enc_t.mean, enc_t.logvar, decode_all(vae_t, enc_t.mean)};
+    GanDomain ds{vae_s, enc_s.mean, enc_s.logvar, decode_all(vae_s, enc_s.mean), {}};
+    GanDomain dt{vae_t, enc_t.mean, enc_t.logvar, decode_all(vae_t, enc_t.mean), {}};
+    if (lfd.defined()) {
+      ds.nearest = lfd.argmin(1);
+      dt.nearest = lfd.argmin(0);
+    }
     const Similarity sim = [&](const torch::Tensor& zs, const torch::Tensor& zt) {
       return semantic ? semsim->forward(zs, zt) : simnet->forward(zs, zt);
     };
