@@ -30,16 +30,18 @@ double thread_cpu_s() {
 
 int usage() {
   std::fprintf(stderr,
-               "usage: bench_lfd descriptor MESH [REPEATS]\n"
+               "usage: bench_lfd descriptor MESH [REPEATS [software|osmesa]]\n"
                "       bench_lfd compare SET [PAIRS]\n"
                "       bench_lfd matrix SET_A SET_B COUNT THREADS\n");
   return 2;
 }
 
-// Median time of one descriptor, split into rendering and features (one thread, one renderer).
-int bench_descriptor(const std::string& path, int repeats) {
+// Median time of one descriptor, split into rendering and features (one thread, one renderer):
+// the default renderer (silhouettes by the CPU rasteriser) or OSMesa's.
+int bench_descriptor(const std::string& path, int repeats, const std::string& backend) {
+  if (backend != "software" && backend != "osmesa") return usage();
   const Mesh mesh = read_mesh(path);
-  auto renderer = make_renderer();
+  auto renderer = backend == "osmesa" ? make_osmesa_renderer() : make_renderer();
   lfd_descriptor(mesh.V, mesh.F, *renderer);  // warm up: context, shader compilation
   std::vector<double> render, features, total, cpu_render, cpu_features;
   for (int i = 0; i < repeats; ++i) {
@@ -119,7 +121,8 @@ int bench_matrix(const std::string& a_folder, const std::string& b_folder, int c
 int main(int argc, char** argv) {
   try {
     const std::vector<std::string> a(argv + 1, argv + argc);
-    if (a.size() >= 2 && a[0] == "descriptor") return bench_descriptor(a[1], a.size() > 2 ? std::stoi(a[2]) : 10);
+    if (a.size() >= 2 && a.size() <= 4 && a[0] == "descriptor")
+      return bench_descriptor(a[1], a.size() > 2 ? std::stoi(a[2]) : 10, a.size() > 3 ? a[3] : "software");
     if (a.size() >= 2 && a[0] == "compare") return bench_compare(a[1], a.size() > 2 ? std::stol(a[2]) : 20000);
     if (a.size() == 5 && a[0] == "matrix") return bench_matrix(a[1], a[2], std::stoi(a[3]), std::stoi(a[4]));
     return usage();

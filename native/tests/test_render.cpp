@@ -1,4 +1,5 @@
-// The OSMesa renderer and the PNG writer.
+// The renderers (the default one, whose silhouettes come from the CPU rasteriser, and OSMesa) and
+// the PNG writer. test_render_raster.cpp compares the two backends pixel by pixel.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -19,6 +20,10 @@ long count_nonzero(const Image& im) {
   for (auto p : im.pixels) n += p != 0;
   return n;
 }
+
+// Both silhouette backends: every silhouette property is tested on each.
+using Factory = std::unique_ptr<Renderer> (*)();
+const Factory kBackends[] = {make_renderer, make_osmesa_renderer};
 
 OrthoCamera front_camera() {
   OrthoCamera c;
@@ -73,22 +78,23 @@ TEST(Render, BatchEqualsSingleViews) {
   const Mesh sphere = test::icosphere(2);
   MatrixX3d V = sphere.V;
   V.col(0) *= 0.5;
-  auto r = make_renderer();
   std::vector<OrthoCamera> cams(3);
   cams[0].eye = {0, 0, 2};
   cams[1].eye = {2, 0.3, 0};
   cams[2].eye = {0.5, 1, 1};
-  const auto batch = r->silhouettes(V, sphere.F, cams, 64);
-  ASSERT_EQ(batch.size(), 3u);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(batch[i].pixels, r->silhouette(V, sphere.F, cams[i], 64).pixels);
+  for (const Factory make : kBackends) {
+    auto r = make();
+    const auto batch = r->silhouettes(V, sphere.F, cams, 64);
+    ASSERT_EQ(batch.size(), 3u);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(batch[i].pixels, r->silhouette(V, sphere.F, cams[i], 64).pixels);
+  }
 }
 
-// The renderer skips back faces that cannot change a pixel (all of them on a closed mesh, those
+// Both backends skip back faces that cannot change a pixel (all of them on a closed mesh, those
 // outside the holes' reach on an open one). Reference: the same faces plus their reversed copies,
 // which is no oriented surface, so every face is drawn.
 TEST(Render, SkippedFacesNeverChangeAPixel) {
   const Mesh sphere = test::icosphere(3);
-  auto r = make_renderer();
   std::vector<OrthoCamera> cams;
   for (int i = 0; i < 12; ++i) {
     OrthoCamera c;
@@ -113,16 +119,19 @@ TEST(Render, SkippedFacesNeverChangeAPixel) {
   OrthoCamera along;
   along.eye = {0, 0, 3};
   cams.push_back(along);
-  for (const MatrixX3i& F : meshes) {
-    MatrixX3i both(2 * F.rows(), 3);
-    both.topRows(F.rows()) = F;
-    both.bottomRows(F.rows()) = F.rowwise().reverse();
-    const auto got = r->silhouettes(sphere.V, F, cams, 128);
-    const auto want = r->silhouettes(sphere.V, both, cams, 128);
-    for (std::size_t i = 0; i < cams.size(); ++i) EXPECT_EQ(got[i].pixels, want[i].pixels) << "camera " << i;
+  for (const Factory make : kBackends) {
+    auto r = make();
+    for (const MatrixX3i& F : meshes) {
+      MatrixX3i both(2 * F.rows(), 3);
+      both.topRows(F.rows()) = F;
+      both.bottomRows(F.rows()) = F.rowwise().reverse();
+      const auto got = r->silhouettes(sphere.V, F, cams, 128);
+      const auto want = r->silhouettes(sphere.V, both, cams, 128);
+      for (std::size_t i = 0; i < cams.size(); ++i) EXPECT_EQ(got[i].pixels, want[i].pixels) << "camera " << i;
+    }
+    // Seen along its axis the tube shows a hole in the middle.
+    EXPECT_EQ(r->silhouette(sphere.V, meshes[2], along, 128).at(64, 64)[0], 0);
   }
-  // Seen along its axis the tube shows a hole in the middle.
-  EXPECT_EQ(r->silhouette(sphere.V, meshes[2], along, 128).at(64, 64)[0], 0);
 }
 
 TEST(Render, ShadedIsLitOnBackgroundAndSmoothDiffersFromFlat) {
@@ -147,29 +156,33 @@ TEST(Render, ShadedIsLitOnBackgroundAndSmoothDiffersFromFlat) {
 
 TEST(Render, OneRendererPerThread) {
   const Mesh sphere = test::icosphere(2);
-  auto reference = make_renderer()->silhouette(sphere.V, sphere.F, front_camera(), 64);
-  std::vector<Image> got(3);
-  std::vector<std::thread> pool;
-  for (int t = 0; t < 3; ++t)
-    pool.emplace_back([&, t] { got[t] = make_renderer()->silhouette(sphere.V, sphere.F, front_camera(), 64); });
-  for (auto& th : pool) th.join();
-  for (const auto& im : got) EXPECT_EQ(im.pixels, reference.pixels);
+  for (const Factory make : kBackends) {
+    auto reference = make()->silhouette(sphere.V, sphere.F, front_camera(), 64);
+    std::vector<Image> got(3);
+    std::vector<std::thread> pool;
+    for (int t = 0; t < 3; ++t)
+      pool.emplace_back([&, t] { got[t] = make()->silhouette(sphere.V, sphere.F, front_camera(), 64); });
+    for (auto& th : pool) th.join();
+    for (const auto& im : got) EXPECT_EQ(im.pixels, reference.pixels);
+  }
 }
 
 TEST(Render, BadInput) {
   MatrixX3d V(3, 3);
   V.setZero();
-  MatrixX3i F(1, 3);
-  F << 0, 1, 3;
-  auto r = make_renderer();
-  EXPECT_THROW(r->silhouette(V, F, front_camera(), 32), Error);
-  F << 0, 1, 2;
-  EXPECT_THROW(r->silhouette(V, F, front_camera(), 0), Error);
-  OrthoCamera bad;
-  bad.eye = bad.target;
-  EXPECT_THROW(r->silhouette(V, F, bad, 32), Error);
-  // A zero-area triangle covers nothing.
-  EXPECT_EQ(count_nonzero(r->silhouette(V, F, front_camera(), 32)), 0);
+  for (const Factory make : kBackends) {
+    auto r = make();
+    MatrixX3i F(1, 3);
+    F << 0, 1, 3;
+    EXPECT_THROW(r->silhouette(V, F, front_camera(), 32), Error);
+    F << 0, 1, 2;
+    EXPECT_THROW(r->silhouette(V, F, front_camera(), 0), Error);
+    OrthoCamera bad;
+    bad.eye = bad.target;
+    EXPECT_THROW(r->silhouette(V, F, bad, 32), Error);
+    // A zero-area triangle covers nothing.
+    EXPECT_EQ(count_nonzero(r->silhouette(V, F, front_camera(), 32)), 0);
+  }
 }
 
 TEST(Png, WritesAValidHeaderAndRejectsBadImages) {

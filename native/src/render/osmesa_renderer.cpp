@@ -16,36 +16,17 @@
 
 #include "autodt/core/error.h"
 #include "autodt/render/renderer.h"
+#include "render_common.h"
 
 namespace autodt {
 namespace {
 
+using render_detail::check_mesh;
+using render_detail::view_basis;
+using render_detail::ViewBasis;
+
 // Column-major 4x4 matrices, as glLoadMatrixd wants them.
 using Mat4 = std::array<double, 16>;
-
-struct ViewBasis {
-  Eigen::Vector3d right, up, back;
-};
-
-ViewBasis view_basis(const OrthoCamera& camera) {
-  Eigen::Vector3d back = camera.eye - camera.target;
-  if (!(back.norm() > 0)) throw Error("renderer: camera eye and target coincide");
-  back.normalize();
-  Eigen::Vector3d up = camera.up;
-  if (!(up.norm() > 0) || std::abs(back.dot(up.normalized())) > 1.0 - 1e-9) {
-    // The view direction is parallel to `up`: take the world axis least aligned with it.
-    const Eigen::Vector3d a = back.cwiseAbs();
-    int axis = 0;
-    if (a.y() < a(axis)) axis = 1;
-    if (a.z() < a(axis)) axis = 2;
-    up = Eigen::Vector3d::Unit(axis);
-  }
-  ViewBasis b;
-  b.back = back;
-  b.right = up.cross(back).normalized();
-  b.up = back.cross(b.right);
-  return b;
-}
 
 // World -> eye coordinates (eye at the origin, looking down -z).
 Mat4 look_at(const OrthoCamera& camera, const ViewBasis& b) {
@@ -72,11 +53,6 @@ Mat4 ortho(double l, double r, double bottom, double top, double n, double f) {
   m[14] = -(f + n) / (f - n);
   m[15] = 1;
   return m;
-}
-
-void check_mesh(const MatrixX3d& V, const MatrixX3i& F) {
-  if (F.size() > 0 && (F.minCoeff() < 0 || F.maxCoeff() >= V.rows()))
-    throw Error("renderer: a face index lies outside the " + std::to_string(V.rows()) + " vertices");
 }
 
 // Near and far distances along the view direction that enclose every vertex, with a margin so
@@ -124,7 +100,7 @@ public:
     std::vector<ViewBasis> bases;
     for (const OrthoCamera& camera : cameras) bases.push_back(view_basis(camera));
     upload(V, F);
-    analyse_topology();
+    boundary_ = render_detail::surface_boundary(index_);
     make_current(size, size);
     glDisable(GL_LIGHTING);
     glDisable(GL_DEPTH_TEST);
@@ -281,56 +257,23 @@ private:
     }
   }
 
-  // oriented_: every directed edge of index_ appears at most once, so the faces form an oriented
-  // surface; loops_: its boundary (the directed edges without a reverse) as closed vertex loops.
-  void analyse_topology() {
-    const std::size_t ne = index_.size();
-    std::vector<std::uint64_t> edges(ne);
-    for (std::size_t e = 0; e < ne; ++e)
-      edges[e] = static_cast<std::uint64_t>(index_[e]) << 32 | index_[e % 3 == 2 ? e - 2 : e + 1];
-    std::sort(edges.begin(), edges.end());
-    loops_.clear();
-    oriented_ = std::adjacent_find(edges.begin(), edges.end()) == edges.end();
-    if (!oriented_) return;
-    std::vector<std::pair<GLuint, GLuint>> boundary;
-    for (const std::uint64_t e : edges)
-      if (!std::binary_search(edges.begin(), edges.end(), (e << 32) | (e >> 32)))
-        boundary.push_back({static_cast<GLuint>(e >> 32), static_cast<GLuint>(e & 0xffffffffu)});
-    // Chain into loops (sorted by start vertex; every boundary vertex has as many boundary edges
-    // leaving as arriving, so following unused leaving edges closes each loop).
-    std::vector<std::uint8_t> used(boundary.size(), 0);
-    auto leaving = [&](GLuint v) {
-      std::size_t i = static_cast<std::size_t>(
-          std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(v, GLuint{0})) - boundary.begin());
-      while (i < boundary.size() && boundary[i].first == v && used[i]) ++i;
-      return i < boundary.size() && boundary[i].first == v ? i : boundary.size();
-    };
-    for (std::size_t start = 0; start < boundary.size(); ++start) {
-      if (used[start]) continue;
-      loops_.emplace_back();
-      for (std::size_t e = start; e < boundary.size(); e = leaving(boundary[e].second)) {
-        used[e] = 1;
-        loops_.back().push_back(boundary[e].first);
-      }
-    }
-  }
-
   // visible_ = the triangles of index_ that can change a pixel of this view:
   // - their window bounding box contains a pixel centre (widened by a margin well above
   //   llvmpipe's 1/256-pixel vertex snapping, so no triangle that GL would draw is dropped);
   // - and, on an oriented surface, they face the camera (counter-clockwise in window
-  //   coordinates, as GL's front faces), or they lie within the box of a projected boundary loop.
+  //   coordinates, as GL's front faces, allowing for GL's snapping of the vertices), or they lie
+  //   within the box of a projected boundary loop.
   //   Over any point, (front faces) - (back faces) covering it is the winding number of the
   //   projected boundary around it; outside every loop's box that is 0, so a back face there
   //   always has a front face over it. A closed mesh thus loses all its back faces, a horse with one
   //   small hole nearly all, and the pixels stay exactly those of drawing every face.
   void select_faces(const OrthoCamera& camera, const ViewBasis& b, int size) {
     project(camera, b, size);
-    const bool cull = oriented_;
+    const bool cull = boundary_.oriented;
     constexpr float margin = 1.0f / 32;
     // The loops' window boxes; many loops are merged into one box (still a superset).
     boxes_.clear();
-    for (const auto& loop : loops_) {
+    for (const auto& loop : boundary_.loops) {
       std::array<float, 4> box{window_[2 * loop[0]], window_[2 * loop[0]], window_[2 * loop[0] + 1],
                                window_[2 * loop[0] + 1]};
       for (const GLuint v : loop) {
@@ -359,8 +302,13 @@ private:
       const float* d = &window_[2 * index_[f + 2]];
       const float lo_x = std::min(a[0], std::min(c[0], d[0])), hi_x = std::max(a[0], std::max(c[0], d[0]));
       const float lo_y = std::min(a[1], std::min(c[1], d[1])), hi_y = std::max(a[1], std::max(c[1], d[1]));
-      // Near-degenerate faces count as front faces: their sign is not trusted.
-      bool keep = !cull || (c[0] - a[0]) * (d[1] - a[1]) - (c[1] - a[1]) * (d[0] - a[0]) >= -1e-4f;
+      // GL decides the orientation on the snapped vertices: each moves by up to 1/512 pixel per
+      // axis, which changes the doubled area by up to (sum of the edges' L1 lengths) / 512. A face
+      // whose sign could flip counts as a front face (a long sliver can cover pixel centres).
+      const float area2 = (c[0] - a[0]) * (d[1] - a[1]) - (c[1] - a[1]) * (d[0] - a[0]);
+      const float perimeter1 = std::abs(c[0] - a[0]) + std::abs(c[1] - a[1]) + std::abs(d[0] - c[0]) +
+                               std::abs(d[1] - c[1]) + std::abs(a[0] - d[0]) + std::abs(a[1] - d[1]);
+      bool keep = !cull || area2 >= -(perimeter1 * (1.0f / 256) + 1e-4f);
       for (const auto& q : boxes_) keep |= (lo_x <= q[1]) & (hi_x >= q[0]) & (lo_y <= q[3]) & (hi_y >= q[2]);
       const float x0 = std::max(0.0f, lo_x - margin), x1 = std::min(limit, hi_x + margin);
       const float y0 = std::max(0.0f, lo_y - margin), y1 = std::min(limit, hi_y + margin);
@@ -425,14 +373,13 @@ private:
   std::vector<std::uint8_t> color_;
   std::vector<float> xyz_, normals_;
   std::vector<GLuint> index_, visible_;
-  bool oriented_ = false;
-  std::vector<std::vector<GLuint>> loops_;
+  render_detail::SurfaceBoundary boundary_;
   std::vector<std::array<float, 4>> boxes_;
   std::vector<float> window_;
 };
 
 }  // namespace
 
-std::unique_ptr<Renderer> make_renderer() { return std::make_unique<OsMesaRenderer>(); }
+std::unique_ptr<Renderer> make_osmesa_renderer() { return std::make_unique<OsMesaRenderer>(); }
 
 }  // namespace autodt

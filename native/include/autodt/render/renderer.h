@@ -1,5 +1,9 @@
 // Offscreen rendering of triangle meshes: silhouettes for the light field descriptor and shaded
-// images for contact sheets. The interface hides the backend (OSMesa, native/src/render/).
+// images for contact sheets. The interface hides the backends (native/src/render/): a CPU
+// silhouette rasteriser that needs no GL (silhouette_rasterizer.cpp) and OSMesa (software GL,
+// osmesa_renderer.cpp). make_renderer() takes silhouettes from the first and shading from the
+// second; make_osmesa_renderer() does everything through OSMesa, the reference the rasteriser is
+// tested against.
 //
 // Conventions shared by every method: orthographic projection; the camera's right axis is
 // normalize(up x back) with back = normalize(eye - target), so +x is right and +up is up in the
@@ -53,9 +57,12 @@ public:
   // the original LFD program reads from its depth buffer as "nearer than the far plane"), 0
   // elsewhere. The view shows [-half_extent, half_extent]^2.
   virtual Image silhouette(const MatrixX3d& V, const MatrixX3i& F, const OrthoCamera& camera, int size) = 0;
-  // silhouette() for several cameras, sending the mesh to the GL once (the LFD's 100 views). The
-  // OSMesa backend draws only the faces that can change a pixel (see osmesa_renderer.cpp): the
-  // images are those of drawing every face, several times faster on dense meshes.
+  // silhouette() for several cameras, preparing the mesh once (the LFD's 100 views). Both backends
+  // draw only the faces that can change a pixel (on a closed mesh, the front faces): the images are
+  // those of drawing every face, several times faster on dense meshes. The two backends give the
+  // same pixels (GL's rule: 8 sub-pixel bits, bottom-left fill convention in top-down rows),
+  // except along the edges of faces that cross the border of the view, which GL clips (a few
+  // pixels per million; see silhouette_rasterizer.cpp).
   virtual std::vector<Image> silhouettes(const MatrixX3d& V, const MatrixX3i& F,
                                          const std::vector<OrthoCamera>& cameras, int size) = 0;
   // 3-channel width x height image: Lambert shading by a key light from the upper left of the
@@ -66,10 +73,17 @@ public:
                        int height, const ShadedStyle& style) = 0;
 };
 
-// The default backend (OSMesa, software). One renderer per thread: each owns its GL context, and
-// its methods must be called from one thread at a time. Throws autodt::Error when no context can
-// be created.
+// The default renderer: silhouettes from the CPU rasteriser, which uses no GL at all (so it works
+// inside a process whose GL is another library's, such as Blender), and shaded() through OSMesa,
+// whose context is created by the first shaded() call (which throws autodt::Error when none can be
+// created). Sizes up to 16384. One renderer per thread: its methods must be called from one thread
+// at a time.
 std::unique_ptr<Renderer> make_renderer();
+
+// Every method through OSMesa (llvmpipe, software GL): the reference for the silhouettes, and
+// what shaded() uses. One per thread (each owns its GL context). Throws autodt::Error when no
+// context can be created.
+std::unique_ptr<Renderer> make_osmesa_renderer();
 
 // Writes an image as PNG (8-bit gray or RGB, zlib-compressed) through a temporary sibling and a
 // rename, so a failure leaves no partial file. Throws autodt::Error naming the file on an I/O
