@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Light field distance benchmark: ms per descriptor (rendering + features, one thread) for the horse
-# (16.8k faces) and the face (58k faces), microseconds per pair comparison, and the wall time of a
-# 48 x 48 distance matrix (horse-gallop x horse-collapse[0:48]) including all 96 descriptors.
+# (16.8k faces) and the face (58k faces) with the default renderer (silhouettes by the CPU
+# rasteriser) and, for comparison, with OSMesa's silhouettes; microseconds per pair comparison; and
+# the wall time of a 48 x 48 distance matrix (horse-gallop x horse-collapse[0:48]) including all 96
+# descriptors.
 #
 #   bash scripts/bench-lfd.sh [--threads N]       (default: 2 threads for the matrix)
 #
@@ -17,7 +19,7 @@ threads=2
 while [ $# -gt 0 ]; do
   case "$1" in
     --threads) threads="$2"; shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "bench-lfd: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -33,12 +35,20 @@ value() { sed -n "s/^$1 //p"; }
 echo "LFD benchmark, $(nproc) cores; load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 printf '%-34s %10s %10s %s\n' measurement wall cpu target
 for mesh in horse-gallop/0001.obj face-poses/$(ls "$build/data/face-poses" | head -1); do
-  out=$("$bench" descriptor "$build/data/$mesh" 5)
-  faces=$(value faces <<<"$out")
-  printf '%-34s %10s %10s %s\n' "ms/descriptor ($faces faces)" "$(value descriptor_ms <<<"$out")" \
-    "$(awk '{s+=$2} END {printf "%.1f", s}' < <(grep -E '^(render|features)_cpu_ms' <<<"$out"))" \
-    "$([ "$faces" -lt 20000 ] && echo '<= 100' || echo '')"
-  printf '%-34s %10s %10s\n' "  of which rendering ms" "$(value render_ms <<<"$out")" "$(value render_cpu_ms <<<"$out")"
+  for backend in software osmesa; do
+    out=$("$bench" descriptor "$build/data/$mesh" 5 "$backend")
+    faces=$(value faces <<<"$out")
+    if [ "$backend" = software ]; then
+      label="ms/descriptor ($faces faces)"
+      target=$([ "$faces" -lt 20000 ] && echo '<= 100' || echo '')
+    else
+      label="  same, OSMesa silhouettes"
+      target=""
+    fi
+    printf '%-34s %10s %10s %s\n' "$label" "$(value descriptor_ms <<<"$out")" \
+      "$(awk '{s+=$2} END {printf "%.1f", s}' < <(grep -E '^(render|features)_cpu_ms' <<<"$out"))" "$target"
+    printf '%-34s %10s %10s\n' "    of which rendering ms" "$(value render_ms <<<"$out")" "$(value render_cpu_ms <<<"$out")"
+  done
 done
 out=$("$bench" compare "$build/data/horse-gallop" 20000)
 printf '%-34s %10s %10s %s\n' "us/comparison (lfd_distance)" "$(value compare_us <<<"$out")" "$(value compare_cpu_us <<<"$out")" "<= 20"

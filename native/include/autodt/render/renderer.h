@@ -55,7 +55,8 @@ public:
   virtual ~Renderer() = default;
   // 1-channel size x size coverage image: 255 where any triangle covers the pixel centre (what
   // the original LFD program reads from its depth buffer as "nearer than the far plane"), 0
-  // elsewhere. The view shows [-half_extent, half_extent]^2.
+  // elsewhere; a centre exactly on an edge counts as GL counts it (left and bottom edges), and a
+  // face with a non-finite vertex covers nothing. The view shows [-half_extent, half_extent]^2.
   virtual Image silhouette(const MatrixX3d& V, const MatrixX3i& F, const OrthoCamera& camera, int size) = 0;
   // silhouette() for several cameras, preparing the mesh once (the LFD's 100 views). Both backends
   // draw only the faces that can change a pixel (on a closed mesh, the front faces): the images are
