@@ -59,7 +59,7 @@ inline std::int32_t snap(float v) {
 }
 
 struct Box {
-  std::int64_t x0, x1, y0, y1;  // closed, fixed point
+  std::int32_t x0, x1, y0, y1;  // closed, fixed point
 };
 
 // Sets the pixels (255) whose centres the triangle covers, within the pixel rectangle [px0, px1] x
@@ -215,8 +215,7 @@ void SilhouetteRasterizer::draw(int size, Image& image) {
     for (const std::uint32_t v : loop) {
       cull &= far_[v] == 0;  // a loop reaching out of the guard band: draw every back face
       const Projected& p = projected_[v];
-      q = {std::min<std::int64_t>(q.x0, p.x), std::max<std::int64_t>(q.x1, p.x), std::min<std::int64_t>(q.y0, p.y),
-           std::max<std::int64_t>(q.y1, p.y)};
+      q = {std::min(q.x0, p.x), std::max(q.x1, p.x), std::min(q.y0, p.y), std::max(q.y1, p.y)};
     }
     boxes.push_back(q);
   }
@@ -227,37 +226,50 @@ void SilhouetteRasterizer::draw(int size, Image& image) {
   }
   const std::size_t nf = index_.size() / 3;
   const std::int32_t last = size - 1;
+  // The pixel rectangle of a face, from its vertices' cells (see pixel_range).
+  struct Rect {
+    std::int32_t x0, x1, y0, y1;
+  };
+  auto rect = [&](const Projected& p0, const Projected& p1, const Projected& p2) {
+    return Rect{std::max(0, min3(p0.cx, p1.cx, p2.cx)), std::min(last, max3(p0.fx, p1.fx, p2.fx)),
+                std::max(0, min3(p0.cy, p1.cy, p2.cy)), std::min(last, max3(p0.fy, p1.fy, p2.fy))};
+  };
+  // Pass 1 picks the faces to fill: those whose rectangle holds a pixel centre (few, on a dense
+  // mesh) that face the camera, or back faces near a boundary loop. Branch-free: the tests are
+  // unpredictable, and mispredicted branches would cost more than the work.
+  kept_.resize(nf);
+  std::size_t n = 0;
   for (std::size_t f = 0; f < nf; ++f) {
     const std::uint32_t* t = &index_[3 * f];
-    if (any_far_ && (far_[t[0]] | far_[t[1]] | far_[t[2]])) {
-      draw_far_face(f, size, image);
-      continue;
-    }
-    // The pixel rectangle first (see pixel_range): most faces of a dense mesh contain no pixel
-    // centre. Branch-free, from the per-vertex cells.
     const Projected &p0 = projected_[t[0]], &p1 = projected_[t[1]], &p2 = projected_[t[2]];
-    const std::int32_t px0 = std::max(0, min3(p0.cx, p1.cx, p2.cx));
-    const std::int32_t px1 = std::min(last, max3(p0.fx, p1.fx, p2.fx));
-    const std::int32_t py0 = std::max(0, min3(p0.cy, p1.cy, p2.cy));
-    const std::int32_t py1 = std::min(last, max3(p0.fy, p1.fy, p2.fy));
-    if ((px0 > px1) | (py0 > py1)) continue;
-    std::int64_t x[3] = {p0.x, p1.x, p2.x};
-    std::int64_t y[3] = {p0.y, p1.y, p2.y};
+    const Rect r = rect(p0, p1, p2);
+    const std::int64_t x[3] = {p0.x, p1.x, p2.x}, y[3] = {p0.y, p1.y, p2.y};
     const std::int64_t a = area(x, y);
-    if (a == 0) continue;
-    if (a < 0) {
-      if (cull) {
-        const std::int64_t lo_x = std::min(x[0], std::min(x[1], x[2])), hi_x = std::max(x[0], std::max(x[1], x[2]));
-        const std::int64_t lo_y = std::min(y[0], std::min(y[1], y[2])), hi_y = std::max(y[0], std::max(y[1], y[2]));
-        bool near = false;
-        for (const Box& q : boxes) near |= lo_x <= q.x1 && hi_x >= q.x0 && lo_y <= q.y1 && hi_y >= q.y0;
-        if (!near) continue;
-      }
+    bool back_needed = !cull;
+    if (a < 0 && !boxes.empty()) {  // neighbouring faces mostly share their orientation: predictable
+      const std::int32_t lo_x = min3(p0.x, p1.x, p2.x), hi_x = max3(p0.x, p1.x, p2.x);
+      const std::int32_t lo_y = min3(p0.y, p1.y, p2.y), hi_y = max3(p0.y, p1.y, p2.y);
+      for (const Box& q : boxes) back_needed |= (lo_x <= q.x1) & (hi_x >= q.x0) & (lo_y <= q.y1) & (hi_y >= q.y0);
+    }
+    bool keep = (r.x0 <= r.x1) & (r.y0 <= r.y1) & ((a > 0) | ((a < 0) & back_needed));
+    if (any_far_) keep &= (far_[t[0]] | far_[t[1]] | far_[t[2]]) == 0;  // drawn below
+    kept_[n] = static_cast<std::uint32_t>(f);
+    n += keep;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t* t = &index_[3 * static_cast<std::size_t>(kept_[i])];
+    const Projected &p0 = projected_[t[0]], &p1 = projected_[t[1]], &p2 = projected_[t[2]];
+    const Rect r = rect(p0, p1, p2);
+    std::int64_t x[3] = {p0.x, p1.x, p2.x}, y[3] = {p0.y, p1.y, p2.y};
+    if (area(x, y) < 0) {
       std::swap(x[0], x[1]);
       std::swap(y[0], y[1]);
     }
-    fill(x, y, px0, px1, py0, py1, image);
+    fill(x, y, r.x0, r.x1, r.y0, r.y1, image);
   }
+  if (any_far_)
+    for (std::size_t f = 0; f < nf; ++f)
+      if (far_[index_[3 * f]] | far_[index_[3 * f + 1]] | far_[index_[3 * f + 2]]) draw_far_face(f, size, image);
 }
 
 // A face with a vertex beyond the guard band: clipped to the box |X|, |Y| <= 2^28 (Sutherland-

@@ -39,6 +39,7 @@ private:
   std::vector<float> fx_, fy_;         // the window coordinates before rounding (faces reaching far out)
   std::vector<std::uint8_t> far_;      // per vertex: 1 beyond the guard band, 2 not finite
   bool any_far_ = false;
+  std::vector<std::uint32_t> kept_;    // the faces a view fills
 };
 
 }  // namespace autodt::render_detail
