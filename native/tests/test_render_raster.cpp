@@ -175,7 +175,7 @@ TEST(RenderRaster, FacesCrossingTheBorderDifferInAFewPixelsAtMost) {
     covered += a.covered;
   }
   EXPECT_GT(covered, 500000);
-  EXPECT_LE(differing * 1e6, 30.0 * covered) << differing << " of " << covered;  // measured 7 in 1.2 million
+  EXPECT_LE(differing * 1e6, 30.0 * covered) << differing << " of " << covered;  // measured 12 of 1.5 million
 }
 
 TEST(RenderRaster, FacesFarOutsideTheViewAreClipped) {

@@ -25,9 +25,10 @@
 //
 // Where the agreement ends: GL clips a triangle that crosses the edge of the view, and the new
 // vertices, computed in float, move its edges inside the view by rounding: pixels along such edges
-// can differ (measured: 7 in 1.2 million covered pixels of random triangles). LFD views never cross
-// (the normalised model lies within a radius of 0.87 of [-1, 1]^2). Faces reaching more than 2^20
-// pixels out are clipped to that guard band here, in double, before snapping.
+// can differ (measured: about 8 per million covered pixels of random triangles crossing it). LFD
+// views never cross (the normalised model lies within 0.87 of the centre of the [-1, 1]^2 view).
+// Faces with a vertex more than 2^21 pixels out (beyond the range of the integer edge functions)
+// are clipped here to a box 2^20 pixels out, in double, before snapping.
 #include "silhouette_rasterizer.h"
 
 #include <algorithm>
