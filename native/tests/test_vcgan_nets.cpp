@@ -116,6 +116,28 @@ TEST(VcganMeshConv, FusedNineChannelLayerMatchesDenseReferenceWithGradients) {
   EXPECT_TRUE(torch::equal(per_threads[0], per_threads[1]));
 }
 
+// The kernel skips what autograd does not ask for (the input gradient of a data batch, the weight
+// gradients of a frozen layer): what it does compute must not change.
+TEST(VcganMeshConv, FusedLayerGivesTheSameGradientsWhenOnlySomeAreWanted) {
+  torch::manual_seed(9);
+  auto op = sphere_mean(2);
+  MeshConv conv(op, 9, 9, true);
+  const torch::Tensor x0 = torch::randn({3, op->vertices, 9});
+  const torch::Tensor w = torch::randn({3, op->vertices, 9});
+  for (bool mirror : {false, true}) {
+    auto run = [&](const torch::Tensor& x) { return ((mirror ? conv->transposed(x) : conv->forward(x)) * w).sum(); };
+    const torch::Tensor x = x0.clone().requires_grad_(true);
+    const auto all = torch::autograd::grad({run(x)}, {x, conv->w_point, conv->w_neighbour});
+    const auto weights_only = torch::autograd::grad({run(x0)}, {conv->w_point, conv->w_neighbour});
+    EXPECT_TRUE(torch::equal(all[1], weights_only[0])) << mirror;
+    EXPECT_TRUE(torch::equal(all[2], weights_only[1])) << mirror;
+    for (auto& p : conv->parameters()) p.requires_grad_(false);
+    const auto input_only = torch::autograd::grad({run(x)}, {x});
+    for (auto& p : conv->parameters()) p.requires_grad_(true);
+    EXPECT_TRUE(torch::equal(all[0], input_only[0])) << mirror;
+  }
+}
+
 TEST(VcganMeshConv, FacesOutsideTheVertexRangeAreAnError) {
   MatrixX3i F(1, 3);
   F << 0, 1, 5;

@@ -10,37 +10,69 @@
 namespace autodt::vcgan {
 namespace {
 
-// y[b, i, :] = sum_k val[k] x[b, idx[k], :] over row i's entries, for C channels known at compile
-// time (the networks use 9), so the channel loop is unrolled and vectorised.
-template <int C>
-void csr_rows(const int64_t* ptr, const int32_t* idx, const float* val, const float* xs, float* ys, int64_t V,
-              int64_t begin, int64_t end) {
-  for (int64_t r = begin; r < end; ++r) {
-    const int64_t b = r / V, i = r % V;
-    float acc[C] = {};
-    const float* xb = xs + b * V * C;
-    for (int64_t k = ptr[i]; k < ptr[i + 1]; ++k) {
-      const float w = val[k];
-      const float* xj = xb + static_cast<int64_t>(idx[k]) * C;
-      for (int c = 0; c < C; ++c) acc[c] += w * xj[c];
+// The kernels below are compiled for several instruction sets and picked at load time (GCC
+// function multiversioning): the channel loops of 9 floats vectorise far better with AVX2/AVX-512
+// and FMA than with the SSE2 baseline of a generic x86-64 build.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define AUTODT_VCGAN_MULTIVERSION __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define AUTODT_VCGAN_MULTIVERSION
+#endif
+#define AUTODT_VCGAN_INLINE inline __attribute__((always_inline))
+
+// Rows r = b * #V + i of a [B, #V, C] tensor. Sparse rows gather within their own batch item b; the
+// batch item and vertex of the first row are found once, then stepped (no division per row).
+struct RowCursor {
+  int64_t base, i;  // first row of the batch item, vertex
+  RowCursor(int64_t V, int64_t r) : base(r / V * V), i(r - base) {}
+  AUTODT_VCGAN_INLINE void next(int64_t V) {
+    if (++i == V) {
+      i = 0;
+      base += V;
     }
-    for (int c = 0; c < C; ++c) ys[r * C + c] = acc[c];
   }
+};
+
+// y_r = sum_k val[k] x_{base + idx[k]} over row i's entries, C channels known at compile time (the
+// networks use 9) so the channel loop is unrolled and vectorised.
+// The rows a few vertices ahead are prefetched: the gathers are latency-bound otherwise (a mesh's
+// neighbours sit anywhere in the vertex order).
+template <int C>
+AUTODT_VCGAN_INLINE void gather_row(const int64_t* ptr, const int32_t* idx, const float* val, const float* xb,
+                                    int64_t i, int64_t V, float* out) {
+  constexpr int64_t kAhead = 6;
+  if (i + kAhead < V) {
+    for (int64_t k = ptr[i + kAhead]; k < ptr[i + kAhead + 1]; ++k)
+      __builtin_prefetch(xb + static_cast<int64_t>(idx[k]) * C);
+  }
+  float acc[C] = {};
+  for (int64_t k = ptr[i]; k < ptr[i + 1]; ++k) {
+    const float w = val[k];
+    const float* xj = xb + static_cast<int64_t>(idx[k]) * C;
+    for (int c = 0; c < C; ++c) acc[c] += w * xj[c];
+  }
+  for (int c = 0; c < C; ++c) out[c] = acc[c];
+}
+
+AUTODT_VCGAN_MULTIVERSION void csr_rows_9(const int64_t* ptr, const int32_t* idx, const float* val, const float* xs,
+                                          float* ys, int64_t V, int64_t begin, int64_t end) {
+  constexpr int C = 9;
+  RowCursor at(V, begin);
+  for (int64_t r = begin; r < end; ++r, at.next(V)) gather_row<C>(ptr, idx, val, xs + at.base * C, at.i, V, ys + r * C);
 }
 
 void csr_rows_any(const int64_t* ptr, const int32_t* idx, const float* val, const float* xs, float* ys, int64_t V,
                   int64_t C, int64_t begin, int64_t end) {
-  std::vector<float> acc(static_cast<size_t>(C));
-  for (int64_t r = begin; r < end; ++r) {
-    const int64_t b = r / V, i = r % V;
-    std::fill(acc.begin(), acc.end(), 0.0f);
-    const float* xb = xs + b * V * C;
-    for (int64_t k = ptr[i]; k < ptr[i + 1]; ++k) {
+  RowCursor at(V, begin);
+  for (int64_t r = begin; r < end; ++r, at.next(V)) {
+    float* acc = ys + r * C;
+    std::fill(acc, acc + C, 0.0f);
+    const float* xb = xs + at.base * C;
+    for (int64_t k = ptr[at.i]; k < ptr[at.i + 1]; ++k) {
       const float w = val[k];
       const float* xj = xb + static_cast<int64_t>(idx[k]) * C;
       for (int64_t c = 0; c < C; ++c) acc[c] += w * xj[c];
     }
-    std::copy(acc.begin(), acc.end(), ys + r * C);
   }
 }
 
@@ -56,7 +88,7 @@ void csr_apply(const torch::Tensor& ptr_t, const torch::Tensor& idx_t, const tor
   const int64_t grain = std::max<int64_t>(1, 16384 / std::max<int64_t>(C, 1));
   at::parallel_for(0, B * V, grain, [&](int64_t begin, int64_t end) {
     if (C == 9) {
-      csr_rows<9>(ptr, idx, val, xs, ys, V, begin, end);
+      csr_rows_9(ptr, idx, val, xs, ys, V, begin, end);
     } else {
       csr_rows_any(ptr, idx, val, xs, ys, V, C, begin, end);
     }
@@ -86,12 +118,94 @@ public:
   }
 };
 
-
-// The whole 9 -> 9 layer in one pass: y_r = P x_r + N m_r + b with m = A x (P, N are W_point,
-// W_neighbour, or their transposes for the mirror layer). Weight gradients are summed per fixed
-// chunk of rows and the chunks added in order, so they do not depend on the thread count.
+// The whole 9 -> 9 layer y_r = P x_r + N m_r + b, m = A x (P, N are W_point, W_neighbour, or their
+// transposes for the mirror layer), one pass over the rows each way. The backward pass uses
+// N^T A^T = A^T N^T (the channel and vertex products commute): with s = A^T g,
+//   grad x_r = P^T g_r + N^T s_r,   grad P = sum_r g_r x_r^T,   grad N = sum_r s_r x_r^T
+// (sum_r g_r m_r^T = g^T A x = s^T x), so neither m nor an intermediate N^T g is stored. Weight
+// gradients are summed per fixed chunk of rows and the chunks added in order, so they do not depend
+// on the thread count.
 constexpr int kC = 9;
 constexpr int64_t kChunks = 64;
+constexpr int kPartial = 2 * kC * kC + kC;  // grad P, grad N, grad b
+
+// Pt, Nt: the channel matrices transposed ([in][out]), so each input channel adds a contiguous row.
+AUTODT_VCGAN_MULTIVERSION void conv_forward_rows(const int64_t* ptr, const int32_t* idx, const float* val,
+                                                 const float* xs, const float* Pt, const float* Nt, const float* bias,
+                                                 float* ys, int64_t V, int64_t begin, int64_t end) {
+  RowCursor at(V, begin);
+  for (int64_t r = begin; r < end; ++r, at.next(V)) {
+    float m[kC];
+    gather_row<kC>(ptr, idx, val, xs + at.base * kC, at.i, V, m);
+    const float* xr = xs + r * kC;
+    float acc[kC];
+    for (int o = 0; o < kC; ++o) acc[o] = bias[o];
+    for (int c = 0; c < kC; ++c) {
+      const float xc = xr[c], mc = m[c];
+      for (int o = 0; o < kC; ++o) acc[o] += xc * Pt[c * kC + o] + mc * Nt[c * kC + o];
+    }
+    float* yr = ys + r * kC;
+    for (int o = 0; o < kC; ++o) yr[o] = acc[o];
+  }
+}
+
+// out[o][c] += sum_r a[r][o] x[r][c] over n rows of 9: one output row at a time, so its 9 sums stay
+// in registers.
+AUTODT_VCGAN_INLINE void add_outer_products(const float* a, const float* x, int64_t n, float* out) {
+  for (int o = 0; o < kC; ++o) {
+    float acc[kC];
+    for (int c = 0; c < kC; ++c) acc[c] = out[o * kC + c];
+    for (int64_t r = 0; r < n; ++r) {
+      const float ar = a[r * kC + o];
+      for (int c = 0; c < kC; ++c) acc[c] += ar * x[r * kC + c];
+    }
+    for (int c = 0; c < kC; ++c) out[o * kC + c] = acc[c];
+  }
+}
+
+// Rows [begin, end) of the backward pass: grad x into gxs (when not null) and this chunk's weight
+// gradients into partial (when not null). t_*: the CSR of A^T. Rows go in blocks small enough for
+// the first-level cache, s = A^T g of a block kept for its outer products.
+AUTODT_VCGAN_MULTIVERSION void conv_backward_rows(const int64_t* tp, const int32_t* ti, const float* tv,
+                                                  const float* gs, const float* xs, const float* P, const float* N,
+                                                  float* gxs, double* partial, int64_t V, int64_t begin, int64_t end) {
+  constexpr int64_t kBlock = 128;
+  float gP[kC * kC] = {}, gN[kC * kC] = {}, gb[kC] = {};
+  float s[kBlock * kC];
+  RowCursor at(V, begin);
+  for (int64_t r0 = begin; r0 < end; r0 += kBlock) {
+    const int64_t n = std::min(kBlock, end - r0);
+    for (int64_t q = 0; q < n; ++q, at.next(V)) {
+      const int64_t r = r0 + q;
+      float* sr = s + q * kC;
+      gather_row<kC>(tp, ti, tv, gs + at.base * kC, at.i, V, sr);
+      if (gxs) {
+        const float* gr = gs + r * kC;
+        float acc[kC] = {};
+        for (int o = 0; o < kC; ++o) {
+          const float go = gr[o], so = sr[o];
+          for (int c = 0; c < kC; ++c) acc[c] += go * P[o * kC + c] + so * N[o * kC + c];
+        }
+        float* out = gxs + r * kC;
+        for (int c = 0; c < kC; ++c) out[c] = acc[c];
+      }
+    }
+    if (partial) {
+      const float* g0 = gs + r0 * kC;
+      add_outer_products(g0, xs + r0 * kC, n, gP);
+      add_outer_products(s, xs + r0 * kC, n, gN);
+      for (int64_t q = 0; q < n; ++q)
+        for (int o = 0; o < kC; ++o) gb[o] += g0[q * kC + o];
+    }
+  }
+  if (partial) {
+    for (int q = 0; q < kC * kC; ++q) {
+      partial[q] = gP[q];
+      partial[kC * kC + q] = gN[q];
+    }
+    for (int o = 0; o < kC; ++o) partial[2 * kC * kC + o] = gb[o];
+  }
+}
 
 class FusedConvFunction : public torch::autograd::Function<FusedConvFunction> {
 public:
@@ -99,27 +213,21 @@ public:
                                const torch::Tensor& P_in, const torch::Tensor& N_in, const torch::Tensor& b_in,
                                const NeighbourMean& op) {
     const torch::Tensor x = x_in.contiguous(), P = P_in.contiguous(), N = N_in.contiguous(), b = b_in.contiguous();
+    const torch::Tensor Pt = P.t().contiguous(), Nt = N.t().contiguous();
     const int64_t B = x.size(0), V = x.size(1);
-    torch::Tensor m = torch::empty_like(x), y = torch::empty_like(x);
+    torch::Tensor y = torch::empty_like(x);
     const int64_t* ptr = op.ptr.data_ptr<int64_t>();
     const int32_t* idx = op.idx.data_ptr<int32_t>();
     const float* val = op.val.data_ptr<float>();
-    const float *xs = x.data_ptr<float>(), *Pp = P.data_ptr<float>(), *Np = N.data_ptr<float>(), *bp = b.data_ptr<float>();
-    float *ms = m.data_ptr<float>(), *ys = y.data_ptr<float>();
+    const float *xs = x.data_ptr<float>(), *Ptp = Pt.data_ptr<float>(), *Ntp = Nt.data_ptr<float>(),
+                *bp = b.data_ptr<float>();
+    float* ys = y.data_ptr<float>();
     at::parallel_for(0, B * V, 2048, [&](int64_t begin, int64_t end) {
-      csr_rows<kC>(ptr, idx, val, xs, ms, V, begin, end);
-      for (int64_t r = begin; r < end; ++r) {
-        const float* xr = xs + r * kC;
-        const float* mr = ms + r * kC;
-        float* yr = ys + r * kC;
-        for (int o = 0; o < kC; ++o) {
-          float acc = bp[o];
-          for (int c = 0; c < kC; ++c) acc += Pp[o * kC + c] * xr[c] + Np[o * kC + c] * mr[c];
-          yr[o] = acc;
-        }
-      }
+      conv_forward_rows(ptr, idx, val, xs, Ptp, Ntp, bp, ys, V, begin, end);
     });
-    ctx->save_for_backward({x, m, P, N});
+    // x only serves the weight gradients.
+    const bool weights_grad = P_in.requires_grad() || N_in.requires_grad() || b_in.requires_grad();
+    ctx->save_for_backward({weights_grad ? x : torch::Tensor(), P, N});
     ctx->saved_data["t_ptr"] = op.t_ptr;
     ctx->saved_data["t_idx"] = op.t_idx;
     ctx->saved_data["t_val"] = op.t_val;
@@ -129,65 +237,39 @@ public:
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
                                                  torch::autograd::variable_list grad) {
     const auto saved = ctx->get_saved_variables();
-    const torch::Tensor &x = saved[0], &m = saved[1], &P = saved[2], &N = saved[3];
+    const torch::Tensor &x = saved[0], &P = saved[1], &N = saved[2];
     const torch::Tensor g = grad[0].contiguous();
-    const int64_t B = x.size(0), V = x.size(1), rows = B * V;
-    const float *xs = x.data_ptr<float>(), *ms = m.data_ptr<float>(), *gs = g.data_ptr<float>();
-    const float *Pp = P.data_ptr<float>(), *Np = N.data_ptr<float>();
-    torch::Tensor u = torch::empty_like(g), gx = torch::empty_like(g);
-    float *us = u.data_ptr<float>(), *gxs = gx.data_ptr<float>();
-    // Pass 1: u_r = N^T g_r, and per-chunk sums of g x^T, g m^T, g.
+    const int64_t B = g.size(0), V = g.size(1), rows = B * V;
+    const bool want_x = ctx->needs_input_grad(0);
+    const bool want_w = x.defined() && (ctx->needs_input_grad(1) || ctx->needs_input_grad(2) || ctx->needs_input_grad(3));
+    const torch::Tensor t_ptr = ctx->saved_data["t_ptr"].toTensor(), t_idx = ctx->saved_data["t_idx"].toTensor(),
+                        t_val = ctx->saved_data["t_val"].toTensor();
+    const int64_t* tp = t_ptr.data_ptr<int64_t>();
+    const int32_t* ti = t_idx.data_ptr<int32_t>();
+    const float* tv = t_val.data_ptr<float>();
+    const float *gs = g.data_ptr<float>(), *Pp = P.data_ptr<float>(), *Np = N.data_ptr<float>();
+    const float* xs = want_w ? x.data_ptr<float>() : nullptr;
+    torch::Tensor gx = want_x ? torch::empty_like(g) : torch::Tensor();
+    float* gxs = want_x ? gx.data_ptr<float>() : nullptr;
     const int64_t chunk = (rows + kChunks - 1) / kChunks;
-    std::vector<double> partial(static_cast<size_t>(kChunks) * (2 * kC * kC + kC), 0.0);
+    std::vector<double> partial(want_w ? static_cast<size_t>(kChunks) * kPartial : 0, 0.0);
     at::parallel_for(0, kChunks, 1, [&](int64_t cb, int64_t ce) {
       for (int64_t k = cb; k < ce; ++k) {
-        float gp[kC * kC] = {}, gn[kC * kC] = {}, gb[kC] = {};
-        for (int64_t r = k * chunk; r < std::min(rows, (k + 1) * chunk); ++r) {
-          const float *gr = gs + r * kC, *xr = xs + r * kC, *mr = ms + r * kC;
-          float* ur = us + r * kC;
-          for (int c = 0; c < kC; ++c) ur[c] = 0.0f;
-          for (int o = 0; o < kC; ++o) {
-            const float go = gr[o];
-            gb[o] += go;
-            for (int c = 0; c < kC; ++c) {
-              gp[o * kC + c] += go * xr[c];
-              gn[o * kC + c] += go * mr[c];
-              ur[c] += Np[o * kC + c] * go;
-            }
-          }
-        }
-        double* out = partial.data() + k * (2 * kC * kC + kC);
-        for (int q = 0; q < kC * kC; ++q) {
-          out[q] = gp[q];
-          out[kC * kC + q] = gn[q];
-        }
-        for (int o = 0; o < kC; ++o) out[2 * kC * kC + o] = gb[o];
+        const int64_t begin = std::min(rows, k * chunk), end = std::min(rows, (k + 1) * chunk);
+        conv_backward_rows(tp, ti, tv, gs, xs, Pp, Np, gxs, want_w ? partial.data() + k * kPartial : nullptr, V,
+                           begin, end);
       }
     });
-    std::vector<double> total(2 * kC * kC + kC, 0.0);
+    if (!want_w) return {gx, torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor()};
+    std::vector<double> total(kPartial, 0.0);
     for (int64_t k = 0; k < kChunks; ++k)
-      for (size_t q = 0; q < total.size(); ++q) total[q] += partial[k * total.size() + q];
+      for (int q = 0; q < kPartial; ++q) total[q] += partial[k * kPartial + q];
     torch::Tensor gP = torch::empty({kC, kC}), gN = torch::empty({kC, kC}), gB = torch::empty({kC});
     for (int q = 0; q < kC * kC; ++q) {
       gP.data_ptr<float>()[q] = static_cast<float>(total[q]);
       gN.data_ptr<float>()[q] = static_cast<float>(total[kC * kC + q]);
     }
     for (int o = 0; o < kC; ++o) gB.data_ptr<float>()[o] = static_cast<float>(total[2 * kC * kC + o]);
-    // Pass 2: grad_x_r = P^T g_r + (A^T u)_r.
-    const torch::Tensor t_ptr = ctx->saved_data["t_ptr"].toTensor(), t_idx = ctx->saved_data["t_idx"].toTensor(),
-                        t_val = ctx->saved_data["t_val"].toTensor();
-    const int64_t* tp = t_ptr.data_ptr<int64_t>();
-    const int32_t* ti = t_idx.data_ptr<int32_t>();
-    const float* tv = t_val.data_ptr<float>();
-    at::parallel_for(0, rows, 2048, [&](int64_t begin, int64_t end) {
-      csr_rows<kC>(tp, ti, tv, us, gxs, V, begin, end);
-      for (int64_t r = begin; r < end; ++r) {
-        const float* gr = gs + r * kC;
-        float* out = gxs + r * kC;
-        for (int o = 0; o < kC; ++o)
-          for (int c = 0; c < kC; ++c) out[c] += Pp[o * kC + c] * gr[o];
-      }
-    });
     return {gx, gP, gN, gB, torch::Tensor()};
   }
 };
