@@ -194,6 +194,37 @@ TEST(VcganNetworks, ShapesAndGradientsOfEveryModule) {
   expect_gradients(*d, d->forward(x).pow(2).sum());
 }
 
+// FusedAdam against torch's Adam (its weight decay is the gradient 2 c p of the L2 term c |p|^2),
+// including a step in which one parameter gets no gradient after having had one.
+TEST(VcganAdam, MatchesTorchAdamWithTheL2TermAsWeightDecay) {
+  torch::manual_seed(10);
+  const double c = 0.05;
+  std::vector<torch::Tensor> mine, ref;
+  for (int64_t n : {7, 100000}) {
+    const torch::Tensor p = torch::randn({n});
+    mine.push_back(p.clone().requires_grad_(true));
+    ref.push_back(p.clone().requires_grad_(true));
+  }
+  FusedAdam adam(mine, 1e-2, {c, c});
+  torch::optim::Adam torch_adam(ref, torch::optim::AdamOptions(1e-2).weight_decay(2 * c));
+  const torch::Tensor target = torch::randn({100000});
+  for (int it = 0; it < 6; ++it) {
+    adam.zero_grad();
+    torch_adam.zero_grad();
+    const bool both = it != 3;
+    auto loss = [&](const std::vector<torch::Tensor>& q) {
+      torch::Tensor l = (q[1] - target).pow(2).sum();
+      return both ? l + q[0].pow(3).sum() : l;
+    };
+    loss(mine).backward();
+    loss(ref).backward();
+    adam.step();
+    torch_adam.step();
+  }
+  for (size_t k = 0; k < mine.size(); ++k)
+    EXPECT_LT((mine[k] - ref[k]).abs().max().item<float>(), 1e-5) << "parameter " << k;
+}
+
 TEST(VcganNetworks, VaeDrivesReconstructionLossDownByALargeFactor) {
   torch::manual_seed(5);
   torch::set_num_threads(2);

@@ -16,6 +16,9 @@ public:
   // what the loss term would contribute); empty means 0 for every parameter.
   FusedAdam(std::vector<torch::Tensor> params, double lr, std::vector<double> l2 = {}, double beta1 = 0.9,
             double beta2 = 0.999, double eps = 1e-8);
+  // Drops the gradients (the next backward pass writes fresh ones instead of adding to zeroed
+  // memory: two passes fewer over the VAE's large weights). A parameter that had a gradient once
+  // and gets none in a later step is updated as with a zero gradient, as torch's zero_grad() would.
   void zero_grad();
   void step();
   void set_lr(double lr) { lr_ = lr; }
@@ -23,6 +26,7 @@ public:
 private:
   std::vector<torch::Tensor> params_, m_, v_;
   std::vector<double> l2_;
+  std::vector<bool> had_grad_;
   double lr_, beta1_, beta2_, eps_;
   long t_ = 0;
 };

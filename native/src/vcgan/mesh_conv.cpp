@@ -6,19 +6,10 @@
 #include <vector>
 
 #include "autodt/core/error.h"
+#include "vcgan/multiversion.h"
 
 namespace autodt::vcgan {
 namespace {
-
-// The kernels below are compiled for several instruction sets and picked at load time (GCC
-// function multiversioning): the channel loops of 9 floats vectorise far better with AVX2/AVX-512
-// and FMA than with the SSE2 baseline of a generic x86-64 build.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define AUTODT_VCGAN_MULTIVERSION __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define AUTODT_VCGAN_MULTIVERSION
-#endif
-#define AUTODT_VCGAN_INLINE inline __attribute__((always_inline))
 
 // Rows r = b * #V + i of a [B, #V, C] tensor. Sparse rows gather within their own batch item b; the
 // batch item and vertex of the first row are found once, then stepped (no division per row).
