@@ -116,6 +116,28 @@ TEST(VcganMeshConv, FusedNineChannelLayerMatchesDenseReferenceWithGradients) {
   EXPECT_TRUE(torch::equal(per_threads[0], per_threads[1]));
 }
 
+// The kernel skips what autograd does not ask for (the input gradient of a data batch, the weight
+// gradients of a frozen layer): what it does compute must not change.
+TEST(VcganMeshConv, FusedLayerGivesTheSameGradientsWhenOnlySomeAreWanted) {
+  torch::manual_seed(9);
+  auto op = sphere_mean(2);
+  MeshConv conv(op, 9, 9, true);
+  const torch::Tensor x0 = torch::randn({3, op->vertices, 9});
+  const torch::Tensor w = torch::randn({3, op->vertices, 9});
+  for (bool mirror : {false, true}) {
+    auto run = [&](const torch::Tensor& x) { return ((mirror ? conv->transposed(x) : conv->forward(x)) * w).sum(); };
+    const torch::Tensor x = x0.clone().requires_grad_(true);
+    const auto all = torch::autograd::grad({run(x)}, {x, conv->w_point, conv->w_neighbour});
+    const auto weights_only = torch::autograd::grad({run(x0)}, {conv->w_point, conv->w_neighbour});
+    EXPECT_TRUE(torch::equal(all[1], weights_only[0])) << mirror;
+    EXPECT_TRUE(torch::equal(all[2], weights_only[1])) << mirror;
+    for (auto& p : conv->parameters()) p.requires_grad_(false);
+    const auto input_only = torch::autograd::grad({run(x)}, {x});
+    for (auto& p : conv->parameters()) p.requires_grad_(true);
+    EXPECT_TRUE(torch::equal(all[0], input_only[0])) << mirror;
+  }
+}
+
 TEST(VcganMeshConv, FacesOutsideTheVertexRangeAreAnError) {
   MatrixX3i F(1, 3);
   F << 0, 1, 5;
@@ -170,6 +192,37 @@ TEST(VcganNetworks, ShapesAndGradientsOfEveryModule) {
   Discriminator d(op);
   EXPECT_EQ(d->forward(x).sizes(), torch::IntArrayRef({B}));
   expect_gradients(*d, d->forward(x).pow(2).sum());
+}
+
+// FusedAdam against torch's Adam (its weight decay is the gradient 2 c p of the L2 term c |p|^2),
+// including a step in which one parameter gets no gradient after having had one.
+TEST(VcganAdam, MatchesTorchAdamWithTheL2TermAsWeightDecay) {
+  torch::manual_seed(10);
+  const double c = 0.05;
+  std::vector<torch::Tensor> mine, ref;
+  for (int64_t n : {7, 100000}) {
+    const torch::Tensor p = torch::randn({n});
+    mine.push_back(p.clone().requires_grad_(true));
+    ref.push_back(p.clone().requires_grad_(true));
+  }
+  FusedAdam adam(mine, 1e-2, {c, c});
+  torch::optim::Adam torch_adam(ref, torch::optim::AdamOptions(1e-2).weight_decay(2 * c));
+  const torch::Tensor target = torch::randn({100000});
+  for (int it = 0; it < 6; ++it) {
+    adam.zero_grad();
+    torch_adam.zero_grad();
+    const bool both = it != 3;
+    auto loss = [&](const std::vector<torch::Tensor>& q) {
+      torch::Tensor l = (q[1] - target).pow(2).sum();
+      return both ? l + q[0].pow(3).sum() : l;
+    };
+    loss(mine).backward();
+    loss(ref).backward();
+    adam.step();
+    torch_adam.step();
+  }
+  for (size_t k = 0; k < mine.size(); ++k)
+    EXPECT_LT((mine[k] - ref[k]).abs().max().item<float>(), 1e-5) << "parameter " << k;
 }
 
 TEST(VcganNetworks, VaeDrivesReconstructionLossDownByALargeFactor) {
