@@ -131,6 +131,34 @@ void draw_triangle(std::int64_t* x, std::int64_t* y, int size, Image& image) {
   if (pixel_range(x, y, size, px0, px1, py0, py1)) fill(x, y, px0, px1, py0, py1, image);
 }
 
+// The vertices' window positions in GL's arithmetic (see the top of this file): snapped cells
+// into `out`, unrounded fixed-point positions into wx, wy, and per vertex 0, 1 (beyond the guard
+// band) or 2 (not finite) into `far`. Returns whether any vertex is far. Compiled also for x86-64-v3,
+// where the fused multiply-add is one instruction instead of a libm call (the same rounding).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+bool project_vertices(const float* xyz, std::size_t nv, const float* mx, const float* my, float half,
+                      SilhouetteRasterizer::Projected* out, float* wx_out, float* wy_out, std::uint8_t* far) {
+  bool any_far = false;
+  for (std::size_t i = 0; i < nv; ++i) {
+    const float* p = &xyz[3 * i];
+    // This file is compiled with -ffp-contract=off: these must stay separate roundings.
+    const float cx = ((p[0] * mx[0] + p[1] * mx[1]) + p[2] * mx[2]) + mx[3];
+    const float cy = ((p[0] * my[0] + p[1] * my[1]) + p[2] * my[2]) + my[3];
+    const float wx = (std::fma(cx, half, half) - 0.5f) * 256.0f;
+    const float wy = (std::fma(cy, -half, half) - 0.5f) * 256.0f;
+    wx_out[i] = wx;
+    wy_out[i] = wy;
+    const bool inside = std::abs(wx) < kGuard && std::abs(wy) < kGuard;  // false for NaN too
+    far[i] = inside ? 0 : std::isfinite(wx) && std::isfinite(wy) ? 1 : 2;
+    any_far |= !inside;
+    const std::int32_t x = inside ? snap(wx) : 0, y = inside ? snap(wy) : 0;
+    out[i] = {x, y, (x + 255) >> 8, (x - 1) >> 8, (y >> 8) + 1, y >> 8};
+  }
+  return any_far;
+}
+
 }  // namespace
 
 std::vector<Image> SilhouetteRasterizer::silhouettes(const MatrixX3d& V, const MatrixX3i& F,
@@ -187,22 +215,8 @@ void SilhouetteRasterizer::project(const OrthoCamera& camera, int size) {
   fx_.resize(nv);
   fy_.resize(nv);
   far_.resize(nv);
-  any_far_ = false;
-  for (std::size_t i = 0; i < nv; ++i) {
-    const float* p = &xyz_[3 * i];
-    // This file is compiled with -ffp-contract=off: these must stay separate roundings.
-    const float cx = ((p[0] * mx[0] + p[1] * mx[1]) + p[2] * mx[2]) + mx[3];
-    const float cy = ((p[0] * my[0] + p[1] * my[1]) + p[2] * my[2]) + my[3];
-    const float wx = (std::fma(cx, half, half) - 0.5f) * 256.0f;
-    const float wy = (std::fma(cy, -half, half) - 0.5f) * 256.0f;
-    fx_[i] = wx;
-    fy_[i] = wy;
-    const bool inside = std::abs(wx) < kGuard && std::abs(wy) < kGuard;  // false for NaN too
-    far_[i] = inside ? 0 : std::isfinite(wx) && std::isfinite(wy) ? 1 : 2;
-    any_far_ |= !inside;
-    const std::int32_t x = inside ? snap(wx) : 0, y = inside ? snap(wy) : 0;
-    projected_[i] = {x, y, (x + 255) >> 8, (x - 1) >> 8, (y >> 8) + 1, y >> 8};
-  }
+  any_far_ = project_vertices(xyz_.data(), nv, mx.data(), my.data(), half, projected_.data(), fx_.data(),
+                              fy_.data(), far_.data());
 }
 
 void SilhouetteRasterizer::draw(int size, Image& image) {

@@ -17,6 +17,13 @@ namespace autodt::render_detail {
 // (llvmpipe's largest viewport).
 class SilhouetteRasterizer {
 public:
+  // Per vertex and view: the snapped window coordinates (1/256 pixel), and the pixel columns and
+  // rows a face through it can reach: a face covers centres only in columns [min cx, max fx] and
+  // rows [min cy, max fy] (see pixel_range). One struct, so a face reads three cache lines.
+  struct Projected {
+    std::int32_t x, y, cx, fx, cy, fy;
+  };
+
   std::vector<Image> silhouettes(const MatrixX3d& V, const MatrixX3i& F, const std::vector<OrthoCamera>& cameras,
                                  int size);
 
@@ -29,12 +36,6 @@ private:
   std::vector<float> xyz_;             // #V by 3, as GL receives them
   std::vector<std::uint32_t> index_;   // 3 per face
   SurfaceBoundary boundary_;           // of index_, kept while the faces stay the same
-  // Per vertex and view: the snapped window coordinates (1/256 pixel), and the pixel columns and
-  // rows a face through it can reach: a face covers centres only in columns [min cx, max fx] and
-  // rows [min cy, max fy] (see pixel_range). One struct, so a face reads three cache lines.
-  struct Projected {
-    std::int32_t x, y, cx, fx, cy, fy;
-  };
   std::vector<Projected> projected_;
   std::vector<float> fx_, fy_;         // the window coordinates before rounding (faces reaching far out)
   std::vector<std::uint8_t> far_;      // per vertex: 1 beyond the guard band, 2 not finite
