@@ -144,8 +144,8 @@ const Proportions kSlender{"slender long-legged quadruped",
                            0.45, 0.045, 0.035,
                            0.05, 4600};
 const Proportions kStout{"stout short-legged quadruped",
-                         1.1, 0.26, 0.29, 0.27,
-                         0.16, 0.22, 0.2, 0.1, 0.085, 0.075,
+                         1.1, 0.21, 0.23, 0.22,
+                         0.13, 0.34, 0.32, 0.085, 0.07, 0.06,
                          0.4, 0.13, 0.26, 0.13, 0.085,
                          0.5, 0.065, 0.04,
                          0.07, 6400};
@@ -189,7 +189,7 @@ Pose gait_pose(detail::Rng& rng) {
   p.rotations[Tail].z() = 0.2 + 0.1 * std::sin(cycle);
   p.rotations[Tail].y() = 0.25 * amplitude * std::sin(cycle + 0.5);
   for (int b = 0; b < kBones; ++b)
-    for (int axis = 0; axis < 3; ++axis) p.rotations[b][axis] += (b == SpineRear ? 0.03 : 0.07) * rng.normal();
+    for (int axis = 0; axis < 3; ++axis) p.rotations[b][axis] += (b == SpineRear ? 0.01 : 0.02) * rng.normal();
   return p;
 }
 

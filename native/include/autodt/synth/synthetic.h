@@ -85,8 +85,11 @@ SyntheticPair make_bars_pair(const PairOptions& options);
 // "quadrupeds": a slender long-legged animal (source) and a stout short-legged one (target), each a
 // single closed manifold surface of 3k-10k vertices (a smooth union of one round cone per bone,
 // polygonised by surface nets), on one 13-bone skeleton (two spine bones, neck, head, tail, two bones
-// per leg); poses from a walk or gallop cycle at a random phase and amplitude, plus a random
-// perturbation of every joint. Takes about a second (polygonisation).
+// per leg); poses from a walk or gallop cycle at a random phase and amplitude, plus a small random
+// perturbation of every joint (about 1 degree). The stout one's legs are about 70% as long and its body
+// 1.4 times as thick, about as different as the paper's camel and horse: with legs half as long (and
+// 4-degree perturbations, generator version 2) the light field distance across the two characters
+// found no pose nearer than the rest pose. Takes about a second (polygonisation).
 SyntheticPair make_quadrupeds_pair(const PairOptions& options);
 
 // make_bars_pair or make_quadrupeds_pair by name; throws autodt::UsageError for another name, and for
