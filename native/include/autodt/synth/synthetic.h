@@ -19,7 +19,7 @@
 namespace autodt::synth {
 
 // Bumped whenever the meshes or poses a seed produces change.
-constexpr int kGeneratorVersion = 3;
+constexpr int kGeneratorVersion = 4;
 
 // A tree of bones. Bone b rotates about its head (a point in rest coordinates) in the frame of its
 // parent (already posed); parent[b] < b, and parent[0] == -1 (the root).
