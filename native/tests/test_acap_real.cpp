@@ -11,6 +11,7 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/acap/roundtrip.h"
+#include "autodt/core/error.h"
 #include "autodt/mesh/shape_set.h"
 #include "test_data.h"
 
@@ -105,3 +106,23 @@ TEST(AcapReal, CraneSubset) {
 }
 
 }  // namespace
+
+// An animation taken in pieces, each piece given the last features of the one before, has the
+// features of the whole (transfer streams long animations this way).
+TEST(AcapReal, SequenceInPiecesEqualsTheWhole) {
+  AUTODT_REQUIRE_SET(folder, "horse-gallop");
+  const auto set = thinned(folder, 2, 24);
+  const autodt::AcapExtractor extractor(set.shapes.front(), set.F);
+  const auto whole = extractor.features(set.shapes, 2);
+  const std::vector<autodt::MatrixX3d> first(set.shapes.begin(), set.shapes.begin() + 5),
+      second(set.shapes.begin() + 5, set.shapes.end());
+  const auto a = extractor.features(first, 2);
+  const auto b = extractor.features(second, 2, {}, nullptr, &a.back());
+  ASSERT_EQ(a.size() + b.size(), whole.size());
+  for (std::size_t s = 0; s < whole.size(); ++s) {
+    const auto& piece = s < a.size() ? a[s] : b[s - a.size()];
+    EXPECT_EQ((piece - whole[s]).cwiseAbs().maxCoeff(), 0.0) << "frame " << s;
+  }
+  const autodt::AcapFeatures wrong = autodt::identity_features(3);
+  EXPECT_THROW(extractor.features(second, 2, {}, nullptr, &wrong), autodt::Error);
+}

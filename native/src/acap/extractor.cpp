@@ -479,8 +479,12 @@ AcapFeatures AcapExtractor::features(const MatrixX3d& deformed, const AcapFeatur
 }
 
 std::vector<AcapFeatures> AcapExtractor::features(const std::vector<MatrixX3d>& shapes, int threads,
-                                                  const ProgressCallback& progress, const CancelToken* cancel) const {
+                                                  const ProgressCallback& progress, const CancelToken* cancel,
+                                                  const AcapFeatures* previous) const {
   for (std::size_t s = 0; s < shapes.size(); ++s) impl_->check_shape(shapes[s], "shape " + std::to_string(s));
+  if (previous && previous->rows() != impl_->rest.rows())
+    throw Error("ACAP: previous features have " + std::to_string(previous->rows()) + " rows, expected " +
+                std::to_string(impl_->rest.rows()));
   std::vector<Frame> frames(shapes.size());
   acap_detail::parallel_for(
       static_cast<int>(shapes.size()), threads, [&](int s) { frames[s] = impl_->fit(shapes[s]); }, "acap_features",
@@ -488,7 +492,7 @@ std::vector<AcapFeatures> AcapExtractor::features(const std::vector<MatrixX3d>& 
   // Each frame's representatives depend on the previous frame's, so this part runs in order.
   std::vector<AcapFeatures> out(shapes.size());
   for (std::size_t s = 0; s < shapes.size(); ++s) {
-    impl_->choose_rotations(frames[s], s == 0 ? nullptr : &out[s - 1]);
+    impl_->choose_rotations(frames[s], s == 0 ? previous : &out[s - 1]);
     out[s] = std::move(frames[s].f);
   }
   return out;

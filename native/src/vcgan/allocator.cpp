@@ -3,6 +3,8 @@
 #include <c10/core/Allocator.h>
 #include <c10/core/CPUAllocator.h>
 
+#include <sys/mman.h>
+
 #include <cstdlib>
 #include <map>
 #include <mutex>
@@ -15,6 +17,7 @@ namespace {
 constexpr size_t kCachedFrom = 1 << 20;           // smaller blocks go straight to malloc
 constexpr size_t kGranule = 1 << 16;              // cached sizes are rounded up to 64 KB
 constexpr size_t kMaxCached = size_t(3) << 30;    // free cached bytes kept at most
+constexpr size_t kHugePage = size_t(2) << 20;     // blocks from this size go on transparent huge pages
 
 class CachingCpuAllocator final : public c10::Allocator {
 public:
@@ -35,9 +38,16 @@ private:
     static State* s = new State;  // never destroyed: tensors may be freed during static destruction
     return *s;
   }
+  // A page fault costs microseconds (several on a virtual machine), so the first touch of a large
+  // block of 4 KB pages costs more than the arithmetic done on it: large blocks are aligned to and
+  // advised for 2 MB pages (where the kernel offers them; otherwise the advice is ignored).
   static void* raw(size_t bytes) {
     void* p = nullptr;
-    if (posix_memalign(&p, 64, bytes == 0 ? 64 : bytes) != 0) throw std::bad_alloc();
+    const bool huge = bytes >= kHugePage;
+    if (posix_memalign(&p, huge ? kHugePage : 64, bytes == 0 ? 64 : bytes) != 0) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    if (huge) madvise(p, bytes / kHugePage * kHugePage, MADV_HUGEPAGE);
+#endif
     return p;
   }
   static void* acquire(size_t bytes) {

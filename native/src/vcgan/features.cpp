@@ -35,14 +35,18 @@ torch::Tensor scale_features(const std::vector<AcapFeatures>& features, const Se
   return x;
 }
 
+void unscale_shape(const float* x, int64_t vertices, const SetRecord& rec, AcapFeatures& out) {
+  out.resize(vertices, 9);
+  double* o = out.data();
+  for (int64_t i = 0; i < vertices; ++i)
+    for (int c = 0; c < 9; ++c, ++x, ++o) *o = (static_cast<double>(*x) + 0.95) / 1.9 * (rec.hi[c] - rec.lo[c]) + rec.lo[c];
+}
+
 std::vector<AcapFeatures> unscale_features(const torch::Tensor& x_in, const SetRecord& rec) {
   const torch::Tensor x = x_in.contiguous();
   const int64_t n = x.size(0), v = x.size(1);
-  const float* p = x.data_ptr<float>();
-  std::vector<AcapFeatures> out(static_cast<size_t>(n), AcapFeatures(v, 9));
-  for (int64_t s = 0; s < n; ++s)
-    for (int64_t i = 0; i < v; ++i)
-      for (int c = 0; c < 9; ++c) out[s](i, c) = (static_cast<double>(*p++) + 0.95) / 1.9 * (rec.hi[c] - rec.lo[c]) + rec.lo[c];
+  std::vector<AcapFeatures> out(static_cast<size_t>(n));
+  for (int64_t s = 0; s < n; ++s) unscale_shape(x.data_ptr<float>() + s * v * 9, v, rec, out[s]);
   return out;
 }
 

@@ -18,6 +18,8 @@ void fit_scaling(const std::vector<AcapFeatures>& features, SetRecord& rec);
 // [N, #V, 9] float32 in the scaled range.
 torch::Tensor scale_features(const std::vector<AcapFeatures>& features, const SetRecord& rec);
 std::vector<AcapFeatures> unscale_features(const torch::Tensor& x, const SetRecord& rec);
+// One shape: x  #V x 9 scaled floats (row-major) into out (resized to #V by 9).
+void unscale_shape(const float* x, int64_t vertices, const SetRecord& rec, AcapFeatures& out);
 
 // A hash of the set's connectivity and of every coordinate rounded to float32.
 std::uint64_t fingerprint(const ShapeSet& set);

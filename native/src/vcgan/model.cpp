@@ -98,21 +98,40 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   const int threads = options.threads > 0 ? options.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   torch::set_num_threads(threads);
   torch::NoGradGuard guard;
-  const std::vector<AcapFeatures> features = p.extractor->features(frames, threads);
-  const torch::Tensor zs = encode_all(const_cast<Vae&>(p.vae_s), scale_features(features, p.manifest.source)).mean;
-  const torch::Tensor zt = const_cast<Generator&>(p.G)->forward(zs);
-  const std::vector<AcapFeatures> out_features =
-      unscale_features(decode_all(const_cast<Vae&>(p.vae_t), zt), p.manifest.target);
-
+  Vae& vae_s = const_cast<Vae&>(p.vae_s);
+  Vae& vae_t = const_cast<Vae&>(p.vae_t);
+  Generator& G = const_cast<Generator&>(p.G);
   const Eigen::RowVector3d c_s0 = centroid(p.source_rest.V), c_t0 = centroid(p.target_rest.V);
   const double ratio = rest_size(p.target_rest.V) / rest_size(p.source_rest.V);
+  const int64_t vt = p.target_rest.V.rows();
   std::vector<MatrixX3d> out(frames.size());
-  at::parallel_for(0, static_cast<int64_t>(frames.size()), 1, [&](int64_t begin, int64_t end) {
-    for (int64_t k = begin; k < end; ++k) {
-      const Eigen::RowVector3d c = options.root_motion ? Eigen::RowVector3d(c_t0 + ratio * (centroid(frames[k]) - c_s0)) : c_t0;
-      out[k] = p.reconstructor->reconstruct(out_features[k], &c);
-    }
-  });
+  // The frames go through in pieces, each piece's ACAP features continuing the rotation choices of
+  // the piece before: the buffers of one piece are freed and reused by the next, so a long animation
+  // touches little fresh memory (first touches of memory, page faults, cost more than the arithmetic
+  // here), and the networks still see batches.
+  constexpr size_t kPiece = 16;
+  AcapFeatures last;
+  for (size_t begin = 0; begin < frames.size(); begin += kPiece) {
+    const size_t end = std::min(frames.size(), begin + kPiece);
+    const std::vector<MatrixX3d> piece(frames.begin() + static_cast<std::ptrdiff_t>(begin),
+                                       frames.begin() + static_cast<std::ptrdiff_t>(end));
+    std::vector<AcapFeatures> features = p.extractor->features(piece, threads, {}, nullptr, begin > 0 ? &last : nullptr);
+    last = features.back();
+    const torch::Tensor zs = vae_s->encode_mean(scale_features(features, p.manifest.source));
+    features.clear();
+    const torch::Tensor decoded = vae_t->decode(G->forward(zs)).contiguous();
+    const float* x = decoded.data_ptr<float>();
+    at::parallel_for(0, static_cast<int64_t>(end - begin), 1, [&](int64_t b, int64_t e) {
+      AcapFeatures f;
+      for (int64_t k = b; k < e; ++k) {
+        const MatrixX3d& frame = frames[begin + static_cast<size_t>(k)];
+        const Eigen::RowVector3d c =
+            options.root_motion ? Eigen::RowVector3d(c_t0 + ratio * (centroid(frame) - c_s0)) : c_t0;
+        unscale_shape(x + k * vt * 9, vt, p.manifest.target, f);
+        out[begin + static_cast<size_t>(k)] = p.reconstructor->reconstruct(f, &c);
+      }
+    });
+  }
   return out;
 }
 

@@ -42,10 +42,16 @@ VaeImpl::VaeImpl(std::shared_ptr<const NeighbourMean> mean, int64_t latent)
   decoder_bias_ = register_parameter("decoder_bias", torch::zeros({flat}));
 }
 
+torch::Tensor VaeImpl::features(const torch::Tensor& x) {
+  return conv2_->forward(torch::tanh(conv1_->forward(x))).reshape({x.size(0), -1});
+}
+
 VaeImpl::Encoded VaeImpl::encode(const torch::Tensor& x) {
-  const torch::Tensor h = conv2_->forward(torch::tanh(conv1_->forward(x))).reshape({x.size(0), -1});
+  const torch::Tensor h = features(x);
   return {fc_mean_->forward(h), fc_logvar_->forward(h)};
 }
+
+torch::Tensor VaeImpl::encode_mean(const torch::Tensor& x) { return fc_mean_->forward(features(x)); }
 
 torch::Tensor VaeImpl::decode(const torch::Tensor& z) {
   const torch::Tensor h = torch::addmm(decoder_bias_, z, fc_mean_->weight).reshape({z.size(0), vertices_, kChannels});

@@ -20,6 +20,8 @@ public:
     torch::Tensor mean, logvar;
   };
   Encoded encode(const torch::Tensor& x);
+  // The mean alone (transfer needs no variance: one 9#V x latent product fewer).
+  torch::Tensor encode_mean(const torch::Tensor& x);
   torch::Tensor decode(const torch::Tensor& z);
   // Sum of squared weights (conv and FC matrices), the L_RegVAE term of eq. 3.
   torch::Tensor weight_l2() const;
@@ -31,6 +33,7 @@ public:
 private:
   int64_t vertices_, latent_;
   MeshConv conv1_{nullptr}, conv2_{nullptr};
+  torch::Tensor features(const torch::Tensor& x);  // the flattened conv output, [B, 9#V]
   torch::nn::Linear fc_mean_{nullptr}, fc_logvar_{nullptr};
   torch::Tensor decoder_bias_;  // [#V * 9], the bias of FC_mean^T
 };

@@ -103,12 +103,14 @@ public:
   AcapFeatures features(const MatrixX3d& deformed, const AcapFeatures* previous = nullptr) const;
 
   // Features of a sequence of shapes (a set or an animation), each frame's representatives chosen
-  // consistently with the frame before (the first nearest to zero rotation). `threads` 0 means all
-  // cores. `progress` gets stage "acap_features" after each fitted shape (called from the worker
-  // threads, one call at a time); `cancel` is polled between shapes (throws autodt::Cancelled).
-  // Same errors as above, naming the frame index.
+  // consistently with the frame before (the first nearest to zero rotation, or to `previous` when
+  // given: the features of the frame before the sequence, so a long animation can be taken in
+  // pieces). `threads` 0 means all cores. `progress` gets stage "acap_features" after each fitted
+  // shape (called from the worker threads, one call at a time); `cancel` is polled between shapes
+  // (throws autodt::Cancelled). Same errors as above, naming the frame index.
   std::vector<AcapFeatures> features(const std::vector<MatrixX3d>& shapes, int threads = 0,
-                                     const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr) const;
+                                     const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr,
+                                     const AcapFeatures* previous = nullptr) const;
 
   int vertex_count() const;
   const MatrixX3d& rest() const;
