@@ -46,8 +46,10 @@ const std::vector<HyperParameterDoc>& hyperparameter_docs() {
       {"gan.adv_weight", "gamma2: weight of the adversarial loss (eq. 9)", 2, 2, 2},
       {"gan.retrieval_weight", "weight of our retrieval anchor: the L1 distance of G's (F's) image of a training "
                                "shape's code to the code of the other set's shape nearest to it by light field "
-                               "distance (0: the paper's losses only; ignored with --pairs)", 1, 0, 1},
-      {"gan.residual", "1: the generators add their input back (z + tanh(net(z))); 0: plain MLP", 1, 1, 1},
+                               "distance (0: the paper's losses only; ignored with --pairs)", 3, 0, 3},
+      {"gan.residual", "1: the generators add their input back (z + tanh(net(z))), as the authors' code; 0: plain "
+                       "MLP (the tanh bounds the residual to one standard deviation per dimension, too little to "
+                       "reach the retrieval anchors)", 0, 1, 0},
       {"gan.prior_fraction", "share of each latent batch drawn from N(0, I); the rest are posterior samples "
                              "of the sets' shapes", 0, 1, 0},
   };
