@@ -4,7 +4,8 @@
 #   bash scripts/bench-train.sh [PAIR...]     PAIR: horse (horse-gallop -> horse-collapse, 48 / 53
 #                                             shapes, 8,431 vertices), crane (crane -> samba, first 50
 #                                             shapes each, ~10k vertices), bars (synthetic, ~800
-#                                             vertices, also run with --preset paper)
+#                                             vertices, also run with --preset paper); default horse crane
+# The CPU may be shared: the load average is printed before and after each pair (rerun when it was high).
 # Environment: PRESET (default fast), THREADS (default all cores), SEED (default 0).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,6 +31,7 @@ run_pair() {  # run_pair NAME SOURCE TARGET TRANSFER_INPUT PRESET
   /usr/bin/time -f '%M %e' -o "$work/time" "$bin" train --source "$src" --target "$tgt" --model "$model" \
     --preset "$p" --threads "$threads" --seed "$seed" --json >"$work/train.jsonl"
   read -r rss wall <"$work/time"
+  echo "load after training: $(uptime | sed 's/.*load average: //')"
   "$bin" transfer --model "$model" --input "$input" --output "$work/out-$name" --threads "$threads" --json >"$work/transfer.json"
   python3 - "$model/manifest.json" "$work/transfer.json" "$rss" "$wall" <<'PY'
 import json, sys
@@ -49,7 +51,7 @@ PY
 }
 
 pairs=("$@")
-[ ${#pairs[@]} -eq 0 ] && pairs=(bars horse)
+[ ${#pairs[@]} -eq 0 ] && pairs=(horse crane)
 for pair in "${pairs[@]}"; do
   case "$pair" in
     horse)

@@ -138,6 +138,40 @@ TEST(VcganMeshConv, FusedLayerGivesTheSameGradientsWhenOnlySomeAreWanted) {
   }
 }
 
+// The AVX-512 kernels (checked against the dense reference above wherever the CPU has AVX-512)
+// and the portable ones give the same values and gradients up to rounding.
+TEST(VcganMeshConv, Avx512AndPortableKernelsAgree) {
+  const bool was = use_avx512_mesh_conv(true);
+  if (!use_avx512_mesh_conv(true)) GTEST_SKIP() << "this CPU has no AVX-512";
+  torch::manual_seed(11);
+  auto op = sphere_mean(3);
+  MeshConv conv(op, 9, 9, true);
+  {
+    torch::NoGradGuard guard;
+    conv->bias.uniform_(-1, 1);
+    conv->bias_transposed.uniform_(-1, 1);
+  }
+  const torch::Tensor x0 = torch::randn({5, op->vertices, 9});
+  const torch::Tensor w = torch::randn({5, op->vertices, 9});
+  for (bool mirror : {false, true}) {
+    std::vector<std::vector<torch::Tensor>> results;
+    for (bool avx512 : {true, false}) {
+      use_avx512_mesh_conv(avx512);
+      const torch::Tensor x = x0.clone().requires_grad_(true);
+      const torch::Tensor y = mirror ? conv->transposed(x) : conv->forward(x);
+      auto grads = torch::autograd::grad({(y * w).sum()}, {x, conv->w_point, conv->w_neighbour,
+                                                           mirror ? conv->bias_transposed : conv->bias});
+      grads.insert(grads.begin(), y.detach());
+      results.push_back(grads);
+    }
+    for (size_t k = 0; k < results[0].size(); ++k) {
+      const float scale = 1.0f + results[1][k].abs().max().item<float>();
+      EXPECT_LT((results[0][k] - results[1][k]).abs().max().item<float>() / scale, 1e-5) << mirror << " output " << k;
+    }
+  }
+  use_avx512_mesh_conv(was);
+}
+
 TEST(VcganMeshConv, FacesOutsideTheVertexRangeAreAnError) {
   MatrixX3i F(1, 3);
   F << 0, 1, 5;

@@ -44,4 +44,9 @@ private:
 };
 TORCH_MODULE(MeshConv);
 
+// The fused 9 -> 9 layer has AVX-512 kernels, used when the CPU has AVX-512 (the default), and
+// portable ones. Sets whether the AVX-512 ones may be used (they are only where the CPU has them)
+// and returns whether they were in use: lets the tests check one against the other.
+bool use_avx512_mesh_conv(bool enabled);
+
 }  // namespace autodt::vcgan
