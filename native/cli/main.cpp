@@ -1,5 +1,8 @@
 // autodt: automatic unpaired deformation transfer, command-line entry point.
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -21,6 +24,14 @@ void print_overview() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Waiting OpenMP threads spin by default, taking the cores from the threads doing the work whenever
+  // the machine is shared (a CycleGAN iteration at load 6: 5.2 s spinning, 2.1 s passive). OpenMP
+  // reads the policy when the library loads, before main, so the process restarts itself once with
+  // it set; a policy the user chose is kept, and a failed restart goes on with the default.
+  if (std::getenv("OMP_WAIT_POLICY") == nullptr) {
+    setenv("OMP_WAIT_POLICY", "passive", 1);
+    execv("/proc/self/exe", argv);
+  }
   std::vector<std::string> rest(argv + std::min(argc, 2), argv + argc);
   if (argc < 2) {
     print_overview();

@@ -277,6 +277,8 @@ def worker_env(addon_parent):
     env = dict(os.environ)
     env["PYTHONPATH"] = addon_parent + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["PYTHONUNBUFFERED"] = "1"
+    # Spinning OpenMP threads slow training down several times whenever Blender shares the cores.
+    env.setdefault("OMP_WAIT_POLICY", "passive")
     return env
 
 
