@@ -4,12 +4,16 @@
         [-- [--output DIR] [--poses N] [--force]]
 
 sample_scenes/tube_to_bar.blend
-    "Tube"  the source character: a round tube on a 4-bone chain ("Tube Rig"), with 40 example poses
-            (--poses)
-            as shape keys (after "Basis") and a 48-frame crawl (a travelling bend wave moving forward)
-            on its rig, frames 1-48.
-    "Bar"   the target character: a square bar of other proportions and vertex count on its own 5-bone
-            chain, with 40 example poses of its own as shape keys (the rig is baked away).
+    "Tube"  the source character: a round tube tapering towards its tip, on a 4-bone chain ("Tube
+            Rig"), with 40 example poses (--poses) as shape keys (after "Basis") and a 48-frame crawl
+            (an arching bend wave travelling along it, with a sway, moving forward) on its rig,
+            frames 1-48.
+    "Bar"   the target character: a tapering square bar of other proportions and vertex count on its
+            own 5-bone chain, with 40 example poses of its own as shape keys (the rig is baked away).
+Example poses are moments of the same kind of crawl at random phases and strengths (independently
+drawn for each character), plus a little noise: examples of how a character moves. The taper and the
+one-sided arching keep a pose apart from its reverse and its mirror, which look alike to the light
+field distance that links the two characters.
 The two share no vertices, no correspondence and no paired poses: what VC-GAN is for. Deterministic;
 a scene that exists and was made by this script's version is kept unless --force.
 """
@@ -21,14 +25,14 @@ import sys
 
 import bpy
 
-SCRIPT_VERSION = 2
+SCRIPT_VERSION = 3
 POSES = 40
 FRAMES = 48
 
 
-def tube_mesh(name, length, radius, rings, segments, square=False):
-    """A closed tube along +Y from 0 to length: `rings` rings of `segments` vertices and a centre vertex
-    at each end (one manifold component)."""
+def tube_mesh(name, length, radius, rings, segments, square=False, taper=0.5):
+    """A closed tube along +Y from 0 to length, its radius shrinking by the fraction `taper` towards the
+    tip: `rings` rings of `segments` vertices and a centre vertex at each end (one manifold component)."""
     verts, faces = [], []
     for r in range(rings):
         y = length * r / (rings - 1)
@@ -38,7 +42,8 @@ def tube_mesh(name, length, radius, rings, segments, square=False):
             if square:  # project the circle onto the square of the same half-width
                 m = max(abs(x), abs(z))
                 x, z = x / m, z / m
-            verts.append((radius * x, y, radius * z))
+            scale = radius * (1.0 - taper * r / (rings - 1))
+            verts.append((scale * x, y, scale * z))
     for r in range(rings - 1):
         for s in range(segments):
             a, b = r * segments + s, r * segments + (s + 1) % segments
@@ -101,14 +106,20 @@ def evaluated_coordinates(obj):
     return co
 
 
-def bake_poses(obj, arm, rng, count, max_bend, max_twist):
-    """Adds `count` shape keys, each the mesh deformed by a random pose of the rig."""
+def crawl_pose(phase, strength, i):
+    """Bone i's rotation at `phase` (radians; the cycle is 4 pi, the sway's period) of the crawl."""
+    return (strength * 0.6 * (0.5 + 0.5 * math.sin(phase - 1.1 * i)), 0.0, strength * 0.2 * math.sin(phase / 2 - 0.7 * i))
+
+
+def bake_poses(obj, arm, rng, count, noise):
+    """Adds `count` shape keys, each the mesh deformed by the rig in the crawl at a random phase and
+    strength, every bone's angles perturbed by up to `noise` radians."""
     if obj.data.shape_keys is None:
         obj.shape_key_add(name="Basis", from_mix=False)
     for k in range(count):
-        for pb in arm.pose.bones:
-            pb.rotation_euler = (rng.uniform(-max_bend, max_bend), rng.uniform(-max_twist, max_twist),
-                                 rng.uniform(-max_bend, max_bend))
+        phase, strength = rng.uniform(0.0, 4 * math.pi), rng.uniform(0.5, 1.1)
+        for i, pb in enumerate(arm.pose.bones):
+            pb.rotation_euler = [a + rng.uniform(-noise, noise) for a in crawl_pose(phase, strength, i)]
         bpy.context.view_layer.update()
         co = evaluated_coordinates(obj)
         key = obj.shape_key_add(name=f"pose {k + 1:02d}", from_mix=False)
@@ -118,12 +129,12 @@ def bake_poses(obj, arm, rng, count, max_bend, max_twist):
 
 
 def crawl(arm, frames, step):
-    """A travelling bend wave along the chain, moving the root forward: a caterpillar crawl."""
+    """An arching bend wave travelling along the chain, moving the root forward: a caterpillar crawl."""
     bones = arm.pose.bones
     for frame in range(1, frames + 1):
         phase = 2 * math.pi * (frame - 1) / 24
         for i, pb in enumerate(bones):
-            pb.rotation_euler = (0.45 * math.sin(phase - 1.1 * i), 0.0, 0.2 * math.sin(phase / 2 - 0.7 * i))
+            pb.rotation_euler = crawl_pose(phase, 1.0, i)
             pb.keyframe_insert("rotation_euler", frame=frame)
         bones[0].location = (0.0, step * (frame - 1), 0.05 * math.sin(2 * phase))
         bones[0].keyframe_insert("location", frame=frame)
@@ -137,14 +148,14 @@ def make_tube_to_bar(path, poses=POSES):
 
     tube = tube_mesh("Tube", 4.0, 0.35, rings=33, segments=16)
     tube_rig = rig(tube, 4, 4.0)
-    bake_poses(tube, tube_rig, rng, poses, math.radians(50), math.radians(25))
+    bake_poses(tube, tube_rig, rng, poses, math.radians(3))
     crawl(tube_rig, FRAMES, 0.04)
 
     bar = tube_mesh("Bar", 3.0, 0.3, rings=21, segments=12, square=True)
     bar.location.x = 3.0
     bar_rig = rig(bar, 5, 3.0)
     bar_rig.location = bar.location
-    bake_poses(bar, bar_rig, rng, poses, math.radians(40), math.radians(20))
+    bake_poses(bar, bar_rig, rng, poses, math.radians(3))
     bar.modifiers.remove(bar.modifiers["Armature"])
     bpy.data.objects.remove(bar_rig)
     bar.vertex_groups.clear()
