@@ -8,7 +8,8 @@
 # The CPU may be shared: the load average is printed before and after each pair (rerun when it was
 # high). On a loaded machine OpenMP's spinning worker threads take the cores from the ones doing the
 # work (a CycleGAN iteration at 8k vertices, load 6 on 2 cores: 5.2 s with 2 threads, 2.1 s with
-# OMP_WAIT_POLICY=passive, 1.3 s with 1 thread); the policy in effect is printed with the load.
+# OMP_WAIT_POLICY=passive, 1.3 s with 1 thread), so autodt sets passive unless OMP_WAIT_POLICY is
+# set; the policy in effect is printed with the load.
 # Environment: PRESET (default fast), THREADS (default all cores), SEED (default 0).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,7 +31,7 @@ first_n() {  # first_n SRC DST N: links the first N meshes of SRC (natural order
 run_pair() {  # run_pair NAME SOURCE TARGET TRANSFER_INPUT PRESET
   local name=$1 src=$2 tgt=$3 input=$4 p=$5 model="$work/model-$1-$5"
   echo
-  echo "== $name: $(ls "$src" | wc -l) -> $(ls "$tgt" | wc -l) shapes, preset $p, threads $threads, OMP_WAIT_POLICY ${OMP_WAIT_POLICY:-default}, load: $(uptime | sed 's/.*load average: //')"
+  echo "== $name: $(ls "$src" | wc -l) -> $(ls "$tgt" | wc -l) shapes, preset $p, threads $threads, OMP_WAIT_POLICY ${OMP_WAIT_POLICY:-passive}, load: $(uptime | sed 's/.*load average: //')"
   /usr/bin/time -f '%M %e' -o "$work/time" "$bin" train --source "$src" --target "$tgt" --model "$model" \
     --preset "$p" --threads "$threads" --seed "$seed" --json >"$work/train.jsonl"
   read -r rss wall <"$work/time"

@@ -109,4 +109,10 @@ Mesh icosphere(int levels) {
   return mesh;
 }
 
+long count_nonzero(const Image& image) {
+  long n = 0;
+  for (auto p : image.pixels) n += p != 0;
+  return n;
+}
+
 }  // namespace autodt::test

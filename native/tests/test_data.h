@@ -6,6 +6,7 @@
 #include <string>
 
 #include "autodt/mesh/mesh.h"
+#include "autodt/render/renderer.h"
 
 namespace autodt::test {
 
@@ -45,5 +46,8 @@ void write_fixture(const std::filesystem::path& path, const Mesh& mesh);
 
 // A closed, manifold UV sphere-like test mesh (an icosphere subdivided `levels` times), radius 1.
 Mesh icosphere(int levels);
+
+// The number of non-zero bytes of an image (covered pixels of a silhouette).
+long count_nonzero(const Image& image);
 
 }  // namespace autodt::test

@@ -15,12 +15,6 @@ using namespace autodt;
 
 namespace {
 
-long count_nonzero(const Image& im) {
-  long n = 0;
-  for (auto p : im.pixels) n += p != 0;
-  return n;
-}
-
 // Both silhouette backends: every silhouette property is tested on each.
 using Factory = std::unique_ptr<Renderer> (*)();
 const Factory kBackends[] = {make_renderer, make_osmesa_renderer};
@@ -42,7 +36,7 @@ TEST(Render, SilhouetteOfASphereIsADiscOfTheRightArea) {
   ASSERT_EQ(im.width, 200);
   ASSERT_EQ(im.channels, 1);
   // Radius 1 of a half extent of 2: 50 pixels; an icosphere is slightly smaller than its sphere.
-  const double area = count_nonzero(im), disc = M_PI * 50 * 50;
+  const double area = test::count_nonzero(im), disc = M_PI * 50 * 50;
   EXPECT_GT(area, 0.95 * disc);
   EXPECT_LT(area, 1.01 * disc);
   EXPECT_EQ(im.at(100, 100)[0], 255);
@@ -71,7 +65,7 @@ TEST(Render, ViewAlongUpStillRenders) {
   c.eye = {0, 5, 0};  // parallel to the default up
   c.half_extent = 2;
   const Image im = r->silhouette(sphere.V, sphere.F, c, 64);
-  EXPECT_GT(count_nonzero(im), 400);
+  EXPECT_GT(test::count_nonzero(im), 400);
 }
 
 TEST(Render, BatchEqualsSingleViews) {
@@ -181,7 +175,7 @@ TEST(Render, BadInput) {
     bad.eye = bad.target;
     EXPECT_THROW(r->silhouette(V, F, bad, 32), Error);
     // A zero-area triangle covers nothing.
-    EXPECT_EQ(count_nonzero(r->silhouette(V, F, front_camera(), 32)), 0);
+    EXPECT_EQ(test::count_nonzero(r->silhouette(V, F, front_camera(), 32)), 0);
   }
 }
 

@@ -17,12 +17,6 @@ using namespace autodt;
 
 namespace {
 
-long count_nonzero(const Image& im) {
-  long n = 0;
-  for (auto p : im.pixels) n += p != 0;
-  return n;
-}
-
 struct Agreement {
   long differing = 0;  // pixels where the backends disagree
   long covered = 0;    // OSMesa's foreground pixels
@@ -124,7 +118,7 @@ TEST(RenderRaster, FlatMeshMatchesOsMesaIncludingEdgeOn) {
   const Agreement a = both(g.V, g.F, cams, 256);
   EXPECT_GT(a.covered, 10000);
   EXPECT_EQ(a.differing, 0);
-  EXPECT_EQ(count_nonzero(make_renderer()->silhouette(g.V, g.F, edge_on, 256)), 0);
+  EXPECT_EQ(test::count_nonzero(make_renderer()->silhouette(g.V, g.F, edge_on, 256)), 0);
 }
 
 // Vertices exactly on pixel centres and pixel corners, so that many pixel centres lie exactly on
@@ -205,7 +199,7 @@ TEST(RenderRaster, BadInputAndNonFiniteVertices) {
   OrthoCamera front;
   front.eye = {0, 0, 2};
   const Image im = r->silhouette(V, F, front, 64);  // the face with the NaN vertex is not drawn
-  EXPECT_GT(count_nonzero(im), 100);
+  EXPECT_GT(test::count_nonzero(im), 100);
   EXPECT_EQ(im.at(40, 40)[0], 0);
   EXPECT_THROW(r->silhouette(V, F, front, 16385), Error);
   EXPECT_THROW(r->silhouette(V, F, front, 0), Error);

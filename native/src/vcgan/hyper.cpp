@@ -18,7 +18,8 @@ const std::vector<HyperParameterDoc>& hyperparameter_docs() {
                              "neighbour (in ACAP feature space) up to this count; 0 disables", 50, 50, 0},
       {"vae.iterations", "VAE training iterations (upper bound with early stopping)", 400, 5000, 150},
       {"vae.batch", "VAE batch size (the whole set when smaller)", 128, 128, 16},
-      {"vae.lr", "VAE Adam learning rate", 1e-3, 1e-3, 1e-3},
+      {"vae.lr", "VAE Adam learning rate (fast: 2e-4; at 1e-3 VAEs of 8-10k vertices often diverged)", 2e-4, 1e-3,
+       1e-3},
       {"vae.kl_weight", "alpha1: weight of the KL divergence (eq. 3)", 0.01, 1, 0.01},
       {"vae.l2_weight", "alpha2: weight of the squared L2 norm of the VAE weights (eq. 3)", 0.01, 0.01, 0.01},
       {"vae.validation", "fraction of each set's shapes held out to measure reconstruction of unseen shapes "
