@@ -10,6 +10,7 @@
 #include "vcgan/adam.h"
 #include "vcgan/mesh_conv.h"
 #include "vcgan/networks.h"
+#include "vcgan/stages.h"
 
 namespace autodt::vcgan {
 namespace {
@@ -257,6 +258,34 @@ TEST(VcganAdam, MatchesTorchAdamWithTheL2TermAsWeightDecay) {
   }
   for (size_t k = 0; k < mine.size(); ++k)
     EXPECT_LT((mine[k] - ref[k]).abs().max().item<float>(), 1e-5) << "parameter " << k;
+}
+
+// A hub: target 0 is close to every source, so raw retrieval picks it for all of them; the true
+// partner of source i is target i + 1, closer than the others by a margin smaller than the hub's lead.
+TEST(VcganRetrieval, HubnessCorrectionRecoversPartnersAHubHides) {
+  const int64_t n = 5;
+  torch::Tensor d = torch::full({n, n + 1}, 10.0);
+  for (int64_t i = 0; i < n; ++i) {
+    d[i][0] = 6.0;
+    d[i][i + 1] = 8.0;
+  }
+  EXPECT_TRUE(d.argmin(1).eq(0).all().item<bool>());
+  const torch::Tensor c = hubness_corrected(d);
+  ASSERT_EQ(c.sizes(), d.sizes());
+  EXPECT_TRUE(c.argmin(1).equal(torch::arange(1, n + 1)));
+  EXPECT_NEAR(c.sum(0).abs().max().item<double>(), 0.0, 1e-5);  // every column centred
+  EXPECT_NEAR(c.sum(1).abs().max().item<double>(), 0.0, 1e-5);  // every row centred
+}
+
+TEST(VcganRetrieval, AnchorIsTheMeanCodeOfTheKNearest) {
+  const torch::Tensor d = torch::tensor({{3.0, 1.0, 2.0, 9.0}, {0.5, 7.0, 8.0, 0.1}}, torch::kFloat);
+  const torch::Tensor codes = torch::tensor({{1.0, 0.0}, {0.0, 1.0}, {2.0, 2.0}, {4.0, -4.0}}, torch::kFloat);
+  const torch::Tensor a2 = retrieval_anchors(d, codes, 2);
+  EXPECT_TRUE(a2.allclose(torch::tensor({{1.0, 1.5}, {2.5, -2.0}})));
+  const torch::Tensor a1 = retrieval_anchors(d, codes, 1);
+  EXPECT_TRUE(a1.allclose(torch::tensor({{0.0, 1.0}, {4.0, -4.0}})));
+  // k beyond the set is all of it.
+  EXPECT_TRUE(retrieval_anchors(d, codes, 99).allclose(codes.mean(0, true).expand({2, 2})));
 }
 
 TEST(VcganNetworks, VaeDrivesReconstructionLossDownByALargeFactor) {

@@ -35,19 +35,26 @@ const std::vector<HyperParameterDoc>& hyperparameter_docs() {
       {"simnet.l2_weight", "beta: weight of the squared L2 norm of the SimNet weights (eq. 7)", 1e-4, 0.01, 1e-4},
       {"simnet.validation", "fraction of the (source, target) pairs held out to report SimNet's error on "
                             "unseen pairs", 0.1, 0.1, 0.1},
+      {"simnet.decoded", "1: SimNet learns the light field distances of the VAE reconstructions of the shapes; 0: of "
+                         "the shapes themselves (fast: 0; on the quadrupeds the VAE's blur in the distances cost 0.0011 of "
+                         "transfer error)", 0, 0, 0},
+      {"simnet.hubness", "1: SimNet learns (and the retrieval anchors use) hubness-corrected distances, the light "
+                         "field distances less their row and column means; 0: the raw distances, as the paper", 1, 0, 1},
       {"simnet.lfd_low", "the smallest light field distance is scaled to this value", 0.05, 0.05, 0.05},
       {"simnet.lfd_high", "the largest light field distance is scaled to this value", 2, 2, 2},
       {"semantic.embedding", "embedding dimension of the semantic variant (with --pairs)", 64, 64, 16},
       {"gan.iterations", "CycleGAN iterations", 200, 7000, 60},
       {"gan.batch", "CycleGAN batch size", 32, 128, 16},
       {"gan.lr", "learning rate of the generators G and F", 1e-3, 1e-3, 1e-3},
-      {"gan.d_lr", "learning rate of the discriminators", 1e-3, 1e-3, 1e-3},
+      {"gan.d_lr", "learning rate of the discriminators (fast: 1e-4; at 1e-3 the discriminators won and the "
+                   "generators' images left the anchors: quadrupeds error 0.0255 instead of 0.0077)", 1e-4, 1e-3, 1e-4},
       {"gan.sim_weight", "weight of the visual similarity loss L_Sim (eq. 9)", 1, 1, 1},
       {"gan.cycle_weight", "gamma1: weight of the cycle-consistency loss (eq. 9)", 2, 2, 2},
       {"gan.adv_weight", "gamma2: weight of the adversarial loss (eq. 9)", 2, 2, 2},
       {"gan.retrieval_weight", "weight of our retrieval anchor: the L1 distance of G's (F's) image of a training "
-                               "shape's code to the code of the other set's shape nearest to it by light field "
-                               "distance (0: the paper's losses only; ignored with --pairs)", 3, 0, 3},
+                               "shape's code to its anchor, the mean code of the other set's gan.anchor_k shapes nearest to it by "
+                               "light field distance (0: the paper's losses only; ignored with --pairs)", 10, 0, 10},
+      {"gan.anchor_k", "a retrieval anchor is the mean code of this many nearest shapes of the other set", 3, 1, 3},
       {"gan.residual", "1: the generators add their input back (z + tanh(net(z))), as the authors' code; 0: plain "
                        "MLP (the tanh bounds the residual to one standard deviation per dimension, too little to "
                        "reach the retrieval anchors)", 0, 1, 0},

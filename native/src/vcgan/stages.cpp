@@ -253,16 +253,24 @@ LatentBatch sample_latent(const GanDomain& dom, int64_t batch, double prior_frac
 }
 
 // L_Retrieval of one direction: mapped [batch, latent] (the generator's images of `from`'s batch)
-// against the encoder means of `to`'s shapes nearest to the sampled shapes.
-torch::Tensor retrieval_loss(const torch::Tensor& mapped, const LatentBatch& batch, const GanDomain& from,
-                             const GanDomain& to) {
+// against the anchors of the sampled shapes.
+torch::Tensor retrieval_loss(const torch::Tensor& mapped, const LatentBatch& batch, const GanDomain& from) {
   const int64_t k = batch.shape.numel();
-  if (k == 0 || !from.nearest.defined()) return torch::zeros({});
-  const torch::Tensor anchor = to.mean.index_select(0, from.nearest.index_select(0, batch.shape));
-  return (mapped.slice(0, mapped.size(0) - k) - anchor).abs().mean();
+  if (k == 0 || !from.anchor.defined()) return torch::zeros({});
+  return (mapped.slice(0, mapped.size(0) - k) - from.anchor.index_select(0, batch.shape)).abs().mean();
 }
 
 }  // namespace
+
+torch::Tensor hubness_corrected(const torch::Tensor& d) {
+  return d - d.mean(1, true) - d.mean(0, true) + d.mean();
+}
+
+torch::Tensor retrieval_anchors(const torch::Tensor& d, const torch::Tensor& to_codes, int64_t k) {
+  k = std::clamp<int64_t>(k, 1, d.size(1));
+  const torch::Tensor nearest = std::get<1>(d.topk(k, 1, /*largest=*/false));  // [#from, k]
+  return to_codes.index_select(0, nearest.reshape({-1})).reshape({d.size(0), k, to_codes.size(1)}).mean(1);
+}
 
 std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discriminator& Ds, Discriminator& Dt,
                                              GanDomain& source, GanDomain& target, const Similarity& sim,
@@ -304,7 +312,7 @@ std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discrim
     torch::Tensor l_g = w_sim * l_sim + w_cyc * l_cyc + w_adv * l_adv;
     torch::Tensor l_ret = torch::zeros({});
     if (w_ret > 0) {
-      l_ret = retrieval_loss(g_zs, bs, source, target) + retrieval_loss(f_zt, bt, target, source);
+      l_ret = retrieval_loss(g_zs, bs, source) + retrieval_loss(f_zt, bt, target);
       l_g = l_g + w_ret * l_ret;
     }
     l_g.backward();

@@ -121,9 +121,17 @@ void check_resumable(const Manifest& saved, const Manifest& now, const fs::path&
   }
 }
 
-std::vector<MatrixX3d> decoded_shapes(Vae& vae, const PreparedSet& p, const torch::Tensor& z) {
+// What SimNet learns and the retrieval anchors use: the raw light field distances, hubness-corrected
+// unless simnet.hubness is 0.
+torch::Tensor similarity_distances(const torch::Tensor& lfd, const Hyper& h) {
+  return h.integer("simnet.hubness") != 0 ? hubness_corrected(lfd) : lfd.clone();
+}
+
+// The shapes whose light field distances SimNet learns: the VAE's reconstructions of the set's shapes
+// (simnet.decoded 1), or the shapes themselves, the blends of augmentation rebuilt from their features.
+std::vector<MatrixX3d> similarity_shapes(Vae& vae, const PreparedSet& p, const torch::Tensor& z, const Hyper& h) {
   const AcapReconstructor rec(p.rest, p.F);
-  const auto feats = unscale_features(decode_all(vae, z), p.record);
+  const auto feats = h.integer("simnet.decoded") != 0 ? unscale_features(decode_all(vae, z), p.record) : p.features;
   std::vector<MatrixX3d> out;
   out.reserve(feats.size());
   for (const auto& f : feats) out.push_back(rec.reconstruct(f));
@@ -271,8 +279,8 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
     } else {
       rep.message("light field distances of " + std::to_string(S.x.size(0)) + " x " + std::to_string(T.x.size(0)) +
                   " decoded shapes");
-      const auto shapes_s = decoded_shapes(vae_s, S, enc_s.mean);
-      const auto shapes_t = decoded_shapes(vae_t, T, enc_t.mean);
+      const auto shapes_s = similarity_shapes(vae_s, S, enc_s.mean, h);
+      const auto shapes_t = similarity_shapes(vae_t, T, enc_t.mean, h);
       const auto lfd_s = lfd_descriptors(shapes_s, S.F, threads, progress, cancel);
       const auto lfd_t = lfd_descriptors(shapes_t, T.F, threads, progress, cancel);
       const auto dist = lfd_distance_matrix(lfd_s, lfd_t, threads, cancel);
@@ -280,7 +288,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
       for (const auto& row : dist) flat.insert(flat.end(), row.begin(), row.end());
       write_npy(lfd_file, flat, {dist.size(), dist[0].size()});
       lfd = torch::tensor(flat).reshape({static_cast<int64_t>(dist.size()), static_cast<int64_t>(dist[0].size())});
-      torch::Tensor d = lfd.clone();
+      torch::Tensor d = similarity_distances(lfd, h);
       m.lfd_min = d.min().item<double>();
       m.lfd_max = d.max().item<double>();
       const double lo = h("simnet.lfd_low"), hi = h("simnet.lfd_high");
@@ -311,8 +319,10 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
     GanDomain ds{vae_s, enc_s.mean, enc_s.logvar, decode_all(vae_s, enc_s.mean), {}};
     GanDomain dt{vae_t, enc_t.mean, enc_t.logvar, decode_all(vae_t, enc_t.mean), {}};
     if (lfd.defined()) {
-      ds.nearest = lfd.argmin(1);
-      dt.nearest = lfd.argmin(0);
+      const torch::Tensor d = similarity_distances(lfd, h);
+      const int64_t k = h.integer("gan.anchor_k");
+      ds.anchor = retrieval_anchors(d, enc_t.mean, k);
+      dt.anchor = retrieval_anchors(d.t(), enc_s.mean, k);
     }
     const Similarity sim = [&](const torch::Tensor& zs, const torch::Tensor& zt) {
       return semantic ? semsim->forward(zs, zt) : simnet->forward(zs, zt);
