@@ -270,11 +270,29 @@ TEST(VcganRetrieval, HubnessCorrectionRecoversPartnersAHubHides) {
     d[i][i + 1] = 8.0;
   }
   EXPECT_TRUE(d.argmin(1).eq(0).all().item<bool>());
-  const torch::Tensor c = hubness_corrected(d);
+  const torch::Tensor c = hubness_corrected(d, 1.0);
   ASSERT_EQ(c.sizes(), d.sizes());
   EXPECT_TRUE(c.argmin(1).equal(torch::arange(1, n + 1)));
   EXPECT_NEAR(c.sum(0).abs().max().item<double>(), 0.0, 1e-5);  // every column centred
   EXPECT_NEAR(c.sum(1).abs().max().item<double>(), 0.0, 1e-5);  // every row centred
+  EXPECT_TRUE(hubness_corrected(d, 0.0).equal(d));
+  // Source i's round trip through the hub comes back to source 0, through its partner to itself.
+  const torch::Tensor zs = torch::eye(n), zt = torch::eye(n + 1);
+  EXPECT_GT(round_trip_error(d, zs, zt), 0.5);
+  EXPECT_LT(round_trip_error(c, zs, zt), 0.5);
+  EXPECT_DOUBLE_EQ(choose_hubness(d, zs, zt, {0.0, 0.5, 1.0}), 1.0);
+}
+
+// Where the raw distances already pair every shape with its partner, the correction is not chosen.
+TEST(VcganRetrieval, HubnessIsNotChosenWhereRetrievalAlreadyComesBack) {
+  const int64_t n = 3;
+  // Partners on the diagonal; shape 0 of each set is central (the middle of the pose space, near
+  // everything), so its small row and column means make a full correction push it away.
+  const torch::Tensor d = torch::tensor({{1.0, 2.0, 2.0}, {2.0, 1.5, 6.0}, {2.0, 6.0, 1.5}});
+  const torch::Tensor zs = torch::eye(n), zt = torch::eye(n);
+  EXPECT_DOUBLE_EQ(round_trip_error(d, zs, zt), 0.0);
+  EXPECT_FALSE(hubness_corrected(d, 1.0).argmin(1).equal(torch::arange(n)));
+  EXPECT_DOUBLE_EQ(choose_hubness(d, zs, zt, {0.0, 0.5, 1.0}), 0.0);
 }
 
 TEST(VcganRetrieval, AnchorIsTheMeanCodeOfTheKNearest) {

@@ -38,8 +38,9 @@ const std::vector<HyperParameterDoc>& hyperparameter_docs() {
       {"simnet.decoded", "1: SimNet learns the light field distances of the VAE reconstructions of the shapes; 0: of "
                          "the shapes themselves (fast: 0; on the quadrupeds the VAE's blur in the distances cost 0.0011 of "
                          "transfer error)", 0, 0, 0},
-      {"simnet.hubness", "1: SimNet learns (and the retrieval anchors use) hubness-corrected distances, the light "
-                         "field distances less their row and column means; 0: the raw distances, as the paper", 1, 0, 1},
+      {"simnet.hubness", "lambda of the hubness correction of the light field distances SimNet learns and the "
+                         "retrieval anchors use (distances less lambda times their row and column means); outside "
+                         "[0, 1]: chosen by round-trip retrieval", -1, 0, -1},
       {"simnet.lfd_low", "the smallest light field distance is scaled to this value", 0.05, 0.05, 0.05},
       {"simnet.lfd_high", "the largest light field distance is scaled to this value", 2, 2, 2},
       {"semantic.embedding", "embedding dimension of the semantic variant (with --pairs)", 64, 64, 16},

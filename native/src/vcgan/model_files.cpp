@@ -49,7 +49,7 @@ void write_manifest(const fs::path& dir, const Manifest& m) {
                   {"preset", m.preset},       {"seed", m.seed},
                   {"threads", m.threads},     {"hyper", m.hyper},
                   {"semantic_pairs", pairs},  {"source", set_json(m.source)},
-                  {"target", set_json(m.target)}, {"lfd_min", m.lfd_min},
+                  {"target", set_json(m.target)}, {"hubness", m.hubness}, {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
                   {"stages", stages}};
   write_file_atomically(dir / "manifest.json", j.dump(2) + "\n");
@@ -81,6 +81,7 @@ Manifest read_manifest(const fs::path& dir) {
     for (const auto& p : j.at("semantic_pairs")) m.semantic_pairs.push_back({p.at(0).get<std::string>(), p.at(1).get<std::string>()});
     m.source = set_from(j.at("source"));
     m.target = set_from(j.at("target"));
+    m.hubness = j.value("hubness", 0.0);  // absent before it existed: no correction
     m.lfd_min = j.at("lfd_min").get<double>();
     m.lfd_max = j.at("lfd_max").get<double>();
     m.finished = j.at("finished_stages").get<std::vector<std::string>>();

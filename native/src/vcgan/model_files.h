@@ -47,7 +47,8 @@ struct Manifest {
   std::map<std::string, double> hyper;
   std::vector<std::pair<std::string, std::string>> semantic_pairs;
   SetRecord source, target;
-  double lfd_min = 0, lfd_max = 0;  // raw LFD range of the training pairs (SimNet scaling)
+  double hubness = 0;               // lambda of the hubness correction SimNet's distances had
+  double lfd_min = 0, lfd_max = 0;  // range of those corrected distances (SimNet scaling)
   std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan
   std::map<std::string, StageRecord> stages;
 

@@ -262,8 +262,31 @@ torch::Tensor retrieval_loss(const torch::Tensor& mapped, const LatentBatch& bat
 
 }  // namespace
 
-torch::Tensor hubness_corrected(const torch::Tensor& d) {
-  return d - d.mean(1, true) - d.mean(0, true) + d.mean();
+torch::Tensor hubness_corrected(const torch::Tensor& d, double lambda) {
+  return d - lambda * (d.mean(1, true) + d.mean(0, true) - d.mean());
+}
+
+double round_trip_error(const torch::Tensor& d, const torch::Tensor& zs, const torch::Tensor& zt) {
+  const torch::Tensor forward = d.argmin(1), backward = d.argmin(0);
+  auto relative = [](const torch::Tensor& z, const torch::Tensor& back) {
+    const double spread = torch::cdist(z, z).pow(2).mean().item<double>();
+    const double miss = (z - z.index_select(0, back)).pow(2).sum(1).mean().item<double>();
+    return spread > 0 ? miss / spread : 0.0;
+  };
+  return relative(zs, backward.index_select(0, forward)) + relative(zt, forward.index_select(0, backward));
+}
+
+double choose_hubness(const torch::Tensor& d, const torch::Tensor& zs, const torch::Tensor& zt,
+                      const std::vector<double>& candidates) {
+  double best_lambda = candidates.empty() ? 0.0 : candidates.front(), best = INFINITY;
+  for (double lambda : candidates) {
+    const double e = round_trip_error(hubness_corrected(d, lambda), zs, zt);
+    if (e < best * 0.99) {
+      best = e;
+      best_lambda = lambda;
+    }
+  }
+  return best_lambda;
 }
 
 torch::Tensor retrieval_anchors(const torch::Tensor& d, const torch::Tensor& to_codes, int64_t k) {

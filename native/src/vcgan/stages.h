@@ -95,15 +95,29 @@ struct GanDomain {
   torch::Tensor mean, logvar, real, anchor;
 };
 
-// Hubness correction of a cross-set distance matrix: d - row means - column means + overall mean
-// (double centring). Raw light field distances between two different characters are dominated by
-// how "central" each shape is: a few generic poses are near every shape of the other set and win
-// most retrievals. Removing each row's and column's mean leaves the argmin of a row (column)
-// unchanged up to the other side's offsets, which are exactly what the hubs have. On the synthetic
-// quadrupeds it halves the median rank of the true pose among retrieved targets (4 -> 2 of 60).
+// Hubness correction of a cross-set distance matrix: d - lambda (row means + column means - overall
+// mean); lambda 1 is double centring. Raw light field distances between two different characters
+// can be dominated by how "central" each shape is: a few generic poses are near every shape of the
+// other set and win most retrievals (on the synthetic quadrupeds lambda 1 halves the median rank of
+// the true pose among retrieved targets, 4 -> 2 of 60). Where the row and column means carry pose
+// (the bars: a straight bar is near everything because it is the middle of the pose space) the
+// correction hurts, so choose_hubness picks lambda per pair of sets.
 //   d  #S by #T distances
 // Returns #S by #T.
-torch::Tensor hubness_corrected(const torch::Tensor& d);
+torch::Tensor hubness_corrected(const torch::Tensor& d, double lambda);
+
+// How far retrieval by `d` fails to come back: the mean squared latent distance from each source
+// shape to the source shape retrieved from its retrieved target (argmin of its row, then of that
+// column), over the mean squared distance between two source shapes; plus the same from the target
+// side. 0 when retrieval is a bijection.
+//   d  #S by #T, zs  #S by latent, zt  #T by latent
+double round_trip_error(const torch::Tensor& d, const torch::Tensor& zs, const torch::Tensor& zt);
+
+// The lambda of `candidates` (tried in order; a later one must improve by 1%) whose
+// hubness-corrected distances give the smallest round_trip_error: an unsupervised check that needs
+// no correspondences.
+double choose_hubness(const torch::Tensor& d, const torch::Tensor& zs, const torch::Tensor& zt,
+                      const std::vector<double>& candidates);
 
 // Retrieval anchors: for each row i of `d` (#from by #to), the mean of the rows of `to_codes`
 // (#to by latent) at the k smallest entries of d's row i. Returns #from by latent.

@@ -121,10 +121,12 @@ void check_resumable(const Manifest& saved, const Manifest& now, const fs::path&
   }
 }
 
-// What SimNet learns and the retrieval anchors use: the raw light field distances, hubness-corrected
-// unless simnet.hubness is 0.
-torch::Tensor similarity_distances(const torch::Tensor& lfd, const Hyper& h) {
-  return h.integer("simnet.hubness") != 0 ? hubness_corrected(lfd) : lfd.clone();
+// The hubness correction's lambda (see hubness_corrected): simnet.hubness when it is in [0, 1],
+// else chosen from 0, 0.25, ..., 1 by round-trip retrieval on the encoder means.
+double hubness_lambda(const torch::Tensor& lfd, const torch::Tensor& zs, const torch::Tensor& zt, const Hyper& h) {
+  const double fixed = h("simnet.hubness");
+  if (fixed >= 0 && fixed <= 1) return fixed;
+  return choose_hubness(lfd, zs, zt, {0.0, 0.25, 0.5, 0.75, 1.0});
 }
 
 // The shapes whose light field distances SimNet learns: the VAE's reconstructions of the set's shapes
@@ -201,6 +203,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
     check_resumable(saved, m, model_dir);
     m.finished = saved.finished;
     m.stages = saved.stages;
+    m.hubness = saved.hubness;
     m.lfd_min = saved.lfd_min;
     m.lfd_max = saved.lfd_max;
   } else {
@@ -288,7 +291,11 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
       for (const auto& row : dist) flat.insert(flat.end(), row.begin(), row.end());
       write_npy(lfd_file, flat, {dist.size(), dist[0].size()});
       lfd = torch::tensor(flat).reshape({static_cast<int64_t>(dist.size()), static_cast<int64_t>(dist[0].size())});
-      torch::Tensor d = similarity_distances(lfd, h);
+      m.hubness = hubness_lambda(lfd, enc_s.mean, enc_t.mean, h);
+      rep.message("hubness correction of the light field distances: lambda " + std::to_string(m.hubness).substr(0, 4) +
+                  (h("simnet.hubness") < 0 ? " (chosen by round-trip retrieval)" : ""));
+      values["hubness"] = m.hubness;
+      torch::Tensor d = hubness_corrected(lfd, m.hubness);
       m.lfd_min = d.min().item<double>();
       m.lfd_max = d.max().item<double>();
       const double lo = h("simnet.lfd_low"), hi = h("simnet.lfd_high");
@@ -319,7 +326,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
     GanDomain ds{vae_s, enc_s.mean, enc_s.logvar, decode_all(vae_s, enc_s.mean), {}};
     GanDomain dt{vae_t, enc_t.mean, enc_t.logvar, decode_all(vae_t, enc_t.mean), {}};
     if (lfd.defined()) {
-      const torch::Tensor d = similarity_distances(lfd, h);
+      const torch::Tensor d = hubness_corrected(lfd, m.hubness);
       const int64_t k = h.integer("gan.anchor_k");
       ds.anchor = retrieval_anchors(d, enc_t.mean, k);
       dt.anchor = retrieval_anchors(d.t(), enc_s.mean, k);
