@@ -107,7 +107,6 @@ std::vector<LfdDescriptor> descriptors_parallel(std::size_t n, const GetMesh& ge
         e.total = static_cast<long>(n);
         e.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         e.eta_s = e.elapsed_s / finished * (static_cast<double>(n) - finished);
-        e.message = "light field descriptors";
         progress(e);
       }
     }

@@ -171,7 +171,7 @@ std::pair<torch::Tensor, torch::Tensor> split_pairs(int64_t ns, int64_t nt, doub
 template <class Net>
 SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor& zt, const torch::Tensor& d,
                          const torch::Tensor& train, const torch::Tensor& held, const Hyper& h,
-                         StageReporter& reporter, bool relative) {
+                         StageReporter& reporter, const torch::Tensor& relative_to, double unit) {
   const int64_t nt = zt.size(0);
   const torch::Tensor flat_d = d.reshape({-1});
   FusedAdam adam = make_adam(*sim, h("simnet.lr"), h("simnet.l2_weight"));
@@ -185,7 +185,7 @@ SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor&
     torch::NoGradGuard guard;
     const torch::Tensor target = flat_d.index_select(0, idx);
     const torch::Tensor err = (predict(idx) - target).abs();
-    return (relative ? (err / target) : err).mean().item<double>();
+    return (relative_to.defined() ? err * unit / relative_to.reshape({-1}).index_select(0, idx) : err).mean().item<double>();
   };
   for (long it = 1; it <= total; ++it) {
     const bool first = it <= it1;
@@ -209,9 +209,9 @@ SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor&
 }  // namespace
 
 SimStageResult train_simnet(SimNet& sim, const torch::Tensor& zs, const torch::Tensor& zt, const torch::Tensor& d,
-                            const Hyper& h, StageReporter& reporter) {
+                            const torch::Tensor& raw, double raw_per_unit, const Hyper& h, StageReporter& reporter) {
   const auto [train, held] = split_pairs(zs.size(0), zt.size(0), h("simnet.validation"));
-  return fit_pairs(sim, zs, zt, d, train, held, h, reporter, true);
+  return fit_pairs(sim, zs, zt, d, train, held, h, reporter, raw, raw_per_unit);
 }
 
 SimStageResult train_semantic(SemanticSim& sim, const torch::Tensor& zs, const torch::Tensor& zt,
@@ -227,7 +227,7 @@ SimStageResult train_semantic(SemanticSim& sim, const torch::Tensor& zs, const t
   for (auto [i, j] : pairs)
     for (int64_t r = 0; r < repeat; ++r) idx.push_back(i * nt + j);
   const torch::Tensor train = torch::tensor(idx, torch::kLong);
-  return fit_pairs(sim, zs, zt, d, train, torch::zeros({0}, torch::kLong), h, reporter, false);
+  return fit_pairs(sim, zs, zt, d, train, torch::zeros({0}, torch::kLong), h, reporter, torch::Tensor(), 1.0);
 }
 
 namespace {

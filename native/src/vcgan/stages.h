@@ -69,15 +69,18 @@ VaeStageResult train_vae(Vae& vae, const torch::Tensor& x_train, const torch::Te
 struct SimStageResult {
   long iterations = 0;
   double loss = 0.0;          // L1 of the last iteration
-  double train_rel_error = 0; // mean |pred - d| / d over the training pairs
+  double train_rel_error = 0; // mean relative error of the implied raw distance over the training pairs
   double val_rel_error = -1;  // over the held-out pairs; negative without any
 };
 
-// Eq. 7 on all pairs (i, j) of zs [Ns, L] x zt [Nt, L] with targets d [Ns, Nt] (scaled LFD):
-// simnet.iterations at simnet.batch / simnet.lr, then simnet.iterations2 at simnet.batch2 / simnet.lr2;
-// a simnet.validation fraction of the pairs is held out to report the error on unseen pairs.
+// Eq. 7 on all pairs (i, j) of zs [Ns, L] x zt [Nt, L] with targets d [Ns, Nt] (scaled, possibly
+// hubness-corrected LFD): simnet.iterations at simnet.batch / simnet.lr, then simnet.iterations2 at
+// simnet.batch2 / simnet.lr2; a simnet.validation fraction of the pairs is held out to report the
+// error on unseen pairs. The errors are relative to `raw` [Ns, Nt], the uncorrected distances scaled
+// as the paper scales them (so that they match the paper's figure whatever the correction):
+// |prediction - d| * raw_per_unit / raw, raw_per_unit being units of `raw` per unit of d.
 SimStageResult train_simnet(SimNet& sim, const torch::Tensor& zs, const torch::Tensor& zt, const torch::Tensor& d,
-                            const Hyper& h, StageReporter& reporter);
+                            const torch::Tensor& raw, double raw_per_unit, const Hyper& h, StageReporter& reporter);
 
 // Section 5.3: the embedding distance is trained to 0 on `pairs` (source index, target index) and to
 // `far` on every other pair, with the SimNet schedule.

@@ -302,7 +302,9 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
       const double span = std::max(1.0, m.lfd_max - m.lfd_min);
       d = (d - m.lfd_min) / span * (hi - lo) + lo;
       values["lfd_seconds"] = rep.elapsed();
-      r = train_simnet(simnet, enc_s.mean, enc_t.mean, d, h, rep);
+      const double raw_span = std::max(1.0, (lfd.max() - lfd.min()).item<double>());
+      const torch::Tensor raw = (lfd - lfd.min()) / raw_span * (hi - lo) + lo;
+      r = train_simnet(simnet, enc_s.mean, enc_t.mean, d, raw, span / raw_span, h, rep);
     }
     save_module(sim_module, model_dir / sim_file);
     values["iterations"] = static_cast<double>(r.iterations);
