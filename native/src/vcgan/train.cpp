@@ -281,7 +281,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
       r = train_semantic(semsim, enc_s.mean, enc_t.mean, pairs, h("simnet.lfd_high"), h, rep);
     } else {
       rep.message("light field distances of " + std::to_string(S.x.size(0)) + " x " + std::to_string(T.x.size(0)) +
-                  " decoded shapes");
+                  (h.integer("simnet.decoded") != 0 ? " decoded shapes" : " shapes"));
       const auto shapes_s = similarity_shapes(vae_s, S, enc_s.mean, h);
       const auto shapes_t = similarity_shapes(vae_t, T, enc_t.mean, h);
       const auto lfd_s = lfd_descriptors(shapes_s, S.F, threads, progress, cancel);
