@@ -43,8 +43,12 @@ def training_sets(settings, context):
 
 
 def model_folder(settings, context, source, target, options):
-    """The folder under the models folder for these sets and options (the same inputs, the same one)."""
-    key = cache.model_key(source, target, options)
+    """The folder under the models folder for these sets and options (the same inputs, the same one).
+    The key holds every hyperparameter the preset resolves to, so a model trained under other preset
+    defaults (an earlier autodt) is trained again rather than reused."""
+    resolved = dict(native.preset_options(options["preset"]))
+    resolved.update(options)
+    key = cache.model_key(source, target, resolved)
     return cache.model_folder(models_dir(settings, context), scene_io.describe(settings.source),
                               scene_io.describe(settings.target), key)
 
