@@ -10,12 +10,7 @@
 #   bash scripts/bench-real-pairs.sh [lion] [crane]     (default: both)
 # Environment: PRESET (default fast), THREADS (all cores), SEED (0), AUTODT_BUILD_DIR.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build="${AUTODT_BUILD_DIR:-$root/build}"
-bin="$build/bin/autodt"
-preset=${PRESET:-fast}
-threads=${THREADS:-$(nproc)}
-seed=${SEED:-0}
+source "$(dirname "$0")/bench-env.sh"
 out="$build/bench-real-pairs"
 data="$build/data"
 [ -x "$bin" ] || bash "$root/scripts/build.sh" >/dev/null

@@ -12,12 +12,7 @@
 # set; the policy in effect is printed with the load.
 # Environment: PRESET (default fast), THREADS (default all cores), SEED (default 0).
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build="${AUTODT_BUILD_DIR:-$root/build}"
-bin="$build/bin/autodt"
-preset=${PRESET:-fast}
-threads=${THREADS:-$(nproc)}
-seed=${SEED:-0}
+source "$(dirname "$0")/bench-env.sh"
 work=$(mktemp -d /tmp/autodt-bench-train.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 [ -x "$bin" ] || bash "$root/scripts/build.sh" >/dev/null

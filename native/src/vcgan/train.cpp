@@ -131,13 +131,11 @@ double hubness_lambda(const torch::Tensor& lfd, const torch::Tensor& zs, const t
 
 // The shapes whose light field distances SimNet learns: the VAE's reconstructions of the set's shapes
 // (simnet.decoded 1), or the shapes themselves, the blends of augmentation rebuilt from their features.
-std::vector<MatrixX3d> similarity_shapes(Vae& vae, const PreparedSet& p, const torch::Tensor& z, const Hyper& h) {
+std::vector<MatrixX3d> similarity_shapes(Vae& vae, const PreparedSet& p, const torch::Tensor& z, const Hyper& h,
+                                         int threads, const CancelToken* cancel) {
   const AcapReconstructor rec(p.rest, p.F);
-  const auto feats = h.integer("simnet.decoded") != 0 ? unscale_features(decode_all(vae, z), p.record) : p.features;
-  std::vector<MatrixX3d> out;
-  out.reserve(feats.size());
-  for (const auto& f : feats) out.push_back(rec.reconstruct(f));
-  return out;
+  if (h.integer("simnet.decoded") == 0) return rec.reconstruct(p.features, threads, {}, cancel);
+  return rec.reconstruct(unscale_features(decode_all(vae, z), p.record), threads, {}, cancel);
 }
 
 }  // namespace
@@ -282,8 +280,8 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
     } else {
       rep.message("light field distances of " + std::to_string(S.x.size(0)) + " x " + std::to_string(T.x.size(0)) +
                   (h.integer("simnet.decoded") != 0 ? " decoded shapes" : " shapes"));
-      const auto shapes_s = similarity_shapes(vae_s, S, enc_s.mean, h);
-      const auto shapes_t = similarity_shapes(vae_t, T, enc_t.mean, h);
+      const auto shapes_s = similarity_shapes(vae_s, S, enc_s.mean, h, threads, cancel);
+      const auto shapes_t = similarity_shapes(vae_t, T, enc_t.mean, h, threads, cancel);
       const auto lfd_s = lfd_descriptors(shapes_s, S.F, threads, progress, cancel);
       const auto lfd_t = lfd_descriptors(shapes_t, T.F, threads, progress, cancel);
       const auto dist = lfd_distance_matrix(lfd_s, lfd_t, threads, cancel);
