@@ -62,11 +62,29 @@ class Training(unittest.TestCase):
     def test_options(self):
         tiny = autodt.preset_options("tiny")
         self.assertEqual(tiny["preset"], "tiny")
-        keys = {h["key"] for h in autodt.hyperparameters()}
+        keys = {p["key"] for p in autodt.parameters()}
         self.assertEqual(keys, set(tiny) - {"preset", "seed", "threads", "rest_source", "rest_target",
                                             "semantic_pairs"})
         with self.assertRaisesRegex(autodt.UsageError, "unknown preset 'huge'"):
             autodt.preset_options("huge")
+
+    def test_options_resolve_once_typed_and_checked(self):
+        resolved = autodt.resolve_options({"preset": "tiny", "gan.iterations": 7, "simnet.hubness": "auto",
+                                           "gan.residual": True, "seed": 3})
+        self.assertEqual(resolved["gan.iterations"], 7)
+        self.assertIsInstance(resolved["latent"], int)
+        self.assertEqual(resolved["simnet.hubness"], "auto")
+        self.assertIs(resolved["gan.residual"], True)
+        self.assertEqual(autodt.resolve_options(resolved), resolved)  # resolving twice changes nothing
+        for bad, text in [({"latent": 0}, r"'latent' must be an integer in \[1, 4096\], got 0"),
+                          ({"latent": 2.5}, "'latent' must be an integer"),
+                          ({"gan.batch": 0}, "gan.batch"), ({"simnet.validation": 1.5}, "simnet.validation"),
+                          ({"nokey": 1}, "unknown hyperparameter 'nokey'"), ({"latent": None}, "latent"),
+                          ({"threads": -1}, "threads"), ({"seed": "x"}, "seed"), ({"preset": 3}, "preset")]:
+            with self.subTest(bad=bad), self.assertRaisesRegex(autodt.UsageError, text):
+                autodt.resolve_options(bad)
+        with self.assertRaisesRegex(autodt.UsageError, "options must be a dict"):
+            autodt.train(SOURCE, TARGET, tempfile.mkdtemp(), ["tiny"])
 
     def test_trained_every_stage_with_progress(self):
         self.assertEqual(self.result["stages_run"], ["vae_source", "vae_target", "simnet", "cyclegan"])

@@ -1,7 +1,11 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <climits>
+#include <cmath>
+
 #include "autodt/core/error.h"
+#include "autodt/core/threads.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/vcgan/model.h"
 #include "autodt/vcgan/train.h"
@@ -21,63 +25,131 @@ py::dict info_to_dict(const ModelInfo& info) {
 }
 
 // TrainOptions <-> one flat dict: preset, seed, threads, rest_source, rest_target, semantic_pairs, and
-// every hyperparameter by name.
+// every hyperparameter by key (int, float, bool for a flag, "auto" where training chooses).
+py::object parameter_to_python(const TrainConfig& config, const Parameter& p) {
+  const std::optional<double> v = parameter_value(config, p.key);
+  if (!v) return py::str("auto");
+  switch (p.type) {
+    case ParameterType::integer: return py::int_(static_cast<long long>(*v));
+    case ParameterType::flag: return py::bool_(*v != 0);
+    default: return py::float_(*v);
+  }
+}
+
 py::dict options_to_dict(const TrainOptions& o) {
   py::dict d;
-  d["preset"] = o.preset;
+  d["preset"] = preset_name(o.config.preset);
   d["seed"] = o.seed;
   d["threads"] = o.threads;
   d["rest_source"] = o.rest_source;
   d["rest_target"] = o.rest_target;
   d["semantic_pairs"] = o.semantic_pairs;
-  for (const auto& [name, value] : o.hyper) d[py::str(name)] = value;
+  for (const auto& p : parameters()) d[py::str(p.key)] = parameter_to_python(o.config, p);
   return d;
 }
 
-// Starts from the preset named in `d` (default "fast") and applies the other keys. A rest shape may be
-// given by index or by a member's name. Keys that are not fields go to `hyper` as they are, so an
-// unknown name reaches training, which rejects it.
-TrainOptions options_from_dict(const py::dict& d, const ShapeSet& source, const ShapeSet& target) {
-  TrainOptions o = preset_options(d.contains("preset") ? d["preset"].cast<std::string>() : std::string("fast"));
-  auto rest = [](const ShapeSet& set, const py::handle& v) {
-    if (py::isinstance<py::str>(v)) return resolve_rest_index(set, v.cast<std::string>());
-    return v.cast<int>();
+// A whole number from Python (an int, or a float without a fraction); throws UsageError naming `what`.
+long long whole_number(const py::handle& v, const std::string& what, long long min, long long max) {
+  if (!py::isinstance<py::int_>(v) && !(py::isinstance<py::float_>(v) && v.cast<double>() == std::floor(v.cast<double>()))) {
+    throw UsageError(what + " must be an integer, got " + std::string(py::str(py::repr(v))));
+  }
+  const double x = v.cast<double>();
+  if (x < static_cast<double>(min) || x > static_cast<double>(max)) {
+    throw UsageError(what + " must be between " + std::to_string(min) + " and " + std::to_string(max) + ", got " +
+                     std::string(py::str(py::repr(v))));
+  }
+  return static_cast<long long>(x);
+}
+
+// The one resolution of Python options: the preset named in `d` (default "fast"), then every other
+// key applied and checked. A rest shape may be given by index or by a member's name (only with the
+// sets at hand; `source` / `target` may be null where they are not).
+TrainOptions options_from_dict(const py::dict& d, const ShapeSet* source, const ShapeSet* target) {
+  TrainOptions o;
+  if (d.contains("preset")) {
+    if (!py::isinstance<py::str>(d["preset"])) throw UsageError("the option 'preset' must be a name (fast, paper or tiny)");
+    o.config = preset_config(parse_preset(d["preset"].cast<std::string>()));
+  } else {
+    o.config = preset_config(Preset::fast);
+  }
+  auto rest = [](const ShapeSet* set, const py::handle& v, const std::string& what) {
+    if (py::isinstance<py::str>(v)) {
+      if (!set) throw UsageError("the option '" + what + "' names a shape, which needs the set");
+      return resolve_rest_index(*set, v.cast<std::string>());
+    }
+    return static_cast<int>(whole_number(v, "the option '" + what + "'", 0, INT32_MAX));
   };
   for (const auto& [key_handle, value] : d) {
+    if (!py::isinstance<py::str>(key_handle)) throw UsageError("option names must be strings, got " + std::string(py::str(py::repr(key_handle))));
     const std::string key = py::str(key_handle);
     if (key == "preset") continue;
-    if (key == "seed") o.seed = value.cast<unsigned long>();
-    else if (key == "threads") o.threads = value.cast<int>();
-    else if (key == "rest_source") o.rest_source = rest(source, value);
-    else if (key == "rest_target") o.rest_target = rest(target, value);
-    else if (key == "semantic_pairs") o.semantic_pairs = value.cast<std::vector<std::pair<std::string, std::string>>>();
-    else o.hyper[key] = value.cast<double>();
+    if (key == "seed") o.seed = static_cast<unsigned long>(whole_number(value, "the option 'seed'", 0, LLONG_MAX));
+    else if (key == "threads") o.threads = static_cast<int>(whole_number(value, "the option 'threads'", 0, kMaxThreads));
+    else if (key == "rest_source") o.rest_source = rest(source, value, key);
+    else if (key == "rest_target") o.rest_target = rest(target, value, key);
+    else if (key == "semantic_pairs") {
+      try {
+        o.semantic_pairs = value.cast<std::vector<std::pair<std::string, std::string>>>();
+      } catch (const py::cast_error&) {
+        throw UsageError("the option 'semantic_pairs' must be a list of (source file, target file) pairs");
+      }
+    } else if (py::isinstance<py::str>(value)) {
+      apply_override(o.config, key + "=" + value.cast<std::string>());
+    } else if (py::isinstance<py::bool_>(value) || py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value)) {
+      set_parameter(o.config, key, value.cast<double>());
+    } else {
+      parameter_value(o.config, key);  // an unknown key is named as such first
+      throw UsageError("hyperparameter '" + key + "' must be a number or \"auto\", got " + std::string(py::str(py::repr(value))));
+    }
   }
   return o;
+}
+
+py::list parameter_table() {
+  const TrainConfig fast = preset_config(Preset::fast), paper = preset_config(Preset::paper),
+                    tiny = preset_config(Preset::tiny);
+  py::list out;
+  for (const auto& p : parameters()) {
+    py::dict d;
+    d["key"] = p.key;
+    d["meaning"] = p.meaning;
+    d["type"] = p.type == ParameterType::integer ? "integer"
+                : p.type == ParameterType::flag  ? "flag"
+                : p.type == ParameterType::real  ? "real"
+                                                 : "real_or_auto";
+    d["min"] = p.min;
+    d["max"] = p.max;
+    d["allowed"] = allowed_values(p);
+    d["fast"] = parameter_to_python(fast, p);
+    d["paper"] = parameter_to_python(paper, p);
+    d["tiny"] = parameter_to_python(tiny, p);
+    out.append(d);
+  }
+  return out;
 }
 
 }  // namespace
 
 void bind_vcgan(py::module_& m) {
-  m.def("preset_options", [](const std::string& preset) { return options_to_dict(preset_options(preset)); },
+  m.def("preset_options", [](const std::string& preset) {
+          TrainOptions o;
+          o.config = preset_config(parse_preset(preset));
+          return options_to_dict(o);
+        },
         py::arg("preset") = "fast",
         "Every training option of a preset (\"fast\", \"paper\", \"tiny\") as one flat dict.");
 
-  m.def("hyperparameters",
-        [] {
-          py::list out;
-          for (const auto& h : hyperparameter_docs()) {
-            py::dict d;
-            d["key"] = h.key;
-            d["meaning"] = h.meaning;
-            d["fast"] = h.fast;
-            d["paper"] = h.paper;
-            d["tiny"] = h.tiny;
-            out.append(d);
-          }
-          return out;
-        },
-        "Every hyperparameter: [{key, meaning, fast, paper, tiny}] (the presets' values).");
+  m.def("resolve_options",
+        [](const py::dict& options) { return options_to_dict(options_from_dict(options, nullptr, nullptr)); },
+        py::arg("options"),
+        "Resolves training options once: the dict's \"preset\" (default fast) with its other keys applied\n"
+        "and checked. Returns every option (the form train() takes and a model's manifest records).\n"
+        "Raises autodt.UsageError naming the key and its allowed values; rest shapes by name need the\n"
+        "sets, so only indices are accepted here.");
+
+  m.def("parameters", &parameter_table,
+        "The parameter table: [{key, meaning, type, min, max, allowed, fast, paper, tiny}] (the presets'\n"
+        "values; type integer, real, flag or real_or_auto).");
 
   m.def("read_model_info", [](const std::filesystem::path& dir) { return info_to_dict(read_model_info(dir)); },
         py::arg("model_dir"),
@@ -87,8 +159,10 @@ void bind_vcgan(py::module_& m) {
   m.def("train",
         [](const ShapeSet& source, const ShapeSet& target, const std::filesystem::path& model_dir,
            const py::object& options, py::object progress, CancelToken* cancel, bool resume) {
-          const TrainOptions o = options.is_none() ? preset_options("fast")
-                                                   : options_from_dict(options.cast<py::dict>(), source, target);
+          if (!options.is_none() && !py::isinstance<py::dict>(options)) {
+            throw UsageError("train: options must be a dict (see autodt.resolve_options)");
+          }
+          const TrainOptions o = options.is_none() ? TrainOptions{} : options_from_dict(options.cast<py::dict>(), &source, &target);
           NativeCall call(std::move(progress), cancel);
           const TrainResult r = call.run(
               [&] { return train_model(source, target, model_dir, o, call.progress(), call.token(), resume); });
@@ -101,7 +175,7 @@ void bind_vcgan(py::module_& m) {
         py::arg("source"), py::arg("target"), py::arg("model_dir"), py::arg("options") = py::none(),
         py::arg("progress") = py::none(), py::arg("cancel") = nullptr, py::arg("resume") = false,
         "Trains a source -> target model into model_dir (see autodt train --help). options: a dict as\n"
-        "preset_options() returns (any subset; \"preset\" picks the base). progress(event: dict) is called\n"
+        "resolve_options() returns (any subset; \"preset\" picks the base). progress(event: dict) is called\n"
         "with the GIL held; an exception it raises cancels training and is re-raised. Returns\n"
         "{stages_run, stage_seconds, final_losses}. Raises autodt.Cancelled when cancelled.");
 

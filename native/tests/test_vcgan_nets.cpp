@@ -8,6 +8,7 @@
 #include "autodt/core/error.h"
 #include "test_data.h"
 #include "vcgan/adam.h"
+#include "vcgan/distances.h"
 #include "vcgan/mesh_conv.h"
 #include "vcgan/networks.h"
 #include "vcgan/stages.h"
@@ -206,7 +207,7 @@ TEST(VcganNetworks, ShapesAndGradientsOfEveryModule) {
   const torch::Tensor xr = vae->decode(z);
   EXPECT_EQ(xr.sizes(), x.sizes());
   EXPECT_LE(xr.abs().max().item<float>(), 1.0f);
-  expect_gradients(*vae, (xr - x).pow(2).sum() + enc.logvar.exp().sum() + vae->weight_l2());
+  expect_gradients(*vae, (xr - x).pow(2).sum() + enc.logvar.exp().sum());
 
   SimNet sim(L);
   const torch::Tensor zs = torch::randn({B, L}), zt = torch::randn({B, L});
@@ -319,13 +320,8 @@ TEST(VcganNetworks, VaeDrivesReconstructionLossDownByALargeFactor) {
   const torch::Tensor coef = torch::rand({N, 3, 9}) * 2 - 1;
   const torch::Tensor x = 0.8 * torch::tanh(torch::einsum("vk,nkc->nvc", {P, coef}));
   Vae vae(op, 16);
-  std::vector<torch::Tensor> params;
-  std::vector<double> l2;
-  for (auto& [p, c] : vae->parameters_with_l2(0.0)) {
-    params.push_back(p);
-    l2.push_back(c);
-  }
-  FusedAdam adam(params, 1e-3, l2);
+  const std::vector<torch::Tensor> params = vae->parameters();
+  FusedAdam adam(params, 1e-3, std::vector<double>(params.size(), 0.0));
   auto recon = [&] { return (vae->decode(vae->encode(x).mean) - x).pow(2).sum(2).sum(1).mean(); };
   const float first = recon().item<float>();
   for (int it = 0; it < 400; ++it) {

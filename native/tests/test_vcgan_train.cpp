@@ -35,7 +35,8 @@ struct Bars {
 };
 
 TrainOptions tiny() {
-  TrainOptions o = preset_options("tiny");
+  TrainOptions o;
+  o.config = preset_config(Preset::tiny);
   o.seed = 7;
   o.threads = 1;
   return o;
@@ -128,7 +129,7 @@ TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {
   for (size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k]) << k;
   // Resuming with other options is refused.
   TrainOptions other = tiny();
-  other.hyper["gan.iterations"] = 5;
+  other.config.gan.iterations = 5;
   EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "m", other, {}, nullptr, true), UsageError);
 }
 
@@ -136,7 +137,7 @@ TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {
   test::TempDir dir;
   fs::copy(model(), dir / "m", fs::copy_options::recursive);
   std::string manifest = slurp(dir / "m" / "manifest.json");
-  const auto at = manifest.find("\"format_version\": 1");
+  const auto at = manifest.find("\"format_version\": 2");
   ASSERT_NE(at, std::string::npos);
   manifest.replace(at, 19, "\"format_version\": 99");
   std::ofstream(dir / "m" / "manifest.json") << manifest;

@@ -36,9 +36,14 @@ std::vector<std::pair<std::string, std::string>> read_pairs(const std::string& p
 }
 
 void print_params() {
-  std::printf("%-22s %10s %10s %10s  %s\n", "key", "fast", "paper", "tiny", "meaning");
-  for (const auto& d : hyperparameter_docs())
-    std::printf("%-22s %10g %10g %10g  %s\n", d.key.c_str(), d.fast, d.paper, d.tiny, d.meaning.c_str());
+  const TrainConfig fast = preset_config(Preset::fast), paper = preset_config(Preset::paper),
+                    tiny = preset_config(Preset::tiny);
+  std::printf("%-22s %8s %8s %8s  %-36s %s\n", "key", "fast", "paper", "tiny", "allowed", "meaning");
+  for (const auto& p : parameters()) {
+    std::printf("%-22s %8s %8s %8s  %-36s %s\n", p.key.c_str(), format_parameter(fast, p.key).c_str(),
+                format_parameter(paper, p.key).c_str(), format_parameter(tiny, p.key).c_str(),
+                allowed_values(p).c_str(), p.meaning.c_str());
+  }
 }
 
 int run_train(const Args& args) {
@@ -46,10 +51,11 @@ int run_train(const Args& args) {
     print_params();
     return 0;
   }
-  TrainOptions options = preset_options(args.get_or("preset", "fast"));
+  TrainOptions options;
+  options.config = preset_config(parse_preset(args.get_or("preset", "fast")));
+  for (const auto& kv : args.all("set")) apply_override(options.config, kv);
   options.seed = static_cast<unsigned long>(args.get_int("seed", 0, 0));
   options.threads = thread_count(args);
-  for (const auto& kv : args.all("set")) set_hyperparameter(options, kv);
   if (args.has("pairs")) options.semantic_pairs = read_pairs(*args.get("pairs"));
   const ShapeSet source = load_shape_set(args.required("source"));
   const ShapeSet target = load_shape_set(args.required("target"));
@@ -97,7 +103,8 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  --model DIR          the model folder to create (must be new or empty unless --resume)\n"
     "  --preset NAME        fast (default: minutes on a laptop CPU), paper (the paper's iteration\n"
     "                       counts and batch sizes), tiny (tests)\n"
-    "  --set KEY=VALUE      override one hyperparameter (repeatable); --list-params lists them all\n"
+    "  --set KEY=VALUE      override one hyperparameter (repeatable; VALUE a number, or auto where\n"
+    "                       --list-params says so); --list-params lists them all with their ranges\n"
     "  --seed N             random seed (default 0); the same seed and --threads give the same model\n"
     "  --threads N          worker threads (default: all cores)\n"
     "  --rest-source I|FILE the rest shape of the source set (index or file name, default 0)\n"

@@ -1,5 +1,7 @@
 #include "topology.h"
 
+#include "autodt/core/threads.h"
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -40,14 +42,9 @@ int find_root(std::vector<int>& parent, int x) {
 
 }  // namespace
 
-int resolve_threads(int threads) {
-  if (threads > 0) return threads;
-  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
-
 void parallel_for(int n, int threads, const std::function<void(int)>& fn, const std::string& stage,
                   const ProgressCallback& progress, const CancelToken* cancel) {
-  const int workers = std::max(1, std::min(resolve_threads(threads), n));
+  const int workers = std::max(1, std::min(resolve_thread_count(threads), n));
   const auto start = std::chrono::steady_clock::now();
   std::atomic<int> next{0};
   std::atomic<bool> failed{false};

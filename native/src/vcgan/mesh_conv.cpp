@@ -486,6 +486,5 @@ torch::Tensor MeshConvImpl::transposed(const torch::Tensor& y) {
   return conv_apply(*mean_, y, w_point.t(), w_neighbour.t(), bias_transposed);
 }
 
-torch::Tensor MeshConvImpl::weight_l2() const { return w_point.pow(2).sum() + w_neighbour.pow(2).sum(); }
 
 }  // namespace autodt::vcgan

@@ -34,8 +34,6 @@ public:
   MeshConvImpl(std::shared_ptr<const NeighbourMean> mean, int64_t in, int64_t out, bool with_transposed_bias = false);
   torch::Tensor forward(const torch::Tensor& x);
   torch::Tensor transposed(const torch::Tensor& y);
-  // Sum of squared weights (not biases), for the L2 regularisation terms.
-  torch::Tensor weight_l2() const;
 
   torch::Tensor w_point, w_neighbour, bias, bias_transposed;
 

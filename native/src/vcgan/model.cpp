@@ -1,15 +1,14 @@
 #include "autodt/vcgan/model.h"
 
 #include <algorithm>
-#include <thread>
 
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
+#include "autodt/core/threads.h"
 #include "vcgan/allocator.h"
 #include "vcgan/features.h"
 #include "vcgan/model_files.h"
 #include "vcgan/networks.h"
-#include "vcgan/stages.h"
 
 namespace fs = std::filesystem;
 
@@ -61,13 +60,12 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   if (p.source_rest.V.rows() != m.source.vertices || p.target_rest.V.rows() != m.target.vertices) {
     throw Error("model " + model_dir.string() + ": the rest meshes do not match the manifest's vertex counts");
   }
-  const Hyper h(m.hyper);
-  const int64_t latent = h.integer("latent");
+  const int64_t latent = m.config.vae.latent;
   auto mean_s = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.source_rest.F, m.source.vertices));
   auto mean_t = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.target_rest.F, m.target.vertices));
   p.vae_s = Vae(mean_s, latent);
   p.vae_t = Vae(mean_t, latent);
-  p.G = Generator(latent, h.integer("gan.residual") != 0);
+  p.G = Generator(latent, m.config.gan.residual);
   load_module(p.vae_s.ptr(), model_dir / "vae_source.pt");
   load_module(p.vae_t.ptr(), model_dir / "vae_target.pt");
   load_module(p.G.ptr(), model_dir / "G.pt");
@@ -95,7 +93,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
     }
   }
   if (frames.empty()) return {};
-  const int threads = options.threads > 0 ? options.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = resolve_thread_count(options.threads);
   torch::set_num_threads(threads);
   torch::NoGradGuard guard;
   Vae& vae_s = const_cast<Vae&>(p.vae_s);

@@ -32,6 +32,35 @@ SetRecord set_from(const json& j) {
   return s;
 }
 
+json config_json(const TrainConfig& c) {
+  json j = json::object();
+  for (const auto& p : parameters()) {
+    const std::optional<double> v = parameter_value(c, p.key);
+    if (!v) j[p.key] = "auto";
+    else if (p.type == ParameterType::real || p.type == ParameterType::real_or_auto) j[p.key] = *v;
+    else j[p.key] = static_cast<long long>(*v);
+  }
+  return j;
+}
+
+// Every key of the table must be present: a manifest is written whole.
+TrainConfig config_from(const json& preset, const json& hyper, int format_version, const fs::path& path) {
+  TrainConfig c = preset_config(parse_preset(preset.get<std::string>()));
+  for (const auto& [key, value] : hyper.items()) parameter_value(c, key);  // unknown keys throw
+  for (const auto& p : parameters()) {
+    const json& v = hyper.at(p.key);
+    std::optional<double> value;
+    if (v.is_string()) {
+      if (v.get<std::string>() != "auto") throw Error("model manifest " + path.string() + ": hyperparameter '" + p.key + "' is not a number");
+    } else {
+      value = v.get<double>();
+      if (format_version == 1 && p.type == ParameterType::real_or_auto && (*value < p.min || *value > p.max)) value.reset();
+    }
+    set_parameter(c, p.key, value);
+  }
+  return c;
+}
+
 }  // namespace
 
 bool Manifest::has(const std::string& stage) const {
@@ -46,8 +75,8 @@ void write_manifest(const fs::path& dir, const Manifest& m) {
   json pairs = json::array();
   for (const auto& [a, b] : m.semantic_pairs) pairs.push_back({a, b});
   const json j = {{"format", "autodt-vcgan"}, {"format_version", m.format_version},
-                  {"preset", m.preset},       {"seed", m.seed},
-                  {"threads", m.threads},     {"hyper", m.hyper},
+                  {"preset", preset_name(m.config.preset)}, {"seed", m.seed},
+                  {"threads", m.threads},     {"hyper", config_json(m.config)},
                   {"semantic_pairs", pairs},  {"source", set_json(m.source)},
                   {"target", set_json(m.target)}, {"hubness", m.hubness}, {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
@@ -70,14 +99,17 @@ Manifest read_manifest(const fs::path& dir) {
     if (j.value("format", "") != "autodt-vcgan") throw Error("model manifest " + path.string() + " is not an autodt VC-GAN model");
     Manifest m;
     m.format_version = j.at("format_version").get<int>();
-    if (m.format_version != kFormatVersion) {
+    if (m.format_version != kFormatVersion && m.format_version != 1) {
       throw Error("model " + path.string() + " has format version " + std::to_string(m.format_version) +
-                  "; this autodt reads version " + std::to_string(kFormatVersion));
+                  "; this autodt reads versions 1 to " + std::to_string(kFormatVersion));
     }
-    m.preset = j.at("preset").get<std::string>();
+    try {
+      m.config = config_from(j.at("preset"), j.at("hyper"), m.format_version, path);
+    } catch (const UsageError& e) {
+      throw Error("model manifest " + path.string() + ": " + e.what());
+    }
     m.seed = j.at("seed").get<unsigned long>();
     m.threads = j.at("threads").get<int>();
-    m.hyper = j.at("hyper").get<std::map<std::string, double>>();
     for (const auto& p : j.at("semantic_pairs")) m.semantic_pairs.push_back({p.at(0).get<std::string>(), p.at(1).get<std::string>()});
     m.source = set_from(j.at("source"));
     m.target = set_from(j.at("target"));

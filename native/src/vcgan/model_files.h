@@ -1,7 +1,8 @@
 // The model folder: manifest.json, the two rest meshes and one weight file per module.
 //
 //   manifest.json     format "autodt-vcgan", format_version, preset, seed, threads, every
-//                     hyperparameter, semantic pairs, per set (rest file, rest index, vertex and shape
+//                     hyperparameter ("hyper": key -> number, or "auto" where training chose the
+//                     value; see autodt/vcgan/config.h), semantic pairs, per set (rest file, rest index, vertex and shape
 //                     counts, augmentation, per-channel feature range, a fingerprint of the shapes),
 //                     the LFD scaling, and per finished stage its seconds and final losses
 //   source_rest.obj   target_rest.obj   the rest meshes (features are relative to them)
@@ -20,9 +21,12 @@
 #include <string>
 #include <vector>
 
+#include "autodt/vcgan/config.h"
+
 namespace autodt::vcgan {
 
-constexpr int kFormatVersion = 1;
+// Version 2 records "auto" as text (version 1, still read, wrote -1 for simnet.hubness).
+constexpr int kFormatVersion = 2;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -41,10 +45,9 @@ struct StageRecord {
 
 struct Manifest {
   int format_version = kFormatVersion;
-  std::string preset;
+  TrainConfig config;
   unsigned long seed = 0;
   int threads = 0;
-  std::map<std::string, double> hyper;
   std::vector<std::pair<std::string, std::string>> semantic_pairs;
   SetRecord source, target;
   double hubness = 0;               // lambda of the hubness correction SimNet's distances had
@@ -55,8 +58,8 @@ struct Manifest {
   bool has(const std::string& stage) const;
 };
 
-// Throws autodt::Error naming the file when it is missing, unreadable, not an autodt model or of
-// another format version.
+// Throws autodt::Error naming the file when it is missing, unreadable, not an autodt model, of
+// another format version, or records a configuration out of range.
 Manifest read_manifest(const std::filesystem::path& dir);
 void write_manifest(const std::filesystem::path& dir, const Manifest& m);
 

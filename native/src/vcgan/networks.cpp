@@ -20,13 +20,6 @@ torch::nn::Sequential mlp(const std::vector<int64_t>& widths, bool batch_norm) {
 
 }  // namespace
 
-torch::Tensor weight_l2_of(const torch::nn::Module& m) {
-  torch::Tensor s = torch::zeros({});
-  for (const auto& p : m.parameters()) {
-    if (p.dim() >= 2) s = s + p.pow(2).sum();
-  }
-  return s;
-}
 
 VaeImpl::VaeImpl(std::shared_ptr<const NeighbourMean> mean, int64_t latent)
     : vertices_(mean->vertices), latent_(latent) {
@@ -58,20 +51,6 @@ torch::Tensor VaeImpl::decode(const torch::Tensor& z) {
   return torch::tanh(conv1_->transposed(torch::tanh(conv2_->transposed(h))));
 }
 
-torch::Tensor VaeImpl::weight_l2() const {
-  return conv1_->weight_l2() + conv2_->weight_l2() + fc_mean_->weight.pow(2).sum() + fc_logvar_->weight.pow(2).sum();
-}
-
-std::vector<std::pair<torch::Tensor, double>> VaeImpl::parameters_with_l2(double alpha2) const {
-  std::vector<std::pair<torch::Tensor, double>> out;
-  for (const auto& item : named_parameters()) {
-    const auto& name = item.key();
-    const bool is_weight = name.find("w_") != std::string::npos || name.find("weight") != std::string::npos;
-    out.push_back({item.value(), is_weight ? alpha2 : 0.0});
-  }
-  return out;
-}
-
 SimNetImpl::SimNetImpl(int64_t latent) {
   net_ = register_module("net", mlp({2 * latent, 2048, 1024, 512, 256, 1}, false));
 }
@@ -79,8 +58,6 @@ SimNetImpl::SimNetImpl(int64_t latent) {
 torch::Tensor SimNetImpl::forward(const torch::Tensor& zs, const torch::Tensor& zt) {
   return net_->forward(torch::cat({zs, zt}, 1)).squeeze(1);
 }
-
-torch::Tensor SimNetImpl::weight_l2() const { return weight_l2_of(*this); }
 
 SemanticSimImpl::SemanticSimImpl(int64_t latent, int64_t embedding) {
   es_ = register_module("embed_source", mlp({latent, 512, 256, embedding}, false));
@@ -92,8 +69,6 @@ torch::Tensor SemanticSimImpl::forward(const torch::Tensor& zs, const torch::Ten
   // The small constant keeps the gradient of the norm finite at 0.
   return torch::sqrt(d.pow(2).sum(1) + 1e-8);
 }
-
-torch::Tensor SemanticSimImpl::weight_l2() const { return weight_l2_of(*this); }
 
 GeneratorImpl::GeneratorImpl(int64_t latent, bool residual) : residual_(residual) {
   net_ = register_module("net", mlp({latent, 512, 1024, 2048, 1024, latent}, true));

@@ -23,10 +23,6 @@ public:
   // The mean alone (transfer needs no variance: one 9#V x latent product fewer).
   torch::Tensor encode_mean(const torch::Tensor& x);
   torch::Tensor decode(const torch::Tensor& z);
-  // Sum of squared weights (conv and FC matrices), the L_RegVAE term of eq. 3.
-  torch::Tensor weight_l2() const;
-  // Parameters with the L2 coefficient each gets in the loss (weights alpha2, biases 0).
-  std::vector<std::pair<torch::Tensor, double>> parameters_with_l2(double alpha2) const;
   int64_t vertices() const { return vertices_; }
   int64_t latent() const { return latent_; }
 
@@ -45,7 +41,6 @@ class SimNetImpl : public torch::nn::Module {
 public:
   explicit SimNetImpl(int64_t latent);
   torch::Tensor forward(const torch::Tensor& zs, const torch::Tensor& zt);  // [B]
-  torch::Tensor weight_l2() const;
 
 private:
   torch::nn::Sequential net_{nullptr};
@@ -59,7 +54,6 @@ class SemanticSimImpl : public torch::nn::Module {
 public:
   SemanticSimImpl(int64_t latent, int64_t embedding);
   torch::Tensor forward(const torch::Tensor& zs, const torch::Tensor& zt);  // [B]
-  torch::Tensor weight_l2() const;
 
 private:
   torch::nn::Sequential es_{nullptr}, et_{nullptr};
@@ -97,8 +91,5 @@ private:
   torch::nn::Linear fc_{nullptr};
 };
 TORCH_MODULE(Discriminator);
-
-// Sum of squared weight matrices (dim >= 2) of a module.
-torch::Tensor weight_l2_of(const torch::nn::Module& m);
 
 }  // namespace autodt::vcgan

@@ -41,46 +41,6 @@ torch::Tensor kl_divergence(const torch::Tensor& mean, const torch::Tensor& logv
 
 }  // namespace
 
-double Hyper::operator()(const std::string& key) const {
-  auto it = values_.find(key);
-  if (it == values_.end()) throw Error("training: hyperparameter '" + key + "' is not set");
-  return it->second;
-}
-
-long Hyper::integer(const std::string& key) const { return std::lround((*this)(key)); }
-
-StageReporter::StageReporter(std::string stage, const ProgressCallback& progress, const CancelToken* cancel)
-    : stage_(std::move(stage)), progress_(progress), cancel_(cancel), start_(std::chrono::steady_clock::now()) {}
-
-double StageReporter::elapsed() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-}
-
-void StageReporter::step(long iteration, long total, const std::map<std::string, double>& losses, bool force) {
-  if (cancel_) cancel_->throw_if_cancelled();
-  if (!progress_) return;
-  const double t = elapsed();
-  if (!force && iteration != total && last_emit_ >= 0 && t - last_emit_ < 0.1) return;
-  last_emit_ = t;
-  ProgressEvent e;
-  e.stage = stage_;
-  e.iteration = iteration;
-  e.total = total;
-  e.losses = losses;
-  e.elapsed_s = t;
-  e.eta_s = (iteration > 0 && total > 0) ? t / iteration * (total - iteration) : -1.0;
-  progress_(e);
-}
-
-void StageReporter::message(const std::string& text) {
-  if (!progress_) return;
-  ProgressEvent e;
-  e.stage = stage_;
-  e.elapsed_s = elapsed();
-  e.message = text;
-  progress_(e);
-}
-
 VaeImpl::Encoded encode_all(Vae& vae, const torch::Tensor& x) {
   torch::NoGradGuard guard;
   std::vector<torch::Tensor> means, logvars;
@@ -107,15 +67,15 @@ double reconstruction_error(Vae& vae, const torch::Tensor& x) {
   return (r - x).pow(2).sum({1, 2}).mean().item<double>();
 }
 
-VaeStageResult train_vae(Vae& vae, const torch::Tensor& x_train, const torch::Tensor& x_val, const Hyper& h,
+VaeStageResult train_vae(Vae& vae, const torch::Tensor& x_train, const torch::Tensor& x_val, const VaeConfig& config,
                          StageReporter& reporter) {
-  const long iterations = h.integer("vae.iterations");
-  const long check_every = std::max(1L, h.integer("vae.check_every"));
-  const long patience = h.integer("vae.patience");
+  const long iterations = config.iterations;
+  const long check_every = config.check_every;
+  const long patience = config.patience;
   const int64_t n = x_train.size(0);
-  const int64_t batch = std::min<int64_t>(n, std::max(1L, h.integer("vae.batch")));
-  const double kl_weight = h("vae.kl_weight");
-  FusedAdam adam = make_adam(*vae, h("vae.lr"), h("vae.l2_weight"));
+  const int64_t batch = std::min<int64_t>(n, config.batch);
+  const double kl_weight = config.kl_weight;
+  FusedAdam adam = make_adam(*vae, config.lr, config.l2_weight);
   const torch::Tensor& x_check = x_val.size(0) > 0 ? x_val : x_train;
 
   VaeStageResult result;
@@ -170,12 +130,12 @@ std::pair<torch::Tensor, torch::Tensor> split_pairs(int64_t ns, int64_t nt, doub
 
 template <class Net>
 SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor& zt, const torch::Tensor& d,
-                         const torch::Tensor& train, const torch::Tensor& held, const Hyper& h,
+                         const torch::Tensor& train, const torch::Tensor& held, const SimNetConfig& config,
                          StageReporter& reporter, const torch::Tensor& relative_to, double unit) {
   const int64_t nt = zt.size(0);
   const torch::Tensor flat_d = d.reshape({-1});
-  FusedAdam adam = make_adam(*sim, h("simnet.lr"), h("simnet.l2_weight"));
-  const long it1 = h.integer("simnet.iterations"), it2 = h.integer("simnet.iterations2");
+  FusedAdam adam = make_adam(*sim, config.lr, config.l2_weight);
+  const long it1 = config.iterations, it2 = config.iterations2;
   const long total = it1 + it2;
   SimStageResult result;
   std::map<std::string, double> losses;
@@ -189,8 +149,8 @@ SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor&
   };
   for (long it = 1; it <= total; ++it) {
     const bool first = it <= it1;
-    if (it == it1 + 1) adam.set_lr(h("simnet.lr2"));
-    const int64_t batch = std::min<int64_t>(train.numel(), h.integer(first ? "simnet.batch" : "simnet.batch2"));
+    if (it == it1 + 1) adam.set_lr(config.lr2);
+    const int64_t batch = std::min<int64_t>(train.numel(), first ? config.batch : config.batch2);
     const torch::Tensor idx = train.index_select(0, torch::randint(train.numel(), {batch}, torch::kLong));
     adam.zero_grad();
     const torch::Tensor loss = (predict(idx) - flat_d.index_select(0, idx)).abs().mean();
@@ -209,13 +169,14 @@ SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor&
 }  // namespace
 
 SimStageResult train_simnet(SimNet& sim, const torch::Tensor& zs, const torch::Tensor& zt, const torch::Tensor& d,
-                            const torch::Tensor& raw, double raw_per_unit, const Hyper& h, StageReporter& reporter) {
-  const auto [train, held] = split_pairs(zs.size(0), zt.size(0), h("simnet.validation"));
-  return fit_pairs(sim, zs, zt, d, train, held, h, reporter, raw, raw_per_unit);
+                            const torch::Tensor& raw, double raw_per_unit, const SimNetConfig& config,
+                            StageReporter& reporter) {
+  const auto [train, held] = split_pairs(zs.size(0), zt.size(0), config.validation);
+  return fit_pairs(sim, zs, zt, d, train, held, config, reporter, raw, raw_per_unit);
 }
 
 SimStageResult train_semantic(SemanticSim& sim, const torch::Tensor& zs, const torch::Tensor& zt,
-                              const std::vector<std::pair<int, int>>& pairs, double far, const Hyper& h,
+                              const std::vector<std::pair<int, int>>& pairs, double far, const SimNetConfig& config,
                               StageReporter& reporter) {
   const int64_t ns = zs.size(0), nt = zt.size(0);
   torch::Tensor d = torch::full({ns, nt}, far);
@@ -227,7 +188,7 @@ SimStageResult train_semantic(SemanticSim& sim, const torch::Tensor& zs, const t
   for (auto [i, j] : pairs)
     for (int64_t r = 0; r < repeat; ++r) idx.push_back(i * nt + j);
   const torch::Tensor train = torch::tensor(idx, torch::kLong);
-  return fit_pairs(sim, zs, zt, d, train, torch::zeros({0}, torch::kLong), h, reporter, torch::Tensor(), 1.0);
+  return fit_pairs(sim, zs, zt, d, train, torch::zeros({0}, torch::kLong), config, reporter, torch::Tensor(), 1.0);
 }
 
 namespace {
@@ -262,55 +223,22 @@ torch::Tensor retrieval_loss(const torch::Tensor& mapped, const LatentBatch& bat
 
 }  // namespace
 
-torch::Tensor hubness_corrected(const torch::Tensor& d, double lambda) {
-  return d - lambda * (d.mean(1, true) + d.mean(0, true) - d.mean());
-}
-
-double round_trip_error(const torch::Tensor& d, const torch::Tensor& zs, const torch::Tensor& zt) {
-  const torch::Tensor forward = d.argmin(1), backward = d.argmin(0);
-  auto relative = [](const torch::Tensor& z, const torch::Tensor& back) {
-    const double spread = torch::cdist(z, z).pow(2).mean().item<double>();
-    const double miss = (z - z.index_select(0, back)).pow(2).sum(1).mean().item<double>();
-    return spread > 0 ? miss / spread : 0.0;
-  };
-  return relative(zs, backward.index_select(0, forward)) + relative(zt, forward.index_select(0, backward));
-}
-
-double choose_hubness(const torch::Tensor& d, const torch::Tensor& zs, const torch::Tensor& zt,
-                      const std::vector<double>& candidates) {
-  double best_lambda = candidates.empty() ? 0.0 : candidates.front(), best = INFINITY;
-  for (double lambda : candidates) {
-    const double e = round_trip_error(hubness_corrected(d, lambda), zs, zt);
-    if (e < best * 0.99) {
-      best = e;
-      best_lambda = lambda;
-    }
-  }
-  return best_lambda;
-}
-
-torch::Tensor retrieval_anchors(const torch::Tensor& d, const torch::Tensor& to_codes, int64_t k) {
-  k = std::clamp<int64_t>(k, 1, d.size(1));
-  const torch::Tensor nearest = std::get<1>(d.topk(k, 1, /*largest=*/false));  // [#from, k]
-  return to_codes.index_select(0, nearest.reshape({-1})).reshape({d.size(0), k, to_codes.size(1)}).mean(1);
-}
-
 std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discriminator& Ds, Discriminator& Dt,
                                              GanDomain& source, GanDomain& target, const Similarity& sim,
-                                             const Hyper& h, StageReporter& reporter) {
-  const long iterations = h.integer("gan.iterations");
-  const int64_t batch = std::max(1L, h.integer("gan.batch"));
-  const double prior = h("gan.prior_fraction");
-  const double w_sim = h("gan.sim_weight"), w_cyc = h("gan.cycle_weight"), w_adv = h("gan.adv_weight");
-  const double w_ret = h("gan.retrieval_weight");
+                                             const CycleGanConfig& config, StageReporter& reporter) {
+  const long iterations = config.iterations;
+  const int64_t batch = config.batch;
+  const double prior = config.prior_fraction;
+  const double w_sim = config.sim_weight, w_cyc = config.cycle_weight, w_adv = config.adv_weight;
+  const double w_ret = config.retrieval_weight;
   torch::nn::Module generators;
   generators.register_module("G", G.ptr());
   generators.register_module("F", F.ptr());
   torch::nn::Module discriminators;
   discriminators.register_module("Ds", Ds.ptr());
   discriminators.register_module("Dt", Dt.ptr());
-  FusedAdam opt_g = make_adam(generators, h("gan.lr"), 0.0);
-  FusedAdam opt_d = make_adam(discriminators, h("gan.d_lr"), 0.0);
+  FusedAdam opt_g = make_adam(generators, config.lr, 0.0);
+  FusedAdam opt_d = make_adam(discriminators, config.d_lr, 0.0);
   const std::vector<torch::Tensor> d_params = discriminators.parameters();
   for (auto* v : {&source.vae, &target.vae})
     for (auto& p : (*v)->parameters()) p.requires_grad_(false);

@@ -1,49 +1,21 @@
 // The three training stages of VC-GAN on prepared tensors (section 4.2 of Gao et al. 2018).
-// Private to autodt_vcgan; train.cpp prepares data, saves results and reports them.
+// Private to autodt_vcgan; train.cpp prepares data, saves results and reports them. Each takes its
+// own stage's part of the configuration.
 #pragma once
 
 #include <torch/torch.h>
 
-#include <chrono>
 #include <functional>
 #include <map>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "autodt/core/cancel.h"
+#include "autodt/vcgan/config.h"
 #include "vcgan/networks.h"
+#include "vcgan/stage_reporter.h"
 
 namespace autodt::vcgan {
-
-// Read access to the hyperparameter map with a clear error for a missing key.
-class Hyper {
-public:
-  explicit Hyper(const std::map<std::string, double>& values) : values_(values) {}
-  double operator()(const std::string& key) const;
-  long integer(const std::string& key) const;
-
-private:
-  const std::map<std::string, double>& values_;
-};
-
-// Progress and cancellation of one stage: events at most every 0.1 s (and always the last one).
-class StageReporter {
-public:
-  StageReporter(std::string stage, const ProgressCallback& progress, const CancelToken* cancel);
-  // Throws autodt::Cancelled when cancelled.
-  void step(long iteration, long total, const std::map<std::string, double>& losses, bool force = false);
-  void message(const std::string& text);
-  double elapsed() const;
-  const std::string& stage() const { return stage_; }
-
-private:
-  std::string stage_;
-  const ProgressCallback& progress_;
-  const CancelToken* cancel_;
-  std::chrono::steady_clock::time_point start_;
-  double last_emit_ = -1.0;
-};
 
 // Encoder means and log-variances of x [N, #V, 9], and decoding of z [N, latent], in chunks, without
 // gradients.
@@ -59,11 +31,11 @@ struct VaeStageResult {
   double val_recon = -1.0;   // on the validation shapes; negative without any
 };
 
-// Eq. 3: summed squared error + vae.kl_weight KL + vae.l2_weight ||W||^2, Adam, batches of vae.batch
-// (the whole set when smaller). Every vae.check_every iterations the reconstruction error of x_val
-// (of x_train when x_val is empty) is measured; after vae.patience checks without a 0.5% relative
-// improvement training stops and the best weights are kept (vae.patience 0: run all iterations).
-VaeStageResult train_vae(Vae& vae, const torch::Tensor& x_train, const torch::Tensor& x_val, const Hyper& h,
+// Eq. 3: summed squared error + kl_weight KL + l2_weight ||W||^2, Adam, batches of `batch` (the
+// whole set when smaller). Every check_every iterations the reconstruction error of x_val (of
+// x_train when x_val is empty) is measured; after `patience` checks without a 0.5% relative
+// improvement training stops and the best weights are kept (patience 0: run all iterations).
+VaeStageResult train_vae(Vae& vae, const torch::Tensor& x_train, const torch::Tensor& x_val, const VaeConfig& config,
                          StageReporter& reporter);
 
 struct SimStageResult {
@@ -74,18 +46,18 @@ struct SimStageResult {
 };
 
 // Eq. 7 on all pairs (i, j) of zs [Ns, L] x zt [Nt, L] with targets d [Ns, Nt] (scaled, possibly
-// hubness-corrected LFD): simnet.iterations at simnet.batch / simnet.lr, then simnet.iterations2 at
-// simnet.batch2 / simnet.lr2; a simnet.validation fraction of the pairs is held out to report the
-// error on unseen pairs. The errors are relative to `raw` [Ns, Nt], the uncorrected distances scaled
+// hubness-corrected LFD): `iterations` at `batch` / `lr`, then `iterations2` at `batch2` / `lr2`; a
+// `validation` fraction of the pairs is held out to report the error on unseen pairs. The errors are relative to `raw` [Ns, Nt], the uncorrected distances scaled
 // as the paper scales them (so that they match the paper's figure whatever the correction):
 // |prediction - d| * raw_per_unit / raw, raw_per_unit being units of `raw` per unit of d.
 SimStageResult train_simnet(SimNet& sim, const torch::Tensor& zs, const torch::Tensor& zt, const torch::Tensor& d,
-                            const torch::Tensor& raw, double raw_per_unit, const Hyper& h, StageReporter& reporter);
+                            const torch::Tensor& raw, double raw_per_unit, const SimNetConfig& config,
+                            StageReporter& reporter);
 
 // Section 5.3: the embedding distance is trained to 0 on `pairs` (source index, target index) and to
 // `far` on every other pair, with the SimNet schedule.
 SimStageResult train_semantic(SemanticSim& sim, const torch::Tensor& zs, const torch::Tensor& zt,
-                              const std::vector<std::pair<int, int>>& pairs, double far, const Hyper& h,
+                              const std::vector<std::pair<int, int>>& pairs, double far, const SimNetConfig& config,
                               StageReporter& reporter);
 
 // The frozen parts CycleGAN training works with, per set: the VAE, encoder means and log-variances of
@@ -98,46 +70,18 @@ struct GanDomain {
   torch::Tensor mean, logvar, real, anchor;
 };
 
-// Hubness correction of a cross-set distance matrix: d - lambda (row means + column means - overall
-// mean); lambda 1 is double centring. Raw light field distances between two different characters
-// can be dominated by how "central" each shape is: a few generic poses are near every shape of the
-// other set and win most retrievals (on the synthetic quadrupeds lambda 1 halves the median rank of
-// the true pose among retrieved targets, 4 -> 2 of 60). Where the row and column means carry pose
-// (the bars: a straight bar is near everything because it is the middle of the pose space) the
-// correction hurts, so choose_hubness picks lambda per pair of sets.
-//   d  #S by #T distances
-// Returns #S by #T.
-torch::Tensor hubness_corrected(const torch::Tensor& d, double lambda);
-
-// How far retrieval by `d` fails to come back: the mean squared latent distance from each source
-// shape to the source shape retrieved from its retrieved target (argmin of its row, then of that
-// column), over the mean squared distance between two source shapes; plus the same from the target
-// side. 0 when retrieval is a bijection.
-//   d  #S by #T, zs  #S by latent, zt  #T by latent
-double round_trip_error(const torch::Tensor& d, const torch::Tensor& zs, const torch::Tensor& zt);
-
-// The lambda of `candidates` (tried in order; a later one must improve by 1%) whose
-// hubness-corrected distances give the smallest round_trip_error: an unsupervised check that needs
-// no correspondences.
-double choose_hubness(const torch::Tensor& d, const torch::Tensor& zs, const torch::Tensor& zt,
-                      const std::vector<double>& candidates);
-
-// Retrieval anchors: for each row i of `d` (#from by #to), the mean of the rows of `to_codes`
-// (#to by latent) at the k smallest entries of d's row i. Returns #from by latent.
-torch::Tensor retrieval_anchors(const torch::Tensor& d, const torch::Tensor& to_codes, int64_t k);
-
 using Similarity = std::function<torch::Tensor(const torch::Tensor& zs, const torch::Tensor& zt)>;
 
-// Eqs. 4-10 with a least-squares GAN: L_Sim + gan.cycle_weight L_Cycle + gan.adv_weight L_GAN for
-// G and F, the discriminators trained against them, gan.iterations at gan.batch. Latent batches are
-// drawn from N(0, I) (the VAE prior), a 1 - gan.prior_fraction share from the posteriors of the
-// sets' shapes instead. Our addition, weighted by gan.retrieval_weight (0 in the paper preset):
+// Eqs. 4-10 with a least-squares GAN: L_Sim + cycle_weight L_Cycle + adv_weight L_GAN for G and F,
+// the discriminators trained against them, `iterations` at `batch`. Latent batches are drawn from
+// N(0, I) (the VAE prior), a 1 - prior_fraction share from the posteriors of the sets' shapes
+// instead. Our addition, weighted by retrieval_weight (0 in the paper preset):
 // L_Retrieval, the L1 distance of G's image of a posterior sample of source shape i to the source
 // domain's anchor of i (and likewise for F), anchors the
 // generators to what the exact distances say on the training shapes, where SimNet is only an
 // approximation of them. Returns the last iteration's losses.
 std::map<std::string, double> train_cyclegan(Generator& G, Generator& F, Discriminator& Ds, Discriminator& Dt,
                                              GanDomain& source, GanDomain& target, const Similarity& sim,
-                                             const Hyper& h, StageReporter& reporter);
+                                             const CycleGanConfig& config, StageReporter& reporter);
 
 }  // namespace autodt::vcgan

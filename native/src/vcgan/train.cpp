@@ -1,19 +1,17 @@
-// train_model: prepares both sets (ACAP features, scaling, augmentation), runs the three stages
-// (VAEs, SimNet on light field distances, CycleGAN) and saves each finished stage at once.
+// train_model: prepares both sets, then runs the stages one after the other (the VAEs, SimNet on
+// light field distances or the semantic variant, the CycleGAN), each saved in the model folder as
+// soon as it finishes; a resumed run loads the finished ones instead.
 #include "autodt/vcgan/train.h"
 
-#include <algorithm>
-#include <cmath>
-#include <set>
-#include <thread>
-
-#include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
+#include "autodt/core/threads.h"
 #include "autodt/io/npy.h"
 #include "autodt/lfd/lfd.h"
 #include "vcgan/allocator.h"
+#include "vcgan/distances.h"
 #include "vcgan/features.h"
 #include "vcgan/model_files.h"
+#include "vcgan/prepare.h"
 #include "vcgan/stages.h"
 
 namespace fs = std::filesystem;
@@ -22,87 +20,28 @@ namespace autodt {
 namespace vcgan {
 namespace {
 
-const std::vector<std::string> kStages = {"vae_source", "vae_target", "simnet", "cyclegan"};
+// Where a stage's progress goes and how its random numbers start.
+struct StageContext {
+  unsigned long seed;
+  int threads;
+  const ProgressCallback& progress;
+  const CancelToken* cancel;
 
-int resolve_threads(int threads) {
-  return threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-}
-
-// One training set as the networks see it.
-struct PreparedSet {
-  std::string role;  // "source" / "target"
-  MatrixX3d rest;
-  MatrixX3i F;
-  std::shared_ptr<const NeighbourMean> mean;
-  SetRecord record;
-  std::vector<AcapFeatures> features;  // the given shapes, then the blends
-  torch::Tensor x;                     // all of them scaled, [N, #V, 9]
-  torch::Tensor train_idx, val_idx;    // rows of x for VAE training / validation
+  // Seeded before a stage makes its networks, so a resumed run initialises them as an uninterrupted
+  // one does.
+  void seed_stage(int k) const { torch::manual_seed(seed * 1000003ull + static_cast<unsigned long>(k)); }
 };
 
-PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const Hyper& h,
-                        unsigned long seed, int threads, StageReporter& reporter) {
-  if (set.size() < 2) throw Error("the " + role + " set has " + std::to_string(set.size()) + " shape(s); training needs at least 2");
-  if (rest_index < 0 || rest_index >= set.size()) {
-    throw UsageError("rest shape index " + std::to_string(rest_index) + " is outside the " + role + " set (0.." +
-                     std::to_string(set.size() - 1) + ")");
-  }
-  PreparedSet p;
-  p.role = role;
-  p.rest = rounded_rest(set.shapes[rest_index]);
-  p.F = set.F;
-  p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(set.F, set.vertex_count()));
-  p.record.rest_name = set.names.empty() ? std::to_string(rest_index) : set.names[rest_index];
-  p.record.rest_index = rest_index;
-  p.record.vertices = set.vertex_count();
-  p.record.shapes = set.size();
-  p.record.fingerprint = fingerprint(set);
-  reporter.message("computing ACAP features of the " + role + " set (" + std::to_string(set.size()) + " shapes, " +
-                   std::to_string(set.vertex_count()) + " vertices)");
-  const AcapExtractor extractor(p.rest, set.F);
-  p.features = extractor.features(set.shapes, threads);
-  fit_scaling(p.features, p.record);
-
-  // Held-out shapes for the VAE's early stopping, then blends of the remaining ones.
-  const int n = set.size();
-  torch::manual_seed(seed * 7919 + (role == "source" ? 11 : 13));
-  int n_val = static_cast<int>(std::floor(h("vae.validation") * n));
-  if (n - n_val < 2) n_val = 0;
-  const torch::Tensor perm = torch::randperm(n);
-  std::vector<int64_t> val(perm.data_ptr<int64_t>(), perm.data_ptr<int64_t>() + n_val);
-  std::vector<int64_t> train(perm.data_ptr<int64_t>() + n_val, perm.data_ptr<int64_t>() + n);
-  std::sort(val.begin(), val.end());
-  std::sort(train.begin(), train.end());
-
-  const int min_shapes = static_cast<int>(h.integer("augment.min_shapes"));
-  if (n < min_shapes && train.size() >= 2) {
-    const torch::Tensor xs = scale_features(p.features, p.record);
-    const torch::Tensor flat = xs.index_select(0, torch::tensor(train)).reshape({static_cast<int64_t>(train.size()), -1});
-    torch::Tensor d = torch::cdist(flat.unsqueeze(0), flat.unsqueeze(0)).squeeze(0);
-    d.fill_diagonal_(INFINITY);
-    const torch::Tensor nearest = d.argmin(1);
-    const int want = min_shapes - n;
-    const int per = (want + static_cast<int>(train.size()) - 1) / static_cast<int>(train.size());
-    const torch::Tensor order = torch::randperm(static_cast<int64_t>(train.size()));
-    int added = 0;
-    for (int k = 1; k <= per && added < want; ++k) {
-      const double w = static_cast<double>(k) / (per + 1);
-      for (int64_t r = 0; r < order.size(0) && added < want; ++r) {
-        const int64_t a = order[r].item<int64_t>(), b = nearest[a].item<int64_t>();
-        p.features.push_back((1.0 - w) * p.features[train[a]] + w * p.features[train[b]]);
-        train.push_back(static_cast<int64_t>(p.features.size()) - 1);
-        ++added;
-      }
-    }
-    p.record.augmented = added;
-    reporter.message("the " + role + " set has " + std::to_string(n) + " shapes (< " + std::to_string(min_shapes) +
-                     "): added " + std::to_string(added) +
-                     " blends of shapes with their nearest neighbour in feature space");
-  }
-  p.x = scale_features(p.features, p.record);
-  p.train_idx = torch::tensor(train, torch::kLong);
-  p.val_idx = torch::tensor(val, torch::kLong);
-  return p;
+std::vector<std::pair<int, int>> semantic_indices(const ShapeSet& source, const ShapeSet& target,
+                                                  const std::vector<std::pair<std::string, std::string>>& names) {
+  auto find = [](const ShapeSet& set, const std::string& name, const char* role) {
+    for (int i = 0; i < set.size(); ++i)
+      if (set.names[i] == name || fs::path(name).filename() == set.names[i]) return i;
+    throw UsageError(std::string("semantic pair names '") + name + "', which is not a shape of the " + role + " set");
+  };
+  std::vector<std::pair<int, int>> pairs;
+  for (const auto& [a, b] : names) pairs.push_back({find(source, a, "source"), find(target, b, "target")});
+  return pairs;
 }
 
 void check_resumable(const Manifest& saved, const Manifest& now, const fs::path& dir) {
@@ -115,233 +54,248 @@ void check_resumable(const Manifest& saved, const Manifest& now, const fs::path&
   if (saved.source.rest_index != now.source.rest_index || saved.target.rest_index != now.target.rest_index) fail("the rest shape");
   if (saved.seed != now.seed) fail("the seed");
   if (saved.semantic_pairs != now.semantic_pairs) fail("the semantic pairs");
-  for (const auto& [k, v] : now.hyper) {
-    auto it = saved.hyper.find(k);
-    if (it == saved.hyper.end() || it->second != v) fail("hyperparameter " + k);
+  for (const auto& p : parameters()) {
+    if (parameter_value(saved.config, p.key) != parameter_value(now.config, p.key)) fail("hyperparameter " + p.key);
   }
 }
 
-// The hubness correction's lambda (see hubness_corrected): simnet.hubness when it is in [0, 1],
-// else chosen from 0, 0.25, ..., 1 by round-trip retrieval on the encoder means.
-double hubness_lambda(const torch::Tensor& lfd, const torch::Tensor& zs, const torch::Tensor& zt, const Hyper& h) {
-  const double fixed = h("simnet.hubness");
-  if (fixed >= 0 && fixed <= 1) return fixed;
-  return choose_hubness(lfd, zs, zt, {0.0, 0.25, 0.5, 0.75, 1.0});
+// The model folder being trained into. The manifest lists a stage only after the stage's files are
+// written, so the folder always describes a consistent set of finished stages.
+class ModelFolder {
+public:
+  // Refuses a folder that holds a model (unless resuming) or other files, before any work is done.
+  static void check_usable(const fs::path& dir, bool resume) {
+    const bool exists = fs::exists(dir / "manifest.json");
+    if (exists && !resume) {
+      throw UsageError("model folder " + dir.string() +
+                       " already holds a model: pass --resume to continue it, or choose another folder");
+    }
+    if (!exists && fs::exists(dir) && !fs::is_empty(dir)) {
+      throw UsageError("model folder " + dir.string() + " is not empty and holds no autodt model");
+    }
+  }
+
+  // Continues the saved model in `dir` (checked against `m`) or starts a new one with the rest meshes.
+  ModelFolder(fs::path dir, Manifest m, const PreparedSet& S, const PreparedSet& T) : dir_(std::move(dir)), m_(std::move(m)) {
+    if (fs::exists(dir_ / "manifest.json")) {
+      const Manifest saved = read_manifest(dir_);
+      check_resumable(saved, m_, dir_);
+      m_.finished = saved.finished;
+      m_.stages = saved.stages;
+      m_.hubness = saved.hubness;
+      m_.lfd_min = saved.lfd_min;
+      m_.lfd_max = saved.lfd_max;
+    } else {
+      fs::create_directories(dir_);
+      write_obj(dir_ / "source_rest.obj", S.rest, S.F);
+      write_obj(dir_ / "target_rest.obj", T.rest, T.F);
+      write_manifest(dir_, m_);
+    }
+  }
+
+  fs::path file(const std::string& name) const { return dir_ / name; }
+  bool finished(const std::string& stage) const { return m_.has(stage); }
+  Manifest& manifest() { return m_; }
+  const TrainResult& result() const { return result_; }
+
+  // Records a finished stage whose files are written.
+  void finish(const std::string& stage, double seconds, const std::map<std::string, double>& values) {
+    m_.stages[stage] = StageRecord{seconds, values};
+    m_.finished.push_back(stage);
+    write_manifest(dir_, m_);
+    result_.stages_run.push_back(stage);
+    result_.stage_seconds[stage] = seconds;
+    for (const auto& [k, v] : values) result_.final_losses[stage + "." + k] = v;
+  }
+
+private:
+  fs::path dir_;
+  Manifest m_;
+  TrainResult result_;
+};
+
+Manifest new_manifest(const TrainOptions& options, int threads, const PreparedSet& S, const PreparedSet& T) {
+  Manifest m;
+  m.config = options.config;
+  m.seed = options.seed;
+  m.threads = threads;
+  m.semantic_pairs = options.semantic_pairs;
+  m.source = S.record;
+  m.target = T.record;
+  return m;
+}
+
+// Stage 1 (k = 0 source, 1 target): one VAE, trained or loaded.
+Vae vae_stage(int k, const PreparedSet& P, const VaeConfig& config, ModelFolder& folder, const StageContext& ctx) {
+  const std::string stage = k == 0 ? "vae_source" : "vae_target";
+  Vae vae(P.mean, config.latent);
+  if (folder.finished(stage)) {
+    load_module(vae.ptr(), folder.file(stage + ".pt"));
+  } else {
+    ctx.seed_stage(k);
+    vae = Vae(P.mean, config.latent);
+    StageReporter rep(stage, ctx.progress, ctx.cancel);
+    const VaeStageResult r = train_vae(vae, P.x.index_select(0, P.train_idx), P.x.index_select(0, P.val_idx), config, rep);
+    save_module(vae.ptr(), folder.file(stage + ".pt"));
+    std::map<std::string, double> values = {{"iterations", static_cast<double>(r.iterations)},
+                                            {"best_iteration", static_cast<double>(r.best_iteration)},
+                                            {"train_recon", r.train_recon}};
+    if (r.val_recon >= 0) values["val_recon"] = r.val_recon;
+    folder.finish(stage, rep.elapsed(), values);
+  }
+  vae->eval();
+  return vae;
 }
 
 // The shapes whose light field distances SimNet learns: the VAE's reconstructions of the set's shapes
-// (simnet.decoded 1), or the shapes themselves, the blends of augmentation rebuilt from their features.
-std::vector<MatrixX3d> similarity_shapes(Vae& vae, const PreparedSet& p, const torch::Tensor& z, const Hyper& h,
-                                         int threads, const CancelToken* cancel) {
+// (simnet.decoded), or the shapes themselves, the blends of augmentation rebuilt from their features.
+std::vector<MatrixX3d> similarity_shapes(Vae& vae, const PreparedSet& p, const torch::Tensor& z, bool decoded,
+                                         const StageContext& ctx) {
   const AcapReconstructor rec(p.rest, p.F);
-  if (h.integer("simnet.decoded") == 0) return rec.reconstruct(p.features, threads, {}, cancel);
-  return rec.reconstruct(unscale_features(decode_all(vae, z), p.record), threads, {}, cancel);
+  if (!decoded) return rec.reconstruct(p.features, ctx.threads, {}, ctx.cancel);
+  return rec.reconstruct(unscale_features(decode_all(vae, z), p.record), ctx.threads, {}, ctx.cancel);
+}
+
+// The raw light field distances of the training shapes [#S, #T], kept in the model folder as lfd.npy
+// for the CycleGAN's retrieval anchors (and for a person to inspect).
+torch::Tensor training_lfd(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const PreparedSet& T, const torch::Tensor& zs,
+                           const torch::Tensor& zt, bool decoded, const fs::path& file, const StageContext& ctx) {
+  const auto shapes_s = similarity_shapes(vae_s, S, zs, decoded, ctx);
+  const auto shapes_t = similarity_shapes(vae_t, T, zt, decoded, ctx);
+  const auto lfd_s = lfd_descriptors(shapes_s, S.F, ctx.threads, ctx.progress, ctx.cancel);
+  const auto lfd_t = lfd_descriptors(shapes_t, T.F, ctx.threads, ctx.progress, ctx.cancel);
+  const auto dist = lfd_distance_matrix(lfd_s, lfd_t, ctx.threads, ctx.cancel);
+  std::vector<float> flat;
+  for (const auto& row : dist) flat.insert(flat.end(), row.begin(), row.end());
+  write_npy(file, flat, {dist.size(), dist[0].size()});
+  return torch::tensor(flat).reshape({static_cast<int64_t>(dist.size()), static_cast<int64_t>(dist[0].size())});
+}
+
+torch::Tensor read_training_lfd(const fs::path& file, int64_t ns, int64_t nt) {
+  const NpyArray a = read_npy(file);
+  if (a.shape.size() != 2 || static_cast<int64_t>(a.shape[0]) != ns || static_cast<int64_t>(a.shape[1]) != nt) {
+    throw Error("model " + file.parent_path().string() + ": lfd.npy does not match the training sets (train into a new folder)");
+  }
+  return torch::from_blob(const_cast<float*>(a.data.data()), {ns, nt}, torch::kFloat).clone();
+}
+
+// What the CycleGAN stage needs of the similarity stage.
+struct SimilarityModel {
+  SimNet simnet{nullptr};
+  SemanticSim semantic{nullptr};
+  torch::Tensor distances;  // the hubness-corrected light field distances; undefined in semantic transfer
+
+  torch::Tensor operator()(const torch::Tensor& zs, const torch::Tensor& zt) const {
+    return semantic ? semantic.ptr()->forward(zs, zt) : simnet.ptr()->forward(zs, zt);
+  }
+};
+
+// Stage 2: SimNet on the (hubness-corrected) light field distances of the training shapes, or the
+// semantic variant on given pairs; trained or loaded, then frozen.
+SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const PreparedSet& T,
+                            const VaeImpl::Encoded& enc_s, const VaeImpl::Encoded& enc_t,
+                            const std::vector<std::pair<int, int>>& pairs, const TrainConfig& config,
+                            ModelFolder& folder, const StageContext& ctx) {
+  const SimNetConfig& sc = config.simnet;
+  const bool semantic = !pairs.empty();
+  ctx.seed_stage(2);
+  SimilarityModel sim{SimNet(config.vae.latent), SemanticSim(config.vae.latent, config.semantic.embedding), {}};
+  if (!semantic) sim.semantic = nullptr;
+  const std::shared_ptr<torch::nn::Module> module =
+      semantic ? std::static_pointer_cast<torch::nn::Module>(sim.semantic.ptr()) : std::static_pointer_cast<torch::nn::Module>(sim.simnet.ptr());
+  const fs::path weights = folder.file(semantic ? "semantic.pt" : "simnet.pt");
+  const fs::path lfd_file = folder.file("lfd.npy");
+  Manifest& m = folder.manifest();
+  if (folder.finished("simnet")) {
+    load_module(module, weights);
+    if (!semantic) sim.distances = hubness_corrected(read_training_lfd(lfd_file, S.x.size(0), T.x.size(0)), m.hubness);
+  } else {
+    StageReporter rep("simnet", ctx.progress, ctx.cancel);
+    std::map<std::string, double> values;
+    SimStageResult r;
+    if (semantic) {
+      rep.message("semantic transfer: " + std::to_string(pairs.size()) + " given pairs replace the light field distances");
+      r = train_semantic(sim.semantic, enc_s.mean, enc_t.mean, pairs, sc.lfd_high, sc, rep);
+    } else {
+      rep.message("light field distances of " + std::to_string(S.x.size(0)) + " x " + std::to_string(T.x.size(0)) +
+                  (sc.decoded ? " decoded shapes" : " shapes"));
+      const torch::Tensor lfd = training_lfd(vae_s, vae_t, S, T, enc_s.mean, enc_t.mean, sc.decoded, lfd_file, ctx);
+      m.hubness = hubness_lambda(lfd, enc_s.mean, enc_t.mean, sc.hubness);
+      rep.message("hubness correction of the light field distances: lambda " + std::to_string(m.hubness).substr(0, 4) +
+                  (sc.hubness ? "" : " (chosen by round-trip retrieval)"));
+      values["hubness"] = m.hubness;
+      const SimilarityTargets t = similarity_targets(lfd, m.hubness, sc.lfd_low, sc.lfd_high);
+      m.lfd_min = t.min;
+      m.lfd_max = t.max;
+      values["lfd_seconds"] = rep.elapsed();
+      r = train_simnet(sim.simnet, enc_s.mean, enc_t.mean, t.scaled, t.raw_scaled, t.raw_per_unit, sc, rep);
+      sim.distances = t.corrected;
+    }
+    save_module(module, weights);
+    values["iterations"] = static_cast<double>(r.iterations);
+    values["loss"] = r.loss;
+    values["train_rel_error"] = r.train_rel_error;
+    if (r.val_rel_error >= 0) values["val_rel_error"] = r.val_rel_error;
+    folder.finish("simnet", rep.elapsed(), values);
+  }
+  module->eval();
+  for (auto& p : module->parameters()) p.requires_grad_(false);
+  return sim;
+}
+
+// Stage 3: the latent CycleGAN, when not finished.
+void cyclegan_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const PreparedSet& T, const VaeImpl::Encoded& enc_s,
+                    const VaeImpl::Encoded& enc_t, const SimilarityModel& sim, const CycleGanConfig& config, int latent,
+                    ModelFolder& folder, const StageContext& ctx) {
+  if (folder.finished("cyclegan")) return;
+  ctx.seed_stage(3);
+  StageReporter rep("cyclegan", ctx.progress, ctx.cancel);
+  Generator G(latent, config.residual), F(latent, config.residual);
+  G->set_statistics(enc_s.mean, enc_t.mean);
+  F->set_statistics(enc_t.mean, enc_s.mean);
+  Discriminator Ds(S.mean), Dt(T.mean);
+  GanDomain ds{vae_s, enc_s.mean, enc_s.logvar, decode_all(vae_s, enc_s.mean), {}};
+  GanDomain dt{vae_t, enc_t.mean, enc_t.logvar, decode_all(vae_t, enc_t.mean), {}};
+  if (sim.distances.defined()) {
+    ds.anchor = retrieval_anchors(sim.distances, enc_t.mean, config.anchor_k);
+    dt.anchor = retrieval_anchors(sim.distances.t(), enc_s.mean, config.anchor_k);
+  }
+  const auto losses = train_cyclegan(G, F, Ds, Dt, ds, dt, std::cref(sim), config, rep);
+  save_module(G.ptr(), folder.file("G.pt"));
+  save_module(F.ptr(), folder.file("F.pt"));
+  save_module(Ds.ptr(), folder.file("D_source.pt"));
+  save_module(Dt.ptr(), folder.file("D_target.pt"));
+  folder.finish("cyclegan", rep.elapsed(), losses);
 }
 
 }  // namespace
 }  // namespace vcgan
 
 TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs::path& model_dir,
-                        const TrainOptions& options_in, const ProgressCallback& progress, const CancelToken* cancel,
+                        const TrainOptions& options, const ProgressCallback& progress, const CancelToken* cancel,
                         bool resume) {
   using namespace vcgan;
+  validate(options.config);
+  const TrainConfig& config = options.config;
   install_caching_allocator();
-  // Every key: the given ones over the preset's.
-  TrainOptions options = preset_options(options_in.preset);
-  for (const auto& [k, v] : options_in.hyper) {
-    if (!options.hyper.count(k)) throw UsageError("unknown hyperparameter '" + k + "'");
-    options.hyper[k] = v;
-  }
-  options.seed = options_in.seed;
-  options.threads = options_in.threads;
-  options.rest_source = options_in.rest_source;
-  options.rest_target = options_in.rest_target;
-  options.semantic_pairs = options_in.semantic_pairs;
-  const Hyper h(options.hyper);
-  const int threads = resolve_threads(options.threads);
-  torch::set_num_threads(threads);
-  const int64_t latent = h.integer("latent");
-
-  // Semantic pairs name shapes of the sets.
-  std::vector<std::pair<int, int>> pairs;
-  for (const auto& [a, b] : options.semantic_pairs) {
-    auto find = [](const ShapeSet& set, const std::string& name, const char* role) {
-      for (int i = 0; i < set.size(); ++i)
-        if (set.names[i] == name || fs::path(name).filename() == set.names[i]) return i;
-      throw UsageError(std::string("semantic pair names '") + name + "', which is not a shape of the " + role + " set");
-    };
-    pairs.push_back({find(source, a, "source"), find(target, b, "target")});
-  }
-
-  Manifest m;
-  m.preset = options.preset;
-  m.seed = options.seed;
-  m.threads = threads;
-  m.hyper = options.hyper;
-  m.semantic_pairs = options.semantic_pairs;
-
-  const bool exists = fs::exists(model_dir / "manifest.json");
-  if (exists && !resume) {
-    throw UsageError("model folder " + model_dir.string() +
-                     " already holds a model: pass --resume to continue it, or choose another folder");
-  }
-  if (!exists && fs::exists(model_dir) && !fs::is_empty(model_dir)) {
-    throw UsageError("model folder " + model_dir.string() + " is not empty and holds no autodt model");
-  }
+  const StageContext ctx{options.seed, resolve_thread_count(options.threads), progress, cancel};
+  torch::set_num_threads(ctx.threads);
+  const auto pairs = semantic_indices(source, target, options.semantic_pairs);
+  ModelFolder::check_usable(model_dir, resume);
 
   StageReporter prep("prepare", progress, cancel);
-  PreparedSet S = prepare_set("source", source, options.rest_source, h, options.seed, threads, prep);
-  PreparedSet T = prepare_set("target", target, options.rest_target, h, options.seed, threads, prep);
-  m.source = S.record;
-  m.target = T.record;
-  if (cancel) cancel->throw_if_cancelled();
+  const double validation = config.vae.validation;
+  const PreparedSet S = prepare_set("source", source, options.rest_source, config.augment, validation, options.seed, ctx.threads, prep);
+  const PreparedSet T = prepare_set("target", target, options.rest_target, config.augment, validation, options.seed, ctx.threads, prep);
+  prep.check_cancelled();
+  ModelFolder folder(model_dir, new_manifest(options, ctx.threads, S, T), S, T);
 
-  if (exists) {
-    const Manifest saved = read_manifest(model_dir);
-    check_resumable(saved, m, model_dir);
-    m.finished = saved.finished;
-    m.stages = saved.stages;
-    m.hubness = saved.hubness;
-    m.lfd_min = saved.lfd_min;
-    m.lfd_max = saved.lfd_max;
-  } else {
-    fs::create_directories(model_dir);
-    write_obj(model_dir / "source_rest.obj", S.rest, S.F);
-    write_obj(model_dir / "target_rest.obj", T.rest, T.F);
-    write_manifest(model_dir, m);
-  }
-
-  TrainResult result;
-  auto finish = [&](const std::string& stage, double seconds, const std::map<std::string, double>& values) {
-    m.stages[stage] = StageRecord{seconds, values};
-    m.finished.push_back(stage);
-    write_manifest(model_dir, m);
-    result.stages_run.push_back(stage);
-    result.stage_seconds[stage] = seconds;
-    for (const auto& [k, v] : values) result.final_losses[stage + "." + k] = v;
-  };
-  auto stage_seed = [&](int k) { torch::manual_seed(options.seed * 1000003ull + static_cast<unsigned long>(k)); };
-
-  // Stage 1: one VAE per set.
-  Vae vae_s(S.mean, latent), vae_t(T.mean, latent);
-  for (int k = 0; k < 2; ++k) {
-    PreparedSet& P = k == 0 ? S : T;
-    Vae& vae = k == 0 ? vae_s : vae_t;
-    const std::string stage = kStages[k];
-    const fs::path file = model_dir / (stage + ".pt");
-    if (m.has(stage)) {
-      load_module(vae.ptr(), file);
-      continue;
-    }
-    stage_seed(k);
-    Vae fresh(P.mean, latent);
-    vae = fresh;
-    StageReporter rep(stage, progress, cancel);
-    const VaeStageResult r = train_vae(vae, P.x.index_select(0, P.train_idx), P.x.index_select(0, P.val_idx), h, rep);
-    save_module(vae.ptr(), file);
-    std::map<std::string, double> values = {{"iterations", static_cast<double>(r.iterations)},
-                                            {"best_iteration", static_cast<double>(r.best_iteration)},
-                                            {"train_recon", r.train_recon}};
-    if (r.val_recon >= 0) values["val_recon"] = r.val_recon;
-    finish(stage, rep.elapsed(), values);
-  }
-  for (auto* v : {&vae_s, &vae_t}) (*v)->eval();
+  Vae vae_s = vae_stage(0, S, config.vae, folder, ctx);
+  Vae vae_t = vae_stage(1, T, config.vae, folder, ctx);
   const auto enc_s = encode_all(vae_s, S.x), enc_t = encode_all(vae_t, T.x);
-
-  // Stage 2: SimNet on the light field distances of the decoded shapes (or the semantic variant).
-  const bool semantic = !pairs.empty();
-  // Seeded before the networks are made, so a resumed run initialises them as an uninterrupted one.
-  stage_seed(2);
-  SimNet simnet(latent);
-  SemanticSim semsim(latent, h.integer("semantic.embedding"));
-  const std::string sim_file = semantic ? "semantic.pt" : "simnet.pt";
-  const std::shared_ptr<torch::nn::Module> sim_module =
-      semantic ? std::static_pointer_cast<torch::nn::Module>(semsim.ptr()) : std::static_pointer_cast<torch::nn::Module>(simnet.ptr());
-  // The raw light field distances of the training shapes [#S, #T], kept in the model folder for the
-  // CycleGAN's retrieval anchor (and for a person to inspect).
-  const fs::path lfd_file = model_dir / "lfd.npy";
-  torch::Tensor lfd;
-  if (m.has("simnet")) {
-    load_module(sim_module, model_dir / sim_file);
-    if (!semantic) {
-      const NpyArray a = read_npy(lfd_file);
-      if (a.shape.size() != 2 || static_cast<int64_t>(a.shape[0]) != S.x.size(0) || static_cast<int64_t>(a.shape[1]) != T.x.size(0)) {
-        throw Error("model " + model_dir.string() + ": lfd.npy does not match the training sets (train into a new folder)");
-      }
-      lfd = torch::from_blob(const_cast<float*>(a.data.data()), {S.x.size(0), T.x.size(0)}, torch::kFloat).clone();
-    }
-  } else {
-    StageReporter rep("simnet", progress, cancel);
-    std::map<std::string, double> values;
-    SimStageResult r;
-    if (semantic) {
-      rep.message("semantic transfer: " + std::to_string(pairs.size()) + " given pairs replace the light field distances");
-      r = train_semantic(semsim, enc_s.mean, enc_t.mean, pairs, h("simnet.lfd_high"), h, rep);
-    } else {
-      rep.message("light field distances of " + std::to_string(S.x.size(0)) + " x " + std::to_string(T.x.size(0)) +
-                  (h.integer("simnet.decoded") != 0 ? " decoded shapes" : " shapes"));
-      const auto shapes_s = similarity_shapes(vae_s, S, enc_s.mean, h, threads, cancel);
-      const auto shapes_t = similarity_shapes(vae_t, T, enc_t.mean, h, threads, cancel);
-      const auto lfd_s = lfd_descriptors(shapes_s, S.F, threads, progress, cancel);
-      const auto lfd_t = lfd_descriptors(shapes_t, T.F, threads, progress, cancel);
-      const auto dist = lfd_distance_matrix(lfd_s, lfd_t, threads, cancel);
-      std::vector<float> flat;
-      for (const auto& row : dist) flat.insert(flat.end(), row.begin(), row.end());
-      write_npy(lfd_file, flat, {dist.size(), dist[0].size()});
-      lfd = torch::tensor(flat).reshape({static_cast<int64_t>(dist.size()), static_cast<int64_t>(dist[0].size())});
-      m.hubness = hubness_lambda(lfd, enc_s.mean, enc_t.mean, h);
-      rep.message("hubness correction of the light field distances: lambda " + std::to_string(m.hubness).substr(0, 4) +
-                  (h("simnet.hubness") < 0 ? " (chosen by round-trip retrieval)" : ""));
-      values["hubness"] = m.hubness;
-      torch::Tensor d = hubness_corrected(lfd, m.hubness);
-      m.lfd_min = d.min().item<double>();
-      m.lfd_max = d.max().item<double>();
-      const double lo = h("simnet.lfd_low"), hi = h("simnet.lfd_high");
-      const double span = std::max(1.0, m.lfd_max - m.lfd_min);
-      d = (d - m.lfd_min) / span * (hi - lo) + lo;
-      values["lfd_seconds"] = rep.elapsed();
-      const double raw_span = std::max(1.0, (lfd.max() - lfd.min()).item<double>());
-      const torch::Tensor raw = (lfd - lfd.min()) / raw_span * (hi - lo) + lo;
-      r = train_simnet(simnet, enc_s.mean, enc_t.mean, d, raw, span / raw_span, h, rep);
-    }
-    save_module(sim_module, model_dir / sim_file);
-    values["iterations"] = static_cast<double>(r.iterations);
-    values["loss"] = r.loss;
-    values["train_rel_error"] = r.train_rel_error;
-    if (r.val_rel_error >= 0) values["val_rel_error"] = r.val_rel_error;
-    finish("simnet", rep.elapsed(), values);
-  }
-  sim_module->eval();
-  for (auto& p : sim_module->parameters()) p.requires_grad_(false);
-
-  // Stage 3: the latent CycleGAN.
-  if (!m.has("cyclegan")) {
-    stage_seed(3);
-    StageReporter rep("cyclegan", progress, cancel);
-    const bool residual = h.integer("gan.residual") != 0;
-    Generator G(latent, residual), F(latent, residual);
-    G->set_statistics(enc_s.mean, enc_t.mean);
-    F->set_statistics(enc_t.mean, enc_s.mean);
-    Discriminator Ds(S.mean), Dt(T.mean);
-    GanDomain ds{vae_s, enc_s.mean, enc_s.logvar, decode_all(vae_s, enc_s.mean), {}};
-    GanDomain dt{vae_t, enc_t.mean, enc_t.logvar, decode_all(vae_t, enc_t.mean), {}};
-    if (lfd.defined()) {
-      const torch::Tensor d = hubness_corrected(lfd, m.hubness);
-      const int64_t k = h.integer("gan.anchor_k");
-      ds.anchor = retrieval_anchors(d, enc_t.mean, k);
-      dt.anchor = retrieval_anchors(d.t(), enc_s.mean, k);
-    }
-    const Similarity sim = [&](const torch::Tensor& zs, const torch::Tensor& zt) {
-      return semantic ? semsim->forward(zs, zt) : simnet->forward(zs, zt);
-    };
-    const auto losses = train_cyclegan(G, F, Ds, Dt, ds, dt, sim, h, rep);
-    save_module(G.ptr(), model_dir / "G.pt");
-    save_module(F.ptr(), model_dir / "F.pt");
-    save_module(Ds.ptr(), model_dir / "D_source.pt");
-    save_module(Dt.ptr(), model_dir / "D_target.pt");
-    finish("cyclegan", rep.elapsed(), losses);
-  }
-  return result;
+  const SimilarityModel sim = similarity_stage(vae_s, vae_t, S, T, enc_s, enc_t, pairs, config, folder, ctx);
+  cyclegan_stage(vae_s, vae_t, S, T, enc_s, enc_t, sim, config.gan, config.vae.latent, folder, ctx);
+  return folder.result();
 }
 
 }  // namespace autodt

@@ -12,13 +12,14 @@
 
 #include "autodt/core/cancel.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/vcgan/config.h"
 
 namespace autodt {
 
-// Every hyperparameter of training. Presets fill it; any field can be overridden afterwards.
-// The implementation documents each field's meaning and default.
+// What one training run is given besides the two sets: the configuration (resolved where the
+// setting entered: see autodt/vcgan/config.h) and the run's own settings.
 struct TrainOptions {
-  std::string preset = "fast";  // "fast" (default), "paper", "tiny" (tests)
+  TrainConfig config;
   unsigned long seed = 0;
   int threads = 0;  // 0: all cores
   int rest_source = 0;
@@ -26,26 +27,7 @@ struct TrainOptions {
   // Optional semantic pairs (source file name, target file name): switches SimNet to the paper's
   // semantic variant (section 5.3).
   std::vector<std::pair<std::string, std::string>> semantic_pairs;
-  // Named numeric hyperparameters (iterations, batch sizes, learning rates, loss weights, ...);
-  // preset_options() fills every key that training reads, and unknown keys are an error.
-  std::map<std::string, double> hyper;
 };
-
-// The options of a preset; throws autodt::UsageError for an unknown preset name.
-TrainOptions preset_options(const std::string& preset);
-
-// One hyperparameter: its key in TrainOptions::hyper, what it means, and its value in each preset.
-struct HyperParameterDoc {
-  std::string key;
-  std::string meaning;
-  double fast = 0, paper = 0, tiny = 0;
-};
-// Every key training reads, in a stable order (the CLI's `autodt train --list-params`).
-const std::vector<HyperParameterDoc>& hyperparameter_docs();
-
-// Sets one hyperparameter from "key=value" text; throws autodt::UsageError for an unknown key or a
-// value that is not a number.
-void set_hyperparameter(TrainOptions& options, const std::string& key_equals_value);
 
 struct TrainResult {
   std::vector<std::string> stages_run;      // stages this call ran (not those resumed past)
@@ -57,7 +39,8 @@ struct TrainResult {
 // manifest is rewritten atomically after it); with `resume`, stages already finished in model_dir
 // (with matching meshes and options) are skipped. Cancellation through `cancel` throws
 // autodt::Cancelled at the next iteration and leaves model_dir as it was after the last finished
-// stage. Throws autodt::Error for unusable sets or an incompatible model_dir.
+// stage. Throws autodt::Error for unusable sets or an incompatible model_dir, autodt::UsageError for a
+// configuration out of range (see validate).
 TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const std::filesystem::path& model_dir,
                         const TrainOptions& options, const ProgressCallback& progress = {},
                         const CancelToken* cancel = nullptr, bool resume = false);

@@ -58,11 +58,10 @@ int run_vae(int argc, char** argv) {
     else throw UsageError("unexpected argument " + a);
   }
   if (split != "random" && split != "pose") throw UsageError("--split is random or pose");
-  TrainOptions o = preset_options(preset);
-  for (const auto& s : sets) set_hyperparameter(o, s);
+  TrainConfig config = preset_config(parse_preset(preset));
+  for (const auto& s : sets) apply_override(config, s);
   install_caching_allocator();
   torch::set_num_threads(threads);
-  const Hyper h(o.hyper);
   const ShapeSet set = load_shape_set(set_path);
   const MatrixX3d rest = rounded_rest(set.shapes[0]);
   const AcapExtractor ex(rest, set.F);
@@ -93,11 +92,11 @@ int run_vae(int argc, char** argv) {
     for (int k : test) ftest.push_back(feats[k]);
     SetRecord record;
     fit_scaling(ftrain, record);
-    Vae vae(mean_op, h.integer("latent"));
+    Vae vae(mean_op, config.vae.latent);
     ProgressCallback none;
     StageReporter rep("vae", none, nullptr);
     const auto t0 = std::chrono::steady_clock::now();
-    const VaeStageResult res = train_vae(vae, scale_features(ftrain, record), torch::zeros({0, set.vertex_count(), 9}), h, rep);
+    const VaeStageResult res = train_vae(vae, scale_features(ftrain, record), torch::zeros({0, set.vertex_count(), 9}), config.vae, rep);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     vae->eval();
     const auto out = unscale_features(decode_all(vae, encode_all(vae, scale_features(ftest, record)).mean), record);

@@ -1,0 +1,131 @@
+// The typed configuration of VC-GAN training (Gao et al. 2018, section 4.2; our additions are
+// documented per field in native/src/vcgan/config.cpp's parameter table). One struct per stage, a
+// field per hyperparameter; the three presets are values of TrainConfig. Resolved once where a
+// setting enters (the CLI's --preset/--set, the Python module's options dict, the add-on's panel),
+// then passed on typed; the model folder's manifest records it and TransferModel::load reads it back.
+// No libtorch types here: included by the CLI, the Python module and the model-folder code.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace autodt {
+
+enum class Preset {
+  fast,   // ours: early stopping, short schedules (minutes on 2 cores)
+  paper,  // section 4.2 of the paper (hours on a CPU)
+  tiny,   // the test suite
+};
+
+// "fast" / "paper" / "tiny"; parse_preset throws autodt::UsageError for another name.
+const char* preset_name(Preset preset);
+Preset parse_preset(const std::string& name);
+
+struct AugmentConfig {
+  int min_shapes = 50;  // a smaller set gets blends of shape pairs up to this count; 0: off
+};
+
+struct VaeConfig {
+  int latent = 128;  // latent dimension of both VAEs (and so of SimNet and the generators)
+  int iterations = 400;
+  int batch = 128;
+  double lr = 2e-4;
+  double kl_weight = 0.01;
+  double l2_weight = 0.01;
+  double validation = 0.1;  // share of each set held out for early stopping
+  int check_every = 25;
+  int patience = 4;  // 0: never stop early
+};
+
+struct SimNetConfig {
+  int iterations = 200;
+  int batch = 512;
+  double lr = 1e-3;
+  int iterations2 = 200;
+  int batch2 = 128;
+  double lr2 = 5e-5;
+  double l2_weight = 1e-4;
+  double validation = 0.1;
+  bool decoded = false;  // learn the distances of the VAE reconstructions instead of the shapes
+  std::optional<double> hubness;  // lambda of the hubness correction; nullopt: chosen per pair
+  double lfd_low = 0.05;
+  double lfd_high = 2.0;
+};
+
+struct SemanticConfig {
+  int embedding = 64;
+};
+
+struct CycleGanConfig {
+  int iterations = 200;
+  int batch = 32;
+  double lr = 1e-3;
+  double d_lr = 1e-4;
+  double sim_weight = 1;
+  double cycle_weight = 2;
+  double adv_weight = 2;
+  double retrieval_weight = 10;
+  int anchor_k = 3;
+  bool residual = false;
+  double prior_fraction = 0;
+};
+
+// Every hyperparameter of training. The member initialisers are the fast preset.
+struct TrainConfig {
+  Preset preset = Preset::fast;  // the preset the values started from (a record: overrides may follow)
+  AugmentConfig augment;
+  VaeConfig vae;
+  SimNetConfig simnet;
+  SemanticConfig semantic;
+  CycleGanConfig gan;
+};
+
+// The values of a preset.
+TrainConfig preset_config(Preset preset);
+
+enum class ParameterType {
+  integer,       // a whole number
+  real,          // a finite number
+  flag,          // 0 or 1 (also "true" / "false")
+  real_or_auto,  // a finite number, or "auto": chosen during training
+};
+
+// One row of the parameter table: `autodt train --list-params`, the README's list, the Python
+// module's parameters() and the add-on's key list all come from it.
+struct Parameter {
+  std::string key;  // e.g. "gan.d_lr"
+  std::string meaning;
+  ParameterType type;
+  double min, max;  // the allowed range, inclusive
+};
+
+// The table, in a stable order.
+const std::vector<Parameter>& parameters();
+
+// What a parameter accepts, in words: "an integer in [1, 4096]", "0 or 1", "auto or a number in
+// [0, 1]" (the text of the range errors and of --list-params).
+std::string allowed_values(const Parameter& parameter);
+
+// A parameter's value in `config`; nullopt for "auto". Flags read as 0 / 1. Throws
+// autodt::UsageError for an unknown key.
+std::optional<double> parameter_value(const TrainConfig& config, const std::string& key);
+
+// The value as text: "auto", an integer, or the shortest decimal that reads back exactly.
+std::string format_parameter(const TrainConfig& config, const std::string& key);
+
+// Sets one parameter (nullopt: "auto"); throws autodt::UsageError naming the key and its allowed
+// values for an unknown key, a value of the wrong type (2.5 for an integer, "auto" where no choice
+// is made) or outside the range.
+void set_parameter(TrainConfig& config, const std::string& key, std::optional<double> value);
+
+// Sets one parameter from "KEY=VALUE" text (the CLI's --set, the panel's overrides); VALUE is a
+// number, "auto", or "true"/"false" for a flag. Throws autodt::UsageError as set_parameter, and for
+// text that is none of these.
+void apply_override(TrainConfig& config, const std::string& key_equals_value);
+
+// Checks every field against the table (for configurations built in code or read from a file);
+// throws autodt::UsageError naming the first key out of range.
+void validate(const TrainConfig& config);
+
+}  // namespace autodt

@@ -1,0 +1,273 @@
+// The presets and the parameter table. "paper" is section 4.2 of Gao et al. 2018; "fast" is ours,
+// chosen from measurements on this project's 2-core benchmark machine (scripts/bench-train.sh):
+// early stopping on held-out shapes replaces fixed VAE schedules and the later stages run far fewer
+// iterations; "tiny" keeps the test suite quick.
+#include "autodt/vcgan/config.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <type_traits>
+
+#include "autodt/core/error.h"
+
+namespace autodt {
+namespace {
+
+// A row of the table with the typed access to its field.
+struct Entry {
+  Parameter parameter;
+  std::function<std::optional<double>(const TrainConfig&)> get;
+  std::function<void(TrainConfig&, std::optional<double>)> put;  // the value already checked
+};
+
+template <class T>
+constexpr ParameterType type_of() {
+  if constexpr (std::is_same_v<T, int>) return ParameterType::integer;
+  else if constexpr (std::is_same_v<T, bool>) return ParameterType::flag;
+  else if constexpr (std::is_same_v<T, double>) return ParameterType::real;
+  else {
+    static_assert(std::is_same_v<T, std::optional<double>>);
+    return ParameterType::real_or_auto;
+  }
+}
+
+template <class Group, class T>
+Entry field(std::string key, Group TrainConfig::*group, T Group::*member, double min, double max, std::string meaning) {
+  Entry e;
+  e.parameter = Parameter{std::move(key), std::move(meaning), type_of<T>(), min, max};
+  e.get = [group, member](const TrainConfig& c) -> std::optional<double> {
+    const T& v = c.*group.*member;
+    if constexpr (std::is_same_v<T, std::optional<double>>) return v;
+    else return static_cast<double>(v);
+  };
+  e.put = [group, member](TrainConfig& c, std::optional<double> v) {
+    T& out = c.*group.*member;
+    if constexpr (std::is_same_v<T, std::optional<double>>) out = v;
+    else if constexpr (std::is_same_v<T, bool>) out = *v != 0;
+    else out = static_cast<T>(*v);
+  };
+  return e;
+}
+
+const std::vector<Entry>& table() {
+  using C = TrainConfig;
+  static const std::vector<Entry> entries = {
+      field("latent", &C::vae, &VaeConfig::latent, 1, 4096, "latent dimension of both VAEs"),
+      field("augment.min_shapes", &C::augment, &AugmentConfig::min_shapes, 0, 100000,
+            "a set with fewer shapes is augmented with blends of each shape and its nearest neighbour (in ACAP "
+            "feature space) up to this count; 0 disables"),
+      field("vae.iterations", &C::vae, &VaeConfig::iterations, 1, 10000000,
+            "VAE training iterations (upper bound with early stopping)"),
+      field("vae.batch", &C::vae, &VaeConfig::batch, 1, 1000000, "VAE batch size (the whole set when smaller)"),
+      field("vae.lr", &C::vae, &VaeConfig::lr, 1e-9, 1,
+            "VAE Adam learning rate (fast: 2e-4; at 1e-3 VAEs of 8-10k vertices often diverged)"),
+      field("vae.kl_weight", &C::vae, &VaeConfig::kl_weight, 0, 1e6, "alpha1: weight of the KL divergence (eq. 3)"),
+      field("vae.l2_weight", &C::vae, &VaeConfig::l2_weight, 0, 1e6,
+            "alpha2: weight of the squared L2 norm of the VAE weights (eq. 3)"),
+      field("vae.validation", &C::vae, &VaeConfig::validation, 0, 0.9,
+            "fraction of each set's shapes held out to measure reconstruction of unseen shapes (early stopping); "
+            "they are still used by the later stages"),
+      field("vae.check_every", &C::vae, &VaeConfig::check_every, 1, 10000000, "iterations between reconstruction checks"),
+      field("vae.patience", &C::vae, &VaeConfig::patience, 0, 1000000,
+            "checks without 0.5% improvement before the VAE stops early (0: never)"),
+      field("simnet.iterations", &C::simnet, &SimNetConfig::iterations, 1, 10000000, "SimNet iterations of the first phase"),
+      field("simnet.batch", &C::simnet, &SimNetConfig::batch, 1, 1000000, "SimNet batch size, first phase (pairs)"),
+      field("simnet.lr", &C::simnet, &SimNetConfig::lr, 1e-9, 1, "SimNet learning rate, first phase"),
+      field("simnet.iterations2", &C::simnet, &SimNetConfig::iterations2, 0, 10000000, "SimNet iterations of the second phase"),
+      field("simnet.batch2", &C::simnet, &SimNetConfig::batch2, 1, 1000000, "SimNet batch size, second phase"),
+      field("simnet.lr2", &C::simnet, &SimNetConfig::lr2, 1e-9, 1, "SimNet learning rate, second phase"),
+      field("simnet.l2_weight", &C::simnet, &SimNetConfig::l2_weight, 0, 1e6,
+            "beta: weight of the squared L2 norm of the SimNet weights (eq. 7)"),
+      field("simnet.validation", &C::simnet, &SimNetConfig::validation, 0, 0.9,
+            "fraction of the (source, target) pairs held out to report SimNet's error on unseen pairs"),
+      field("simnet.decoded", &C::simnet, &SimNetConfig::decoded, 0, 1,
+            "1: SimNet learns the light field distances of the VAE reconstructions of the shapes; 0: of the shapes "
+            "themselves (fast: 0; on the quadrupeds the VAE's blur in the distances cost 0.0011 of transfer error)"),
+      field("simnet.hubness", &C::simnet, &SimNetConfig::hubness, 0, 1,
+            "lambda of the hubness correction of the light field distances SimNet learns and the retrieval anchors "
+            "use (distances less lambda times their row and column means); auto: chosen from 0, 0.25, ..., 1 by "
+            "round-trip retrieval"),
+      field("simnet.lfd_low", &C::simnet, &SimNetConfig::lfd_low, 0, 1000,
+            "the smallest light field distance is scaled to this value"),
+      field("simnet.lfd_high", &C::simnet, &SimNetConfig::lfd_high, 0, 1000,
+            "the largest light field distance is scaled to this value (above simnet.lfd_low)"),
+      field("semantic.embedding", &C::semantic, &SemanticConfig::embedding, 1, 4096,
+            "embedding dimension of the semantic variant (with --pairs)"),
+      field("gan.iterations", &C::gan, &CycleGanConfig::iterations, 1, 10000000, "CycleGAN iterations"),
+      field("gan.batch", &C::gan, &CycleGanConfig::batch, 1, 1000000, "CycleGAN batch size"),
+      field("gan.lr", &C::gan, &CycleGanConfig::lr, 1e-9, 1, "learning rate of the generators G and F"),
+      field("gan.d_lr", &C::gan, &CycleGanConfig::d_lr, 1e-9, 1,
+            "learning rate of the discriminators (fast: 1e-4; at 1e-3 the discriminators won and the generators' "
+            "images left the anchors: quadrupeds error 0.0255 instead of 0.0077)"),
+      field("gan.sim_weight", &C::gan, &CycleGanConfig::sim_weight, 0, 1e6, "weight of the visual similarity loss L_Sim (eq. 9)"),
+      field("gan.cycle_weight", &C::gan, &CycleGanConfig::cycle_weight, 0, 1e6,
+            "gamma1: weight of the cycle-consistency loss (eq. 9)"),
+      field("gan.adv_weight", &C::gan, &CycleGanConfig::adv_weight, 0, 1e6, "gamma2: weight of the adversarial loss (eq. 9)"),
+      field("gan.retrieval_weight", &C::gan, &CycleGanConfig::retrieval_weight, 0, 1e6,
+            "weight of our retrieval anchor: the L1 distance of G's (F's) image of a training shape's code to its "
+            "anchor, the mean code of the other set's gan.anchor_k shapes nearest to it by light field distance (0: "
+            "the paper's losses only; ignored with --pairs)"),
+      field("gan.anchor_k", &C::gan, &CycleGanConfig::anchor_k, 1, 1000000,
+            "a retrieval anchor is the mean code of this many nearest shapes of the other set"),
+      field("gan.residual", &C::gan, &CycleGanConfig::residual, 0, 1,
+            "1: the generators add their input back (z + tanh(net(z))), as the authors' code; 0: plain MLP (the "
+            "tanh bounds the residual to one standard deviation per dimension, too little to reach the retrieval "
+            "anchors)"),
+      field("gan.prior_fraction", &C::gan, &CycleGanConfig::prior_fraction, 0, 1,
+            "share of each latent batch drawn from N(0, I); the rest are posterior samples of the sets' shapes"),
+  };
+  return entries;
+}
+
+const Entry& entry(const std::string& key) {
+  for (const auto& e : table())
+    if (e.parameter.key == key) return e;
+  throw UsageError("unknown hyperparameter '" + key + "' (see autodt train --list-params)");
+}
+
+std::string shortest(double v) {
+  char text[40];
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(text, sizeof text, "%.*g", precision, v);
+    if (std::strtod(text, nullptr) == v) break;
+  }
+  return text;
+}
+
+std::string allowed_text(const Parameter& p) {
+  switch (p.type) {
+    case ParameterType::flag: return "0 or 1";
+    case ParameterType::integer: return "an integer in [" + shortest(p.min) + ", " + shortest(p.max) + "]";
+    case ParameterType::real: return "a number in [" + shortest(p.min) + ", " + shortest(p.max) + "]";
+    case ParameterType::real_or_auto: return "auto or a number in [" + shortest(p.min) + ", " + shortest(p.max) + "]";
+  }
+  return "";
+}
+
+void check(const Parameter& p, std::optional<double> v) {
+  auto fail = [&](const std::string& got) {
+    throw UsageError("hyperparameter '" + p.key + "' must be " + allowed_text(p) + ", got " + got);
+  };
+  if (!v) {
+    if (p.type != ParameterType::real_or_auto) fail("auto");
+    return;
+  }
+  if (!std::isfinite(*v)) fail(shortest(*v));
+  const bool whole = std::floor(*v) == *v;
+  if ((p.type == ParameterType::integer || p.type == ParameterType::flag) && !whole) fail(shortest(*v));
+  if (*v < p.min || *v > p.max) fail(shortest(*v));
+}
+
+}  // namespace
+
+const char* preset_name(Preset preset) {
+  switch (preset) {
+    case Preset::fast: return "fast";
+    case Preset::paper: return "paper";
+    case Preset::tiny: return "tiny";
+  }
+  return "fast";
+}
+
+Preset parse_preset(const std::string& name) {
+  for (Preset p : {Preset::fast, Preset::paper, Preset::tiny})
+    if (name == preset_name(p)) return p;
+  throw UsageError("unknown preset '" + name + "' (choose fast, paper or tiny)");
+}
+
+TrainConfig preset_config(Preset preset) {
+  TrainConfig c;  // the fast preset
+  c.preset = preset;
+  if (preset == Preset::paper) {
+    c.vae.iterations = 5000;
+    c.vae.lr = 1e-3;
+    c.vae.kl_weight = 1;
+    c.vae.validation = 0;
+    c.vae.check_every = 100;
+    c.vae.patience = 0;
+    c.simnet.iterations = 2000;
+    c.simnet.iterations2 = 10000;
+    c.simnet.l2_weight = 0.01;
+    c.simnet.hubness = 0.0;
+    c.gan.iterations = 7000;
+    c.gan.batch = 128;
+    c.gan.d_lr = 1e-3;
+    c.gan.retrieval_weight = 0;
+    c.gan.anchor_k = 1;
+    c.gan.residual = true;
+    c.gan.prior_fraction = 1;
+  } else if (preset == Preset::tiny) {
+    c.vae.latent = 32;
+    c.augment.min_shapes = 0;
+    c.vae.iterations = 150;
+    c.vae.batch = 16;
+    c.vae.lr = 1e-3;
+    c.vae.validation = 0;
+    c.vae.patience = 0;
+    c.simnet.iterations = 100;
+    c.simnet.batch = 128;
+    c.simnet.iterations2 = 50;
+    c.simnet.batch2 = 64;
+    c.simnet.lr2 = 1e-4;
+    c.semantic.embedding = 16;
+    c.gan.iterations = 60;
+    c.gan.batch = 16;
+  }
+  return c;
+}
+
+std::string allowed_values(const Parameter& parameter) { return allowed_text(parameter); }
+
+const std::vector<Parameter>& parameters() {
+  static const std::vector<Parameter> list = [] {
+    std::vector<Parameter> out;
+    for (const auto& e : table()) out.push_back(e.parameter);
+    return out;
+  }();
+  return list;
+}
+
+std::optional<double> parameter_value(const TrainConfig& config, const std::string& key) {
+  return entry(key).get(config);
+}
+
+std::string format_parameter(const TrainConfig& config, const std::string& key) {
+  const std::optional<double> v = parameter_value(config, key);
+  return v ? shortest(*v) : "auto";
+}
+
+void set_parameter(TrainConfig& config, const std::string& key, std::optional<double> value) {
+  const Entry& e = entry(key);
+  check(e.parameter, value);
+  e.put(config, value);
+  if (config.simnet.lfd_low >= config.simnet.lfd_high) {
+    throw UsageError("hyperparameter 'simnet.lfd_low' (" + shortest(config.simnet.lfd_low) +
+                     ") must be below 'simnet.lfd_high' (" + shortest(config.simnet.lfd_high) + ")");
+  }
+}
+
+void apply_override(TrainConfig& config, const std::string& key_equals_value) {
+  const auto eq = key_equals_value.find('=');
+  if (eq == std::string::npos) throw UsageError("--set expects KEY=VALUE, got '" + key_equals_value + "'");
+  const std::string key = key_equals_value.substr(0, eq), text = key_equals_value.substr(eq + 1);
+  const Parameter& p = entry(key).parameter;
+  if (text == "auto") return set_parameter(config, key, std::nullopt);
+  if (p.type == ParameterType::flag && (text == "true" || text == "false")) {
+    return set_parameter(config, key, text == "true" ? 1.0 : 0.0);
+  }
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0') {
+    throw UsageError("hyperparameter '" + key + "' must be " + allowed_text(p) + ", got '" + text + "'");
+  }
+  set_parameter(config, key, value);
+}
+
+void validate(const TrainConfig& config) {
+  TrainConfig copy = config;
+  for (const auto& e : table()) set_parameter(copy, e.parameter.key, e.get(config));
+}
+
+}  // namespace autodt

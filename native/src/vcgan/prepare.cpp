@@ -1,0 +1,76 @@
+#include "vcgan/prepare.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "autodt/core/error.h"
+#include "vcgan/features.h"
+
+namespace autodt::vcgan {
+
+PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const AugmentConfig& augment,
+                        double validation, unsigned long seed, int threads, StageReporter& reporter) {
+  if (set.size() < 2) throw Error("the " + role + " set has " + std::to_string(set.size()) + " shape(s); training needs at least 2");
+  if (rest_index < 0 || rest_index >= set.size()) {
+    throw UsageError("rest shape index " + std::to_string(rest_index) + " is outside the " + role + " set (0.." +
+                     std::to_string(set.size() - 1) + ")");
+  }
+  PreparedSet p;
+  p.role = role;
+  p.rest = rounded_rest(set.shapes[rest_index]);
+  p.F = set.F;
+  p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(set.F, set.vertex_count()));
+  p.record.rest_name = set.names.empty() ? std::to_string(rest_index) : set.names[rest_index];
+  p.record.rest_index = rest_index;
+  p.record.vertices = set.vertex_count();
+  p.record.shapes = set.size();
+  p.record.fingerprint = fingerprint(set);
+  reporter.message("computing ACAP features of the " + role + " set (" + std::to_string(set.size()) + " shapes, " +
+                   std::to_string(set.vertex_count()) + " vertices)");
+  const AcapExtractor extractor(p.rest, set.F);
+  p.features = extractor.features(set.shapes, threads);
+  fit_scaling(p.features, p.record);
+
+  // Held-out shapes for the VAE's early stopping, then blends of the remaining ones.
+  const int n = set.size();
+  torch::manual_seed(seed * 7919 + (role == "source" ? 11 : 13));
+  int n_val = static_cast<int>(std::floor(validation * n));
+  if (n - n_val < 2) n_val = 0;
+  const torch::Tensor perm = torch::randperm(n);
+  std::vector<int64_t> val(perm.data_ptr<int64_t>(), perm.data_ptr<int64_t>() + n_val);
+  std::vector<int64_t> train(perm.data_ptr<int64_t>() + n_val, perm.data_ptr<int64_t>() + n);
+  std::sort(val.begin(), val.end());
+  std::sort(train.begin(), train.end());
+
+  const int min_shapes = augment.min_shapes;
+  if (n < min_shapes && train.size() >= 2) {
+    const torch::Tensor xs = scale_features(p.features, p.record);
+    const torch::Tensor flat = xs.index_select(0, torch::tensor(train)).reshape({static_cast<int64_t>(train.size()), -1});
+    torch::Tensor d = torch::cdist(flat.unsqueeze(0), flat.unsqueeze(0)).squeeze(0);
+    d.fill_diagonal_(INFINITY);
+    const torch::Tensor nearest = d.argmin(1);
+    const int want = min_shapes - n;
+    const int per = (want + static_cast<int>(train.size()) - 1) / static_cast<int>(train.size());
+    const torch::Tensor order = torch::randperm(static_cast<int64_t>(train.size()));
+    int added = 0;
+    for (int k = 1; k <= per && added < want; ++k) {
+      const double w = static_cast<double>(k) / (per + 1);
+      for (int64_t r = 0; r < order.size(0) && added < want; ++r) {
+        const int64_t a = order[r].item<int64_t>(), b = nearest[a].item<int64_t>();
+        p.features.push_back((1.0 - w) * p.features[train[a]] + w * p.features[train[b]]);
+        train.push_back(static_cast<int64_t>(p.features.size()) - 1);
+        ++added;
+      }
+    }
+    p.record.augmented = added;
+    reporter.message("the " + role + " set has " + std::to_string(n) + " shapes (< " + std::to_string(min_shapes) +
+                     "): added " + std::to_string(added) +
+                     " blends of shapes with their nearest neighbour in feature space");
+  }
+  p.x = scale_features(p.features, p.record);
+  p.train_idx = torch::tensor(train, torch::kLong);
+  p.val_idx = torch::tensor(val, torch::kLong);
+  return p;
+}
+
+}  // namespace autodt::vcgan
