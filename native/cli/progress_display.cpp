@@ -51,6 +51,7 @@ void ProgressDisplay::show(const ProgressEvent& e) {
     std::cout << j.dump() << std::endl;
     return;
   }
+  if (!terminal_ && !lines_) return;
   if (!e.message.empty()) {
     finish();
     std::fprintf(stderr, "[%s] %s\n", e.stage.c_str(), e.message.c_str());

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
 #include <functional>
 #include <set>
 
@@ -105,4 +107,21 @@ TEST(VcganConfig, CliRefusesOutOfRangeWithOneLine) {
   EXPECT_EQ(list.exit_code, 0);
   EXPECT_NE(list.out.find("simnet.hubness"), std::string::npos);
   EXPECT_NE(list.out.find("auto or a number in [0, 1]"), std::string::npos);
+}
+
+// README.md holds the table as `autodt train --list-params --markdown` prints it.
+TEST(VcganConfig, ReadmeListsTheTable) {
+  std::ifstream in(AUTODT_README);
+  ASSERT_TRUE(in) << AUTODT_README;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string readme = ss.str(), begin = "<!-- parameters: autodt train --list-params --markdown -->\n",
+                    end = "<!-- /parameters -->";
+  const auto a = readme.find(begin), b = readme.find(end);
+  ASSERT_NE(a, std::string::npos);
+  ASSERT_NE(b, std::string::npos);
+  const auto r = test::run_cli("train --list-params --markdown");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(readme.substr(a + begin.size(), b - a - begin.size()), r.out)
+      << "README.md's parameter table is out of date: paste the output of autodt train --list-params --markdown";
 }

@@ -19,15 +19,6 @@ namespace fs = std::filesystem;
 namespace autodt::cli {
 namespace {
 
-// "lfd 12/80" on stderr, rewritten in place, when stderr is a terminal.
-ProgressCallback lfd_progress(const std::string& what, int total) {
-  if (!::isatty(2)) return {};
-  return [what, total](const ProgressEvent& e) {
-    std::fprintf(stderr, "\r%s: light field descriptors %ld/%d", what.c_str(), e.iteration, total);
-    if (e.iteration == total) std::fprintf(stderr, "\n");
-  };
-}
-
 std::string output_name(const std::string& input_name) { return fs::path(input_name).stem().string() + ".obj"; }
 
 int run_baseline(const Args& args) {
@@ -53,8 +44,10 @@ int run_baseline(const Args& args) {
       results.push_back({{"input", name}, {"output", output_name(name)}});
     }
   } else if (method == "nearest-lfd") {
-    const auto input_lfd = lfd_descriptors(input.shapes, input.F, threads, lfd_progress("input", input.size()), &cancel);
-    const auto target_lfd = lfd_descriptors(target.shapes, target.F, threads, lfd_progress("target", target.size()), &cancel);
+    ProgressDisplay display(false, isatty(STDERR_FILENO) != 0, false);
+    const auto input_lfd = lfd_descriptors(input.shapes, input.F, threads, display.callback(), &cancel);
+    const auto target_lfd = lfd_descriptors(target.shapes, target.F, threads, display.callback(), &cancel);
+    display.finish();
     std::vector<int> distances;
     const auto chosen = eval::nearest_lfd(input_lfd, target_lfd, &distances, threads, &cancel);
     for (std::size_t i = 0; i < chosen.size(); ++i) {

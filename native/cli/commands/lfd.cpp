@@ -7,7 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
-#include "lfd_common.h"
+#include "autodt/lfd/lfd.h"
+#include "autodt/mesh/mesh.h"
 
 namespace autodt::cli {
 namespace {

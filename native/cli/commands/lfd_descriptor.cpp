@@ -1,7 +1,8 @@
 // autodt lfd-descriptor MESH --output D.lfd: the 4,700-byte light field descriptor of a mesh.
 #include "autodt/core/error.h"
 #include "command.h"
-#include "lfd_common.h"
+#include "autodt/lfd/lfd.h"
+#include "autodt/mesh/mesh.h"
 
 namespace autodt::cli {
 namespace {

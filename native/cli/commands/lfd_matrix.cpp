@@ -1,11 +1,14 @@
 // autodt lfd-matrix SET_A SET_B --output M.csv: light field distances between two shape sets.
+#include <unistd.h>
+
 #include <sstream>
 
 #include "autodt/core/error.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/shape_set.h"
 #include "command.h"
-#include "lfd_common.h"
+#include "autodt/lfd/lfd.h"
+#include "progress_display.h"
 
 namespace autodt::cli {
 namespace {
@@ -23,9 +26,10 @@ int run_lfd_matrix(const Args& args) {
   const int threads = thread_count(args);
   const ShapeSet a = load_shape_set(args.positional[0], ShapeSetOptions{1});
   const ShapeSet b = load_shape_set(args.positional[1], ShapeSetOptions{1});
-  const ProgressCallback progress = lfd_progress_line();
-  const auto da = lfd_descriptors(a.shapes, a.F, threads, progress);
-  const auto db = lfd_descriptors(b.shapes, b.F, threads, progress);
+  ProgressDisplay display(false, isatty(STDERR_FILENO) != 0, false);
+  const auto da = lfd_descriptors(a.shapes, a.F, threads, display.callback());
+  const auto db = lfd_descriptors(b.shapes, b.F, threads, display.callback());
+  display.finish();
   const auto d = lfd_distance_matrix(da, db, threads);
   std::ostringstream csv;
   for (const auto& name : b.names) csv << "," << csv_field(name);

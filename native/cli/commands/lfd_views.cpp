@@ -3,7 +3,8 @@
 
 #include "autodt/io/staged_output.h"
 #include "command.h"
-#include "lfd_common.h"
+#include "autodt/lfd/lfd.h"
+#include "autodt/mesh/mesh.h"
 
 namespace autodt::cli {
 namespace {

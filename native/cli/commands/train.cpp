@@ -35,9 +35,19 @@ std::vector<std::pair<std::string, std::string>> read_pairs(const std::string& p
   return pairs;
 }
 
-void print_params() {
+// The parameter table as text columns, or as the Markdown table README.md holds (--markdown).
+void print_params(bool markdown) {
   const TrainConfig fast = preset_config(Preset::fast), paper = preset_config(Preset::paper),
                     tiny = preset_config(Preset::tiny);
+  if (markdown) {
+    std::printf("| key | fast | paper | tiny | allowed | meaning |\n|---|---|---|---|---|---|\n");
+    for (const auto& p : parameters()) {
+      std::printf("| `%s` | %s | %s | %s | %s | %s |\n", p.key.c_str(), format_parameter(fast, p.key).c_str(),
+                  format_parameter(paper, p.key).c_str(), format_parameter(tiny, p.key).c_str(),
+                  allowed_values(p).c_str(), p.meaning.c_str());
+    }
+    return;
+  }
   std::printf("%-22s %8s %8s %8s  %-36s %s\n", "key", "fast", "paper", "tiny", "allowed", "meaning");
   for (const auto& p : parameters()) {
     std::printf("%-22s %8s %8s %8s  %-36s %s\n", p.key.c_str(), format_parameter(fast, p.key).c_str(),
@@ -48,7 +58,7 @@ void print_params() {
 
 int run_train(const Args& args) {
   if (args.has("list-params")) {
-    print_params();
+    print_params(args.has("markdown"));
     return 0;
   }
   TrainOptions options;
@@ -115,7 +125,8 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "                       options required)\n"
     "  --json               JSON lines on stdout: {\"event\":\"progress\",stage,iteration,total,losses,\n"
     "                       elapsed_s,eta_s}, {\"event\":\"message\",stage,message}, then {\"event\":\"done\"}\n"
-    "  --list-params        print every hyperparameter with its preset values and exit\n",
+    "  --list-params        print every hyperparameter with its preset values and allowed values, and\n"
+    "                       exit (with --markdown: as the table in README.md)\n",
     {{"source"},
      {"target"},
      {"model"},
@@ -128,7 +139,8 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
      {"pairs"},
      {"resume", false},
      {"json", false},
-     {"list-params", false}},
+     {"list-params", false},
+     {"markdown", false}},
     0,
     0,
     run_train}));
