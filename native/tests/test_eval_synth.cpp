@@ -1,6 +1,7 @@
 // The synthetic pair generator: determinism, distinct characters, ground truth on the target's mesh.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -117,6 +118,7 @@ TEST(EvalSynth, WrittenPairIsDeterministicAndTruthHasTargetConnectivity) {
   EXPECT_EQ(j["pair"], "bars");
   EXPECT_EQ(j["poses"]["test"].size(), 4u);
   EXPECT_EQ(j["poses"]["source_train"][0]["label"], "rest");
+  EXPECT_FALSE(fs::exists(tmp / "a" / "source_walk")) << "the bars have no walk cycle";
 }
 
 TEST(EvalSynth, GenerateCommandAndBadInput) {
@@ -177,4 +179,111 @@ TEST(EvalSynth, QuadrupedsAreSingleClosedSurfacesOfDifferentSizes) {
   EXPECT_EQ(autodt::synth::pose_character(again.target, again.test[1]), posed);
   EXPECT_TRUE(pair.test[0].label == "walk" || pair.test[0].label == "gallop");
   EXPECT_EQ(pair.test[0].params.count("phase"), 1u);
+}
+
+TEST(EvalSynth, BuildsAreClosedCharactersOfVeryDifferentBuildOnOnePoseSpace) {
+  auto options = small(2);
+  options.walk = 6;
+  const auto pair = autodt::synth::make_builds_pair(options);
+  EXPECT_EQ(pair.name, "builds");
+  // The bone each vertex follows most.
+  auto dominant = [](const autodt::synth::Character& c, Eigen::Index v) {
+    Eigen::Index bone;
+    c.weights.row(v).maxCoeff(&bone);
+    return c.skeleton.names[bone];
+  };
+  for (const auto* c : {&pair.source, &pair.target}) {
+    SCOPED_TRACE(c->name);
+    EXPECT_GE(c->rest.V.rows(), 3000);
+    EXPECT_LE(c->rest.V.rows(), 10000);
+    expect_closed_manifold(c->rest);
+    ASSERT_EQ(c->skeleton.size(), 13);
+    for (Eigen::Index v = 0; v < c->weights.rows(); ++v) ASSERT_NEAR(c->weights.row(v).sum(), 1.0, 1e-12);
+    for (int b = 0; b < 13; ++b) EXPECT_GT(c->weights.col(b).maxCoeff(), 0.5) << c->skeleton.names[b];
+  }
+  EXPECT_EQ(pair.source.skeleton.names, pair.target.skeleton.names);
+  // The lanky one stands on legs about twice as long and carries its head higher; the heavy one is
+  // about twice as wide in the body.
+  const int leg = 5;  // front_left_upper: its head is the top of the leg
+  EXPECT_EQ(pair.source.skeleton.names[leg], "front_left_upper");
+  EXPECT_GT(pair.source.skeleton.head[leg].y(), 1.8 * pair.target.skeleton.head[leg].y());
+  EXPECT_GT(pair.source.rest.V.col(1).maxCoeff(), 1.5 * pair.target.rest.V.col(1).maxCoeff());
+  auto body_width = [&](const autodt::synth::Character& c) {
+    double w = 0;
+    for (Eigen::Index v = 0; v < c.rest.V.rows(); ++v)
+      if (dominant(c, v).rfind("spine", 0) == 0) w = std::max(w, std::abs(c.rest.V(v, 2)));
+    return w;
+  };
+  EXPECT_GT(body_width(pair.target), 1.8 * body_width(pair.source));
+  // The heavy one's head carries a trunk that hangs below its shoulder; the lanky one's head is
+  // carried high on its neck.
+  const double heavy_spine = pair.target.skeleton.head[0].y(), lanky_spine = pair.source.skeleton.head[0].y();
+  double heavy_head_low = 1e9, lanky_head_low = 1e9;
+  for (Eigen::Index v = 0; v < pair.target.rest.V.rows(); ++v)
+    if (dominant(pair.target, v) == "head") heavy_head_low = std::min(heavy_head_low, pair.target.rest.V(v, 1));
+  for (Eigen::Index v = 0; v < pair.source.rest.V.rows(); ++v)
+    if (dominant(pair.source, v) == "head") lanky_head_low = std::min(lanky_head_low, pair.source.rest.V(v, 1));
+  EXPECT_LT(heavy_head_low, 0.5 * heavy_spine);
+  EXPECT_GT(lanky_head_low, 1.3 * lanky_spine);
+  // Poses drawn independently per side from the gait space.
+  for (std::size_t i = 1; i < pair.target_train.size(); ++i) {
+    EXPECT_TRUE(pair.target_train[i].label == "walk" || pair.target_train[i].label == "gallop");
+    for (const auto& s : pair.source_train) EXPECT_NE(pair.target_train[i].rotations, s.rotations);
+  }
+  // Deterministic for a seed.
+  const auto again = autodt::synth::make_builds_pair(options);
+  EXPECT_EQ(again.target.rest.F, pair.target.rest.F);
+  EXPECT_EQ(autodt::synth::pose_character(again.target, again.test[1]),
+            autodt::synth::pose_character(pair.target, pair.test[1]));
+  EXPECT_NE(autodt::synth::make_builds_pair(small(3)).test[1].rotations, pair.test[1].rotations);
+
+  // Written: the truth is the target posed with the source test pose's joint angles, and the walk
+  // cycle is on both characters.
+  TempDir tmp;
+  autodt::synth::write_pair(pair, tmp / "builds");
+  const auto truth = autodt::load_shape_set(tmp / "builds" / "target_truth");
+  const auto source_test = autodt::load_shape_set(tmp / "builds" / "source_test");
+  ASSERT_EQ(truth.size(), 4);
+  for (int k = 0; k < truth.size(); ++k) {
+    EXPECT_LT((truth.shapes[k] - autodt::synth::pose_character(pair.target, pair.test[k])).cwiseAbs().maxCoeff(), 1e-5);
+    EXPECT_LT((source_test.shapes[k] - autodt::synth::pose_character(pair.source, pair.test[k])).cwiseAbs().maxCoeff(),
+              1e-5);
+  }
+  expect_closed_manifold(autodt::Mesh{truth.shapes[1], truth.F});
+  const auto j = nlohmann::json::parse(slurp(tmp / "builds" / "synthetic.json"));
+  EXPECT_EQ(j["version"], autodt::synth::kGeneratorVersion);
+  EXPECT_EQ(j["pair"], "builds");
+  ASSERT_EQ(j["poses"]["test"].size(), 4u);
+  for (int b = 0; b < 13; ++b)
+    for (int axis = 0; axis < 3; ++axis)
+      EXPECT_EQ(j["poses"]["test"][2]["rotations"][b][axis].get<double>(), pair.test[2].rotations[b][axis]);
+  EXPECT_EQ(autodt::load_shape_set(tmp / "builds" / "source_walk").size(), 6);
+  EXPECT_EQ(autodt::load_shape_set(tmp / "builds" / "target_walk_truth").size(), 6);
+  EXPECT_EQ(j["poses"]["walk"].size(), 6u);
+}
+
+TEST(EvalSynth, WalkCycleIsSmoothAndEvenlyPhased) {
+  auto options = small(4);
+  options.walk = 24;
+  const auto pair = autodt::synth::make_quadrupeds_pair(options);
+  ASSERT_EQ(pair.walk.size(), 24u);
+  double largest_step = 0, largest_random_step = 0;
+  for (std::size_t k = 0; k < pair.walk.size(); ++k) {
+    const auto& pose = pair.walk[k];
+    EXPECT_EQ(pose.label, "walk");
+    EXPECT_DOUBLE_EQ(pose.params.at("phase"), static_cast<double>(k) / 24);
+    EXPECT_EQ(pose.params.at("amplitude"), pair.walk[0].params.at("amplitude"));
+    // Consecutive frames, the last wrapping round to the first: one cycle.
+    const auto& next = pair.walk[(k + 1) % pair.walk.size()];
+    for (int b = 0; b < 13; ++b) largest_step = std::max(largest_step, (next.rotations[b] - pose.rotations[b]).norm());
+  }
+  for (std::size_t k = 0; k + 1 < pair.test.size(); ++k)
+    for (int b = 0; b < 13; ++b)
+      largest_random_step = std::max(largest_random_step, (pair.test[k + 1].rotations[b] - pair.test[k].rotations[b]).norm());
+  EXPECT_LT(largest_step, 0.15);
+  EXPECT_GT(largest_random_step, 2 * largest_step);
+  options.walk = 0;
+  EXPECT_TRUE(autodt::synth::make_quadrupeds_pair(options).walk.empty());
+  options.walk = -1;
+  EXPECT_THROW(autodt::synth::make_pair("quadrupeds", options), autodt::UsageError);
 }

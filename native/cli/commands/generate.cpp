@@ -15,6 +15,7 @@ int run_generate(const Args& args) {
   options.seed = static_cast<std::uint64_t>(args.get_int("seed", 1, 0));
   options.train = static_cast<int>(args.get_int("train", 60, 2, 100000));
   options.test = static_cast<int>(args.get_int("test", 20, 1, 100000));
+  options.walk = static_cast<int>(args.get_int("walk", 48, 0, 100000));
   const std::string output = args.required("output");
   const synth::SyntheticPair pair = synth::make_pair(args.positional[0], options);
   synth::write_pair(pair, output);
@@ -25,14 +26,16 @@ int run_generate(const Args& args) {
                         {"source_vertices", pair.source.rest.V.rows()},
                         {"target_vertices", pair.target.rest.V.rows()},
                         {"train", options.train},
-                        {"test", options.test}};
+                        {"test", options.test},
+                        {"walk", pair.walk.size()}};
     std::cout << j.dump() << "\n";
   } else {
     std::printf("%s (seed %llu): %s %ld vertices, %s %ld vertices; %d training shapes per side, %d test shapes\n",
                 pair.name.c_str(), static_cast<unsigned long long>(pair.seed), pair.source.name.c_str(),
                 static_cast<long>(pair.source.rest.V.rows()), pair.target.name.c_str(),
                 static_cast<long>(pair.target.rest.V.rows()), options.train, options.test);
-    std::printf("wrote %s/{source_train,target_train,source_test,target_truth}, synthetic.json\n", output.c_str());
+    std::printf("wrote %s/{source_train,target_train,source_test,target_truth%s}, synthetic.json\n", output.c_str(),
+                pair.walk.empty() ? "" : ",source_walk,target_walk_truth");
   }
   return 0;
 }
@@ -41,17 +44,22 @@ int run_generate(const Args& args) {
 
 AUTODT_REGISTER_COMMAND((CommandSpec{
     "generate",
-    "a synthetic character pair with ground truth (bars, quadrupeds)",
-    "usage: autodt generate PAIR --output DIR [--seed N] [--train N] [--test N] [--json]\n\n"
+    "a synthetic character pair with ground truth (bars, quadrupeds, builds)",
+    "usage: autodt generate PAIR --output DIR [--seed N] [--train N] [--test N] [--walk N] [--json]\n\n"
     "PAIR is one of\n"
     "  bars        a round tube and a square bar, bending and twisting (under 1k vertices each, instant)\n"
     "  quadrupeds  a slender long-legged and a stout short-legged animal (about 4.8k and 6.4k vertices,\n"
     "              one closed surface each), walking and galloping with random joint perturbations\n"
+    "  builds      the same skeleton and poses on characters of very different build: a lanky\n"
+    "              long-legged, long-necked animal (about 5k vertices) and a heavy one on short thick\n"
+    "              legs with a big head, a trunk and a short tail (about 7k vertices)\n"
     "The two characters share a skeleton and a pose space but not their meshes. Writes into DIR:\n"
     "  source_train/  target_train/   training poses, drawn independently for each side (000.obj is\n"
     "                                 the rest pose of each)\n"
     "  source_test/   target_truth/   test poses: the target posed with exactly each source pose's joint\n"
     "                                 angles (the answer a transfer should give)\n"
+    "  source_walk/   target_walk_truth/  (quadrupeds, builds) one smooth walk cycle of --walk frames,\n"
+    "                                 on both characters (for measuring jitter: autodt evaluate --sequence)\n"
     "  synthetic.json                 generator version, seed, skeletons and every pose's parameters\n"
     "DIR is replaced whole (only when empty or an earlier output of this command). Deterministic: the\n"
     "same seed gives the same files.\n\n"
@@ -59,8 +67,9 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  --seed N      random seed (default 1)\n"
     "  --train N     shapes per training set (default 60, at least 2)\n"
     "  --test N      test shapes (default 20)\n"
+    "  --walk N      frames of the walk cycle (default 48; 0: none)\n"
     "  --json        print a JSON summary\n",
-    {{"output"}, {"seed"}, {"train"}, {"test"}, {"json", false}},
+    {{"output"}, {"seed"}, {"train"}, {"test"}, {"walk"}, {"json", false}},
     1,
     1,
     run_generate}));

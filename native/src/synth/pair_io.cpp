@@ -93,6 +93,11 @@ void write_pair(const SyntheticPair& pair, const fs::path& folder) {
   j["poses"]["test"] = write_set(pair.source, pair.test, staging / "source_test");
   write_set(pair.target, pair.test, staging / "target_truth");
   j["test_folders"] = {"source_test", "target_truth"};
+  if (!pair.walk.empty()) {
+    j["poses"]["walk"] = write_set(pair.source, pair.walk, staging / "source_walk");
+    write_set(pair.target, pair.walk, staging / "target_walk_truth");
+    j["walk_folders"] = {"source_walk", "target_walk_truth"};
+  }
   write_file_atomically(staging / "synthetic.json", j.dump() + "\n");
 
   // Swap in: the old folder moves aside first, so a failed rename can put it back.

@@ -42,14 +42,16 @@ MatrixX3d pose_character(const Character& character, const Pose& pose) {
   return posed;
 }
 
-std::vector<std::string> pair_names() { return {"bars", "quadrupeds"}; }
+std::vector<std::string> pair_names() { return {"bars", "quadrupeds", "builds"}; }
 
 SyntheticPair make_pair(const std::string& name, const PairOptions& options) {
   if (options.train < 2) throw UsageError("a training set needs at least 2 shapes, got " + std::to_string(options.train));
   if (options.test < 1) throw UsageError("at least 1 test shape is needed, got " + std::to_string(options.test));
+  if (options.walk < 0) throw UsageError("the walk cycle cannot have " + std::to_string(options.walk) + " frames");
   if (name == "bars") return make_bars_pair(options);
   if (name == "quadrupeds") return make_quadrupeds_pair(options);
-  throw UsageError("unknown pair '" + name + "' (known: bars, quadrupeds)");
+  if (name == "builds") return make_builds_pair(options);
+  throw UsageError("unknown pair '" + name + "' (known: bars, quadrupeds, builds)");
 }
 
 namespace detail {

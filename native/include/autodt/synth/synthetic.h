@@ -19,7 +19,7 @@
 namespace autodt::synth {
 
 // Bumped whenever the meshes or poses a seed produces change.
-constexpr int kGeneratorVersion = 4;
+constexpr int kGeneratorVersion = 5;  // 5: the builds pair, walk cycles
 
 // A tree of bones. Bone b rotates about its head (a point in rest coordinates) in the frame of its
 // parent (already posed); parent[b] < b, and parent[0] == -1 (the root).
@@ -56,18 +56,22 @@ struct PairOptions {
   std::uint64_t seed = 1;
   int train = 60;  // shapes per training set (the first is the rest pose)
   int test = 20;   // test source poses (and their ground-truth targets)
+  int walk = 48;   // frames of the walk cycle, for the pairs that have one (quadrupeds, builds); 0: none
 };
 
 // source_train / target_train: poses drawn independently for each side (shape 0 of each is the rest
-// pose, the reference for ACAP); test: poses applied to both characters (source_test, target_truth).
+// pose, the reference for ACAP); test: poses applied to both characters (source_test, target_truth);
+// walk: one smooth walk cycle applied to both (source_walk, target_walk_truth), to measure whether a
+// transferred animation jitters; empty for the bars.
 struct SyntheticPair {
-  std::string name;  // "bars" or "quadrupeds"
+  std::string name;  // "bars", "quadrupeds" or "builds"
   std::uint64_t seed = 0;
   Character source;
   Character target;
   std::vector<Pose> source_train;
   std::vector<Pose> target_train;
   std::vector<Pose> test;
+  std::vector<Pose> walk;
 };
 
 // The names of the pairs make_pair knows.
@@ -89,15 +93,25 @@ SyntheticPair make_bars_pair(const PairOptions& options);
 // perturbation of every joint (about 1 degree). The stout one's legs are about 70% as long and its body
 // 1.4 times as thick, about as different as the paper's camel and horse: with legs half as long (and
 // 4-degree perturbations, generator version 2) the light field distance across the two characters
-// found no pose nearer than the rest pose. Takes about a second (polygonisation).
+// found no pose nearer than the rest pose. Takes about a second (polygonisation). `walk`: one walk
+// cycle of options.walk evenly spaced phases at one amplitude and one joint perturbation.
 SyntheticPair make_quadrupeds_pair(const PairOptions& options);
 
-// make_bars_pair or make_quadrupeds_pair by name; throws autodt::UsageError for another name, and for
-// train < 2 or test < 1.
+// "builds": a harder pair on the quadrupeds' skeleton and pose space (walk, gallop, perturbations,
+// drawn independently per side, and a walk cycle): a lanky long-legged, long-necked animal (source,
+// about 5k vertices: legs 1.1 tall, a neck of 0.8 rising at 65 degrees, a small head, a long thin
+// tail) and a heavy one (target, about 7k vertices: twice the girth on legs 0.5 tall, a short thick
+// neck, a big head with a trunk hanging from it, bound to the head bone, and a tail showing less than
+// half as much), as far apart in build as a giraffe and an elephant.
+SyntheticPair make_builds_pair(const PairOptions& options);
+
+// make_bars_pair, make_quadrupeds_pair or make_builds_pair by name; throws autodt::UsageError for
+// another name, for train < 2, test < 1 or walk < 0.
 SyntheticPair make_pair(const std::string& name, const PairOptions& options);
 
 // Writes the pair under `folder`:
 //   source_train/NNN.obj  target_train/NNN.obj  source_test/NNN.obj  target_truth/NNN.obj
+//   source_walk/NNN.obj   target_walk_truth/NNN.obj   (when the pair has a walk cycle)
 //   synthetic.json        (generator version, seed, both characters, skeletons, every pose's
 //                          rotations and parameters, keyed by folder and file name)
 // The folder is replaced whole and atomically (written beside it, then swapped in), so a failure

@@ -1,0 +1,239 @@
+// Four-legged characters of round cones on one skeleton, and their gait poses (shared by the
+// "quadrupeds" and "builds" pairs).
+#include "quadruped_body.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "autodt/core/error.h"
+
+namespace autodt::synth::detail {
+namespace {
+
+constexpr int kBones = kQuadrupedBones;
+enum Bone { SpineRear, SpineFront, Neck, Head, Tail, FLUpper, FLLower, FRUpper, FRLower, HLUpper, HLLower, HRUpper, HRLower };
+const char* const kBoneNames[kBones] = {"spine_rear", "spine_front", "neck",       "head",     "tail",
+                                        "front_left_upper", "front_left_lower", "front_right_upper", "front_right_lower",
+                                        "hind_left_upper",  "hind_left_lower",  "hind_right_upper",  "hind_right_lower"};
+
+// A round cone: the segment a -> b swept by a sphere whose radius goes linearly from ra to rb.
+struct Cone {
+  Eigen::Vector3d a, b;
+  double ra, rb;
+  // Distance to the axis segment and the radius at the nearest axis point.
+  void nearest(const Eigen::Vector3d& p, double& distance, double& radius) const {
+    const Eigen::Vector3d ab = b - a;
+    const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    distance = (p - (a + t * ab)).norm();
+    radius = ra + t * (rb - ra);
+  }
+  double value(const Eigen::Vector3d& p) const {
+    double d, r;
+    nearest(p, d, r);
+    return d - r;
+  }
+};
+
+// A cone and the bone that moves it (a bone may own several cones: the head owns the trunk's).
+struct Part {
+  Cone cone;
+  int bone;
+};
+
+double smooth_min(double a, double b, double k) {
+  const double h = std::max(k - std::abs(a - b), 0.0) / k;
+  return std::min(a, b) - h * h * k / 4;
+}
+
+Eigen::Vector3d direction(double degrees) {
+  const double a = degrees * M_PI / 180;
+  return {std::cos(a), std::sin(a), 0};
+}
+
+void build(const Proportions& p, Skeleton& s, std::vector<Part>& parts) {
+  const double leg_top = p.foot_radius + p.lower_leg + p.upper_leg;
+  const double spine = leg_top + 0.35 * p.mid_radius;
+  const double hip = -p.body_length / 2, shoulder = p.body_length / 2;
+  const Eigen::Vector3d mid(0, spine, 0), rear(hip, spine, 0), front(shoulder, spine, 0);
+  const Eigen::Vector3d neck_top = front + p.neck_length * direction(p.neck_angle);
+  const Eigen::Vector3d snout = neck_top + p.head_length * direction(p.head_angle);
+  const Eigen::Vector3d tail_end = rear + p.tail_length * direction(180 + 40);
+  s = Skeleton{};
+  parts.clear();
+  auto add = [&](int parent, Eigen::Vector3d head, Eigen::Vector3d tail, Cone cone) {
+    parts.push_back({cone, s.size()});
+    s.names.push_back(kBoneNames[s.size()]);
+    s.parent.push_back(parent);
+    s.head.push_back(head);
+    s.tail.push_back(tail);
+  };
+  add(-1, mid, rear, {mid, rear - Eigen::Vector3d(0.08 * p.body_length, 0, 0), p.mid_radius, p.rear_radius});
+  add(SpineRear, mid, front, {mid, front + Eigen::Vector3d(0.04 * p.body_length, 0, 0), p.mid_radius, p.front_radius});
+  add(SpineFront, front, neck_top, {front, neck_top, 0.75 * p.front_radius, p.neck_radius});
+  add(Neck, neck_top, snout, {neck_top, snout, p.head_radius, p.snout_radius});
+  add(SpineRear, rear, tail_end, {rear, tail_end, p.tail_radius, p.tail_tip_radius});
+  for (int leg = 0; leg < 4; ++leg) {
+    const bool front_leg = leg < 2, left = leg % 2 == 0;
+    const double x = front_leg ? shoulder - 0.1 * p.body_length : hip + 0.1 * p.body_length;
+    const double z = left ? -p.leg_spread : p.leg_spread;
+    const Eigen::Vector3d top(x, leg_top, z), knee(x, p.foot_radius + p.lower_leg, z), foot(x, p.foot_radius, z);
+    add(front_leg ? SpineFront : SpineRear, top, knee, {top, knee, p.leg_top_radius, p.knee_radius});
+    add(static_cast<int>(s.size()) - 1, knee, foot, {knee, foot, p.knee_radius, p.foot_radius});
+  }
+  if (p.trunk_length > 0) {
+    const Eigen::Vector3d bend = snout + 0.6 * p.trunk_length * direction(-80);
+    const Eigen::Vector3d tip = bend + 0.4 * p.trunk_length * direction(-105);
+    const double bend_radius = 0.5 * (p.trunk_radius + p.trunk_tip_radius);
+    parts.push_back({{snout, bend, p.trunk_radius, bend_radius}, Head});
+    parts.push_back({{bend, tip, bend_radius, p.trunk_tip_radius}, Head});
+  }
+}
+
+}  // namespace
+
+Character make_quadruped(const Proportions& p) {
+  Character c;
+  c.name = p.name;
+  std::vector<Part> parts;
+  build(p, c.skeleton, parts);
+  const ImplicitFunction body = [&parts, &p](const Eigen::Vector3d& x) {
+    double f = parts.front().cone.value(x);
+    for (std::size_t i = 1; i < parts.size(); ++i) f = smooth_min(f, parts[i].cone.value(x), p.blend);
+    return f;
+  };
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = Eigen::Vector3d::Constant(-1e9);
+  for (const auto& part : parts)
+    for (const auto& [point, radius] : {std::pair{part.cone.a, part.cone.ra}, std::pair{part.cone.b, part.cone.rb}}) {
+      lo = lo.cwiseMin(point - Eigen::Vector3d::Constant(radius + p.blend));
+      hi = hi.cwiseMax(point + Eigen::Vector3d::Constant(radius + p.blend));
+    }
+  // The vertex count goes with 1 / spacing^2: one trial polygonisation calibrates the spacing.
+  const double trial_h = 0.04;
+  const Mesh trial = polygonise(body, lo, hi, trial_h, p.name);
+  const double h = trial_h * std::sqrt(static_cast<double>(trial.V.rows()) / p.target_vertices);
+  c.rest = polygonise(body, lo, hi, h, p.name);
+  if (c.rest.V.rows() < 3000 || c.rest.V.rows() > 10000)
+    throw Error("the " + p.name + " came out with " + std::to_string(c.rest.V.rows()) +
+                " vertices, outside 3000..10000");
+
+  // Weights: Gaussian in the excess of the radius-relative distance to a bone (its nearest cone) over
+  // the vertex's nearest bone.
+  const double width = 0.3;
+  c.weights = Eigen::MatrixXd::Zero(c.rest.V.rows(), kBones);
+  for (Eigen::Index v = 0; v < c.rest.V.rows(); ++v) {
+    const Eigen::Vector3d x = c.rest.V.row(v).transpose();
+    double relative[kBones];
+    std::fill(relative, relative + kBones, 1e9);
+    double nearest = 1e9;
+    for (const auto& part : parts) {
+      double d, r;
+      part.cone.nearest(x, d, r);
+      relative[part.bone] = std::min(relative[part.bone], d / r);
+      nearest = std::min(nearest, relative[part.bone]);
+    }
+    for (int b = 0; b < kBones; ++b) {
+      const double e = (relative[b] - nearest) / width;
+      c.weights(v, b) = e < 4 ? std::exp(-e * e) : 0.0;
+    }
+    c.weights.row(v) /= c.weights.row(v).sum();
+  }
+  return c;
+}
+
+Pose quadruped_rest_pose() {
+  Pose p;
+  p.rotations.assign(kBones, Eigen::Vector3d::Zero());
+  p.label = "rest";
+  return p;
+}
+
+namespace {
+
+// The joint angles of a walk or gallop at `phase` (in cycles) and `amplitude`, unperturbed.
+Pose gait(bool gallop, double phase, double amplitude) {
+  Pose p = quadruped_rest_pose();
+  p.label = gallop ? "gallop" : "walk";
+  p.params = {{"phase", phase}, {"amplitude", amplitude}};
+  const double cycle = 2 * M_PI * phase;
+  // Leg order: front left, front right, hind left, hind right.
+  const double walk_offsets[4] = {0.25, 0.75, 0.0, 0.5}, gallop_offsets[4] = {0.45, 0.55, 0.0, 0.1};
+  // Small enough that a front and a hind leg swinging towards each other do not cross.
+  const double upper_amplitude = gallop ? 0.36 : 0.3, lower_amplitude = gallop ? 0.8 : 0.55;
+  for (int leg = 0; leg < 4; ++leg) {
+    const double psi = cycle + 2 * M_PI * (gallop ? gallop_offsets[leg] : walk_offsets[leg]);
+    const double swing = 0.5 + 0.5 * std::cos(psi);  // 1 mid-swing, when the leg moves forward
+    p.rotations[FLUpper + 2 * leg].z() = amplitude * upper_amplitude * std::sin(psi);
+    p.rotations[FLLower + 2 * leg].z() = -amplitude * lower_amplitude * swing * swing;
+  }
+  if (gallop) {
+    p.rotations[SpineRear].z() = 0.06 * amplitude * std::sin(cycle + 2);
+    p.rotations[SpineFront].z() = 0.16 * amplitude * std::sin(cycle);
+    p.rotations[Neck].z() = 0.2 * amplitude * std::sin(cycle + 1);
+  } else {
+    p.rotations[SpineFront].z() = 0.03 * amplitude * std::sin(2 * cycle);
+    p.rotations[SpineFront].y() = 0.06 * amplitude * std::sin(cycle);
+    p.rotations[Neck].z() = 0.08 * amplitude * std::sin(2 * cycle);
+  }
+  p.rotations[Head].z() = -0.6 * p.rotations[Neck].z();
+  p.rotations[Tail].z() = 0.2 + 0.1 * std::sin(cycle);
+  p.rotations[Tail].y() = 0.25 * amplitude * std::sin(cycle + 0.5);
+  return p;
+}
+
+// A random perturbation of every joint: rotation vectors, about 1 degree (half that at the root).
+std::vector<Eigen::Vector3d> perturbation(Rng& rng) {
+  std::vector<Eigen::Vector3d> delta(kBones);
+  for (int b = 0; b < kBones; ++b)
+    for (int axis = 0; axis < 3; ++axis) delta[b][axis] = (b == SpineRear ? 0.01 : 0.02) * rng.normal();
+  return delta;
+}
+
+void perturb(Pose& p, const std::vector<Eigen::Vector3d>& delta) {
+  for (int b = 0; b < kBones; ++b) p.rotations[b] += delta[b];
+}
+
+}  // namespace
+
+Pose gait_pose(Rng& rng) {
+  const bool gallop = rng.uniform() < 0.5;
+  const double phase = rng.uniform(), amplitude = rng.uniform(0.7, 1.1);
+  Pose p = gait(gallop, phase, amplitude);
+  perturb(p, perturbation(rng));
+  return p;
+}
+
+std::vector<Pose> walk_cycle(Rng& rng, int frames) {
+  const double amplitude = rng.uniform(0.8, 1.0);
+  const std::vector<Eigen::Vector3d> delta = perturbation(rng);
+  std::vector<Pose> cycle;
+  for (int k = 0; k < frames; ++k) {
+    cycle.push_back(gait(false, static_cast<double>(k) / frames, amplitude));
+    perturb(cycle.back(), delta);
+  }
+  return cycle;
+}
+
+SyntheticPair make_gait_pair(const std::string& name, const Proportions& source, const Proportions& target,
+                             const PairOptions& options) {
+  SyntheticPair pair;
+  pair.name = name;
+  pair.seed = options.seed;
+  pair.source = make_quadruped(source);
+  pair.target = make_quadruped(target);
+  Rng source_rng = stream(options.seed, name + "/source_train");
+  Rng target_rng = stream(options.seed, name + "/target_train");
+  Rng test_rng = stream(options.seed, name + "/test");
+  Rng walk_rng = stream(options.seed, name + "/walk");
+  pair.source_train.push_back(quadruped_rest_pose());
+  pair.target_train.push_back(quadruped_rest_pose());
+  for (int i = 1; i < options.train; ++i) {
+    pair.source_train.push_back(gait_pose(source_rng));
+    pair.target_train.push_back(gait_pose(target_rng));
+  }
+  for (int i = 0; i < options.test; ++i) pair.test.push_back(gait_pose(test_rng));
+  pair.walk = walk_cycle(walk_rng, options.walk);
+  return pair;
+}
+
+}  // namespace autodt::synth::detail

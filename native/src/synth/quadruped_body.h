@@ -1,0 +1,58 @@
+// The four-legged characters shared by the "quadrupeds" and "builds" pairs (not part of the public
+// API): a body of round cones on one 13-bone skeleton, its skinning weights, and the gait poses.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "autodt/synth/synthetic.h"
+#include "internal.h"
+
+namespace autodt::synth::detail {
+
+constexpr int kQuadrupedBones = 13;
+
+// The build of one character, in scene units (x forward, y up, z to the right; feet on y = 0).
+// The body runs between hip and shoulder; each leg is an upper and a lower round cone; the neck
+// rises from the shoulder at neck_angle degrees above horizontal, the head points head_angle degrees
+// from horizontal (negative: down), and the tail leaves the hip backwards, 40 degrees down.
+struct Proportions {
+  std::string name;
+  double body_length, rear_radius, mid_radius, front_radius;
+  double leg_spread, upper_leg, lower_leg, leg_top_radius, knee_radius, foot_radius;
+  double neck_length, neck_radius, head_length, head_radius, snout_radius;
+  double tail_length, tail_radius, tail_tip_radius;
+  double blend;  // smooth-union width
+  int target_vertices;
+  double neck_angle = 55, head_angle = -25;
+  // A trunk hanging from the snout (two round cones, the lower curling back towards the legs),
+  // bound to the head bone; none when trunk_length is 0.
+  double trunk_length = 0, trunk_radius = 0, trunk_tip_radius = 0;
+};
+
+// The character: one closed manifold surface of 3k-10k vertices (the smooth union of the cones,
+// polygonised by surface nets at a spacing calibrated to target_vertices), skinned to the skeleton
+// (each vertex weighted to the bones whose cones it lies nearest to, in units of the cone's local
+// radius, so that a thin leg does not claim the belly of a thick torso above it). Throws
+// autodt::Error when the vertex count falls outside 3000..10000 or no closed surface comes out.
+Character make_quadruped(const Proportions& proportions);
+
+// All joints at rest.
+Pose quadruped_rest_pose();
+
+// A walk (legs a quarter cycle apart) or a transverse gallop (pairs of legs nearly together, the
+// spine flexing), at a random phase and amplitude, then every joint perturbed at random (about 1
+// degree).
+Pose gait_pose(Rng& rng);
+
+// One walk cycle of `frames` evenly spaced phases (0, 1/frames, ...), at one amplitude and one joint
+// perturbation drawn from `rng` for the whole cycle, so that consecutive frames change smoothly.
+std::vector<Pose> walk_cycle(Rng& rng, int frames);
+
+// A pair of two such characters: both training sets start with the rest pose, then gait poses
+// drawn from independent streams per side ("NAME/source_train", "NAME/target_train"); test poses
+// from "NAME/test", the walk cycle from "NAME/walk".
+SyntheticPair make_gait_pair(const std::string& name, const Proportions& source, const Proportions& target,
+                             const PairOptions& options);
+
+}  // namespace autodt::synth::detail
