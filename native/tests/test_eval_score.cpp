@@ -112,3 +112,79 @@ TEST(EvalScore, BadInput) {
   EXPECT_THROW(autodt::eval::shape_error(MatrixX3d::Zero(3, 3), MatrixX3d::Zero(4, 3)), autodt::Error);
   EXPECT_THROW(autodt::eval::unit_cube_scale(MatrixX3d::Ones(4, 3)), autodt::Error);
 }
+
+TEST(EvalScore, JitterOfKnownMotions) {
+  const MatrixX3d rest = autodt::test::icosphere(1).V;
+  const double diagonal = autodt::eval::bounding_box_diagonal(rest);
+  EXPECT_NEAR(diagonal, (rest.colwise().maxCoeff() - rest.colwise().minCoeff()).norm(), 1e-15);
+  std::vector<MatrixX3d> uniform, accelerating;
+  for (int t = 0; t < 6; ++t) {
+    uniform.push_back(rest.rowwise() + Eigen::RowVector3d(0.1 * t, -0.05 * t, 0));
+    accelerating.push_back(rest.rowwise() + Eigen::RowVector3d(0, 0.01 * t * t, 0));
+  }
+  // A uniform motion has no second difference; x = 0.01 t^2 has 0.02 at every vertex and frame.
+  EXPECT_LT(autodt::eval::sequence_jitter(uniform, diagonal), 1e-12);
+  EXPECT_NEAR(autodt::eval::sequence_jitter(accelerating, diagonal), 0.02 / diagonal, 1e-12);
+  EXPECT_NEAR(autodt::eval::sequence_jitter(accelerating, 2 * diagonal), 0.01 / diagonal, 1e-12);
+  EXPECT_THROW(autodt::eval::sequence_jitter({rest, rest}, 1.0), autodt::Error);
+  EXPECT_THROW(autodt::eval::sequence_jitter(uniform, 0.0), autodt::Error);
+  EXPECT_THROW(autodt::eval::sequence_jitter({rest, rest, rest.topRows(5)}, 1.0), autodt::Error);
+}
+
+TEST(EvalScore, SequenceJitterThroughTheCli) {
+  // A source animation of 12 frames (names 0..11: natural order puts 10 and 11 last) and a
+  // "transfer" onto a mesh twice the size that shakes: every other frame pushed sideways.
+  TempDir tmp;
+  const auto small = autodt::test::icosphere(1), big_rest = autodt::test::icosphere(2);
+  autodt::Mesh big = big_rest;
+  big.V *= 2.0;
+  for (const char* d : {"source", "pred", "truth"}) fs::create_directories(tmp / d);
+  for (int t = 0; t < 12; ++t) {
+    const std::string name = std::to_string(t) + ".obj";
+    autodt::Mesh s = small, p = big, truth = big;
+    s.V.rowwise() += Eigen::RowVector3d(0, 0.01 * t * t, 0);
+    truth.V.rowwise() += Eigen::RowVector3d(0, 0.02 * t * t, 0);  // the source's motion at twice the size
+    p.V = truth.V.rowwise() + Eigen::RowVector3d(t % 2 ? 0.05 : 0.0, 0, 0);
+    autodt::test::write_fixture(tmp / "source" / name, s);
+    autodt::test::write_fixture(tmp / "pred" / name, p);
+    autodt::test::write_fixture(tmp / "truth" / name, truth);
+  }
+  autodt::test::write_fixture(tmp / "source_rest.obj", small);
+  autodt::test::write_fixture(tmp / "target_rest.obj", big);
+  const std::string sequence = " --sequence '" + (tmp / "source").string() + "' --source-rest '" +
+                               (tmp / "source_rest.obj").string() + "' --target-rest '" + (tmp / "target_rest.obj").string() + "'";
+  auto r = run_cli("evaluate --json --pred '" + (tmp / "pred").string() + "' --truth '" + (tmp / "truth").string() + "'" + sequence);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out)["jitter"];
+  const double d_small = autodt::eval::bounding_box_diagonal(small.V), d_big = autodt::eval::bounding_box_diagonal(big.V);
+  EXPECT_EQ(j["frames"], 12);
+  EXPECT_NEAR(j["source"].get<double>(), 0.02 / d_small, 1e-6);
+  EXPECT_NEAR(j["truth"].get<double>(), 0.04 / d_big, 1e-6);  // as smooth as the source: ratio about 1
+  // The shake adds |0.05 - 2 * 0 + 0.05| or |0 - 0.1 + 0| = 0.1 sideways to the 0.04 upward.
+  EXPECT_NEAR(j["prediction"].get<double>(), std::hypot(0.1, 0.04) / d_big, 1e-6);
+  EXPECT_NEAR(j["ratio"].get<double>(), j["prediction"].get<double>() / j["source"].get<double>(), 1e-12);
+  // Jitter alone (no truth); the text form.
+  auto text = run_cli("evaluate --pred '" + (tmp / "pred").string() + "'" + sequence);
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("jitter of 12 frames"), std::string::npos) << text.out;
+  EXPECT_EQ(text.out.find("mean of"), std::string::npos) << text.out;
+
+  // Bad input: a missing frame, too short a sequence, rests without a sequence, a wrong rest.
+  fs::remove(tmp / "pred" / "7.obj");
+  auto missing = run_cli("evaluate --pred '" + (tmp / "pred").string() + "'" + sequence);
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("prediction for frame 7.obj missing"), std::string::npos) << missing.err;
+  fs::create_directories(tmp / "short");
+  autodt::test::write_fixture(tmp / "short" / "0.obj", small);
+  autodt::test::write_fixture(tmp / "short" / "1.obj", small);
+  auto short_run = run_cli("evaluate --pred '" + (tmp / "truth").string() + "' --sequence '" + (tmp / "short").string() + "'");
+  EXPECT_EQ(short_run.exit_code, 1);
+  EXPECT_NE(short_run.err.find("at least 3 frames"), std::string::npos) << short_run.err;
+  EXPECT_EQ(run_cli("evaluate --pred '" + (tmp / "truth").string() + "' --truth '" + (tmp / "truth").string() +
+                    "' --source-rest '" + (tmp / "source_rest.obj").string() + "'").exit_code,
+            2);
+  auto wrong_rest = run_cli("evaluate --pred '" + (tmp / "truth").string() + "' --sequence '" + (tmp / "source").string() +
+                            "' --source-rest '" + (tmp / "target_rest.obj").string() + "'");
+  EXPECT_EQ(wrong_rest.exit_code, 1);
+  EXPECT_NE(wrong_rest.err.find("the source rest has"), std::string::npos) << wrong_rest.err;
+}

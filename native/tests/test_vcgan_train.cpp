@@ -172,6 +172,56 @@ TEST_F(VcganTrain, CliTransferWritesOneObjPerInputWithTheSameNames) {
   }
 }
 
+// The floor: the truth through the target VAE is nearer the truth than doing nothing, and nearer
+// than the transfer can be on average (a perfect latent mapping could only reach this).
+TEST_F(VcganTrain, AutoencodeGivesTheFloorOfAnyLatentMapping) {
+  const TransferModel m = TransferModel::load(model());
+  const auto floor = m.autoencode(bars_->truth.shapes);
+  const auto transferred = m.transfer(bars_->test_source.shapes);
+  ASSERT_EQ(floor.size(), bars_->truth.shapes.size());
+  double floor_error = 0, transfer_error = 0, rest_error = 0;
+  for (size_t k = 0; k < floor.size(); ++k) {
+    ASSERT_EQ(floor[k].rows(), bars_->target.vertex_count());
+    floor_error += eval::shape_error(floor[k], bars_->truth.shapes[k]).error_rigid / floor.size();
+    transfer_error += eval::shape_error(transferred[k], bars_->truth.shapes[k]).error_rigid / floor.size();
+    rest_error += eval::shape_error(bars_->target.shapes[0], bars_->truth.shapes[k]).error_rigid / floor.size();
+    // Placed at the input's centroid.
+    EXPECT_LT((floor[k].colwise().mean() - bars_->truth.shapes[k].colwise().mean()).norm(), 1e-6);
+  }
+  EXPECT_LT(floor_error, 0.5 * rest_error) << "floor " << floor_error << ", rest pose " << rest_error;
+  EXPECT_LT(floor_error, transfer_error) << "floor " << floor_error << ", transfer " << transfer_error;
+  // The source side: the source's VAE on source shapes; a shape of the other character is refused.
+  const auto source = m.autoencode(bars_->test_source.shapes, ModelSide::source);
+  EXPECT_EQ(source.front().rows(), bars_->source.vertex_count());
+  EXPECT_THROW(m.autoencode({bars_->source.shapes[0]}), Error);
+  EXPECT_THROW(m.autoencode({bars_->target.shapes[0]}, ModelSide::source), Error);
+}
+
+TEST_F(VcganTrain, CliAutoencodeWritesEachShapeAndRefusesTheWrongCharacter) {
+  test::TempDir out;
+  const std::string base = "autoencode --model '" + model().string() + "' --input '";
+  const std::string truth = (bars_->dir / "bars" / "target_truth").string();
+  const auto ok = test::run_cli(base + truth + "' --output '" + (out / "o").string() + "' --json");
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const eval::Evaluation e = eval::evaluate_folders(out / "o", truth);
+  EXPECT_EQ(e.per_shape.size(), bars_->truth.shapes.size());
+  EXPECT_GT(e.mean_error_rigid, 0.0);
+  // Source shapes on the (default) target side: one line naming the input, nothing written.
+  const std::string source = (bars_->dir / "bars" / "source_test").string();
+  const auto wrong = test::run_cli(base + source + "' --output '" + (out / "w").string() + "'");
+  EXPECT_EQ(wrong.exit_code, 1);
+  EXPECT_NE(wrong.err.find("not the model's target mesh"), std::string::npos) << wrong.err;
+  EXPECT_NE(wrong.err.find(source), std::string::npos) << wrong.err;
+  EXPECT_FALSE(fs::exists(out / "w"));
+  EXPECT_EQ(test::run_cli(base + source + "' --output '" + (out / "s").string() + "' --side source").exit_code, 0);
+  EXPECT_EQ(test::run_cli(base + source + "' --output '" + (out / "x").string() + "' --side left").exit_code, 2);
+  EXPECT_EQ(test::run_cli("autoencode --input '" + source + "' --output '" + (out / "x").string() + "'").exit_code, 2);
+  const auto no_model = test::run_cli("autoencode --model '" + (out / "none").string() + "' --input '" + source +
+                                      "' --output '" + (out / "x").string() + "'");
+  EXPECT_EQ(no_model.exit_code, 1);
+  EXPECT_FALSE(fs::exists(out / "x"));
+}
+
 TEST(VcganCli, BadArgumentsAreUsageErrors) {
   EXPECT_EQ(test::run_cli("train --target x --model y").exit_code, 2);
   EXPECT_EQ(test::run_cli("train --source a --target b --model c --preset huge").exit_code, 2);

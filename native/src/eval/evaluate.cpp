@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <limits>
 #include <map>
 
 #include "autodt/core/error.h"
@@ -94,6 +95,61 @@ Evaluation evaluate_folders(const fs::path& prediction_folder, const fs::path& t
   }
   out.mean_error /= static_cast<double>(names.size());
   out.mean_error_rigid /= static_cast<double>(names.size());
+  return out;
+}
+
+double bounding_box_diagonal(const MatrixX3d& V) {
+  if (V.rows() == 0) return 0;
+  return (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
+}
+
+double sequence_jitter(const std::vector<MatrixX3d>& frames, double scale) {
+  if (frames.size() < 3)
+    throw Error("jitter needs at least 3 frames, got " + std::to_string(frames.size()));
+  if (!(scale > 0)) throw Error("jitter scale must be positive");
+  double sum = 0;
+  for (std::size_t t = 1; t + 1 < frames.size(); ++t) {
+    for (std::size_t k : {t - 1, t + 1})
+      if (frames[k].rows() != frames[t].rows())
+        throw Error("frame " + std::to_string(k) + " has " + std::to_string(frames[k].rows()) + " vertices, frame " +
+                    std::to_string(t) + " has " + std::to_string(frames[t].rows()));
+    sum += (frames[t - 1] - 2 * frames[t] + frames[t + 1]).rowwise().norm().mean();
+  }
+  return sum / static_cast<double>(frames.size() - 2) / scale;
+}
+
+SequenceJitter evaluate_sequence(const fs::path& prediction_folder, const fs::path& source_folder,
+                                 const MatrixX3d& source_rest, const MatrixX3d& target_rest) {
+  const auto source = meshes_by_stem(source_folder, "source sequence");
+  const auto pred = meshes_by_stem(prediction_folder, "prediction");
+  if (source.size() < 3)
+    throw Error("source sequence " + source_folder.string() + " holds " + std::to_string(source.size()) +
+                " meshes; jitter needs at least 3 frames");
+  std::vector<std::string> names;
+  for (const auto& [stem, path] : source) {
+    if (!pred.count(stem))
+      throw Error("prediction for frame " + path.filename().string() + " missing: no " + stem + ".* in " +
+                  prediction_folder.string());
+    names.push_back(stem);
+  }
+  std::sort(names.begin(), names.end(), natural_less);
+  std::vector<MatrixX3d> source_frames, pred_frames;
+  for (const auto& stem : names) {
+    source_frames.push_back(read_mesh(source.at(stem)).V);
+    pred_frames.push_back(read_mesh(pred.at(stem)).V);
+    if (source_frames.back().rows() != source_rest.rows())
+      throw Error("source frame " + source.at(stem).string() + " has " + std::to_string(source_frames.back().rows()) +
+                  " vertices, the source rest has " + std::to_string(source_rest.rows()));
+    if (pred_frames.back().rows() != target_rest.rows())
+      throw Error("prediction " + pred.at(stem).string() + " has " + std::to_string(pred_frames.back().rows()) +
+                  " vertices, the target rest has " + std::to_string(target_rest.rows()));
+  }
+  SequenceJitter out;
+  out.frames = static_cast<int>(names.size());
+  out.source = sequence_jitter(source_frames, bounding_box_diagonal(source_rest));
+  out.prediction = sequence_jitter(pred_frames, bounding_box_diagonal(target_rest));
+  out.ratio = out.source > 0 ? out.prediction / out.source
+                             : (out.prediction > 0 ? std::numeric_limits<double>::infinity() : 1.0);
   return out;
 }
 

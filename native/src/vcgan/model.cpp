@@ -135,4 +135,61 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   return out;
 }
 
+std::vector<MatrixX3d> TransferModel::autoencode(const std::vector<MatrixX3d>& shapes, ModelSide side,
+                                                 int threads) const {
+  using namespace vcgan;
+  const Impl& p = *impl_;
+  const bool target = side == ModelSide::target;
+  const Mesh& rest = target ? p.target_rest : p.source_rest;
+  const SetRecord& record = target ? p.manifest.target : p.manifest.source;
+  Vae& vae = const_cast<Vae&>(target ? p.vae_t : p.vae_s);
+  const char* name = target ? "target" : "source";
+  for (size_t k = 0; k < shapes.size(); ++k) {
+    if (shapes[k].rows() != rest.V.rows()) {
+      throw Error(std::string("autoencode: shape ") + std::to_string(k) + " has " + std::to_string(shapes[k].rows()) +
+                  " vertices, but the model's " + name + " mesh has " + std::to_string(rest.V.rows()));
+    }
+  }
+  if (shapes.empty()) return {};
+  threads = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  torch::set_num_threads(threads);
+  torch::NoGradGuard guard;
+  // The transfer keeps these for the source side only; the other side's are made for this call.
+  std::unique_ptr<AcapExtractor> own_extractor;
+  const AcapExtractor* extractor = p.extractor.get();
+  if (target) {
+    own_extractor = std::make_unique<AcapExtractor>(rest.V, rest.F);
+    extractor = own_extractor.get();
+  }
+  std::unique_ptr<AcapReconstructor> own_reconstructor;
+  const AcapReconstructor* reconstructor = p.reconstructor.get();
+  if (!target) {
+    own_reconstructor = std::make_unique<AcapReconstructor>(rest.V, rest.F);
+    reconstructor = own_reconstructor.get();
+  }
+  const int64_t v = rest.V.rows();
+  std::vector<MatrixX3d> out(shapes.size());
+  constexpr size_t kPiece = 16;  // as in transfer: bounded memory, batches for the networks
+  AcapFeatures last;
+  for (size_t begin = 0; begin < shapes.size(); begin += kPiece) {
+    const size_t end = std::min(shapes.size(), begin + kPiece);
+    const std::vector<MatrixX3d> piece(shapes.begin() + static_cast<std::ptrdiff_t>(begin),
+                                       shapes.begin() + static_cast<std::ptrdiff_t>(end));
+    const std::vector<AcapFeatures> features = extractor->features(piece, threads, {}, nullptr, begin > 0 ? &last : nullptr);
+    last = features.back();
+    const torch::Tensor decoded = vae->decode(vae->encode_mean(scale_features(features, record))).contiguous();
+    const float* x = decoded.data_ptr<float>();
+    at::parallel_for(0, static_cast<int64_t>(end - begin), 1, [&](int64_t b, int64_t e) {
+      AcapFeatures f;
+      for (int64_t k = b; k < e; ++k) {
+        const size_t i = begin + static_cast<size_t>(k);
+        const Eigen::RowVector3d c = centroid(shapes[i]);
+        unscale_shape(x + k * v * 9, v, record, f);
+        out[i] = reconstructor->reconstruct(f, &c);
+      }
+    });
+  }
+  return out;
+}
+
 }  // namespace autodt

@@ -44,4 +44,31 @@ ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, cons
 Evaluation evaluate_folders(const std::filesystem::path& prediction_folder,
                             const std::filesystem::path& truth_folder);
 
+// The length of the diagonal of the bounding box of V (#V by 3).
+double bounding_box_diagonal(const MatrixX3d& V);
+
+// Jitter of an animation: the mean, over interior frames t and vertices v, of the length of the
+// second difference x_{t-1}(v) - 2 x_t(v) + x_{t+1}(v), divided by `scale` (e.g. the character's
+// rest bounding-box diagonal), so that characters of different size compare. frames: each #V by 3
+// (one vertex count), in time order. Throws autodt::Error for fewer than 3 frames, differing vertex
+// counts, or a scale that is not positive.
+double sequence_jitter(const std::vector<MatrixX3d>& frames, double scale);
+
+// A transferred animation's jitter against its source's (issue 12: a transfer must not jitter where
+// the source is smooth).
+struct SequenceJitter {
+  int frames = 0;
+  double source = 0;      // sequence_jitter of the source frames over the source rest's diagonal
+  double prediction = 0;  // of the predicted frames over the target rest's diagonal
+  double ratio = 0;       // prediction / source (infinite for a motionless source that moves)
+};
+
+// The source animation is every mesh of `source_folder` in natural order of the file names; its
+// prediction the mesh of the same name (extension aside) in `prediction_folder`. Throws
+// autodt::Error naming the file for: a missing folder, a source frame without a prediction, frames
+// of differing vertex counts, a rest whose vertex count differs from its frames', fewer than 3
+// frames, and any read_mesh error.
+SequenceJitter evaluate_sequence(const std::filesystem::path& prediction_folder, const std::filesystem::path& source_folder,
+                                 const MatrixX3d& source_rest, const MatrixX3d& target_rest);
+
 }  // namespace autodt::eval

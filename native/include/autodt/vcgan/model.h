@@ -17,6 +17,9 @@ struct TransferOptions {
   int threads = 0;
 };
 
+// Which of a model's two characters.
+enum class ModelSide { source, target };
+
 struct ModelInfo {
   int format_version = 0;
   int source_vertices = 0;
@@ -48,6 +51,16 @@ public:
   // to the target: returns one #V_T by 3 array per frame. Throws autodt::Error when a frame's vertex
   // count differs from the source rest's.
   std::vector<MatrixX3d> transfer(const std::vector<MatrixX3d>& frames, const TransferOptions& options = {}) const;
+
+  // What one side's VAE keeps of shapes of that character (each #V by 3, that side's connectivity):
+  // ACAP features relative to its rest, scaled as in training, encoded (the encoder's mean), decoded
+  // and reconstructed, each placed at its input's centroid. On the target side with ground-truth
+  // shapes, the error of the result is the floor of any transfer through the latent space: the best
+  // a perfect mapping between the codes could do (issue 12). The shapes are taken as one animation,
+  // like transfer's frames. threads 0: all cores. Throws autodt::Error when a shape's vertex count
+  // differs from that side's rest.
+  std::vector<MatrixX3d> autoencode(const std::vector<MatrixX3d>& shapes, ModelSide side = ModelSide::target,
+                                    int threads = 0) const;
 
 private:
   TransferModel();
