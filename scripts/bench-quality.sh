@@ -1,72 +1,221 @@
 #!/usr/bin/env bash
-# Transfer quality on the synthetic pairs with known answers (issue 4): generates each pair (cached:
-# regenerated only when missing or older than the autodt binary), runs every available method on its
-# test shapes, scores them with `autodt evaluate` and prints one table:
+# Transfer quality on pairs with known answers (issues 4 and 12): runs every available method on each
+# pair's test shapes, scores them with `autodt evaluate` and prints one table
 #   pair | method | mean error | rigid mean error | wall s
-# plus one contact sheet per pair (source, truth, each method; rows of the first test shapes).
+# and, for the pairs with a walk cycle, a second one: each method on the walk, its error and jitter
+#   pair | method | frames | walk rigid error | jitter | source jitter | ratio | truth jitter
+# (jitter: mean second difference of vertex positions over frames, over the rest's bounding-box
+# diagonal; ratio = result / source: 1 is as smooth as the source), plus one contact sheet per pair.
 #
-# Methods: rest-pose, nearest-lfd, pca (baselines), and vcgan when `autodt train` and
-# `autodt transfer` exist (trained with their default preset unless AUTODT_TRAIN_ARGS says otherwise).
-# Environment: PAIRS (default "bars quadrupeds"), SEED (1), THREADS (all cores),
-# AUTODT_BENCH_DIR (default build/bench-quality), AUTODT_BUILD_DIR, AUTODT_TRAIN_ARGS.
-# Build first (scripts/build.sh). Errors are averaged per vertex in the truth's unit cube (Table 4).
+#   bash scripts/bench-quality.sh [PAIR...]     (default: bars quadrupeds builds catlion)
+#
+# Pairs:
+#   bars, quadrupeds, builds   `autodt generate PAIR` (cached: regenerated when missing, older than
+#                              the autodt binary or of another seed)
+#   catlion                    cat-poses <-> lion-poses from ../shared/data, corresponding by index
+#                              (the lion's poses were made from the cat's), both directions; 3 folds:
+#                              fold f holds out poses f, f+3, f+6 of both sets, trains on the other 6
+#                              of each and transfers the held-out source poses, scored against their
+#                              partners (every pose held out once: 9 scored per direction; 6 trainings).
+#                              Skipped with a message when ../shared/data is absent.
+# Methods: rest-pose, nearest-lfd, pca (baselines), and when `autodt train` exists: vcgan (trained
+# with its default preset unless AUTODT_TRAIN_ARGS says otherwise) and vae-floor (the truth itself
+# through the trained target VAE, `autodt autoencode`: the best any mapping in latent space can do).
+# Environment: PAIRS (the default pair list), SEED (generator seed, 1), THREADS (all cores),
+# AUTODT_BENCH_DIR (default build/bench-quality), AUTODT_BUILD_DIR, AUTODT_TRAIN_ARGS (e.g.
+# "--preset tiny" to try the script quickly). Errors are averaged per vertex in the truth's unit cube
+# (Table 4 of the paper). Build first (scripts/build.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build="${AUTODT_BUILD_DIR:-$root/build}"
 autodt="$build/bin/autodt"
 out="${AUTODT_BENCH_DIR:-$build/bench-quality}"
-pairs="${PAIRS:-bars quadrupeds}"
 seed="${SEED:-1}"
 threads="${THREADS:-$(nproc)}"
 [ -x "$autodt" ] || { echo "bench-quality: $autodt not built (run scripts/build.sh)" >&2; exit 1; }
+pairs=("$@")
+if [ ${#pairs[@]} -eq 0 ]; then read -r -a pairs <<<"${PAIRS:-bars quadrupeds builds catlion}"; fi
+for pair in "${pairs[@]}"; do
+  case "$pair" in bars|quadrupeds|builds|catlion) ;;
+    *) echo "bench-quality: unknown pair '$pair' (bars, quadrupeds, builds, catlion)" >&2; exit 2 ;;
+  esac
+done
 mkdir -p "$out"
 
 has_command() { "$autodt" "$1" --help >/dev/null 2>&1; }
 methods="rest-pose nearest-lfd pca"
-if has_command train && has_command transfer; then methods="$methods vcgan"; fi
+learned=0
+if has_command train && has_command transfer && has_command autoencode; then methods="$methods vcgan vae-floor"; learned=1; fi
 
 now() { date +%s.%N; }
+since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
 table="$out/table.txt"
+walk_table="$out/walk-table.txt"
 printf '%-11s | %-12s | %10s | %16s | %8s\n' pair method "mean error" "rigid mean error" "wall s" >"$table"
 printf '%s\n' "------------|--------------|------------|------------------|---------" >>"$table"
+printf '%-11s | %-12s | %6s | %16s | %9s | %13s | %6s | %12s\n' pair method frames "walk rigid error" jitter \
+  "source jitter" ratio "truth jitter" >"$walk_table"
+printf '%s\n' "------------|--------------|--------|------------------|-----------|---------------|--------|-------------" >>"$walk_table"
+walk_rows=0
 
-for pair in $pairs; do
-  data="$out/$pair/data"
+# baseline METHOD SOURCE_TRAIN TARGET_TRAIN INPUT OUTPUT LOG: one baseline's predictions for INPUT.
+baseline() {
+  case "$1" in
+    rest-pose|nearest-lfd)
+      "$autodt" baseline "$1" --target "$3" --input "$4" --output "$5" --threads "$threads" >>"$6" 2>&1 ;;
+    pca)
+      "$autodt" baseline pca --source "$2" --target "$3" --input "$4" --output "$5" --threads "$threads" >>"$6" 2>&1 ;;
+  esac
+}
+
+# train_model SOURCE_TRAIN TARGET_TRAIN MODEL LOG: a fresh model (the wall time is the whole training).
+train_model() {
+  rm -rf "$3"
+  # shellcheck disable=SC2086
+  "$autodt" train --source "$1" --target "$2" --model "$3" --threads "$threads" ${AUTODT_TRAIN_ARGS:-} >>"$4" 2>&1
+}
+
+# score PAIR METHOD PRED TRUTH WALL: one row of the table (the last line of evaluate's text report is
+# "mean of N  error  rigid").
+score() {
+  local mean rigid
+  read -r mean rigid < <("$autodt" evaluate --pred "$3" --truth "$4" | awk '/^mean of/ { print $4, $5 }')
+  printf '%-11s | %-12s | %10.5f | %16.5f | %8s\n' "$1" "$2" "$mean" "$rigid" "$5" >>"$table"
+  last_rigid=$rigid
+}
+failed() {  # failed PAIR METHOD LOG
+  echo "bench-quality: $1 $2 failed (see $3)" >&2
+  printf '%-11s | %-12s | %10s | %16s | %8s\n' "$1" "$2" failed - - >>"$table"
+}
+
+# walk_row PAIR METHOD PRED DATA: the method's transfer of DATA/source_walk, scored and its jitter.
+walk_row() {
+  local rigid line
+  rigid=$("$autodt" evaluate --pred "$3" --truth "$4/target_walk_truth" | awk '/^mean of/ { print $5 }')
+  line=$("$autodt" evaluate --pred "$3" --truth "$4/target_walk_truth" --sequence "$4/source_walk" \
+         --source-rest "$4/source_train/000.obj" --target-rest "$4/target_train/000.obj" | grep '^jitter of')
+  # "jitter of N frames: prediction X  source Y  ratio Z  truth W"
+  read -r frames jitter source ratio truth < <(echo "$line" | awk '{ print $3, $6, $8, $10, $12 }')
+  printf '%-11s | %-12s | %6s | %16.5f | %9.6f | %13.6f | %6.2f | %12.6f\n' "$1" "$2" "$frames" "$rigid" "$jitter" \
+    "$source" "$ratio" "$truth" >>"$walk_table"
+  walk_rows=$((walk_rows + 1))
+}
+
+synthetic_pair() {  # synthetic_pair NAME
+  local pair=$1 data="$out/$1/data"
   if [ ! -f "$data/synthetic.json" ] || [ "$autodt" -nt "$data/synthetic.json" ] ||
      ! grep -q "\"seed\":$seed," "$data/synthetic.json"; then
     echo "bench-quality: generating $pair (seed $seed)" >&2
     "$autodt" generate "$pair" --output "$data" --seed "$seed" >/dev/null
   fi
-  sets=(--target "$data/target_train" --input "$data/source_test")
-  rows=("$data/source_test" "$data/target_truth")
-  labels=(--label "$pair: source test poses" --label "$pair: target truth")
+  local walk=0
+  [ -d "$data/source_walk" ] && walk=1
+  local rows=("$data/source_test" "$data/target_truth")
+  local labels=(--label "$pair: source test poses" --label "$pair: target truth")
+  local model="$out/$pair/model"
   for method in $methods; do
-    pred="$out/$pair/$method"
-    rm -rf "$pred"
-    log="$out/$pair/$method.log"
+    local pred="$out/$pair/$method" log="$out/$pair/$method.log" start
+    rm -rf "$pred" "$pred-walk"
+    : >"$log"
     start=$(now)
     case "$method" in
-      rest-pose|nearest-lfd)
-        "$autodt" baseline "$method" "${sets[@]}" --output "$pred" --threads "$threads" >"$log" 2>&1 ;;
-      pca)
-        "$autodt" baseline pca --source "$data/source_train" "${sets[@]}" --output "$pred" --threads "$threads" >"$log" 2>&1 ;;
+      rest-pose|nearest-lfd|pca)
+        baseline "$method" "$data/source_train" "$data/target_train" "$data/source_test" "$pred" "$log" ;;
       vcgan)
-        rm -rf "$out/$pair/model"  # a fresh model each run: the wall time is the whole training
-        # shellcheck disable=SC2086
-        "$autodt" train --source "$data/source_train" --target "$data/target_train" --model "$out/$pair/model" \
-          --threads "$threads" ${AUTODT_TRAIN_ARGS:-} >"$log" 2>&1 &&
-        "$autodt" transfer --model "$out/$pair/model" --input "$data/source_test" --output "$pred" >>"$log" 2>&1 ;;
-    esac || { echo "bench-quality: $pair $method failed (see $log)" >&2; printf '%-11s | %-12s | %10s | %16s | %8s\n' \
-              "$pair" "$method" failed - - >>"$table"; continue; }
-    wall=$(awk -v a="$start" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }')
-    # The last line of the text report: "mean of N  error  rigid".
-    read -r mean rigid < <("$autodt" evaluate --pred "$pred" --truth "$data/target_truth" | awk '/^mean of/ { print $4, $5 }')
-    printf '%-11s | %-12s | %10.5f | %16.5f | %8s\n' "$pair" "$method" "$mean" "$rigid" "$wall" >>"$table"
+        train_model "$data/source_train" "$data/target_train" "$model" "$log" &&
+        "$autodt" transfer --model "$model" --input "$data/source_test" --output "$pred" >>"$log" 2>&1 ;;
+      vae-floor)
+        [ -f "$model/G.pt" ] && "$autodt" autoencode --model "$model" --input "$data/target_truth" --output "$pred" >>"$log" 2>&1 ;;
+    esac || { failed "$pair" "$method" "$log"; continue; }
+    score "$pair" "$method" "$pred" "$data/target_truth" "$(since "$start")"
     rows+=("$pred")
-    labels+=(--label "$pair: $method (rigid mean error $rigid)")
+    labels+=(--label "$pair: $method (rigid mean error $last_rigid)")
+    if [ "$walk" = 1 ]; then
+      case "$method" in
+        rest-pose|nearest-lfd|pca)
+          baseline "$method" "$data/source_train" "$data/target_train" "$data/source_walk" "$pred-walk" "$log" ;;
+        vcgan) "$autodt" transfer --model "$model" --input "$data/source_walk" --output "$pred-walk" >>"$log" 2>&1 ;;
+        vae-floor) "$autodt" autoencode --model "$model" --input "$data/target_walk_truth" --output "$pred-walk" >>"$log" 2>&1 ;;
+      esac && walk_row "$pair" "$method" "$pred-walk" "$data" ||
+        echo "bench-quality: $pair $method on the walk failed (see $log)" >&2
+    fi
   done
   "$autodt" render "${rows[@]}" "${labels[@]}" --columns 6 --cell 160 --output "$out/$pair/sheet.png" >/dev/null
   echo "bench-quality: contact sheet $out/$pair/sheet.png" >&2
+}
+
+# catlion_direction NAME FOLDER SOURCE_SET TARGET_SET: the folds of one direction (results under
+# $out/FOLDER); the sets' meshes pair up by their position in natural order.
+catlion_direction() {
+  local name=$1 dir="$out/$2"
+  shift
+  rm -rf "$dir"
+  mkdir -p "$dir/all/source_test" "$dir/all/target_truth"
+  local -a src tgt
+  mapfile -t src < <(ls "$2" | grep -i '\.obj$' | sort -V)
+  mapfile -t tgt < <(ls "$3" | grep -i '\.obj$' | sort -V)
+  [ ${#src[@]} -eq ${#tgt[@]} ] || { echo "bench-quality: $2 and $3 hold different numbers of meshes" >&2; return 1; }
+  local n=${#src[@]} folds=3 i f
+  # The truth of each source pose under the source pose's name: predictions are named after inputs.
+  for ((i = 0; i < n; i++)); do
+    ln -s "$2/${src[i]}" "$dir/all/source_test/${src[i]}"
+    ln -s "$3/${tgt[i]}" "$dir/all/target_truth/${src[i]%.*}.obj"
+  done
+  for ((f = 0; f < folds; f++)); do
+    local fold="$dir/fold$f"
+    mkdir -p "$fold/source_train" "$fold/target_train" "$fold/source_test" "$fold/target_truth"
+    for ((i = 0; i < n; i++)); do
+      if [ $((i % folds)) -eq $f ]; then
+        ln -s "$2/${src[i]}" "$fold/source_test/${src[i]}"
+        ln -s "$3/${tgt[i]}" "$fold/target_truth/${src[i]%.*}.obj"
+      else
+        ln -s "$2/${src[i]}" "$fold/source_train/${src[i]}"
+        ln -s "$3/${tgt[i]}" "$fold/target_train/${tgt[i]}"
+      fi
+    done
+  done
+  local rows=("$dir/all/source_test" "$dir/all/target_truth")
+  local labels=(--label "$name: source poses" --label "$name: truth (partner by index)")
+  for method in $methods; do
+    local pred="$dir/$method" log="$dir/$method.log" start ok=1
+    : >"$log"
+    start=$(now)
+    for ((f = 0; f < folds; f++)); do
+      local fold="$dir/fold$f"
+      echo "bench-quality: $name fold $((f + 1))/$folds: $method" >&2
+      case "$method" in
+        rest-pose|nearest-lfd|pca)
+          baseline "$method" "$fold/source_train" "$fold/target_train" "$fold/source_test" "$pred" "$log" ;;
+        vcgan)
+          train_model "$fold/source_train" "$fold/target_train" "$fold/model" "$log" &&
+          "$autodt" transfer --model "$fold/model" --input "$fold/source_test" --output "$pred" >>"$log" 2>&1 ;;
+        vae-floor)
+          [ -f "$fold/model/G.pt" ] && "$autodt" autoencode --model "$fold/model" --input "$fold/target_truth" --output "$pred" >>"$log" 2>&1 ;;
+      esac || { ok=0; break; }
+    done
+    [ "$ok" = 1 ] || { failed "$name" "$method" "$log"; continue; }
+    score "$name" "$method" "$pred" "$dir/all/target_truth" "$(since "$start")"
+    rows+=("$pred")
+    labels+=(--label "$name: $method (rigid mean error $last_rigid)")
+  done
+  "$autodt" render "${rows[@]}" "${labels[@]}" --columns 9 --cell 160 --output "$dir/sheet.png" >/dev/null
+  echo "bench-quality: contact sheet $dir/sheet.png" >&2
+}
+
+for pair in "${pairs[@]}"; do
+  case "$pair" in
+    catlion)
+      if [ ! -f "$root/../shared/data/unpack.sh" ]; then
+        echo "bench-quality: skipping catlion: needs ../shared/data (cat-poses, lion-poses)" >&2
+        continue
+      fi
+      bash "$root/../shared/data/unpack.sh" "$build/data" cat-poses lion-poses >/dev/null
+      catlion_direction "cat->lion" cat-lion "$build/data/cat-poses" "$build/data/lion-poses"
+      catlion_direction "lion->cat" lion-cat "$build/data/lion-poses" "$build/data/cat-poses" ;;
+    *) synthetic_pair "$pair" ;;
+  esac
 done
 cat "$table"
-echo "(load: $(uptime | sed 's/.*load average/load average/'))"
+if [ "$walk_rows" -gt 0 ]; then echo; cat "$walk_table"; fi
+[ "$learned" = 1 ] || echo "(autodt train is not built: no vcgan or vae-floor rows)"
+echo "(seed $seed, train args '${AUTODT_TRAIN_ARGS:-}', load: $(uptime | sed 's/.*load average/load average/'))"
