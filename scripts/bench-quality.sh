@@ -16,8 +16,9 @@
 #                              (the lion's poses were made from the cat's), both directions; 3 folds:
 #                              fold f holds out poses f, f+3, f+6 of both sets, trains on the other 6
 #                              of each and transfers the held-out source poses, scored against their
-#                              partners (every pose held out once: 9 scored per direction; 6 trainings).
-#                              Skipped with a message when ../shared/data is absent.
+#                              partners (every pose held out once: 9 scored per direction; 6 trainings,
+#                              run after the baselines of both directions). Skipped with a message
+#                              when ../shared/data is absent.
 # Methods: rest-pose, nearest-lfd, pca (baselines), and when `autodt train` exists: vcgan (trained
 # with its default preset unless AUTODT_TRAIN_ARGS says otherwise) and vae-floor (the truth itself
 # through the trained target VAE, `autodt autoencode`: the best any mapping in latent space can do).
@@ -144,28 +145,27 @@ synthetic_pair() {  # synthetic_pair NAME
   echo "bench-quality: contact sheet $out/$pair/sheet.png" >&2
 }
 
-# catlion_direction NAME FOLDER SOURCE_SET TARGET_SET: the folds of one direction (results under
-# $out/FOLDER); the sets' meshes pair up by their position in natural order.
-catlion_direction() {
-  local name=$1 dir="$out/$2"
-  shift
+# catlion_folds FOLDER SOURCE_SET TARGET_SET: the folds of one direction under $out/FOLDER; the sets'
+# meshes pair up by their position in natural order.
+catlion_folds() {
+  local dir="$out/$1"
   rm -rf "$dir"
   mkdir -p "$dir/all/source_test" "$dir/all/target_truth"
   local -a src tgt
   mapfile -t src < <(ls "$2" | grep -i '\.obj$' | sort -V)
   mapfile -t tgt < <(ls "$3" | grep -i '\.obj$' | sort -V)
   [ ${#src[@]} -eq ${#tgt[@]} ] || { echo "bench-quality: $2 and $3 hold different numbers of meshes" >&2; return 1; }
-  local n=${#src[@]} folds=3 i f
+  local n=${#src[@]} i f
   # The truth of each source pose under the source pose's name: predictions are named after inputs.
   for ((i = 0; i < n; i++)); do
     ln -s "$2/${src[i]}" "$dir/all/source_test/${src[i]}"
     ln -s "$3/${tgt[i]}" "$dir/all/target_truth/${src[i]%.*}.obj"
   done
-  for ((f = 0; f < folds; f++)); do
+  for ((f = 0; f < catlion_folds_count; f++)); do
     local fold="$dir/fold$f"
     mkdir -p "$fold/source_train" "$fold/target_train" "$fold/source_test" "$fold/target_truth"
     for ((i = 0; i < n; i++)); do
-      if [ $((i % folds)) -eq $f ]; then
+      if [ $((i % catlion_folds_count)) -eq $f ]; then
         ln -s "$2/${src[i]}" "$fold/source_test/${src[i]}"
         ln -s "$3/${tgt[i]}" "$fold/target_truth/${src[i]%.*}.obj"
       else
@@ -174,32 +174,65 @@ catlion_direction() {
       fi
     done
   done
+}
+catlion_folds_count=3
+
+# catlion_method NAME FOLDER METHOD: one method on every fold of a direction, scored on all poses.
+catlion_method() {
+  local name=$1 dir="$out/$2" method=$3
+  local pred="$dir/$method" log="$dir/$method.log" start f
+  rm -rf "$pred"
+  : >"$log"
+  start=$(now)
+  for ((f = 0; f < catlion_folds_count; f++)); do
+    local fold="$dir/fold$f"
+    echo "bench-quality: $name fold $((f + 1))/$catlion_folds_count: $method" >&2
+    case "$method" in
+      rest-pose|nearest-lfd|pca)
+        baseline "$method" "$fold/source_train" "$fold/target_train" "$fold/source_test" "$pred" "$log" ;;
+      vcgan)
+        train_model "$fold/source_train" "$fold/target_train" "$fold/model" "$log" &&
+        "$autodt" transfer --model "$fold/model" --input "$fold/source_test" --output "$pred" >>"$log" 2>&1 ;;
+      vae-floor)
+        [ -f "$fold/model/G.pt" ] && "$autodt" autoencode --model "$fold/model" --input "$fold/target_truth" --output "$pred" >>"$log" 2>&1 ;;
+    esac || { failed "$name" "$method" "$log"; return 0; }
+  done
+  score "$name" "$method" "$pred" "$dir/all/target_truth" "$(since "$start")"
+}
+
+catlion_sheet() {  # catlion_sheet NAME FOLDER: source poses, truth, then each method that finished
+  local name=$1 dir="$out/$2" method
   local rows=("$dir/all/source_test" "$dir/all/target_truth")
-  local labels=(--label "$name: source poses" --label "$name: truth (partner by index)")
+  local label=${name/->/ to }  # the sheet's font has no '>'
+  local labels=(--label "$label: source poses" --label "$label: truth (partner by index)")
   for method in $methods; do
-    local pred="$dir/$method" log="$dir/$method.log" start ok=1
-    : >"$log"
-    start=$(now)
-    for ((f = 0; f < folds; f++)); do
-      local fold="$dir/fold$f"
-      echo "bench-quality: $name fold $((f + 1))/$folds: $method" >&2
-      case "$method" in
-        rest-pose|nearest-lfd|pca)
-          baseline "$method" "$fold/source_train" "$fold/target_train" "$fold/source_test" "$pred" "$log" ;;
-        vcgan)
-          train_model "$fold/source_train" "$fold/target_train" "$fold/model" "$log" &&
-          "$autodt" transfer --model "$fold/model" --input "$fold/source_test" --output "$pred" >>"$log" 2>&1 ;;
-        vae-floor)
-          [ -f "$fold/model/G.pt" ] && "$autodt" autoencode --model "$fold/model" --input "$fold/target_truth" --output "$pred" >>"$log" 2>&1 ;;
-      esac || { ok=0; break; }
-    done
-    [ "$ok" = 1 ] || { failed "$name" "$method" "$log"; continue; }
-    score "$name" "$method" "$pred" "$dir/all/target_truth" "$(since "$start")"
-    rows+=("$pred")
-    labels+=(--label "$name: $method (rigid mean error $last_rigid)")
+    [ -d "$dir/$method" ] || continue
+    rows+=("$dir/$method")
+    labels+=(--label "$label: $method")
   done
   "$autodt" render "${rows[@]}" "${labels[@]}" --columns 9 --cell 160 --output "$dir/sheet.png" >/dev/null
   echo "bench-quality: contact sheet $dir/sheet.png" >&2
+}
+
+# Both directions of cat <-> lion: the baselines of both first (minutes), then the trainings.
+catlion() {
+  local data="$build/data" method
+  catlion_folds cat-lion "$data/cat-poses" "$data/lion-poses"
+  catlion_folds lion-cat "$data/lion-poses" "$data/cat-poses"
+  for method in $methods; do
+    case "$method" in vcgan|vae-floor) continue ;; esac
+    catlion_method "cat->lion" cat-lion "$method"
+    catlion_method "lion->cat" lion-cat "$method"
+  done
+  if [ "$learned" = 1 ]; then
+    for direction in "cat->lion cat-lion" "lion->cat lion-cat"; do
+      read -r name folder <<<"$direction"
+      catlion_method "$name" "$folder" vcgan
+      catlion_method "$name" "$folder" vae-floor
+    done
+  fi
+  catlion_sheet "cat->lion" cat-lion
+  catlion_sheet "lion->cat" lion-cat
 }
 
 for pair in "${pairs[@]}"; do
@@ -210,8 +243,7 @@ for pair in "${pairs[@]}"; do
         continue
       fi
       bash "$root/../shared/data/unpack.sh" "$build/data" cat-poses lion-poses >/dev/null
-      catlion_direction "cat->lion" cat-lion "$build/data/cat-poses" "$build/data/lion-poses"
-      catlion_direction "lion->cat" lion-cat "$build/data/lion-poses" "$build/data/cat-poses" ;;
+      catlion ;;
     *) synthetic_pair "$pair" ;;
   esac
 done
