@@ -23,6 +23,8 @@
 # with its default preset unless AUTODT_TRAIN_ARGS says otherwise) and vae-floor (the truth itself
 # through the trained target VAE, `autodt autoencode`: the best any mapping in latent space can do).
 # Environment: PAIRS (the default pair list), SEED (generator seed, 1), THREADS (all cores),
+# CATLION_FOLDS (which of catlion's folds 0 1 2 to run and score, default all: "0" takes a third of
+# the time and scores 3 poses per direction),
 # AUTODT_BENCH_DIR (default build/bench-quality), AUTODT_BUILD_DIR, AUTODT_TRAIN_ARGS (e.g.
 # "--preset tiny" to try the script quickly). Errors are averaged per vertex in the truth's unit cube
 # (Table 4 of the paper). Build first (scripts/build.sh).
@@ -150,7 +152,7 @@ synthetic_pair() {  # synthetic_pair NAME
 catlion_folds() {
   local dir="$out/$1"
   rm -rf "$dir"
-  mkdir -p "$dir/all/source_test" "$dir/all/target_truth"
+  mkdir -p "$dir/all/source_test" "$dir/all/target_truth" "$dir/scored"
   local -a src tgt
   mapfile -t src < <(ls "$2" | grep -i '\.obj$' | sort -V)
   mapfile -t tgt < <(ls "$3" | grep -i '\.obj$' | sort -V)
@@ -168,6 +170,7 @@ catlion_folds() {
       if [ $((i % catlion_folds_count)) -eq $f ]; then
         ln -s "$2/${src[i]}" "$fold/source_test/${src[i]}"
         ln -s "$3/${tgt[i]}" "$fold/target_truth/${src[i]%.*}.obj"
+        if [[ " $catlion_selected " == *" $f "* ]]; then ln -s "$3/${tgt[i]}" "$dir/scored/${src[i]%.*}.obj"; fi
       else
         ln -s "$2/${src[i]}" "$fold/source_train/${src[i]}"
         ln -s "$3/${tgt[i]}" "$fold/target_train/${tgt[i]}"
@@ -176,6 +179,10 @@ catlion_folds() {
   done
 }
 catlion_folds_count=3
+catlion_selected=${CATLION_FOLDS:-0 1 2}
+for f in $catlion_selected; do
+  case "$f" in 0|1|2) ;; *) echo "bench-quality: CATLION_FOLDS holds '$f' (folds are 0, 1, 2)" >&2; exit 2 ;; esac
+done
 
 # catlion_method NAME FOLDER METHOD: one method on every fold of a direction, scored on all poses.
 catlion_method() {
@@ -184,9 +191,9 @@ catlion_method() {
   rm -rf "$pred"
   : >"$log"
   start=$(now)
-  for ((f = 0; f < catlion_folds_count; f++)); do
+  for f in $catlion_selected; do
     local fold="$dir/fold$f"
-    echo "bench-quality: $name fold $((f + 1))/$catlion_folds_count: $method" >&2
+    echo "bench-quality: $name fold $f (of 0-$((catlion_folds_count - 1))): $method" >&2
     case "$method" in
       rest-pose|nearest-lfd|pca)
         baseline "$method" "$fold/source_train" "$fold/target_train" "$fold/source_test" "$pred" "$log" ;;
@@ -197,7 +204,7 @@ catlion_method() {
         [ -f "$fold/model/G.pt" ] && "$autodt" autoencode --model "$fold/model" --input "$fold/target_truth" --output "$pred" >>"$log" 2>&1 ;;
     esac || { failed "$name" "$method" "$log"; return 0; }
   done
-  score "$name" "$method" "$pred" "$dir/all/target_truth" "$(since "$start")"
+  score "$name" "$method" "$pred" "$dir/scored" "$(since "$start")"
 }
 
 catlion_sheet() {  # catlion_sheet NAME FOLDER: source poses, truth, then each method that finished
