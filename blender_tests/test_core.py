@@ -1,17 +1,20 @@
-"""The add-on's core (no bpy, no native module): npy files, set checks, triangulation, job status,
-model keys, finding the worker's interpreter. Runs in Blender (blender_tests/run.sh) and in a plain
+"""The add-on's core (no bpy, no native module): npy files, set checks, triangulation, job folders,
+the worker process (status, crash, cancel, kill, the job folder removed), progress text, model keys,
+finding the worker's interpreter. Runs in Blender (blender_tests/run.sh) and in a plain
 Python: python3 blender_tests/test_core.py."""
 
 import array
 import os
 import sys
 import tempfile
+import time
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "addon"))
 
-from autodt_blender.core import cache, job, npy, shapes  # noqa: E402
+from autodt_blender import progress_text  # noqa: E402
+from autodt_blender.core import cache, job_folder, npy, shapes, worker_process  # noqa: E402
 
 
 def data(label, n, v=4, faces=(0, 1, 2, 0, 2, 3), offset=0.0):
@@ -81,8 +84,8 @@ class JobFiles(unittest.TestCase):
     def test_job_folder_round_trip(self):
         folder = tempfile.mkdtemp()
         src, tgt = data("source set", 3), data("target set", 2, v=5, faces=(0, 1, 2, 2, 3, 4))
-        job.write_job(folder, src, tgt, os.path.join(folder, "model"), {"preset": "tiny", "seed": 3})
-        spec, src2, tgt2 = job.read_job(folder)
+        job_folder.write_job(folder, src, tgt, os.path.join(folder, "model"), {"preset": "tiny", "seed": 3})
+        spec, src2, tgt2 = job_folder.read_job(folder)
         self.assertEqual(spec["options"], {"preset": "tiny", "seed": 3})
         self.assertEqual(spec["model_dir"], os.path.join(folder, "model"))
         for a, b in ((src, src2), (tgt, tgt2)):
@@ -90,40 +93,95 @@ class JobFiles(unittest.TestCase):
             self.assertEqual([list(s) for s in a.shapes], [list(s) for s in b.shapes])
             self.assertEqual(list(a.faces), list(b.faces))
 
+
+def progress(stage, iteration, total, eta, losses=None):
+    return {"event": "progress", "stage": stage, "iteration": iteration, "total": total,
+            "losses": losses or {}, "elapsed_s": 3.0, "eta_s": eta, "message": ""}
+
+
+class Progress(unittest.TestCase):
     def test_status_follows_events(self):
-        s = job.JobStatus()
-        s.apply({"event": "progress", "stage": "vae_source", "iteration": 25, "total": 100,
-                 "losses": {"reconstruction": 0.5}, "elapsed_s": 3.0, "eta_s": 75.0, "message": ""})
+        s = worker_process.JobStatus()
+        s.apply(progress("vae_source", 25, 100, 75.0, {"reconstruction": 0.5}))
         self.assertAlmostEqual(s.fraction, 0.25)
-        self.assertEqual(s.summary(), "Source VAE: 25/100, 1 min 15 s left")
-        self.assertEqual(s.losses_text(), "reconstruction 0.5")
+        self.assertEqual(progress_text.stage_line(s), "Stage 2 of 5: Learning the source poses")
+        # The later stages have not been timed: the total is a lower bound.
+        self.assertEqual(progress_text.summary(s), "Stage 2 of 5: Learning the source poses (25/100), "
+                                                   "at least 1 min 15 s left")
+        self.assertEqual(progress_text.losses_text(s), "reconstruction 0.5")
         s.apply({"event": "error", "message": "boom"})
         self.assertEqual((s.state, s.error), ("failed", "boom"))
 
-    def test_a_crashing_worker_fails_the_job_with_its_log(self):
-        folder = tempfile.mkdtemp()
-        job.write_job(folder, data("source set", 2), data("target set", 2), os.path.join(folder, "m"), {})
+    def test_total_time_left_counts_a_later_stage_like_a_finished_one(self):
+        s = worker_process.JobStatus()
+        s.apply(progress("vae_source", 1, 10, 9.0))
+        s.stage_started["vae_source"] -= 40.0  # the source VAE ran 40 s
+        s.apply(progress("vae_target", 1, 10, 30.0))
+        self.assertAlmostEqual(s.stage_seconds["vae_source"], 40.0, delta=1.0)
+        self.assertEqual(s.losses, {})  # the previous stage's losses are not shown under this one
+        seconds, exact = progress_text.total_left(s)
+        self.assertFalse(exact)  # SimNet and CycleGAN not timed yet
+        self.assertAlmostEqual(seconds, 30.0)
+        s.apply(progress("lfd", 0, 8, 20.0))
+        self.assertEqual(progress_text.stage_number(s.stage), 4)
+        s.apply(progress("cyclegan", 5, 10, 12.0))
+        self.assertEqual(progress_text.total_left(s), (12.0, True))
+        self.assertEqual(progress_text.status_bar_line(s), "AutoDT training: stage 5 of 5, 50%, 12 s left")
+
+    def test_durations(self):
+        self.assertEqual(progress_text.format_duration(75), "1 min 15 s")
+        self.assertEqual(progress_text.format_duration(7300), "2 h 01 min")
+        self.assertEqual(progress_text.format_duration(-1), "?")
+
+
+class WorkerProcess(unittest.TestCase):
+    def job(self, script, keep_log=None):
+        folder = tempfile.mkdtemp(prefix="autodt-job-")
+        job_folder.write_job(folder, data("source set", 2), data("target set", 2), os.path.join(folder, "m"), {})
+        return worker_process.TrainJob(folder, [sys.executable, "-c", script], keep_log=keep_log)
+
+    def test_a_crashing_worker_fails_the_job_keeps_its_log_and_removes_the_folder(self):
+        keep = os.path.join(tempfile.mkdtemp(), "logs", "m.log")
         script = "import sys; print('{\"event\": \"log\", \"message\": \"hello\"}', flush=True); " \
                  "sys.stderr.write('Segmentation fault\\n'); sys.exit(139)"
-        status = job.TrainJob(folder, [sys.executable, "-c", script]).wait(timeout=30)
+        j = self.job(script, keep_log=keep)
+        status = j.wait(timeout=30)
         self.assertEqual(status.state, "failed")
-        self.assertIn("ended unexpectedly (exit status 139)", status.error)
-        self.assertIn("Segmentation fault", status.error)
+        self.assertIn("ended unexpectedly (exit status 139): Segmentation fault", status.error)
+        self.assertIn(f"(log: {keep})", status.error)
+        with open(keep) as f:
+            self.assertEqual(f.read(), "Segmentation fault\n")
         self.assertEqual(status.messages, ["hello"])
+        self.assertFalse(os.path.exists(j.folder))
 
     def test_cancel_stops_a_worker_that_ignores_sigterm(self):
-        folder = tempfile.mkdtemp()
-        job.write_job(folder, data("source set", 2), data("target set", 2), os.path.join(folder, "m"), {})
         script = "import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); print('{}', flush=True); " \
                  "time.sleep(60)"
-        j = job.TrainJob(folder, [sys.executable, "-c", script])
-        import time
+        j = self.job(script)
         time.sleep(0.3)
         started = time.monotonic()
         j.cancel()
         status = j.wait(timeout=10)
         self.assertEqual(status.state, "cancelled")
-        self.assertLess(time.monotonic() - started, job.CANCEL_GRACE_S + 1.5)
+        self.assertLess(time.monotonic() - started, worker_process.CANCEL_GRACE_S + 1.5)
+        self.assertFalse(os.path.exists(j.folder))
+
+    def test_kill_stops_at_once(self):
+        j = self.job("import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); time.sleep(60)")
+        time.sleep(0.2)
+        started = time.monotonic()
+        j.cancel()
+        j.kill()
+        self.assertLess(time.monotonic() - started, 1.0)
+        self.assertTrue(j.finished)
+        self.assertEqual(j.status.state, "cancelled")
+        self.assertIsNotNone(j.process.poll())
+        self.assertFalse(os.path.exists(j.folder))
+
+    def test_a_finished_job_removes_its_folder(self):
+        j = self.job("print('{\"event\": \"done\", \"result\": {}}', flush=True)")
+        self.assertEqual(j.wait(timeout=30).state, "done")
+        self.assertFalse(os.path.exists(j.folder))
 
 
 class ModelKeys(unittest.TestCase):
@@ -140,18 +198,18 @@ class ModelKeys(unittest.TestCase):
 
 class Interpreter(unittest.TestCase):
     def test_finds_a_python_of_this_version(self):
-        python = job.find_python()
+        python = worker_process.find_python()
         self.assertIsNotNone(python)
         out = __import__("subprocess").run([python, "-c", "import sys; print(*sys.version_info[:2])"],
                                            capture_output=True, text=True).stdout.split()
         self.assertEqual(tuple(int(x) for x in out), tuple(sys.version_info[:2]))
-        self.assertIsNone(job.find_python(version=(2, 1), candidates=[python]))
+        self.assertIsNone(worker_process.find_python(version=(2, 1), candidates=[python]))
 
 
 if __name__ == "__main__":
     if "bpy" in sys.modules:
         sys.path.insert(0, HERE)
         import helpers
-        helpers.run(Npy, SetChecks, JobFiles, ModelKeys, Interpreter)
+        helpers.run(Npy, SetChecks, JobFiles, Progress, WorkerProcess, ModelKeys, Interpreter)
     else:
         unittest.main()

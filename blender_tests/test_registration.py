@@ -1,6 +1,7 @@
 """The add-on registers its panel, operators, properties and preferences, and removes them again."""
 
 import os
+import re
 import sys
 import unittest
 
@@ -17,7 +18,7 @@ class Registration(unittest.TestCase):
     def test_enable_registers_everything(self):
         helpers.enable_addon()
         self.assertTrue(hasattr(bpy.types, "AUTODT_PT_panel"))
-        for op in ("train", "cancel", "transfer", "load_model", "dismiss"):
+        for op in ("train", "cancel", "transfer", "load_model", "dismiss", "remove_results", "add_override"):
             self.assertTrue(hasattr(bpy.ops.autodt, op), op)
         self.assertTrue(hasattr(bpy.context.scene, "autodt"))
         self.assertEqual(bpy.context.scene.autodt.preset, "fast")
@@ -25,6 +26,8 @@ class Registration(unittest.TestCase):
         self.assertEqual(prefs.threads, 0)
         self.assertEqual(bpy.types.AUTODT_PT_panel.bl_category, "AutoDT")
         self.assertEqual(bpy.types.AUTODT_PT_panel.bl_space_type, "VIEW_3D")
+        for panel in ("sets", "training", "transfer", "advanced"):
+            self.assertEqual(getattr(bpy.types, f"AUTODT_PT_{panel}").bl_parent_id, "AUTODT_PT_panel")
 
     def test_disable_unregisters_and_reenable_works(self):
         helpers.enable_addon()
@@ -51,6 +54,30 @@ class Registration(unittest.TestCase):
                     if "_autodt" in text or "import autodt" in text or '".autodt"' in text or "from .autodt" in text:
                         importers.append(os.path.relpath(os.path.join(folder, name), addon))
         self.assertEqual(importers, ["native.py"])
+
+
+    def test_every_property_and_operator_says_what_it_does(self):
+        helpers.enable_addon()
+        from autodt_blender import operators, properties
+        for cls in properties.classes:
+            for prop in cls.bl_rna.properties:
+                if prop.identifier in ("rna_type", "name"):
+                    continue
+                self.assertTrue(prop.description.strip(), f"{cls.__name__}.{prop.identifier} has no tooltip")
+        for cls in operators.classes:
+            self.assertTrue((cls.__doc__ or "").strip(), f"{cls.__name__} has no tooltip")
+
+    def test_no_api_removed_in_blender_4(self):
+        """Dictionary context overrides (bpy.ops.x(dict, ...)) and blf.size's dpi are gone in 4.x: the
+        add-on uses context.temp_override and sizes by version."""
+        addon = os.path.join(helpers.ROOT, "addon", "autodt_blender")
+        pattern = re.compile(r"bpy\.ops\.[a-z_]+\.[a-z_]+\(\s*(\{|override|ctx\b|context\.copy)")
+        for folder, _, files in os.walk(addon):
+            for name in files:
+                if name.endswith(".py"):
+                    text = open(os.path.join(folder, name)).read()
+                    self.assertIsNone(pattern.search(text), name)
+                    self.assertNotIn("import bgl", text, name)
 
 
 helpers.run(Registration)

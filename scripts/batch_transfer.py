@@ -13,13 +13,15 @@ constant interpolation) is added to it (to a copy with --copy).
 --model DIR: use the model in DIR when there is one, else train into DIR. --cache DIR: keep models in
 DIR keyed on the sets and options, so a repeated run reuses its model. Default: the add-on's models
 folder, keyed the same way.
-Training runs synchronously (timers do not run in background mode) and prints its progress. The scene
-file is never written; OUT.blend appears only when everything succeeded. Exit status: 0 success,
-1 failure (one line naming the problem), 2 bad arguments.
+Training runs in the add-on's worker process while this script waits and prints its progress; Ctrl-C
+cancels it (a second Ctrl-C stops the worker at once). The scene file is never written (an --output
+naming it is refused); OUT.blend appears only when everything succeeded. Exit status: 0 success,
+1 failure or cancelled (one line naming the problem), 2 bad arguments.
 """
 
 import argparse
 import os
+import signal
 import sys
 import time
 import traceback
@@ -40,26 +42,62 @@ class Parser(argparse.ArgumentParser):
         raise Usage(message)
 
 
+def frame_range(text):
+    """START:END[:STEP] with END >= START and STEP >= 1, as a tuple of ints."""
+    parts = text.split(":")
+    try:
+        numbers = [int(x) for x in parts]
+    except ValueError:
+        numbers = None
+    if numbers is None or len(numbers) not in (2, 3):
+        raise argparse.ArgumentTypeError(f"expected START:END[:STEP] (whole numbers), got '{text}'")
+    start, end, step = numbers[0], numbers[1], numbers[2] if len(numbers) == 3 else 1
+    if step < 1:
+        raise argparse.ArgumentTypeError(f"STEP must be at least 1, got {step} in '{text}'")
+    if end < start:
+        raise argparse.ArgumentTypeError(f"END must not be before START, got '{text}'")
+    return start, end, step
+
+
+def non_negative(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {value}")
+    return value
+
+
 def parse(argv):
     p = Parser(prog="batch_transfer.py", description="Headless AutoDT train + transfer")
     p.add_argument("--source", required=True, help="source set: collection or object")
     p.add_argument("--target", required=True, help="target object (its shape keys are the target set)")
     p.add_argument("--animation", required=True, help="animation: animated object or collection")
-    p.add_argument("--output", required=True, help="the .blend file to write")
+    p.add_argument("--output", required=True, help="the .blend file to write (never the input file)")
     group = p.add_mutually_exclusive_group()
     group.add_argument("--model", help="model folder: used when it holds a model, else trained into")
     group.add_argument("--cache", help="folder of models keyed on the inputs")
     p.add_argument("--preset", default="fast", choices=["fast", "paper", "tiny"])
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=int, default=0)
+    p.add_argument("--seed", type=non_negative, default=0)
+    p.add_argument("--threads", type=non_negative, default=0, help="0: all cores")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a hyperparameter of the preset (repeatable; see autodt train --list-params)")
-    p.add_argument("--frames", help="START:END[:STEP] for animated objects (default: the scene's range)")
+    p.add_argument("--frames", type=frame_range,
+                   help="START:END[:STEP] for animated objects (default: the scene's range)")
     p.add_argument("--copy", action="store_true", help="write the result on a copy of the target")
     p.add_argument("--no-root-motion", action="store_true")
     p.add_argument("--export", metavar="DIR",
                    help="also write the animation's frames (DIR/source/) and the result (DIR/result/) as OBJ")
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    output = os.path.abspath(args.output)
+    scene = bpy.data.filepath
+    if scene and (os.path.abspath(scene) == output or (os.path.exists(output) and os.path.samefile(scene, output))):
+        raise Usage(f"--output {args.output} is the scene file itself; the input file is never written: choose "
+                    f"another path")
+    if args.source == args.target:
+        raise Usage(f"--source and --target are both '{args.source}': choose two different characters")
+    return args
 
 
 def enable_addon():
@@ -104,21 +142,21 @@ def configure(spec, name, role, args, shapes):
     if (prefer_animation and has_animation(obj)) or (not has_shape_keys(obj, shapes) and has_animation(obj)):
         spec.kind = "ANIMATION"
         if args.frames:
-            parts = [int(x) for x in args.frames.split(":")]
-            if len(parts) not in (2, 3):
-                raise Usage(f"--frames: expected START:END[:STEP], got '{args.frames}'")
             spec.use_scene_range = False
-            spec.frame_start, spec.frame_end = parts[0], parts[1]
-            spec.frame_step = parts[2] if len(parts) == 3 else 1
+            spec.frame_start, spec.frame_end, spec.frame_step = args.frames
     else:
         spec.kind = "SHAPE_KEYS"
 
 
 class ProgressPrinter:
-    def __init__(self):
+    """Prints a training job's events: a line per stage, per message and at most one a second."""
+
+    def __init__(self, status):
+        self.status = status  # the job's JobStatus, which has applied the event when this sees it
         self.stage, self.last, self.message = None, 0.0, ""
 
     def __call__(self, event):
+        from autodt_blender import progress_text
         if event.get("event") != "progress":
             return
         now = time.monotonic()
@@ -131,37 +169,51 @@ class ProgressPrinter:
             return
         self.stage, self.last = event["stage"], now
         losses = " ".join(f"{k}={v:.4g}" for k, v in sorted(event["losses"].items()))
-        eta = f" eta {event['eta_s']:.0f}s" if event["eta_s"] >= 0 else ""
-        total = f"/{event['total']}" if event["total"] else ""
-        print(f"autodt: [{event['stage']}] {event['iteration']}{total} {losses}{eta}", flush=True)
+        print(f"autodt: [{event['stage']}] {progress_text.summary(self.status)} {losses}", flush=True)
 
 
-def train_in_worker(source, target, folder, options):
-    """Trains in the add-on's worker process, as the panel does (LFD rendering does not work inside
-    Blender's process), waiting for it and printing its progress. Ctrl-C cancels it."""
-    import shutil
-    import tempfile
+class Interrupts:
+    """Ctrl-C while training: the first cancels the job (the worker stops at its next iteration), a
+    second stops the worker at once. Blender's own handler in background mode would only set a break
+    flag on the first and exit on the second, leaving the worker and its job folder behind."""
 
-    from autodt_blender import operators
-    from autodt_blender.core import job as jobs
+    def __init__(self):
+        self.count = 0
+        self.job = None
+        signal.signal(signal.SIGINT, self._handle)
+
+    def _handle(self, signum, frame):
+        self.count += 1
+        if self.job is None:
+            raise KeyboardInterrupt
+        if self.count == 1:
+            print("batch_transfer: cancelling training (Ctrl-C again to stop at once)", file=sys.stderr, flush=True)
+            self.job.cancel()
+        else:
+            self.job.kill()
+
+
+def train(plan, interrupts):
+    """Trains the plan's model in the add-on's worker process, as the panel does (LFD rendering does not
+    work inside Blender's process), waiting for it and printing its progress."""
     from autodt_blender.core.shapes import InputError
 
-    job_dir = tempfile.mkdtemp(prefix="autodt-job-")
-    jobs.write_job(job_dir, source, target, folder, options, resume=True)
-    command, env = operators.worker_command()
-    job = jobs.TrainJob(job_dir, command, env, on_event=ProgressPrinter())
+    job = plan.start()
+    job.on_event = ProgressPrinter(job.status)  # poll() is what calls it: no event is missed
+    interrupts.job = job
     try:
         status = job.wait(interval=0.1)
-    except KeyboardInterrupt:
-        job.cancel()
-        job.wait(timeout=jobs.CANCEL_GRACE_S + 5)
-        raise
+    finally:
+        if not job.finished:
+            job.kill()
+        interrupts.job = None
+    if status.state == "cancelled" or interrupts.count:
+        raise KeyboardInterrupt
     if status.state != "done":
         raise InputError(status.error or f"training {status.state}")
-    shutil.rmtree(job_dir, ignore_errors=True)
 
 
-def run(argv):
+def run(argv, interrupts):
     args = parse(argv)
     addon = enable_addon()
     from autodt_blender import native, pipeline
@@ -178,38 +230,34 @@ def run(argv):
     configure(settings.animation, args.animation, "animation", args, shapes)
     settings.target.kind = "SHAPE_KEYS"
     settings.result_object = bpy.data.objects[args.target]
+    if args.cache:
+        settings.models_dir = os.path.abspath(args.cache)
 
-    if args.model:
-        folder = os.path.abspath(args.model)
-        model = pipeline.try_load_model(folder)
+    plan = pipeline.model_for(settings, bpy.context, folder=args.model)
+    if plan.ready:
+        print(f"autodt: using the trained model {plan.folder}", flush=True)
     else:
-        source, target = pipeline.training_sets(settings, bpy.context)
-        options = pipeline.training_options(settings, bpy.context)
-        if args.cache:
-            settings.models_dir = os.path.abspath(args.cache)
-        folder = pipeline.model_folder(settings, bpy.context, source, target, options)
-        model = pipeline.try_load_model(folder)
-    if model is not None:
-        print(f"autodt: using the trained model {folder}", flush=True)
-    else:
-        source, target = pipeline.training_sets(settings, bpy.context)
-        options = pipeline.training_options(settings, bpy.context)
+        source, target = plan.source, plan.target
         print(f"autodt: training {len(source)} source shapes ({source.vertex_count} vertices) and "
-              f"{len(target)} target shapes ({target.vertex_count} vertices), preset {args.preset}, into {folder}",
-              flush=True)
+              f"{len(target)} target shapes ({target.vertex_count} vertices), preset {args.preset}, into "
+              f"{plan.folder}", flush=True)
         started = time.monotonic()
-        train_in_worker(source, target, folder, options)
+        train(plan, interrupts)
         print(f"autodt: trained in {time.monotonic() - started:.1f} s", flush=True)
 
-    obj, names = pipeline.transfer(settings, bpy.context, folder,
+    obj, names = pipeline.transfer(settings, bpy.context, plan.folder,
                                    progress=lambda text: print(f"autodt: {text}", flush=True))
     if args.export:
         export(args.export, settings, obj, names, native)
     output = os.path.abspath(args.output)
     os.makedirs(os.path.dirname(output), exist_ok=True)
     tmp = output + ".tmp.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, compress=True)
-    os.replace(tmp, output)
+    try:
+        bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, compress=True)
+        os.replace(tmp, output)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
     print(f"autodt: wrote {len(names)} shape keys to '{obj.name}'; saved {output}", flush=True)
     del addon
     return EXIT_OK
@@ -234,24 +282,30 @@ def export(folder, settings, obj, names, native):
 
 def main():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    interrupts = Interrupts()
     try:
-        code = run(argv)
+        code = run(argv, interrupts)
     except Usage as error:
         print(f"batch_transfer: {error}", file=sys.stderr)
         code = EXIT_USAGE
     except KeyboardInterrupt:
-        print("batch_transfer: cancelled", file=sys.stderr)
+        print("batch_transfer: cancelled; nothing was written", file=sys.stderr)
         code = EXIT_FAILED
-    except Exception as error:  # noqa: B902 - every failure ends with exit status 1
+    except Exception as error:  # noqa: B902 - every failure ends with exit status 1 (2: a bad --set)
         if isinstance(error, _user_error_types()):
             print(f"batch_transfer: {error}", file=sys.stderr)
         else:
             traceback.print_exc()
-        code = EXIT_FAILED
+        code = EXIT_USAGE if _is_usage_error(error) else EXIT_FAILED
     sys.stdout.flush()
     sys.stderr.flush()
     if code:
         os._exit(code)  # Blender would otherwise go on and exit with status 0
+
+
+def _is_usage_error(error):
+    module = sys.modules.get("autodt_blender.autodt")
+    return module is not None and isinstance(error, module.UsageError)
 
 
 def _user_error_types():

@@ -1,36 +1,53 @@
-"""The panel's operators: Train (a background worker process polled by a timer), Cancel, Load Model,
-Transfer (one undo step). Problems become a message in the panel and an operator report."""
+"""The panel's operators and handlers: Train (a background worker process polled by a timer), Cancel,
+Load Model, Transfer (Bake), Remove Results, the live preview, and keeping the model in use and the
+panel's message consistent through undo, redo, opening a file and changing the sets.
+
+Where state lives: the model in use and the panel's message are scene properties, so undo and redo
+restore them with the scene (a change made outside an operator, when training ends, gets an undo step
+of its own); when undo or a file brings back settings without a model, the model saved for exactly
+these sets and options is found again. Only the running job lives in Python (state.job)."""
 
 import atexit
 import os
-import shutil
-import tempfile
+import time
 
 import bpy
+from bpy.app.handlers import persistent
 
-from . import native, pipeline
-from .core import job as jobs
-from .core.shapes import InputError
+from . import native, pipeline, scene_io
+from .core import worker_process
+from .core.shapes import InputError, parse_overrides
 
 POLL_INTERVAL_S = 0.2
+#: Seconds after the last change of the sets before the saved model for them is looked up.
+RECHECK_DELAY_S = 0.3
 
 
 class PanelState:
-    """What the panel shows that is not saved with the file."""
+    """What is not saved with the file: the running job, and the live preview's timings."""
 
     def __init__(self):
-        self.job = None          # core.job.TrainJob while training
+        self.job = None          # core.worker_process.TrainJob while training
         self.job_scene = ""      # scene whose settings started it
-        self.message = ("", "")  # (level "INFO"/"ERROR", text)
-        self.python = None       # interpreter for the worker, found once
+        self.previewing = False  # inside the frame-change handler
+        self.preview_seconds = []  # (time.monotonic(), seconds) per previewed frame, the last 1000
 
 
 state = PanelState()
 
 
-def set_message(level, text):
-    state.message = (level, text)
+def set_message(level, text, scene=None):
+    """The panel's message (level "INFO" or "ERROR", "" to hide it), kept with the scene."""
+    scene = scene or bpy.context.scene
+    if scene is not None and hasattr(scene, "autodt"):
+        scene.autodt.message_level, scene.autodt.message_text = level, text
     redraw()
+
+
+def message(scene=None):
+    scene = scene or bpy.context.scene
+    settings = scene.autodt if scene is not None and hasattr(scene, "autodt") else None
+    return (settings.message_level, settings.message_text) if settings else ("", "")
 
 
 def redraw():
@@ -39,7 +56,7 @@ def redraw():
         return
     for window in wm.windows:
         for area in window.screen.areas:
-            if area.type == "VIEW_3D":
+            if area.type in ("VIEW_3D", "STATUSBAR"):
                 area.tag_redraw()
 
 
@@ -58,16 +75,28 @@ def fail(operator, error):
     return {"CANCELLED"}
 
 
-def worker_command():
-    """How to start the worker: a Python of Blender's version, else Blender itself in background."""
-    if state.python is None:
-        state.python = jobs.find_python() or ""
-    addon_parent = os.path.dirname(native.ADDON_DIR)
-    if state.python:
-        return jobs.worker_command(state.python), jobs.worker_env(addon_parent)
-    script = os.path.join(native.ADDON_DIR, "worker.py")
-    return ([bpy.app.binary_path, "--background", "--factory-startup", "--python-exit-code", "1", "--python", script,
-             "--"], jobs.worker_env(addon_parent))
+def _window_context():
+    wm = bpy.context.window_manager
+    window = wm.windows[0] if wm is not None and len(wm.windows) else None
+    return {"window": window, "screen": window.screen} if window is not None else {}
+
+
+def report_outside_operator(level, text):
+    """An operator report (the Info log and the status bar) from a timer or handler."""
+    with bpy.context.temp_override(**_window_context()):
+        bpy.ops.autodt.report(level=level, text=text)
+
+
+def push_undo(name):
+    """An undo step for a change made outside an operator (training finished), so that undoing a later
+    operator returns to a state that has it. Nothing in background mode, which has no undo."""
+    if bpy.app.background:
+        return
+    try:
+        with bpy.context.temp_override(**_window_context()):
+            bpy.ops.ed.undo_push(message=name)
+    except RuntimeError:
+        pass
 
 
 def start_training(context):
@@ -75,21 +104,15 @@ def start_training(context):
     Returns a message. Raises a user error."""
     settings = context.scene.autodt
     native.load()
-    source, target = pipeline.training_sets(settings, context)
-    options = pipeline.training_options(settings, context)
-    folder = pipeline.model_folder(settings, context, source, target, options)
-    if pipeline.try_load_model(folder) is not None:
-        settings.model_dir = folder
-        return f"reused the model already trained on these sets and options: {folder}"
-    job_dir = tempfile.mkdtemp(prefix="autodt-job-")
-    jobs.write_job(job_dir, source, target, folder, options, resume=True)
-    command, env = worker_command()
-    state.job = jobs.TrainJob(job_dir, command, env)
+    plan = pipeline.model_for(settings, context)
+    if plan.ready:
+        settings.model_dir = plan.folder
+        return f"reused the model already trained on these sets and options ({os.path.basename(plan.folder)})"
+    state.job = plan.start()
     state.job_scene = context.scene.name
-    context.window_manager.autodt.progress = 0.0
     # Persistent: the job goes on (and reports) when another file is opened meanwhile.
     bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S, persistent=True)
-    return f"training {len(source)} source and {len(target)} target shapes in the background"
+    return f"training on {len(plan.source)} source and {len(plan.target)} target shapes in the background"
 
 
 def poll_job():
@@ -97,10 +120,7 @@ def poll_job():
     job = state.job
     if job is None:
         return None
-    status = job.poll()
-    wm = bpy.context.window_manager
-    if wm is not None:
-        wm.autodt.progress = 100.0 * status.fraction
+    job.poll()
     if not job.finished:
         redraw()
         return POLL_INTERVAL_S
@@ -109,23 +129,110 @@ def poll_job():
 
 
 def finish_job(job):
+    """Records how the job ended: the model in use, the panel's message, an Info-log report, an undo
+    step. The job folder is already gone (worker_process removes it)."""
     status = job.status
     state.job = None
-    scene = bpy.data.scenes.get(state.job_scene)
+    scene = bpy.data.scenes.get(state.job_scene) or bpy.context.scene
     if status.state == "done":
-        if scene is not None:
-            scene.autodt.model_dir = job.model_dir
-        set_message("INFO", f"trained: {job.model_dir}")
-        shutil.rmtree(job.folder, ignore_errors=True)
+        scene.autodt.model_dir = job.model_dir
+        level, text = "INFO", f"Training finished: the model is ready ({os.path.basename(job.model_dir)})"
     elif status.state == "cancelled":
-        set_message("INFO", "training cancelled; stages that had finished are kept and resume next time")
-        shutil.rmtree(job.folder, ignore_errors=True)
+        level, text = "INFO", "Training cancelled; the finished stages are kept and the next Train goes on from them"
     else:
-        set_message("ERROR", status.error)
+        level, text = "ERROR", f"Training failed: {status.error}"
+    set_message(level, text, scene)
+    report_outside_operator("ERROR" if level == "ERROR" else "INFO", text)
+    push_undo("AutoDT training")
+
+
+def sets_changed(context):
+    """Update callback of the sets and options: looks up the saved model for them a moment later."""
+    if bpy.app.timers.is_registered(_recheck):
+        bpy.app.timers.unregister(_recheck)
+    bpy.app.timers.register(_recheck, first_interval=RECHECK_DELAY_S)
+
+
+def _recheck():
+    refresh_model(bpy.context.scene)
+    return None
+
+
+def refresh_model(scene):
+    """Makes the model in use the one saved for exactly the scene's sets and options when there is one;
+    forgets a model of the models folder that is not (it was trained for other sets or options). A model
+    loaded from elsewhere (Load Model) is kept. Returns the model folder in use."""
+    if scene is None or not hasattr(scene, "autodt"):
+        return ""
+    settings = scene.autodt
+    found = pipeline.saved_model(settings, bpy.context)
+    current = settings.model_dir
+    if found:
+        if found != current:
+            settings.model_dir = found
+    elif current and (not os.path.isdir(bpy.path.abspath(current)) or os.path.dirname(
+            os.path.abspath(bpy.path.abspath(current))) == os.path.abspath(pipeline.models_dir(settings, bpy.context))):
+        if not (state.job is not None and state.job.model_dir == current):
+            settings.model_dir = ""
+    redraw()
+    return settings.model_dir
+
+
+@persistent
+def on_load(*_):
+    for scene in bpy.data.scenes:
+        if hasattr(scene, "autodt"):
+            scene.autodt.message_level = scene.autodt.message_text = ""
+            if scene.autodt.live_preview:
+                scene.autodt.live_preview = False
+    refresh_model(bpy.context.scene)
+
+
+@persistent
+def on_undo_redo(*_):
+    """After undo or redo the settings are the restored ones: find their model when it has none."""
+    scene = bpy.context.scene
+    if scene is not None and hasattr(scene, "autodt") and not scene.autodt.model_dir:
+        refresh_model(scene)
+
+
+@persistent
+def on_frame_change(scene, depsgraph=None):
+    """The live preview: the result object shows the current frame's transfer."""
+    settings = getattr(scene, "autodt", None)
+    if settings is None or not settings.live_preview or state.previewing:
+        return
+    state.previewing = True
+    started = time.perf_counter()
+    try:
+        pipeline.preview(settings, scene, depsgraph or bpy.context.evaluated_depsgraph_get())
+    except user_errors() as error:
+        settings.live_preview = False
+        set_message("ERROR", str(error), scene)
+    finally:
+        state.previewing = False
+    state.preview_seconds.append((time.monotonic(), time.perf_counter() - started))
+    del state.preview_seconds[:-1000]
+
+
+def preview_toggled(settings, context):
+    """Update callback of Live Preview: on, hide earlier results and show this frame; off, remove the
+    preview and show the results again."""
+    target = scene_io.result_object(settings)
+    if target is None or target.type != "MESH":
+        if settings.live_preview:
+            set_message("ERROR", "live preview: choose the mesh object that receives the result")
+        return
+    scene_io.set_results_muted(target, settings.live_preview)
+    if settings.live_preview:
+        on_frame_change(settings.id_data, context.evaluated_depsgraph_get())
+    else:
+        scene_io.remove_preview(target)
 
 
 class AUTODT_OT_train(bpy.types.Operator):
-    """Train a model from the source and target sets in a background process"""
+    """Train a model from the source and target sets in the background (Blender stays usable); when one was
+    already trained for exactly these sets and options it is used at once"""
     bl_idname = "autodt.train"
     bl_label = "Train"
 
@@ -144,26 +251,27 @@ class AUTODT_OT_train(bpy.types.Operator):
 
 
 class AUTODT_OT_cancel(bpy.types.Operator):
-    """Stop training (finished stages are kept and resumed next time)"""
+    """Stop training; the stages that finished are kept and the next Train goes on from them"""
     bl_idname = "autodt.cancel"
     bl_label = "Cancel"
 
     @classmethod
     def poll(cls, context):
-        return state.job is not None
+        return state.job is not None and not state.job.cancel_requested
 
     def execute(self, context):
         state.job.cancel()
-        set_message("INFO", "cancelling...")
+        set_message("INFO", "Cancelling training...")
         return {"FINISHED"}
 
 
 class AUTODT_OT_load_model(bpy.types.Operator):
-    """Use a trained model folder for transfer"""
+    """Choose a trained model folder to transfer with"""
     bl_idname = "autodt.load_model"
     bl_label = "Load Model"
+    bl_options = {"REGISTER", "UNDO"}
 
-    directory: bpy.props.StringProperty(subtype="DIR_PATH")
+    directory: bpy.props.StringProperty(subtype="DIR_PATH", description="The trained model's folder")
 
     def invoke(self, context, event):
         self.directory = pipeline.models_dir(context.scene.autodt, context) + os.sep
@@ -186,20 +294,79 @@ class AUTODT_OT_load_model(bpy.types.Operator):
 
 
 class AUTODT_OT_transfer(bpy.types.Operator):
-    """Transfer the animation onto the target: one shape key per frame, keyed to show on its frame"""
+    """Transfer the whole animation onto the result object: one shape key per frame, or one point cache
+    file (see Output). Ends the live preview. One undo step"""
     bl_idname = "autodt.transfer"
     bl_label = "Transfer"
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
         settings = context.scene.autodt
+        if settings.live_preview:
+            settings.live_preview = False
         try:
-            obj, names = pipeline.transfer(settings, context, settings.model_dir)
+            obj, written = pipeline.transfer(settings, context, settings.model_dir)
         except user_errors() as error:
             return fail(self, error)
-        text = f"wrote {len(names)} shape keys to '{obj.name}'"
+        except OSError as error:
+            return fail(self, f"cannot write the point cache: {error}")
+        if settings.output_kind == "POINT_CACHE":
+            text = f"wrote the point cache {os.path.basename(written[0])} and a Mesh Cache modifier on '{obj.name}'"
+        else:
+            text = f"wrote {len(written)} shape keys to '{obj.name}'"
         set_message("INFO", text)
         self.report({"INFO"}, text)
+        return {"FINISHED"}
+
+
+class AUTODT_OT_remove_results(bpy.types.Operator):
+    """Remove what AutoDT wrote on the result object: its shape keys with their animation, and its Mesh
+    Cache modifiers (the object's own shape keys stay). One undo step"""
+    bl_idname = "autodt.remove_results"
+    bl_label = "Remove Results"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = scene_io.result_object(context.scene.autodt)
+        return obj is not None and obj.type == "MESH" and any(scene_io.result_names(obj))
+
+    def execute(self, context):
+        settings = context.scene.autodt
+        if settings.live_preview:
+            settings.live_preview = False
+        obj = scene_io.result_object(settings)
+        keys, modifiers = scene_io.remove_results(obj)
+        text = f"removed {keys} shape keys" + (f" and {modifiers} Mesh Cache modifiers" if modifiers else "") + \
+               f" from '{obj.name}'"
+        set_message("INFO", text)
+        self.report({"INFO"}, text)
+        return {"FINISHED"}
+
+
+class AUTODT_OT_add_override(bpy.types.Operator):
+    """Add this setting to the overrides with the preset's value, to edit there"""
+    bl_idname = "autodt.add_override"
+    bl_label = "Add Override"
+    bl_options = {"REGISTER", "UNDO", "INTERNAL"}
+
+    key: bpy.props.StringProperty(name="Key", description="The setting's key")
+    value: bpy.props.StringProperty(name="Value", description="Its value in the current preset")
+    meaning: bpy.props.StringProperty(name="Meaning", description="What it does")
+
+    @classmethod
+    def description(cls, context, properties):
+        return f"{properties.meaning} (preset: {properties.value}). Click to add {properties.key}=" \
+               f"{properties.value} to the overrides"
+
+    def execute(self, context):
+        settings = context.scene.autodt
+        try:
+            overrides = parse_overrides(settings.hyper)
+        except InputError as error:
+            return fail(self, error)
+        if self.key not in overrides:
+            settings.hyper = (settings.hyper.strip() + f" {self.key}={self.value}").strip()
         return {"FINISHED"}
 
 
@@ -213,30 +380,55 @@ class AUTODT_OT_dismiss(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (AUTODT_OT_train, AUTODT_OT_cancel, AUTODT_OT_load_model, AUTODT_OT_transfer, AUTODT_OT_dismiss)
+class AUTODT_OT_report(bpy.types.Operator):
+    """Put a message in the Info log (how the end of training is reported)"""
+    bl_idname = "autodt.report"
+    bl_label = "AutoDT Report"
+    bl_options = {"INTERNAL"}
+
+    level: bpy.props.StringProperty(default="INFO")
+    text: bpy.props.StringProperty()
+
+    def execute(self, context):
+        self.report({self.level}, self.text)
+        return {"FINISHED"}
+
+
+classes = (AUTODT_OT_train, AUTODT_OT_cancel, AUTODT_OT_load_model, AUTODT_OT_transfer, AUTODT_OT_remove_results,
+           AUTODT_OT_add_override, AUTODT_OT_dismiss, AUTODT_OT_report)
+
+_handlers = (("load_post", on_load), ("undo_post", on_undo_redo), ("redo_post", on_undo_redo),
+             ("frame_change_post", on_frame_change))
 
 
 def stop_job():
-    """Cancels a running job and waits for its worker to end (add-on disabled, Blender quitting)."""
+    """Stops a running job and waits for its worker to end (add-on disabled, Blender quitting)."""
     if state.job is not None:
         state.job.cancel()
         try:
-            state.job.wait(timeout=jobs.CANCEL_GRACE_S + 2)
+            state.job.wait(timeout=worker_process.CANCEL_GRACE_S + 2)
         except TimeoutError:
-            state.job.process.kill()
+            state.job.kill()
         state.job = None
 
 
 def register():
     for cls in classes:
         bpy.utils.register_class(cls)
+    for name, handler in _handlers:
+        getattr(bpy.app.handlers, name).append(handler)
     atexit.register(stop_job)
 
 
 def unregister():
     atexit.unregister(stop_job)
-    if bpy.app.timers.is_registered(poll_job):
-        bpy.app.timers.unregister(poll_job)
+    for name, handler in _handlers:
+        handlers = getattr(bpy.app.handlers, name)
+        if handler in handlers:
+            handlers.remove(handler)
+    for timer in (poll_job, _recheck):
+        if bpy.app.timers.is_registered(timer):
+            bpy.app.timers.unregister(timer)
     stop_job()
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

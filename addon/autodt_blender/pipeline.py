@@ -1,30 +1,32 @@
 """Train and transfer steps shared by the panel's operators and the headless batch script: gather the
-sets the scene settings name, check them, pick the model folder, write the result (bpy, no UI)."""
+sets the scene settings name, resolve the training configuration, find or train the model for them,
+write the result (bpy, no UI)."""
 
 import os
+import shutil
+import tempfile
 
 import bpy
 
 from . import native, preferences, scene_io
-from .core import cache
+from .core import cache, job_folder, worker_process
 from .core.shapes import InputError, check_against_model, check_set, parse_overrides
 
 _models = {}  # model folder -> (modification time, TransferModel)
+_python = []  # the worker's interpreter, found once ("" when there is none)
 
 
 def threads(settings, context):
     return settings.threads or preferences.threads(context)
 
 
-def training_options(settings, context):
+def resolve_options(settings, context):
+    """The training configuration of the settings, resolved once (preset, seed, threads and the
+    overrides): the dict the cache key and the worker both use. Raises InputError for bad syntax and
+    the native UsageError for an unknown key or a value out of range."""
     options = {"preset": settings.preset, "seed": settings.seed, "threads": threads(settings, context)}
-    overrides = parse_overrides(settings.hyper)
-    known = native.preset_options(settings.preset)
-    for key in overrides:
-        if key not in known or key in ("preset", "seed", "threads", "semantic_pairs"):
-            raise InputError(f"unknown hyperparameter '{key}' (see autodt train --list-params)")
-    options.update(overrides)
-    return options
+    options.update(parse_overrides(settings.hyper))
+    return native.resolve_options(options)
 
 
 def models_dir(settings, context):
@@ -34,7 +36,10 @@ def models_dir(settings, context):
 
 
 def training_sets(settings, context):
-    """The checked source and target ShapeData; raises InputError."""
+    """The checked source and target ShapeData; raises InputError (also for one set given as both)."""
+    if _same_set(settings):
+        raise InputError(f"the source and target sets are the same ({scene_io.describe(settings.source)}); "
+                         f"choose two different characters")
     source = scene_io.read_set(settings.source, "source set", context)
     check_set(source)
     target = scene_io.read_set(settings.target, "target set", context)
@@ -42,15 +47,89 @@ def training_sets(settings, context):
     return source, target
 
 
+def _same_set(settings):
+    a, b = settings.source, settings.target
+    if a.kind == "OBJECTS" or b.kind == "OBJECTS":
+        return a.kind == b.kind and a.collection is not None and a.collection == b.collection
+    return a.object is not None and a.object == b.object
+
+
 def model_folder(settings, context, source, target, options):
-    """The folder under the models folder for these sets and options (the same inputs, the same one).
-    The key holds every hyperparameter the preset resolves to, so a model trained under other preset
-    defaults (an earlier autodt) is trained again rather than reused."""
-    resolved = dict(native.preset_options(options["preset"]))
-    resolved.update(options)
-    key = cache.model_key(source, target, resolved)
+    """The folder under the models folder for these sets and resolved options (the same inputs, the same
+    one). The key holds every resolved hyperparameter, so a model trained under other preset defaults
+    (an earlier autodt) is trained again rather than reused."""
+    key = cache.model_key(source, target, options)
     return cache.model_folder(models_dir(settings, context), scene_io.describe(settings.source),
                               scene_io.describe(settings.target), key)
+
+
+class ModelPlan:
+    """The model for a pair of sets and one configuration: `folder`, and `ready` when a trained model is
+    there (else start() trains it). source/target/options are None for an explicit folder that already
+    holds a model."""
+
+    def __init__(self, folder, source=None, target=None, options=None, ready=False):
+        self.folder, self.source, self.target, self.options, self.ready = folder, source, target, options, ready
+
+    def start(self, on_event=None):
+        """Starts training into `folder` in the worker process; returns the core.worker_process.TrainJob.
+        The job folder is removed when the job ends; a failed job's log is kept beside the models."""
+        job_dir = tempfile.mkdtemp(prefix="autodt-job-")
+        try:
+            job_folder.write_job(job_dir, self.source, self.target, self.folder, self.options, resume=True)
+            command, env = worker_command()
+            keep_log = os.path.join(os.path.dirname(self.folder), "logs", os.path.basename(self.folder) + ".log")
+            return worker_process.TrainJob(job_dir, command, env, on_event=on_event, keep_log=keep_log)
+        except BaseException:
+            shutil.rmtree(job_dir, ignore_errors=True)
+            raise
+
+
+def model_for(settings, context, folder=None):
+    """The model for the settings' sets and options: reuse it when it is trained, else a plan to train
+    it (ModelPlan.start). `folder`: an explicit model folder instead of the cached one for these inputs.
+    Raises InputError or the native UsageError (the configuration)."""
+    if folder:
+        folder = os.path.abspath(bpy.path.abspath(folder))
+        if try_load_model(folder) is not None:
+            return ModelPlan(folder, ready=True)
+    source, target = training_sets(settings, context)
+    options = resolve_options(settings, context)
+    folder = folder or model_folder(settings, context, source, target, options)
+    return ModelPlan(folder, source, target, options, ready=try_load_model(folder) is not None)
+
+
+def saved_model(settings, context):
+    """The folder of a trained model for exactly the settings' sets and options, or "" (nothing trained
+    yet, or sets or options that cannot train). Reads the sets: for animated sets that means evaluating
+    their frames, which this skips (returns "")."""
+    if "ANIMATION" in (settings.source.kind, settings.target.kind):
+        return ""
+    try:
+        plan = model_for(settings, context)
+    except (InputError,) + native.errors():
+        return ""
+    return plan.folder if plan.ready else ""
+
+
+def worker_command():
+    """How to start the worker: (command prefix, environment). A Python of Blender's version, else
+    Blender itself in background mode."""
+    if not _python:
+        _python.append(worker_process.find_python() or "")
+    addon_parent = os.path.dirname(native.ADDON_DIR)
+    if _python[0]:
+        return worker_process.worker_command(_python[0]), worker_process.worker_env(addon_parent)
+    script = os.path.join(native.ADDON_DIR, "worker.py")
+    return ([bpy.app.binary_path, "--background", "--factory-startup", "--python-exit-code", "1", "--python", script,
+             "--"], worker_process.worker_env(addon_parent))
+
+
+def use_python(python):
+    """Sets the worker's interpreter ("" for Blender itself); returns the previous choice (tests)."""
+    previous = _python[0] if _python else None
+    _python[:] = [python] if python is not None else []
+    return previous
 
 
 def load_model(folder):
@@ -99,8 +178,49 @@ def transfer(settings, context, model_folder_path, progress=None):
     results = native.transfer(model, animation.shapes, root_motion=settings.root_motion,
                               threads=threads(settings, context))
     frames = animation.frames or [context.scene.frame_start + i for i in range(len(animation))]
+    tag = scene_io.describe(settings.animation)
+    if settings.output_kind == "POINT_CACHE":
+        folder = cache_dir(settings, context)
+        os.makedirs(folder, exist_ok=True)
+        if settings.result_mode == "COPY":
+            target = scene_io.make_copy(target, context)
+        path = os.path.join(folder, f"{cache.clean_name(target.name)}-{cache.clean_name(tag)}.pc2")
+        scene_io.write_point_cache(target, results, frames, tag, path)
+        return target, [path]
     if settings.result_mode == "COPY":
         target = scene_io.make_copy(target, context)
-    tag = scene_io.describe(settings.animation)
     names = scene_io.write_result(target, results, frames, tag)
     return target, names
+
+
+def cache_dir(settings, context):
+    """Where point caches go: the chosen folder, else autodt_cache beside the .blend file, else (an
+    unsaved file) point_caches in the models folder."""
+    if settings.cache_dir:
+        return bpy.path.abspath(settings.cache_dir)
+    if bpy.data.filepath:
+        return os.path.join(os.path.dirname(bpy.data.filepath), "autodt_cache")
+    return os.path.join(models_dir(settings, context), "point_caches")
+
+
+def preview(settings, scene, depsgraph):
+    """Live preview of the current frame: transfers the animation's shape at this frame and shows it on
+    the result object (no keys written). Returns the number of vertices shown, 0 when there is nothing
+    to show (no model, no shape at this frame). Raises InputError or the native error."""
+    if not settings.model_dir:
+        raise InputError("live preview needs a model: train one or load a trained model first")
+    model = load_model(settings.model_dir)
+    target = scene_io.result_object(settings)
+    if target is None or target.type != "MESH":
+        raise InputError("live preview: choose the mesh object that receives the result")
+    coords = scene_io.current_shape(settings.animation, scene, depsgraph)
+    if coords is None:
+        return 0
+    info = model.info
+    if len(coords) // 3 != info["source_vertices"] or len(target.data.vertices) != info["target_vertices"]:
+        raise InputError(f"live preview: the model was trained for other meshes (source {info['source_vertices']}, "
+                         f"target {info['target_vertices']} vertices)")
+    (result,) = native.transfer(model, [coords], root_motion=settings.root_motion,
+                                threads=threads(settings, bpy.context))
+    scene_io.show_preview(target, result)
+    return len(result) // 3

@@ -1,19 +1,26 @@
-"""The scene's AutoDT settings (saved with the .blend): the three sets, training and result options."""
+"""The scene's AutoDT settings (saved with the .blend, restored by undo): the three sets, training and
+result options, the model in use and the panel's message. Every property says in plain words what it
+does and what a blank or zero means."""
 
 import bpy
 
-
 SET_KINDS = [
-    ("SHAPE_KEYS", "Shape Keys", "The shape keys of one mesh object (the first key is the rest shape)", "SHAPEKEY_DATA", 0),
-    ("OBJECTS", "Objects", "The mesh objects of a collection, all with the same mesh topology (in name order)",
-     "OUTLINER_COLLECTION", 1),
-    ("ANIMATION", "Animated", "One object (armature, modifiers) evaluated over a frame range", "ARMATURE_DATA", 2),
+    ("SHAPE_KEYS", "Shape Keys", "The shape keys of one mesh object; the first key is the rest shape", "SHAPEKEY_DATA", 0),
+    ("OBJECTS", "Objects", "The mesh objects of a collection, all with the same mesh, in name order; the first is "
+     "the rest shape", "OUTLINER_COLLECTION", 1),
+    ("ANIMATION", "Animated", "One mesh object as its armature and modifiers move it, frame by frame",
+     "ARMATURE_DATA", 2),
 ]
 
 PRESETS = [
-    ("fast", "Fast", "Our default: quality close to the paper's in minutes on a CPU"),
-    ("paper", "Paper", "The paper's iteration counts and batch sizes (much slower)"),
-    ("tiny", "Tiny", "A few iterations, for trying the pipeline (poor quality)"),
+    ("fast", "Fast", "Good results in minutes on an ordinary computer (the default)"),
+    ("paper", "Paper", "The original paper's settings: a little better, many times slower"),
+    ("tiny", "Tiny", "Seconds, poor results: for trying things out"),
+]
+
+OUTPUT_KINDS = [
+    ("SHAPE_KEYS", "Shape Keys", "One shape key per frame, each keyed to show on its frame"),
+    ("POINT_CACHE", "Point Cache", "One point cache file (.pc2) played by a Mesh Cache modifier: no key per frame"),
 ]
 
 
@@ -21,51 +28,98 @@ def _is_mesh(self, obj):
     return obj.type == "MESH"
 
 
+def _sets_changed(self, context):
+    from . import operators  # registered after this module; the callback runs later
+    operators.sets_changed(context)
+
+
+def _preview_toggled(self, context):
+    from . import operators
+    operators.preview_toggled(self, context)
+
+
 class AutodtSetSpec(bpy.types.PropertyGroup):
-    kind: bpy.props.EnumProperty(name="Kind", items=SET_KINDS, default="SHAPE_KEYS")
-    object: bpy.props.PointerProperty(name="Object", type=bpy.types.Object, poll=_is_mesh)
-    collection: bpy.props.PointerProperty(name="Collection", type=bpy.types.Collection)
+    kind: bpy.props.EnumProperty(name="Kind", items=SET_KINDS, default="SHAPE_KEYS",
+                                 description="Where the shapes of this set come from", update=_sets_changed)
+    object: bpy.props.PointerProperty(
+        name="Object", type=bpy.types.Object, poll=_is_mesh, update=_sets_changed,
+        description="The mesh object whose shape keys (or animation) make this set")
+    collection: bpy.props.PointerProperty(
+        name="Collection", type=bpy.types.Collection, update=_sets_changed,
+        description="The collection whose mesh objects make this set, one shape each")
     use_scene_range: bpy.props.BoolProperty(
-        name="Scene Range", default=True, description="Evaluate over the scene's frame range")
-    frame_start: bpy.props.IntProperty(name="Start", default=1)
-    frame_end: bpy.props.IntProperty(name="End", default=24)
-    frame_step: bpy.props.IntProperty(name="Step", default=1, min=1)
+        name="Scene Frames", default=True, update=_sets_changed,
+        description="Use the scene's start and end frames; off: choose the frames below")
+    frame_start: bpy.props.IntProperty(name="Start", default=1, update=_sets_changed,
+                                       description="First frame to use")
+    frame_end: bpy.props.IntProperty(name="End", default=24, update=_sets_changed,
+                                     description="Last frame to use")
+    frame_step: bpy.props.IntProperty(name="Step", default=1, min=1, update=_sets_changed,
+                                      description="Use every n-th frame (1: every frame)")
 
 
 class AutodtSettings(bpy.types.PropertyGroup):
-    source: bpy.props.PointerProperty(type=AutodtSetSpec)
-    target: bpy.props.PointerProperty(type=AutodtSetSpec)
-    animation: bpy.props.PointerProperty(type=AutodtSetSpec)
-    preset: bpy.props.EnumProperty(name="Preset", items=PRESETS, default="fast")
-    seed: bpy.props.IntProperty(name="Seed", default=0, min=0, description="Random seed of training")
+    source: bpy.props.PointerProperty(type=AutodtSetSpec, description="The character whose poses are learnt "
+                                      "and whose animation is transferred")
+    target: bpy.props.PointerProperty(type=AutodtSetSpec, description="The character that receives the animation")
+    animation: bpy.props.PointerProperty(type=AutodtSetSpec, description="The source character's animation")
+    preset: bpy.props.EnumProperty(name="Preset", items=PRESETS, default="fast", update=_sets_changed,
+                                   description="How long and how carefully to train")
+    seed: bpy.props.IntProperty(
+        name="Seed", default=0, min=0, update=_sets_changed,
+        description="Another seed trains another model from the same shapes; the same seed gives the same model")
     threads: bpy.props.IntProperty(
-        name="Threads", default=0, min=0, max=256,
-        description="Threads for training and transfer (0: the add-on preferences' value)")
+        name="Threads", default=0, min=0, max=256, update=_sets_changed,
+        description="How many processor cores training and transfer use (0: the add-on preferences' value, "
+                    "whose 0 means all cores)")
     hyper: bpy.props.StringProperty(
-        name="Hyperparameters", default="",
-        description="Overrides of the preset, as KEY=VALUE separated by spaces (e.g. gan.iterations=200 "
-                    "vae.lr=0.0005); the keys are those of autodt train --list-params")
+        name="Overrides", default="", update=_sets_changed,
+        description="Changes to the preset's settings, as KEY=VALUE separated by spaces (blank: the preset as "
+                    "it is). Click a setting listed below to add it")
     models_dir: bpy.props.StringProperty(
-        name="Models Folder", subtype="DIR_PATH", default="",
-        description="Where trained models are kept (empty: the add-on preferences' folder)")
+        name="Models Folder", subtype="DIR_PATH", default="", update=_sets_changed,
+        description="Where trained models are kept (blank: the folder set in the add-on preferences)")
     model_dir: bpy.props.StringProperty(
         name="Model", default="",
-        description="The trained model used for transfer (set by Train or Load Model)")
+        description="The trained model used for transfer (set by Train, found for these sets, or Load Model)")
     result_mode: bpy.props.EnumProperty(
         name="Result", default="TARGET",
-        items=[("TARGET", "On Target", "Add the result's shape keys to the target object"),
-               ("COPY", "On a Copy", "Add them to a copy of the target object")])
+        items=[("TARGET", "On Target", "Add the result to the target object itself"),
+               ("COPY", "On a Copy", "Add the result to a copy of the target object, placed beside it")],
+        description="Which object receives the result")
     result_object: bpy.props.PointerProperty(
-        name="Target Object", type=bpy.types.Object, poll=_is_mesh,
-        description="The object that receives the result (empty: the target set's object)")
+        name="Result Object", type=bpy.types.Object, poll=_is_mesh,
+        description="The object that receives the result (blank: the target set's object)")
+    output_kind: bpy.props.EnumProperty(
+        name="Output", items=OUTPUT_KINDS, default="SHAPE_KEYS", description="How the result is stored")
+    cache_dir: bpy.props.StringProperty(
+        name="Cache Folder", subtype="DIR_PATH", default="",
+        description="Where point cache files are written (blank: a folder 'autodt_cache' beside the .blend file, "
+                    "or in the models folder while the file is not saved)")
     root_motion: bpy.props.BoolProperty(
         name="Root Motion", default=True,
-        description="Move the result's centre the way the animation's centre moves (scaled to the target)")
+        description="Move the result across the scene the way the animation moves (scaled to the target's size); "
+                    "off: it stays in place")
+    live_preview: bpy.props.BoolProperty(
+        name="Live Preview", default=False, update=_preview_toggled,
+        description="Show the transferred pose of the current frame on the result object while you scrub or "
+                    "play, without writing anything; Bake writes the result")
+    message_level: bpy.props.StringProperty(name="Message Level", default="",
+                                            description="INFO or ERROR: the kind of the panel's message")
+    message_text: bpy.props.StringProperty(name="Message", default="",
+                                           description="The panel's last message")
+
+
+def _progress(self):
+    from . import operators
+    job = operators.state.job
+    return 100.0 * job.status.fraction if job is not None else 0.0
 
 
 class AutodtRuntime(bpy.types.PropertyGroup):
-    """Not saved state of the panel: the running job's progress (0..100)."""
-    progress: bpy.props.FloatProperty(name="Progress", subtype="PERCENTAGE", min=0, max=100, default=0)
+    """Not saved: the running job's progress, read-only (it follows the job)."""
+    progress: bpy.props.FloatProperty(name="Progress", subtype="PERCENTAGE", min=0, max=100, get=_progress,
+                                      description="How far the current training stage is")
 
 
 classes = (AutodtSetSpec, AutodtSettings, AutodtRuntime)

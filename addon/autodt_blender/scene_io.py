@@ -2,7 +2,10 @@
 checks and the data live in core/)."""
 
 import array
+import os
 import re
+import struct
+import sys
 
 import bpy
 
@@ -191,3 +194,141 @@ def write_result(obj, results, frames, tag):
         names.append(kb.name)
     mesh.update()
     return names
+
+
+#: The shape key the live preview writes into (replaced on every frame, never keyed).
+PREVIEW_KEY = f"{RESULT_KEY_PREFIX}preview"
+#: Mesh Cache modifiers the point-cache output adds are named this plus the animation's label.
+CACHE_MODIFIER_PREFIX = "AutoDT "
+
+
+def write_pc2(path, results, frames):
+    """Writes results (array('f') of #V*3 each, one per frame) as a PC2 point cache (Blender's Mesh
+    Cache format: a 32-byte header, then float32 x y z per point per sample), staged and renamed."""
+    step = frames[1] - frames[0] if len(frames) > 1 else 1
+    count = len(results[0]) // 3
+    header = struct.pack("<12siiffi", b"POINTCACHE2\0", 1, count, float(frames[0]), float(step), len(results))
+    tmp = f"{path}.tmp-{os.getpid()}"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(header)
+            for coords in results:
+                f.write(coords.tobytes() if sys.byteorder == "little" else _swapped(coords).tobytes())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def _swapped(values):
+    out = array.array(values.typecode, values)
+    out.byteswap()
+    return out
+
+
+def write_point_cache(obj, results, frames, tag, path):
+    """Writes the result as the PC2 file `path` and plays it on obj through a Mesh Cache modifier named
+    after the tag (replacing an earlier one of the same tag). Returns the modifier."""
+    write_pc2(path, results, frames)
+    name = f"{CACHE_MODIFIER_PREFIX}{tag}"
+    modifier = obj.modifiers.get(name)
+    if modifier is None or modifier.type != "MESH_CACHE":
+        modifier = obj.modifiers.new(name=name, type="MESH_CACHE")
+    modifier.cache_format = "PC2"
+    modifier.filepath = bpy.path.relpath(path) if bpy.data.filepath else path
+    modifier.time_mode = "FRAME"
+    modifier.play_mode = "SCENE"
+    modifier.deform_mode = "OVERWRITE"
+    modifier.interpolation = "NONE"
+    step = frames[1] - frames[0] if len(frames) > 1 else 1
+    # Scene frame f plays sample (f - frame_start) * frame_scale.
+    modifier.frame_start = float(frames[0])
+    modifier.frame_scale = 1.0 / step
+    obj.data.update()
+    return modifier
+
+
+def result_names(obj):
+    """(shape key names, Mesh Cache modifier names) that autodt wrote on obj."""
+    keys = obj.data.shape_keys.key_blocks if obj.type == "MESH" and obj.data.shape_keys else []
+    return ([kb.name for kb in keys if kb.name.startswith(RESULT_KEY_PREFIX)],
+            [m.name for m in obj.modifiers if m.type == "MESH_CACHE" and m.name.startswith(CACHE_MODIFIER_PREFIX)])
+
+
+def remove_results(obj):
+    """Removes every shape key autodt wrote on obj (results and the preview) with its animation curves,
+    and its Mesh Cache modifiers (their .pc2 files stay on disk). Returns (keys, modifiers) removed."""
+    key_names, modifier_names = result_names(obj)
+    keys = obj.data.shape_keys
+    if key_names:
+        paths = {f'key_blocks["{name}"].value' for name in key_names}
+        action = keys.animation_data.action if keys.animation_data else None
+        if action is not None:
+            for fcurve in [fc for fc in action.fcurves if fc.data_path in paths]:
+                action.fcurves.remove(fcurve)
+        for name in key_names:
+            obj.shape_key_remove(keys.key_blocks[name])
+    for name in modifier_names:
+        obj.modifiers.remove(obj.modifiers[name])
+    obj.data.update()
+    return len(key_names), len(modifier_names)
+
+
+def set_results_muted(obj, muted):
+    """Mutes (or unmutes) autodt's result keys and Mesh Cache modifiers on obj, so the preview alone
+    shows while it is on."""
+    keys = obj.data.shape_keys
+    for kb in keys.key_blocks if keys else ():
+        if kb.name.startswith(RESULT_KEY_PREFIX) and kb.name != PREVIEW_KEY:
+            kb.mute = muted
+    for m in obj.modifiers:
+        if m.type == "MESH_CACHE" and m.name.startswith(CACHE_MODIFIER_PREFIX):
+            m.show_viewport = not muted
+
+
+def current_shape(spec, scene, depsgraph):
+    """array('f') of the set spec's shape shown at the scene's current frame (an animated object as it
+    is evaluated now; shape keys and collection members by their index from the scene's first frame), or
+    None when the set has no shape for this frame."""
+    if spec.kind == "ANIMATION":
+        obj = spec.object
+        if obj is None or obj.type != "MESH":
+            return None
+        evaluated = obj.evaluated_get(depsgraph)
+        mesh = evaluated.to_mesh()
+        try:
+            return coordinates(mesh.vertices)
+        finally:
+            evaluated.to_mesh_clear()
+    index = scene.frame_current - scene.frame_start
+    if index < 0:
+        return None
+    if spec.kind == "SHAPE_KEYS":
+        keys = spec.object.data.shape_keys if spec.object is not None and spec.object.type == "MESH" else None
+        blocks = [kb for kb in keys.key_blocks if not kb.name.startswith(RESULT_KEY_PREFIX)] if keys else []
+        return coordinates(blocks[index].data) if index < len(blocks) else None
+    objects = sorted((o for o in spec.collection.all_objects if o.type == "MESH"),
+                     key=lambda o: natural_key(o.name)) if spec.collection else []
+    return coordinates(objects[index].data.vertices) if index < len(objects) else None
+
+
+def show_preview(obj, coords):
+    """Shows coords on obj through the preview shape key (made when missing, value 1)."""
+    mesh = obj.data
+    if mesh.shape_keys is None:
+        obj.shape_key_add(name="Basis", from_mix=False)
+    kb = mesh.shape_keys.key_blocks.get(PREVIEW_KEY)
+    if kb is None:
+        kb = obj.shape_key_add(name=PREVIEW_KEY, from_mix=False)
+    kb.value = 1.0
+    kb.mute = False
+    kb.data.foreach_set("co", coords)
+    mesh.update()
+
+
+def remove_preview(obj):
+    keys = obj.data.shape_keys if obj is not None and obj.type == "MESH" else None
+    kb = keys.key_blocks.get(PREVIEW_KEY) if keys else None
+    if kb is not None:
+        obj.shape_key_remove(kb)
+        obj.data.update()

@@ -1,7 +1,7 @@
 """The training worker: `python -m autodt_blender.worker JOB_FOLDER` (the Python Blender embeds, or
 any of the same version), or `blender -b --python worker.py -- JOB_FOLDER`.
 
-Reads the job folder (see core/job.py), trains, and prints one JSON object per line on stdout:
+Reads the job folder (see core/job_folder.py), trains, and prints one JSON object per line on stdout:
 {"event": "progress", stage, iteration, total, losses, elapsed_s, eta_s, message}, then one of
 {"event": "done", "result": {...}}, {"event": "cancelled"}, {"event": "error", "message": ...}.
 Exit status 0 done, 1 failed, 3 cancelled. SIGTERM or SIGINT cancel at the next training iteration.
@@ -17,10 +17,10 @@ import threading
 if __package__ in (None, ""):  # run as a script (by Blender): make the package importable
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     from autodt_blender import native  # noqa: E402
-    from autodt_blender.core import job  # noqa: E402
+    from autodt_blender.core import job_folder  # noqa: E402
 else:
     from . import native
-    from .core import job
+    from .core import job_folder
 
 EXIT_OK, EXIT_FAILED, EXIT_CANCELLED = 0, 1, 3
 
@@ -41,7 +41,7 @@ def main(argv):
         sys.stderr.write("usage: python -m autodt_blender.worker JOB_FOLDER\n")
         return 2
     try:
-        spec, source, target = job.read_job(args[0])
+        spec, source, target = job_folder.read_job(args[0])
         token = native.cancel_token()
     except native.NativeUnavailable as error:
         emit("error", message=str(error))

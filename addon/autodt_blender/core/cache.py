@@ -25,7 +25,10 @@ def model_key(source, target, options):
 
 def model_folder(models_dir, source_label, target_label, key):
     """A readable, unique folder name: "<source>-to-<target>-<key prefix>" under models_dir."""
-    def clean(text):
-        return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")[:40] or "set"
-    return os.path.join(models_dir, f"{clean(source_label)}-to-{clean(target_label)}-{key[:12]}")
+    return os.path.join(models_dir, f"{clean_name(source_label)}-to-{clean_name(target_label)}-{key[:12]}")
+
+
+def clean_name(text):
+    """text as a short file name part: letters, digits, '_', '.', '-' (at most 40)."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")[:40] or "set"
 

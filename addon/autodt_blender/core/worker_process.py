@@ -1,97 +1,32 @@
-"""A training job run in a separate worker process, fed through a job folder.
+"""Running a training job (a job folder, see job_folder.py) in a worker process and watching it.
 
-The host (the add-on, or a test) writes both sets and the options into a fresh folder, starts the
-worker (`python -m autodt_blender.worker FOLDER`, see worker.py) and polls it without blocking: the
-worker prints one JSON object per line on stdout, a reader thread queues them, poll() applies them to
-a JobStatus. An error or crash in the worker only ends the job; Blender's process and scene are never
-touched. cancel() asks the worker to stop (SIGTERM: it cancels training at the next iteration) and kills
-it when it has not stopped within a grace period.
-
-Job folder:
-    job.json                   {"model_dir", "options", "resume", "source": {...}, "target": {...}}
-    source.npy, target.npy     float32 [N, V, 3] coordinates
-    source_faces.npy, ...      int32 [F, 3] triangles
-    worker.log                 the worker's stderr
+The host starts the worker (`python -m autodt_blender.worker FOLDER`, see worker.py) and polls it
+without blocking: the worker prints one JSON object per line on stdout, a reader thread queues them,
+poll() applies them to a JobStatus. An error or crash in the worker only ends the job; the host's
+process (Blender) and scene are never touched. cancel() asks the worker to stop (SIGTERM: it cancels
+training at the next iteration) and kills it when it has not stopped within a grace period; kill()
+stops it at once. Once the job has ended, its folder is removed whatever the outcome; the log of a
+failed job is first copied to `keep_log` when one is given.
 """
 
-import array
 import json
 import os
 import queue
+import shutil
 import signal
 import subprocess
 import sys
 import threading
 import time
 
-from . import npy
-from .shapes import ShapeData
+from . import job_folder
 
 #: Seconds between SIGTERM and SIGKILL when cancelling.
 CANCEL_GRACE_S = 1.5
 
-STAGE_TITLES = {
-    "prepare": "Preparing (ACAP features)",
-    "lfd": "Light field descriptors",
-    "vae_source": "Source VAE",
-    "vae_target": "Target VAE",
-    "simnet": "SimNet",
-    "cyclegan": "CycleGAN",
-}
-
-
-def write_set(folder, prefix, data):
-    shapes = array.array("f")
-    for shape in data.shapes:
-        shapes.extend(shape)
-    npy.write(os.path.join(folder, f"{prefix}.npy"), shapes, (len(data.shapes), data.vertex_count, 3))
-    npy.write(os.path.join(folder, f"{prefix}_faces.npy"), data.faces, (len(data.faces) // 3, 3))
-    return {"label": data.label, "names": data.names}
-
-
-def read_set(folder, prefix, description):
-    coords, shape = npy.read(os.path.join(folder, f"{prefix}.npy"))
-    faces, _ = npy.read(os.path.join(folder, f"{prefix}_faces.npy"))
-    n, v = shape[0], shape[1]
-    shapes = [coords[i * v * 3:(i + 1) * v * 3] for i in range(n)]
-    return ShapeData(description["label"], description["names"], shapes, faces)
-
-
-def write_job(folder, source, target, model_dir, options, resume=True):
-    """Writes a job folder (created if needed) for training `source` -> `target` into model_dir."""
-    os.makedirs(folder, exist_ok=True)
-    spec = {
-        "model_dir": os.path.abspath(model_dir),
-        "options": options,
-        "resume": resume,
-        "source": write_set(folder, "source", source),
-        "target": write_set(folder, "target", target),
-    }
-    tmp = os.path.join(folder, "job.json.tmp")
-    with open(tmp, "w") as f:
-        json.dump(spec, f, indent=1)
-    os.replace(tmp, os.path.join(folder, "job.json"))
-
-
-def read_job(folder):
-    with open(os.path.join(folder, "job.json")) as f:
-        spec = json.load(f)
-    return spec, read_set(folder, "source", spec["source"]), read_set(folder, "target", spec["target"])
-
-
-def format_duration(seconds):
-    if seconds is None or seconds < 0:
-        return "?"
-    seconds = int(round(seconds))
-    if seconds < 60:
-        return f"{seconds} s"
-    if seconds < 3600:
-        return f"{seconds // 60} min {seconds % 60:02d} s"
-    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
-
 
 class JobStatus:
-    """What the panel shows: state is "running", "done", "failed" or "cancelled"."""
+    """What the worker said so far: state is "running", "done", "failed" or "cancelled"."""
 
     def __init__(self):
         self.state = "running"
@@ -101,24 +36,28 @@ class JobStatus:
         self.losses = {}
         self.elapsed_s = 0.0
         self.eta_s = -1.0
-        self.stage_eta = {}
         self.messages = []   # log lines of the worker (e.g. augmentation), without repeats
         self.message_stage = ""  # the stage of the last message
         self.error = ""
         self.result = None
+        self.stage_started = {}  # stage -> time.monotonic() of its first event
+        self.stage_seconds = {}  # finished stage -> its duration as seen here
 
     @property
     def fraction(self):
         return min(1.0, self.iteration / self.total) if self.total > 0 else 0.0
 
-    @property
-    def stage_title(self):
-        return STAGE_TITLES.get(self.stage, self.stage or "Starting")
-
     def apply(self, event):
         kind = event.get("event")
         if kind == "progress":
-            self.stage = event.get("stage", self.stage)
+            stage = event.get("stage", self.stage)
+            if stage != self.stage:
+                now = time.monotonic()
+                if self.stage in self.stage_started:
+                    self.stage_seconds[self.stage] = now - self.stage_started[self.stage]
+                self.stage_started.setdefault(stage, now)
+                self.losses = {}
+            self.stage = stage
             self.iteration = event.get("iteration", 0)
             self.total = event.get("total", 0)
             self.losses = event.get("losses", {}) or self.losses
@@ -147,32 +86,21 @@ class JobStatus:
         """The last message if it belongs to the current stage, else ""."""
         return self.messages[-1] if self.messages and self.message_stage == self.stage else ""
 
-    def summary(self):
-        """One line: stage, iteration/total, time left."""
-        if self.total > 0:
-            text = f"{self.stage_title}: {self.iteration}/{self.total}"
-        else:
-            text = self.stage_title
-        if self.eta_s is not None and self.eta_s >= 0:
-            text += f", {format_duration(self.eta_s)} left"
-        return text
-
-    def losses_text(self, limit=4):
-        return "  ".join(f"{k} {v:.4g}" for k, v in list(sorted(self.losses.items()))[:limit])
-
 
 class TrainJob:
-    """A running worker process. `command` is the interpreter part of the command line (see
-    worker_command); the job folder is appended. `on_event(dict)`, when given, sees every event
-    poll() applies (the batch script prints them)."""
+    """A running worker process for the job folder `folder`. `command` is the interpreter part of the
+    command line (see worker_command); the folder is appended. `on_event(dict)`, when given, sees every
+    event poll() applies. `keep_log`: where the log of a failed job is copied before the folder goes."""
 
-    def __init__(self, folder, command, env=None, on_event=None):
+    def __init__(self, folder, command, env=None, on_event=None, keep_log=None):
         self.folder = folder
         self.on_event = on_event
-        self.model_dir = read_job_model_dir(folder)
+        self.keep_log = keep_log
+        self.model_dir = job_folder.read_model_dir(folder)
         self.status = JobStatus()
         self._lines = queue.Queue()
-        self._log = open(os.path.join(folder, "worker.log"), "wb")
+        self._log_path = os.path.join(folder, job_folder.LOG_NAME)
+        self._log = open(self._log_path, "wb")
         self._cancel_requested_at = None
         self._settled = False
         self.process = subprocess.Popen(
@@ -190,6 +118,10 @@ class TrainJob:
     def finished(self):
         """True once the worker has exited and the final state is known."""
         return self._settled
+
+    @property
+    def cancel_requested(self):
+        return self._cancel_requested_at is not None
 
     def poll(self):
         """Applies every line the worker printed since the last call; returns the status. When the worker
@@ -227,28 +159,61 @@ class TrainJob:
                 self.status.state = "cancelled"
             else:
                 self.status.state = "failed"
-                self.status.error = (f"the training process ended unexpectedly (exit status {code}); "
-                                     f"see {os.path.join(self.folder, 'worker.log')}" + self._log_tail())
+                self.status.error = f"the training process ended unexpectedly (exit status {code})"
         elif self.status.state == "done" and code != 0:
             self.status.state = "failed"
             self.status.error = f"the training process exited with status {code}"
+        if self.status.state == "failed":
+            tail = self._log_tail()
+            if tail and tail not in self.status.error:
+                self.status.error += f": {tail}"
+            kept = self._keep_log()
+            if kept:
+                self.status.error += f" (log: {kept})"
+        shutil.rmtree(self.folder, ignore_errors=True)
 
     def _log_tail(self):
         try:
-            with open(os.path.join(self.folder, "worker.log"), "rb") as f:
+            with open(self._log_path, "rb") as f:
                 lines = [l for l in f.read().decode("utf-8", "replace").splitlines() if l.strip()]
-            return f": {lines[-1].strip()}" if lines else ""
+            return lines[-1].strip() if lines else ""
+        except OSError:
+            return ""
+
+    def _keep_log(self):
+        if not self.keep_log or not os.path.isfile(self._log_path) or os.path.getsize(self._log_path) == 0:
+            return ""
+        try:
+            os.makedirs(os.path.dirname(self.keep_log), exist_ok=True)
+            shutil.copyfile(self._log_path, self.keep_log)
+            return self.keep_log
         except OSError:
             return ""
 
     def cancel(self):
         """Asks the worker to stop; poll() kills it after CANCEL_GRACE_S seconds if it has not."""
         if self.process.poll() is None:
-            self._cancel_requested_at = time.monotonic()
+            if self._cancel_requested_at is None:
+                self._cancel_requested_at = time.monotonic()
             try:
                 os.killpg(self.process.pid, signal.SIGTERM)
             except ProcessLookupError:
                 pass
+
+    def kill(self):
+        """Stops the worker now (SIGKILL), settles the job as cancelled and removes its folder."""
+        if self._cancel_requested_at is None:
+            self._cancel_requested_at = time.monotonic()
+        if self.process.poll() is None:
+            try:
+                os.killpg(self.process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        self.process.wait()
+        self._reader.join(timeout=2)
+        self.poll()
+        if not self._settled:
+            self._settle(self.process.returncode)
 
     def wait(self, timeout=None, interval=0.05):
         """Polls until the job finishes (for scripts and tests); returns the status."""
@@ -260,11 +225,6 @@ class TrainJob:
             if deadline is not None and time.monotonic() > deadline:
                 raise TimeoutError(f"training job {self.folder} still running after {timeout} s")
             time.sleep(interval)
-
-
-def read_job_model_dir(folder):
-    with open(os.path.join(folder, "job.json")) as f:
-        return json.load(f)["model_dir"]
 
 
 def worker_command(python):

@@ -1,0 +1,107 @@
+"""How a training job's progress reads to a person (the panel, the status bar, the batch script's
+lines): the five stages in plain words, durations, the total time left. Needs no bpy."""
+
+#: Training's stages in the order they run, as the worker names them, with a title in plain words.
+#: Light field rendering ("lfd") is the first part of the similarity stage.
+STAGES = (
+    ("prepare", "Reading the shapes"),
+    ("vae_source", "Learning the source poses"),
+    ("vae_target", "Learning the target poses"),
+    ("simnet", "Comparing silhouettes"),
+    ("cyclegan", "Learning the pose mapping"),
+)
+_ALIASES = {"lfd": "simnet"}
+#: Stages whose length is like an earlier one's, used to estimate them before they start.
+_LIKE = {"vae_target": "vae_source"}
+
+
+def stage_key(stage):
+    return _ALIASES.get(stage, stage)
+
+
+def stage_number(stage):
+    """1-based position of the stage among STAGES; 0 before the first event."""
+    key = stage_key(stage)
+    for i, (name, _) in enumerate(STAGES):
+        if name == key:
+            return i + 1
+    return 0
+
+
+def stage_title(stage):
+    key = stage_key(stage)
+    return dict(STAGES).get(key, key or "Starting")
+
+
+def format_duration(seconds):
+    if seconds is None or seconds < 0:
+        return "?"
+    seconds = int(round(seconds))
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
+def stage_line(status):
+    """"Stage 2 of 5: Learning the source poses" (or "Starting")."""
+    k = stage_number(status.stage)
+    if k == 0:
+        return "Starting"
+    return f"Stage {k} of {len(STAGES)}: {stage_title(status.stage)}"
+
+
+def total_left(status):
+    """(seconds, exact): the time left in all stages. exact is False when a later stage has not been
+    timed yet (the seconds are then a lower bound: what is left of the current stage and the later
+    stages whose length an earlier one shows). (None, False) when nothing is known."""
+    if status.eta_s is None or status.eta_s < 0:
+        return None, False
+    k = stage_number(status.stage)
+    seconds, exact = status.eta_s, True
+    for name, _ in STAGES[k:]:
+        like = _LIKE.get(name)
+        if like in status.stage_seconds:
+            seconds += status.stage_seconds[like]
+        else:
+            exact = False
+    return seconds, exact
+
+
+def time_left_line(status):
+    seconds, exact = total_left(status)
+    if seconds is None:
+        return "Time left: estimating"
+    return f"Time left: {'about' if exact else 'at least'} {format_duration(seconds)}"
+
+
+def percent(status):
+    return int(round(100 * status.fraction))
+
+
+def status_bar_line(status):
+    """One short line for the status bar: "AutoDT training: stage 2 of 5, 40%, at least 1 min 05 s left"."""
+    k = stage_number(status.stage)
+    text = "AutoDT training"
+    if k:
+        text += f": stage {k} of {len(STAGES)}, {percent(status)}%"
+    seconds, exact = total_left(status)
+    if seconds is not None:
+        text += f", {'' if exact else 'at least '}{format_duration(seconds)} left"
+    return text
+
+
+def losses_text(status, limit=6):
+    return "  ".join(f"{k} {v:.4g}" for k, v in list(sorted(status.losses.items()))[:limit])
+
+
+def summary(status):
+    """One line for logs: stage, iteration/total, time left."""
+    text = stage_line(status)
+    if status.total > 0:
+        text += f" ({status.iteration}/{status.total})"
+    seconds, exact = total_left(status)
+    if seconds is not None:
+        text += f", {'about' if exact else 'at least'} {format_duration(seconds)} left"
+    return text
