@@ -1,9 +1,14 @@
 """scripts/batch_transfer.py as a user runs it: exit codes 0 / 1 / 2, output only on success, the
-scene file never written, a cached model reused."""
+scene file never written (not even as --output), a cached model reused, bad arguments refused before
+anything runs, Ctrl-C (once or twice) and a failed training leaving no job folder and no worker."""
 
+import glob
 import os
+import signal
 import subprocess
 import sys
+import threading
+import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -16,10 +21,37 @@ WORK = helpers.temp_dir()
 CACHE = os.path.join(WORK, "cache")
 
 
-def batch(*args):
-    out = subprocess.run([helpers.BLENDER, "--background", SCENE, "--factory-startup", "--python",
-                          helpers.BATCH_SCRIPT, "--"] + list(args), capture_output=True, text=True, timeout=900)
+def command(*args):
+    return [helpers.BLENDER, "--background", SCENE, "--factory-startup", "--python", helpers.BATCH_SCRIPT,
+            "--"] + list(args)
+
+
+def batch(*args, env=None):
+    out = subprocess.run(command(*args), capture_output=True, text=True, timeout=900, env=env)
     return out.returncode, out.stdout, out.stderr
+
+
+def private_tmp():
+    """An environment whose temporary folder (where job folders go) is a fresh one, and that folder."""
+    folder = helpers.temp_dir()
+    return dict(os.environ, TMPDIR=folder), folder
+
+
+def processes_mentioning(text):
+    """Pids of processes whose command line contains text (a worker's names its job folder)."""
+    pids = []
+    for cmdline in glob.glob("/proc/[0-9]*/cmdline"):
+        try:
+            with open(cmdline, "rb") as f:
+                if text.encode() in f.read():
+                    pids.append(int(cmdline.split("/")[2]))
+        except OSError:
+            pass
+    return [p for p in pids if p != os.getpid()]
+
+
+LONG = ["--source", "Tube", "--target", "Bar", "--animation", "Tube", "--preset", "tiny",
+        "--set", "vae.iterations=100000"]
 
 
 class Batch(unittest.TestCase):
@@ -69,8 +101,95 @@ class Batch(unittest.TestCase):
     def test_unknown_hyperparameter_fails(self):
         code, out, err = batch("--source", "Tube", "--target", "Bar", "--animation", "Tube", "--set", "vae.nope=1",
                                "--cache", os.path.join(WORK, "other"), "--output", os.path.join(WORK, "y.blend"))
-        self.assertEqual(code, 1, out + err)
+        self.assertEqual(code, 2, out + err)
         self.assertIn("unknown hyperparameter 'vae.nope'", err)
+        self.assertNotIn("Traceback", err)
+
+    def test_output_that_is_the_input_is_refused(self):
+        mtime = os.path.getmtime(SCENE)
+        for output in (SCENE, os.path.join(os.path.dirname(SCENE), ".", os.path.basename(SCENE))):
+            code, out, err = batch("--source", "Tube", "--target", "Bar", "--animation", "Tube", "--output", output)
+            self.assertEqual(code, 2, out + err)
+            self.assertIn("is the scene file itself; the input file is never written", err)
+        self.assertEqual(os.path.getmtime(SCENE), mtime)
+
+    def test_bad_numbers_are_usage_errors(self):
+        base = ["--source", "Tube", "--target", "Bar", "--animation", "Tube", "--output", os.path.join(WORK, "n.blend")]
+        for extra, text in ((["--frames", "a:b"], "expected START:END[:STEP] (whole numbers), got 'a:b'"),
+                            (["--frames", "1:4:0"], "STEP must be at least 1"),
+                            (["--frames", "9:4"], "END must not be before START"),
+                            (["--threads", "-1"], "must be 0 or more, got -1"),
+                            (["--seed", "-3"], "must be 0 or more, got -3")):
+            code, out, err = batch(*(base + extra))
+            self.assertEqual(code, 2, extra)
+            self.assertIn(text, err)
+            self.assertNotIn("Traceback", err)
+        self.assertFalse(os.path.exists(os.path.join(WORK, "n.blend")))
+
+    def test_same_source_and_target_refused_before_training(self):
+        env, tmp = private_tmp()
+        started = time.monotonic()
+        code, out, err = batch("--source", "Bar", "--target", "Bar", "--animation", "Tube", "--output",
+                               os.path.join(WORK, "same.blend"), env=env)
+        self.assertEqual(code, 2, out + err)
+        self.assertIn("--source and --target are both 'Bar'", err)
+        self.assertNotIn("autodt: training", out)
+        self.assertEqual(os.listdir(tmp), [])
+        print(f"same-set refusal took {time.monotonic() - started:.1f} s", flush=True)
+
+    def interrupted(self, signals):
+        """Runs a long training, sends SIGINT `signals` times once progress shows; returns (code, err, tmp)."""
+        env, tmp = private_tmp()
+        output = os.path.join(WORK, f"interrupted{signals}.blend")
+        process = subprocess.Popen(command(*LONG, "--cache", os.path.join(WORK, f"c{signals}"), "--output", output),
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        progress = threading.Event()
+        lines = []
+
+        def read():
+            for line in process.stdout:
+                lines.append(line)
+                if line.startswith("autodt: [vae_source]"):
+                    progress.set()
+        reader = threading.Thread(target=read, daemon=True)
+        reader.start()
+        self.assertTrue(progress.wait(300), "".join(lines))
+        self.assertTrue(glob.glob(os.path.join(tmp, "autodt-job-*")))  # the job runs from there
+        sent = time.monotonic()
+        for _ in range(signals):
+            process.send_signal(signal.SIGINT)
+            time.sleep(0.1)
+        code = process.wait(timeout=30)
+        took = time.monotonic() - sent
+        reader.join(5)
+        err = process.stderr.read()
+        print(f"{signals} Ctrl-C: exit {code} after {took:.1f} s", flush=True)
+        self.assertLess(took, 10)
+        self.assertFalse(os.path.exists(output))
+        self.assertEqual(os.listdir(tmp), [], "job folders left behind")
+        self.assertEqual(processes_mentioning(tmp), [], "a worker still runs")
+        return code, err
+
+    def test_one_ctrl_c_cancels_training(self):
+        code, err = self.interrupted(1)
+        self.assertEqual(code, 1, err)
+        self.assertIn("batch_transfer: cancelled; nothing was written", err)
+
+    def test_two_ctrl_c_stop_at_once(self):
+        code, err = self.interrupted(2)
+        self.assertNotEqual(code, 0, err)
+
+    def test_failed_training_leaves_no_job_folder(self):
+        env, tmp = private_tmp()
+        blocker = os.path.join(WORK, "a-file")
+        with open(blocker, "w") as f:
+            f.write("not a folder")
+        output = os.path.join(WORK, "failed.blend")
+        code, out, err = batch(*LONG, "--model", os.path.join(blocker, "model"), "--output", output, env=env)
+        self.assertEqual(code, 1, out + err)
+        self.assertIn(blocker, err)
+        self.assertFalse(os.path.exists(output))
+        self.assertEqual(os.listdir(tmp), [])
 
     def test_bad_arguments_exit_2(self):
         code, out, err = batch("--target", "Bar")

@@ -104,9 +104,9 @@ class Progress(unittest.TestCase):
         s = worker_process.JobStatus()
         s.apply(progress("vae_source", 25, 100, 75.0, {"reconstruction": 0.5}))
         self.assertAlmostEqual(s.fraction, 0.25)
-        self.assertEqual(progress_text.stage_line(s), "Stage 2 of 5: Learning the source poses")
+        self.assertEqual(progress_text.stage_line(s), "Stage 2 of 5: Source poses")
         # The later stages have not been timed: the total is a lower bound.
-        self.assertEqual(progress_text.summary(s), "Stage 2 of 5: Learning the source poses (25/100), "
+        self.assertEqual(progress_text.summary(s), "Stage 2 of 5: Source poses (25/100), "
                                                    "at least 1 min 15 s left")
         self.assertEqual(progress_text.losses_text(s), "reconstruction 0.5")
         s.apply({"event": "error", "message": "boom"})

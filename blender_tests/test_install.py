@@ -20,6 +20,26 @@ class Install(unittest.TestCase):
         self.assertIn("autodt_blender/autodt/__init__.py", names)
         self.assertTrue(any(n.startswith("autodt_blender/autodt/_autodt.cpython-") for n in names), names)
         self.assertFalse(any("__pycache__" in n for n in names))
+        self.assertIn("autodt_blender/blender_manifest.toml", names)
+
+    def test_manifest_for_blender_4_2_agrees_with_bl_info(self):
+        import ast
+        import tomllib
+        with zipfile.ZipFile(os.path.join(helpers.BUILD, "autodt_blender.zip")) as z:
+            manifest = tomllib.loads(z.read("autodt_blender/blender_manifest.toml").decode())
+            init = z.read("autodt_blender/__init__.py").decode()
+        bl_info = next(ast.literal_eval(node.value) for node in ast.parse(init).body
+                       if isinstance(node, ast.Assign) and node.targets[0].id == "bl_info")
+        for key in ("schema_version", "id", "version", "name", "tagline", "maintainer", "type",
+                    "blender_version_min", "license"):
+            self.assertIn(key, manifest)
+        self.assertEqual(manifest["id"], "autodt_blender")
+        self.assertEqual(manifest["type"], "add-on")
+        self.assertEqual(manifest["version"], ".".join(map(str, bl_info["version"])))
+        self.assertEqual(manifest["name"], bl_info["name"])
+        self.assertLessEqual(len(manifest["tagline"]), 64)
+        self.assertTrue(all(l.startswith("SPDX:") for l in manifest["license"]))
+        self.assertIn("files", manifest["permissions"])
 
     def test_install_enables_for_the_user(self):
         home = helpers.temp_dir()

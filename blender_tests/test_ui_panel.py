@@ -1,134 +1,235 @@
-"""The panel in a real Blender window (run under xvfb-run by run.sh, with --enable-event-simulate):
-the sidebar tab, Train through the background worker with progress arriving in timer callbacks,
-Cancel within two seconds, training to the end, Transfer. Screenshots of each state go to
-build/blender_tests/ui/ for a person to look at.
-
-Timers run outside the script, so a failure there ends Blender with os._exit(1)."""
+"""The panel in a real Blender window at 1600 x 1000, default sidebar width (run under xvfb-run by
+run.sh): the sidebar tab clicked, Train through the background worker with its progress in the panel
+and the status bar, Cancel, training to the end reported in the Info log, Transfer, Ctrl-Z and
+Ctrl-Shift-Z pressed as keys (the model and the message follow undo and redo), Remove Results, the
+point-cache output, the live preview while the animation plays (Space), a file reopened finding its
+model, a changed option forgetting it, a long message. Screenshots of each state go to
+build/blender_tests/shots/ for a person to look at."""
 
 import os
 import sys
 import time
-import traceback
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import helpers  # noqa: E402
+import ui_driver as ui  # noqa: E402
+from ui_driver import check, screenshot  # noqa: E402
 
 import bpy  # noqa: E402
 
-SHOTS = os.path.join(helpers.BUILD, "blender_tests", "ui")
-TIMEOUT_S = 600
-os.makedirs(SHOTS, exist_ok=True)
-
 helpers.open_sample_scene()
 helpers.enable_addon()
-from autodt_blender import operators  # noqa: E402
+from autodt_blender import operators, scene_io  # noqa: E402
 
-settings = bpy.context.scene.autodt
-settings.source.kind, settings.source.object = "SHAPE_KEYS", bpy.data.objects["Tube"]
-settings.target.kind, settings.target.object = "SHAPE_KEYS", bpy.data.objects["Bar"]
-settings.animation.kind, settings.animation.object = "ANIMATION", bpy.data.objects["Tube"]
-settings.preset = "tiny"
-settings.hyper = "vae.iterations=100000"  # the first run is cancelled
-settings.models_dir = helpers.temp_dir()
-started = time.monotonic()
+MODELS = helpers.temp_dir()
 
 
-def window_override():
-    window = bpy.context.window_manager.windows[0]
-    area = next(a for a in window.screen.areas if a.type == "VIEW_3D")
-    region = next(r for r in area.regions if r.type == "WINDOW")
-    return dict(window=window, screen=window.screen, area=area, region=region), area
+def settings():
+    return bpy.context.scene.autodt
 
 
-def screenshot(name):
-    override, _ = window_override()
-    path = os.path.join(SHOTS, name)
-    with bpy.context.temp_override(**override):
-        bpy.ops.screen.screenshot(filepath=path)
-    print(f"screenshot {path}", flush=True)
+def configure():
+    s = settings()
+    s.source.kind, s.source.object = "SHAPE_KEYS", bpy.data.objects["Tube"]
+    s.target.kind, s.target.object = "SHAPE_KEYS", bpy.data.objects["Bar"]
+    s.animation.kind, s.animation.object = "ANIMATION", bpy.data.objects["Tube"]
+    s.preset = "tiny"
+    s.models_dir = MODELS
 
 
-def check(condition, text):
-    if not condition:
-        raise AssertionError(text)
+def result_keys():
+    keys = bpy.data.objects["Bar"].data.shape_keys.key_blocks
+    return [k for k in keys if k.name.startswith("autodt ") and k.name != scene_io.PREVIEW_KEY]
+
+
+def evaluated_coords(obj):
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    mesh = evaluated.to_mesh()
+    try:
+        return list(scene_io.coordinates(mesh.vertices))
+    finally:
+        evaluated.to_mesh_clear()
+
+
+def largest_difference(a, b):
+    return max(abs(x - y) for x, y in zip(a, b))
 
 
 def steps():
-    override, area = window_override()
-    area.spaces[0].show_region_ui = True
-    yield 0.5
-    # Click the sidebar's third tab (Tool, View, AutoDT): where factory settings draw it.
-    sidebar = next(r for r in area.regions if r.type == "UI")
-    x, y = sidebar.x + sidebar.width - 9, sidebar.y + sidebar.height - 121
-    window = override["window"]
-    window.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
-    yield 0.2
-    window.event_simulate(type="LEFTMOUSE", value="PRESS", x=x, y=y)
-    window.event_simulate(type="LEFTMOUSE", value="RELEASE", x=x, y=y)
-    yield 0.5
-    screenshot("panel_idle.png")
+    configure()
+    yield from ui.open_sidebar_tab()
+    screenshot("01_idle.png")
+    from autodt_blender import ui as panel
+    _, _, sidebar = ui.view3d()
+    print(f"sidebar {sidebar.width} px, ui scale {bpy.context.preferences.system.ui_scale}, "
+          f"'wrote 48 shape keys' {panel._text_width('wrote 48 shape keys'):.0f} px", flush=True)
 
-    # Train, watch the progress arrive, cancel.
-    with bpy.context.temp_override(**override):
-        check(bpy.ops.autodt.train() == {"FINISHED"}, "Train did not start")
+    # Train, watch the progress arrive in the panel and the status bar, cancel.
+    settings().hyper = "vae.iterations=100000"  # long: this run is cancelled
+    with bpy.context.temp_override(**ui.override()):
+        # A modal operator while the job runs (INVOKE_DEFAULT as a click on the button runs it).
+        check(bpy.ops.autodt.train("INVOKE_DEFAULT") == {"RUNNING_MODAL"}, "Train did not start")
     job = operators.state.job
     check(job is not None, "no job after Train")
-    while job.status.iteration == 0 and not job.finished:
+    while job.status.stage in ("", "prepare") and not job.finished:
         yield 0.1
-    check(not job.finished, f"training ended before any progress: {job.status.state} {job.status.error}")
-    yield 0.5
-    screenshot("panel_training.png")
-    check(bpy.context.window_manager.autodt.progress >= 0.0, "no progress value")
+    check(not job.finished, f"training ended before its second stage: {job.status.state} {job.status.error}")
+    yield 1.0
+    screenshot("02_training.png")
+    screenshot("02_training_statusbar.png", crop="statusbar")
+    progress = bpy.context.window_manager.autodt.bl_rna.properties["progress"]
+    check(progress.is_readonly, "the progress bar is editable")
     cancel_at = time.monotonic()
-    with bpy.context.temp_override(**override):
+    with bpy.context.temp_override(**ui.override()):
         bpy.ops.autodt.cancel()
+    exited = None
     while operators.state.job is not None:
+        if exited is None and job.process.poll() is not None:
+            exited = time.monotonic() - cancel_at
         yield 0.05
     took = time.monotonic() - cancel_at
-    print(f"cancel took {took:.2f} s", flush=True)
-    check(took < 2.5, f"cancel took {took:.1f} s")
+    exited = took if exited is None else exited  # it exited and was settled between two looks
+    print(f"cancel took {took:.2f} s, the worker exited after {exited} s (load: {os.getloadavg()[0]:.1f})",
+          flush=True)
+    # The worker gets CANCEL_GRACE_S to stop before it is killed; the timer polls every 0.2 s, and
+    # under Xvfb on a loaded machine a redraw of the window can hold the timers back by a second or more.
+    check(exited < 5.0, f"the worker ran {exited:.1f} s after Cancel")
+    check(took < 8.0, f"cancel took {took:.1f} s")
     check(job.status.state == "cancelled", f"state after cancel: {job.status.state}")
+    check(not os.path.exists(job.folder), "the job folder stayed")
+    log = yield from ui.info_log()
+    check("Training cancelled" in log, f"the cancel is not in the Info log: {log!r}")
     yield 0.3
-    screenshot("panel_cancelled.png")
+    screenshot("03_cancelled.png")
 
-    # Train to the end, then transfer.
-    settings.hyper = helpers.TRAIN_OVERRIDES
-    with bpy.context.temp_override(**override):
-        check(bpy.ops.autodt.train() == {"FINISHED"}, "Train did not start again")
+    # Train to the end: reported in the Info log, the model ready.
+    settings().hyper = helpers.TRAIN_OVERRIDES
+    with bpy.context.temp_override(**ui.override()):
+        check(bpy.ops.autodt.train("INVOKE_DEFAULT") == {"RUNNING_MODAL"}, "Train did not start again")
     while operators.state.job is not None:
         yield 0.2
-    check(settings.model_dir, f"no model after training: {operators.state.message}")
-    with bpy.context.temp_override(**override):
-        # undo=True: push an undo step as a click on the button does.
-        check(bpy.ops.autodt.transfer("EXEC_DEFAULT", True) == {"FINISHED"},
-              f"Transfer failed: {operators.state.message}")
-    keys = bpy.data.objects["Bar"].data.shape_keys.key_blocks
-    check(sum(k.name.startswith("autodt ") for k in keys) == helpers.FRAMES, "expected a result key per frame")
-    bpy.context.scene.frame_set(20)
-    yield 0.5
-    screenshot("panel_transferred.png")
-
-    # The whole transfer is one undo step.
-    with bpy.context.temp_override(**override):
-        bpy.ops.ed.undo()
+    model = settings().model_dir
+    check(model, f"no model after training: {operators.message()}")
+    log = yield from ui.info_log()
+    check("Training finished: the model is ready" in log, f"the end of training is not in the Info log: {log!r}")
     yield 0.3
-    keys = bpy.data.objects["Bar"].data.shape_keys.key_blocks
-    check(len(keys) == helpers.SHAPES, f"after one undo the Bar has {len(keys)} shape keys, not {helpers.SHAPES}")
+    screenshot("04_trained.png")
+
+    # Transfer (one undo step), then Ctrl-Z and Ctrl-Shift-Z as keys.
+    with bpy.context.temp_override(**ui.override()):
+        check(bpy.ops.autodt.transfer("INVOKE_DEFAULT", True) == {"FINISHED"},
+              f"Transfer failed: {operators.message()}")
+    check(len(result_keys()) == helpers.FRAMES, "expected a result key per frame")
+    bpy.context.scene.frame_set(20)
+    frame20 = list(scene_io.coordinates(result_keys()[19].data))
+    yield 0.5
+    screenshot("05_transferred.png")
+    ui.key("Z", ctrl=True)
+    yield 0.5
+    check(len(result_keys()) == 0, f"after Ctrl-Z the Bar still has {len(result_keys())} result keys")
+    check(settings().model_dir == model, f"Ctrl-Z forgot the model: '{settings().model_dir}'")
+    check(operators.message()[1].startswith("Training finished"), f"message after undo: {operators.message()}")
+    screenshot("06_undone.png")
+    ui.key("Z", ctrl=True, shift=True)
+    yield 0.5
+    check(len(result_keys()) == helpers.FRAMES, "Ctrl-Shift-Z did not bring the result back")
+    check(operators.message()[1] == f"wrote {helpers.FRAMES} shape keys to 'Bar'", f"after redo: {operators.message()}")
+
+    # Remove Results: one undo step.
+    with bpy.context.temp_override(**ui.override()):
+        check(bpy.ops.autodt.remove_results("INVOKE_DEFAULT", True) == {"FINISHED"}, "Remove Results failed")
+    check(len(result_keys()) == 0, "Remove Results left keys")
+    check(len(bpy.data.objects["Bar"].data.shape_keys.key_blocks) == helpers.SHAPES, "Remove Results took own keys")
+    ui.key("Z", ctrl=True)
+    yield 0.5
+    check(len(result_keys()) == helpers.FRAMES, "undo of Remove Results did not restore the keys")
+    with bpy.context.temp_override(**ui.override()):
+        bpy.ops.autodt.remove_results("INVOKE_DEFAULT", True)
+
+    # Point cache: one .pc2 file and a Mesh Cache modifier that plays the same result.
+    settings().output_kind = "POINT_CACHE"
+    with bpy.context.temp_override(**ui.override()):
+        check(bpy.ops.autodt.transfer("INVOKE_DEFAULT", True) == {"FINISHED"}, f"point cache: {operators.message()}")
+    bar = bpy.data.objects["Bar"]
+    modifier = bar.modifiers.get("AutoDT Tube")
+    check(modifier is not None and modifier.type == "MESH_CACHE", "no Mesh Cache modifier")
+    check(os.path.isfile(bpy.path.abspath(modifier.filepath)), f"no point cache file {modifier.filepath}")
+    check(len(result_keys()) == 0, "the point cache also wrote keys")
+    bpy.context.scene.frame_set(20)
+    difference = largest_difference(evaluated_coords(bar), frame20)
+    check(difference < 1e-4, f"the point cache at frame 20 differs from the shape key result by {difference}")
+    yield 0.5
+    screenshot("07_point_cache.png")
+    with bpy.context.temp_override(**ui.override()):
+        bpy.ops.autodt.remove_results("INVOKE_DEFAULT", True)
+    check(not bar.modifiers, "Remove Results left the modifier")
+    settings().output_kind = "SHAPE_KEYS"
+
+    # Live preview: the result follows the current frame without keys, also while playing.
+    settings().live_preview = True
+    bpy.context.scene.frame_set(20)
+    preview = bar.data.shape_keys.key_blocks.get(scene_io.PREVIEW_KEY)
+    check(preview is not None, "no preview")
+    difference = largest_difference(scene_io.coordinates(preview.data), frame20)
+    check(difference < 1e-4, f"the preview at frame 20 differs from the transfer by {difference}")
+    check(len(result_keys()) == 0, "the preview wrote keys")
+    operators.state.preview_seconds.clear()
+    first = bpy.context.scene.frame_current
+    bpy.context.scene.sync_mode = "NONE"  # every frame: Xvfb has no audio device to sync to
+    ui.key("SPACE")  # play
+    played_from = time.monotonic()
+    yield 0.5
+    check(bpy.context.screen.is_animation_playing, "Space did not start playback")
+    # Software GL under Xvfb redraws slowly: wait for a few frames rather than a fixed time.
+    while len(operators.state.preview_seconds) < 5 and time.monotonic() - played_from < 60:
+        yield 0.2
+    ui.key("SPACE")  # stop (the frame stays)
+    played = time.monotonic() - played_from
+    frames = len(operators.state.preview_seconds)
+    check(settings().live_preview, f"the preview went off: {operators.message()}")
+    check(frames >= 5, f"only {frames} previewed frames in {played:.1f} s of playback (frame {first} -> "
+                       f"{bpy.context.scene.frame_current})")
+    mean_ms = 1000 * sum(s for _, s in operators.state.preview_seconds) / frames
+    print(f"live preview while playing ({len(bar.data.vertices)} vertices): {frames / played:.1f} fps, "
+          f"{mean_ms:.1f} ms per frame in the handler", flush=True)
+    yield 0.3
+    screenshot("08_preview.png")
+    with bpy.context.temp_override(**ui.override()):
+        check(bpy.ops.autodt.transfer("INVOKE_DEFAULT", True) == {"FINISHED"}, "Bake failed")
+    check(not settings().live_preview and bar.data.shape_keys.key_blocks.get(scene_io.PREVIEW_KEY) is None,
+          "Bake left the preview on")
+    check(len(result_keys()) == helpers.FRAMES, "Bake did not write the keys")
+
+    # A new session: the saved file has no model recorded, opening it finds the one for these sets.
+    settings().model_dir = ""
+    path = os.path.join(MODELS, "reopened.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    yield 1.0  # the window's screen is rebuilt after the load; touching it before crashes Blender 3.4
+    yield from ui.open_sidebar_tab()
+    check(settings().model_dir == model, f"reopening did not find the model: '{settings().model_dir}'")
+    screenshot("09_reopened.png")
+
+    # Another seed has no model: the panel says so; back to the trained seed finds it again.
+    def wait_for(condition, seconds=30):
+        deadline = time.monotonic() + seconds
+        while not condition() and time.monotonic() < deadline:
+            yield 0.2
+
+    settings().seed = 7
+    yield from wait_for(lambda: settings().model_dir == "")
+    check(settings().model_dir == "", "a model for another seed is still shown as ready")
+    screenshot("10_other_seed.png")
+    settings().seed = 0
+    yield from wait_for(lambda: settings().model_dir == model)
+    check(settings().model_dir == model, "the model was not found again")
+
+    # A long message wraps to the sidebar and keeps Dismiss on its first line.
+    operators.set_message("ERROR", "the model was trained for other meshes: its source has 530 vertices but the "
+                                   "animation ('Bar') ('Basis') has 254; choose the animation of the source "
+                                   "character or train a model for these characters")
+    yield 0.5
+    screenshot("11_long_error.png")
 
 
-def driver(iterator=steps()):
-    try:
-        if time.monotonic() - started > TIMEOUT_S:
-            raise AssertionError(f"UI test still running after {TIMEOUT_S} s")
-        return next(iterator)
-    except StopIteration:
-        print("UI test: ok", flush=True)
-        bpy.ops.wm.quit_blender()
-        return None
-    except Exception:  # noqa: B902 - any failure must reach the exit code
-        traceback.print_exc()
-        sys.stdout.flush()
-        os._exit(1)
-
-
-bpy.app.timers.register(driver, first_interval=1.0)
+ui.run(steps)

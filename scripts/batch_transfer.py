@@ -21,6 +21,7 @@ naming it is refused); OUT.blend appears only when everything succeeded. Exit st
 
 import argparse
 import os
+import shutil
 import signal
 import sys
 import time
@@ -300,7 +301,10 @@ def main():
     sys.stdout.flush()
     sys.stderr.flush()
     if code:
-        os._exit(code)  # Blender would otherwise go on and exit with status 0
+        # Blender would otherwise go on and exit with status 0; os._exit skips its cleanup, so remove its
+        # session's temporary folder here.
+        shutil.rmtree(bpy.app.tempdir, ignore_errors=True)
+        os._exit(code)
 
 
 def _is_usage_error(error):

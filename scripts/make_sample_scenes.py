@@ -1,7 +1,7 @@
 """Builds the sample scenes in sample_scenes/ procedurally (nothing is downloaded or committed):
 
     blender --background --factory-startup --python scripts/make_sample_scenes.py \
-        [-- [--output DIR] [--poses N] [--force]]
+        [-- [--output DIR] [--poses N] [--detail N] [--force]]
 
 sample_scenes/tube_to_bar.blend
     "Tube"  the source character: a round tube tapering towards its tip, on a 4-bone chain ("Tube
@@ -16,6 +16,8 @@ one-sided arching keep a pose apart from its reverse and its mirror, which look 
 field distance that links the two characters.
 The two share no vertices, no correspondence and no paired poses: what VC-GAN is for. Deterministic;
 a scene that exists and was made by this script's version is kept unless --force.
+--detail N (default 1) makes both meshes N times finer along and around (about N^2 times the
+vertices: 4 gives a Tube of 8258 and a Bar of 3890) in tube_to_bar_xN.blend, for measuring speed.
 """
 
 import math
@@ -140,18 +142,18 @@ def crawl(arm, frames, step):
         bones[0].keyframe_insert("location", frame=frame)
 
 
-def make_tube_to_bar(path, poses=POSES):
+def make_tube_to_bar(path, poses=POSES, detail=1):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, FRAMES
     rng = random.Random(20181)
 
-    tube = tube_mesh("Tube", 4.0, 0.35, rings=33, segments=16)
+    tube = tube_mesh("Tube", 4.0, 0.35, rings=32 * detail + 1, segments=16 * detail)
     tube_rig = rig(tube, 4, 4.0)
     bake_poses(tube, tube_rig, rng, poses, math.radians(3))
     crawl(tube_rig, FRAMES, 0.04)
 
-    bar = tube_mesh("Bar", 3.0, 0.3, rings=21, segments=12, square=True)
+    bar = tube_mesh("Bar", 3.0, 0.3, rings=20 * detail + 1, segments=12 * detail, square=True)
     bar.location.x = 3.0
     bar_rig = rig(bar, 5, 3.0)
     bar_rig.location = bar.location
@@ -160,7 +162,7 @@ def make_tube_to_bar(path, poses=POSES):
     bpy.data.objects.remove(bar_rig)
     bar.vertex_groups.clear()
     scene.frame_set(1)
-    scene["autodt_sample_version"] = [SCRIPT_VERSION, poses]
+    scene["autodt_sample_version"] = [SCRIPT_VERSION, poses, detail]
     tmp = path + ".tmp.blend"
     bpy.ops.wm.save_as_mainfile(filepath=tmp, compress=True)
     os.replace(tmp, path)
@@ -174,12 +176,17 @@ def main(argv):
     if "--output" in args:
         output = args[args.index("--output") + 1]
     poses = int(args[args.index("--poses") + 1]) if "--poses" in args else POSES
+    detail = int(args[args.index("--detail") + 1]) if "--detail" in args else 1
+    if detail < 1 or poses < 1:
+        print("make_sample_scenes: --poses and --detail need a whole number of at least 1", file=sys.stderr)
+        return 2
     os.makedirs(output, exist_ok=True)
-    path = os.path.join(output, "tube_to_bar.blend")
-    if not force and os.path.exists(path) and _version(path) == [SCRIPT_VERSION, poses]:
+    path = os.path.join(output, "tube_to_bar.blend" if detail == 1 else f"tube_to_bar_x{detail}.blend")
+    if not force and os.path.exists(path) and _version(path) in ([SCRIPT_VERSION, poses, detail],
+                                                                 [SCRIPT_VERSION, poses] if detail == 1 else None):
         print(f"make_sample_scenes: {path} is up to date")
         return 0
-    make_tube_to_bar(path, poses)
+    make_tube_to_bar(path, poses, detail)
     print(f"make_sample_scenes: wrote {path}")
     return 0
 

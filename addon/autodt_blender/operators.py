@@ -110,13 +110,12 @@ def start_training(context):
         return f"reused the model already trained on these sets and options ({os.path.basename(plan.folder)})"
     state.job = plan.start()
     state.job_scene = context.scene.name
-    # Persistent: the job goes on (and reports) when another file is opened meanwhile.
-    bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S, persistent=True)
     return f"training on {len(plan.source)} source and {len(plan.target)} target shapes in the background"
 
 
 def poll_job():
-    """Timer: applies the worker's progress; returns None (stop) once the job has finished."""
+    """Timer that follows a job when no Train operator does (background mode, or after another file was
+    opened during training): applies the worker's progress; returns None (stop) once it has finished."""
     job = state.job
     if job is None:
         return None
@@ -124,26 +123,32 @@ def poll_job():
     if not job.finished:
         redraw()
         return POLL_INTERVAL_S
-    finish_job(job)
+    level, text = finish_job(job)
+    report_outside_operator(level, text)
+    push_undo("AutoDT training")
     return None
 
 
 def finish_job(job):
-    """Records how the job ended: the model in use, the panel's message, an Info-log report, an undo
-    step. The job folder is already gone (worker_process removes it)."""
+    """Records how the job ended: the model in use and the panel's message. Returns the report (level,
+    text). The job folder is already gone (worker_process removes it)."""
     status = job.status
     state.job = None
     scene = bpy.data.scenes.get(state.job_scene) or bpy.context.scene
     if status.state == "done":
         scene.autodt.model_dir = job.model_dir
-        level, text = "INFO", f"Training finished: the model is ready ({os.path.basename(job.model_dir)})"
+        level, text = "INFO", f"Training finished: the model is ready ({_short(job.model_dir)})"
     elif status.state == "cancelled":
-        level, text = "INFO", "Training cancelled; the finished stages are kept and the next Train goes on from them"
+        level, text = "WARNING", "Training cancelled; the finished stages are kept and the next Train goes on " \
+                                 "from them"
     else:
         level, text = "ERROR", f"Training failed: {status.error}"
-    set_message(level, text, scene)
-    report_outside_operator("ERROR" if level == "ERROR" else "INFO", text)
-    push_undo("AutoDT training")
+    set_message("ERROR" if level == "ERROR" else "INFO", text, scene)
+    return level, text
+
+
+def _short(folder):
+    return os.path.basename(folder.rstrip(os.sep))
 
 
 def sets_changed(context):
@@ -235,6 +240,9 @@ class AUTODT_OT_train(bpy.types.Operator):
     already trained for exactly these sets and options it is used at once"""
     bl_idname = "autodt.train"
     bl_label = "Train"
+    # A modal operator while the job runs, as Blender's long jobs are: its end is an operator report
+    # (the Info log, the status bar) and one undo step that holds the new model.
+    bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def poll(cls, context):
@@ -247,7 +255,43 @@ class AUTODT_OT_train(bpy.types.Operator):
             return fail(self, error)
         set_message("INFO", text)
         self.report({"INFO"}, text)
-        return {"FINISHED"}
+        if state.job is None:
+            return {"FINISHED"}
+        if context.window is None:  # background mode: no events; the caller polls or a timer does
+            bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S, persistent=True)
+            return {"FINISHED"}
+        self._timer = context.window_manager.event_timer_add(POLL_INTERVAL_S, window=context.window)
+        context.window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        job = state.job
+        if job is None:
+            self._stop_timer(context)
+            return {"CANCELLED"}
+        job.poll()
+        if not job.finished:
+            redraw()
+            return {"PASS_THROUGH"}
+        done = job.status.state == "done"
+        level, text = finish_job(job)
+        self._stop_timer(context)
+        self.report({level}, text)
+        return {"FINISHED"} if done else {"CANCELLED"}
+
+    def cancel(self, context):
+        """The window dropped this operator (another file was opened): a timer follows the job instead."""
+        self._stop_timer(context)
+        if state.job is not None and not bpy.app.timers.is_registered(poll_job):
+            bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S, persistent=True)
+
+    def _stop_timer(self, context):
+        timer = getattr(self, "_timer", None)
+        if timer is not None:
+            context.window_manager.event_timer_remove(timer)
+            self._timer = None
 
 
 class AUTODT_OT_cancel(bpy.types.Operator):

@@ -220,7 +220,9 @@ def preview(settings, scene, depsgraph):
     if len(coords) // 3 != info["source_vertices"] or len(target.data.vertices) != info["target_vertices"]:
         raise InputError(f"live preview: the model was trained for other meshes (source {info['source_vertices']}, "
                          f"target {info['target_vertices']} vertices)")
-    (result,) = native.transfer(model, [coords], root_motion=settings.root_motion,
-                                threads=threads(settings, bpy.context))
+    # One thread: a single frame gains nothing from more, and on busy cores their start-up and
+    # synchronisation made a frame ten times slower (16 ms on one thread, 150-180 ms on two, 530 -> 254
+    # vertices, 2 loaded cores).
+    (result,) = native.transfer(model, [coords], root_motion=settings.root_motion, threads=1)
     scene_io.show_preview(target, result)
     return len(result) // 3

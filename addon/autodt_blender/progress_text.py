@@ -4,11 +4,11 @@ lines): the five stages in plain words, durations, the total time left. Needs no
 #: Training's stages in the order they run, as the worker names them, with a title in plain words.
 #: Light field rendering ("lfd") is the first part of the similarity stage.
 STAGES = (
-    ("prepare", "Reading the shapes"),
-    ("vae_source", "Learning the source poses"),
-    ("vae_target", "Learning the target poses"),
-    ("simnet", "Comparing silhouettes"),
-    ("cyclegan", "Learning the pose mapping"),
+    ("prepare", "Reading shapes"),
+    ("vae_source", "Source poses"),
+    ("vae_target", "Target poses"),
+    ("simnet", "Silhouettes"),
+    ("cyclegan", "Pose mapping"),
 )
 _ALIASES = {"lfd": "simnet"}
 #: Stages whose length is like an earlier one's, used to estimate them before they start.

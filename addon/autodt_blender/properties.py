@@ -113,13 +113,13 @@ class AutodtSettings(bpy.types.PropertyGroup):
 def _progress(self):
     from . import operators
     job = operators.state.job
-    return 100.0 * job.status.fraction if job is not None else 0.0
+    return int(100 * job.status.fraction) if job is not None else 0
 
 
 class AutodtRuntime(bpy.types.PropertyGroup):
     """Not saved: the running job's progress, read-only (it follows the job)."""
-    progress: bpy.props.FloatProperty(name="Progress", subtype="PERCENTAGE", min=0, max=100, get=_progress,
-                                      description="How far the current training stage is")
+    progress: bpy.props.IntProperty(name="Progress", subtype="PERCENTAGE", min=0, max=100, get=_progress,
+                                    description="How far the current training stage is")
 
 
 classes = (AutodtSetSpec, AutodtSettings, AutodtRuntime)

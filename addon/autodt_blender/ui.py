@@ -9,22 +9,25 @@ import os
 import blf
 import bpy
 
-from . import native, operators, progress_text, scene_io
+from . import native, operators, preferences, progress_text, scene_io
+
+
+def _scale():
+    return bpy.context.preferences.system.ui_scale or 1.0
 
 
 def _text_width(text):
-    """Width in pixels of text in the interface's label font."""
-    style = bpy.context.preferences.ui_styles[0].widget_label
-    scale = bpy.context.preferences.system.ui_scale
+    """Width in pixels of text in the interface's label font (blf measures at the window's scale)."""
+    points = bpy.context.preferences.ui_styles[0].widget_label.points
     if bpy.app.version >= (4, 0, 0):
-        blf.size(0, style.points * scale)
+        blf.size(0, points)
     else:
-        blf.size(0, style.points * scale, 72)
+        blf.size(0, points, 72)
     return blf.dimensions(0, text)[0]
 
 
 def wrap(text, width):
-    """Lines of text, broken at spaces, each at most `width` pixels wide (a longer word is cut)."""
+    """Lines of text, broken at spaces, each at most `width` pixels wide (a longer word stays whole)."""
     lines = []
     for paragraph in text.split("\n"):
         line = ""
@@ -39,11 +42,11 @@ def wrap(text, width):
     return lines
 
 
-def _label_width(context, indent=1):
-    """The pixels a label has in a box of the sidebar: the region's width less margins and an icon."""
+def _label_width(context, margin=70):
+    """The pixels a label with an icon has in the sidebar: the region's width less `margin` (panel and
+    box margins, the icon; more for a button on the same row)."""
     width = context.region.width if context.region else 300
-    scale = context.preferences.system.ui_scale
-    return max(60, width - (30 + 22 * indent) * scale)
+    return max(60, width - margin * _scale())
 
 
 def wrapped(layout, context, text, icon="NONE", active=True):
@@ -60,37 +63,49 @@ def hint(layout, context, text):
 
 
 def draw_message(layout, context):
+    """The panel's message in a box: its first line beside the Dismiss button, so that however long
+    the message, Dismiss stays in view at the top."""
     level, text = operators.message(context.scene)
     if not text:
         return
     box = layout.box()
     box.alert = level == "ERROR"
-    lines = wrap(text, _label_width(context, indent=2))
+    first = wrap(text, _label_width(context, margin=92))[0]
+    rest = text[len(first):].strip()
     row = box.row(align=True)
-    row.label(text=lines[0], icon="ERROR" if level == "ERROR" else "INFO")
+    row.label(text=first, icon="ERROR" if level == "ERROR" else "INFO")
     row.operator("autodt.dismiss", text="", icon="X", emboss=False)
-    col = box.column(align=True)
-    for line in lines[1:]:
-        col.label(text=line, icon="BLANK1")
+    if rest:
+        col = box.column(align=True)
+        for line in wrap(rest, _label_width(context, margin=62)):
+            col.label(text=line, icon="BLANK1")
+
+
+def labelled(layout, text):
+    """A row split into a right-aligned label (30%) and the field's column, for the narrow sidebar
+    (property split gives labels 40% and cuts the fields' text)."""
+    split = layout.split(factor=0.3)
+    label = split.row()
+    label.alignment = "RIGHT"
+    label.label(text=text)
+    return split.column()
 
 
 def draw_set(layout, spec, title, context):
     col = layout.column()
     col.label(text=title)
-    col.use_property_split = True
-    col.use_property_decorate = False
-    col.prop(spec, "kind")
+    labelled(col, "Kind").prop(spec, "kind", text="")
     if spec.kind == "OBJECTS":
-        col.prop(spec, "collection")
+        labelled(col, "From").prop(spec, "collection", text="")
     else:
-        col.prop(spec, "object")
+        labelled(col, "Object").prop(spec, "object", text="")
     if spec.kind == "ANIMATION":
-        col.prop(spec, "use_scene_range")
+        labelled(col, "").prop(spec, "use_scene_range")
         if not spec.use_scene_range:
-            sub = col.column(align=True)
-            sub.prop(spec, "frame_start", text="Frames Start")
-            sub.prop(spec, "frame_end", text="End")
-            sub.prop(spec, "frame_step", text="Step")
+            sub = labelled(col, "Frames").column(align=True)
+            sub.prop(spec, "frame_start")
+            sub.prop(spec, "frame_end")
+            sub.prop(spec, "frame_step")
 
 
 class AutodtPanel:
@@ -120,13 +135,21 @@ class AUTODT_PT_sets(AutodtPanel, bpy.types.Panel):
 
     def draw(self, context):
         settings = context.scene.autodt
-        draw_set(self.layout, settings.source, "Source: poses of the character that moves", context)
+        draw_set(self.layout, settings.source, "Source character (moves)", context)
         self.layout.separator()
-        draw_set(self.layout, settings.target, "Target: poses of the character to animate", context)
+        draw_set(self.layout, settings.target, "Target character", context)
 
 
 def _model_name(folder):
-    return os.path.basename(folder.rstrip(os.sep)) if folder else ""
+    """A model folder's name without the cache key ("Tube-to-Bar-0123456789ab" -> "Tube to Bar")."""
+    name = os.path.basename(folder.rstrip(os.sep)) if folder else ""
+    head, _, key = name.rpartition("-")
+    if head and len(key) == 12 and all(c in "0123456789abcdef" for c in key):
+        name = head
+    return name.replace("-to-", " to ")
+
+
+PRESET_TIME = {"fast": "Fast: a few minutes", "paper": "Paper: an hour or more", "tiny": "Tiny: under a minute"}
 
 
 class AUTODT_PT_training(AutodtPanel, bpy.types.Panel):
@@ -138,34 +161,33 @@ class AUTODT_PT_training(AutodtPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.autodt
         col = layout.column()
-        col.use_property_split = True
-        col.use_property_decorate = False
-        col.prop(settings, "preset")
-        col.prop(settings, "seed")
+        labelled(col, "Preset").prop(settings, "preset", text="")
+        labelled(col, "Seed").prop(settings, "seed", text="")
         # Three rows whether training or not, so nothing below moves when training starts or ends.
         job = operators.state.job
-        box = layout.box()
-        rows = box.column(align=True)
+        rows = layout.box().column(align=True)
         if job is None:
             if settings.model_dir:
                 rows.label(text="Model ready", icon="CHECKMARK")
                 rows.label(text=_model_name(settings.model_dir), icon="BLANK1")
+                rows.label(text="for these sets", icon="BLANK1")
             else:
-                rows.label(text="Not trained for these sets yet", icon="DOT")
-                rows.label(text="Train takes minutes (Fast preset)", icon="BLANK1")
-            rows.label(text="", icon="BLANK1")
+                rows.label(text="Not trained yet", icon="DOT")
+                rows.label(text="for these two sets", icon="BLANK1")
+                rows.label(text=PRESET_TIME.get(settings.preset, ""), icon="BLANK1")
             layout.operator("autodt.train", icon="PLAY")
         else:
             status = job.status
-            rows.label(text=progress_text.stage_line(status), icon="TIME")
+            k = progress_text.stage_number(status.stage)
+            rows.label(text=f"Stage {k} of {len(progress_text.STAGES)}" if k else "Starting", icon="TIME")
+            title = progress_text.stage_title(status.stage) if k else "Starting"
             if hasattr(rows, "progress"):  # Blender 4.0+
-                rows.progress(factor=status.fraction, text=f"{progress_text.percent(status)}%")
-            else:
-                bar = rows.row()
-                bar.enabled = False  # the bar follows the job; it is not for editing
-                bar.prop(context.window_manager.autodt, "progress", text=f"{progress_text.percent(status)}%",
-                         slider=True)
-            rows.label(text=progress_text.time_left_line(status), icon="BLANK1")
+                rows.progress(factor=status.fraction, text=f"{title} {progress_text.percent(status)}%")
+            else:  # a read-only property: the bar follows the job and is not for editing
+                rows.prop(context.window_manager.autodt, "progress", text=title, slider=True)
+            seconds, exact = progress_text.total_left(status)
+            rows.label(text=(f"{'About' if exact else 'At least'} {progress_text.format_duration(seconds)} left"
+                             if seconds is not None else "Estimating the time left"), icon="BLANK1")
             layout.operator("autodt.cancel", icon="CANCEL")
 
 
@@ -207,23 +229,23 @@ class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
         settings = context.scene.autodt
         row = layout.row(align=True)
         if settings.model_dir:
-            row.label(text=_model_name(settings.model_dir), icon="CHECKMARK")
+            row.label(text=f"Model: {_model_name(settings.model_dir)}", icon="CHECKMARK")
         else:
-            row.label(text="No model: Train or Load", icon="DOT")
+            row.label(text="No model yet", icon="DOT")
         row.operator("autodt.load_model", text="", icon="FILEBROWSER")
-        draw_set(layout, settings.animation, "Animation of the source", context)
+        draw_set(layout, settings.animation, "Animation to transfer", context)
         layout.separator()
         col = layout.column()
-        col.use_property_split = True
-        col.use_property_decorate = False
-        col.prop(settings, "result_object")
+        col.label(text="Result")
+        labelled(col, "Object").prop(settings, "result_object", text="")
         if settings.result_object is None:
             target = scene_io.result_object(settings)
-            hint(col, context, f"Blank: {target.name if target else 'the target object'} (the target set's)")
-        col.prop(settings, "result_mode", expand=True)
-        col.prop(settings, "output_kind", expand=True)
-        col.prop(settings, "root_motion")
-        layout.prop(settings, "live_preview", toggle=True, icon="PLAY" if not settings.live_preview else "PAUSE")
+            hint(labelled(col, ""), context, f"Blank: {target.name if target else 'the target'}")
+        col.row().prop(settings, "result_mode", expand=True)
+        col.row().prop(settings, "output_kind", expand=True)
+        labelled(col, "").prop(settings, "root_motion")
+        layout.separator()
+        layout.prop(settings, "live_preview", toggle=True, icon="PAUSE" if settings.live_preview else "PLAY")
         row = layout.row()
         row.scale_y = 1.3
         row.operator("autodt.transfer", text="Bake" if settings.live_preview else "Transfer", icon="SHAPEKEY_DATA")
@@ -240,18 +262,18 @@ class AUTODT_PT_advanced(AutodtPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.autodt
         col = layout.column()
-        col.use_property_split = True
-        col.use_property_decorate = False
-        col.prop(settings, "threads")
+        labelled(col, "Threads").prop(settings, "threads", text="")
         if settings.threads == 0:
-            hint(col, context, "0: the preferences' value (0 there: all cores)")
-        col.prop(settings, "models_dir", text="Models")
+            chosen = preferences.threads(context)
+            hint(labelled(col, ""), context, f"0: {chosen} (preferences)" if chosen else
+                 f"0: all {os.cpu_count()} cores")
+        labelled(col, "Models").prop(settings, "models_dir", text="")
         if not settings.models_dir:
-            hint(col, context, "Blank: the preferences' folder")
-        col.prop(settings, "cache_dir", text="Caches")
+            hint(labelled(col, ""), context, "Blank: as in the preferences")
+        labelled(col, "Caches").prop(settings, "cache_dir", text="")
         if not settings.cache_dir:
-            hint(col, context, "Blank: autodt_cache beside the .blend file")
-        layout.label(text="Overrides of the preset:")
+            hint(labelled(col, ""), context, "Blank: beside the .blend")
+        layout.label(text="Overrides of the preset")
         layout.prop(settings, "hyper", text="")
         if not settings.hyper:
             hint(layout, context, "Blank: the preset as it is. Click a setting below to add it.")

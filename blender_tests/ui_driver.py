@@ -1,0 +1,159 @@
+"""Driving a real Blender window (under xvfb-run, with --enable-event-simulate) from a test script:
+a generator of steps run by a timer (each yields the seconds to wait), simulated key and mouse events,
+and screenshots, whole or cropped to a region, under build/blender_tests/shots.
+
+Timers run outside the script, so a failure there ends Blender with os._exit(1)."""
+
+import array
+import os
+import sys
+import time
+import traceback
+
+import bpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import helpers  # noqa: E402
+
+SHOTS = os.path.join(helpers.BUILD, "blender_tests", "shots")
+os.makedirs(SHOTS, exist_ok=True)
+
+
+def window():
+    return bpy.context.window_manager.windows[0]
+
+
+def view3d():
+    """(area, window region, sidebar region) of the first 3D viewport."""
+    area = next(a for a in window().screen.areas if a.type == "VIEW_3D")
+    return (area, next(r for r in area.regions if r.type == "WINDOW"),
+            next(r for r in area.regions if r.type == "UI"))
+
+
+def override(**extra):
+    area, region, _ = view3d()
+    return dict(window=window(), screen=window().screen, area=area, region=region, **extra)
+
+
+def sidebar_override():
+    area, _, sidebar = view3d()
+    return dict(window=window(), screen=window().screen, area=area, region=sidebar)
+
+
+def move(x, y):
+    window().event_simulate(type="MOUSEMOVE", value="NOTHING", x=int(x), y=int(y))
+
+
+def click(x, y):
+    move(x, y)
+    window().event_simulate(type="LEFTMOUSE", value="PRESS", x=int(x), y=int(y))
+    window().event_simulate(type="LEFTMOUSE", value="RELEASE", x=int(x), y=int(y))
+
+
+def key(type, ctrl=False, shift=False, alt=False, over="viewport"):
+    """Presses and releases a key with the mouse over the viewport (or the sidebar)."""
+    area, region, sidebar = view3d()
+    r = sidebar if over == "sidebar" else region
+    x, y = r.x + r.width // 2, r.y + r.height // 2
+    move(x, y)
+    for value in ("PRESS", "RELEASE"):
+        window().event_simulate(type=type, value=value, ctrl=ctrl, shift=shift, alt=alt, x=x, y=y)
+
+
+def open_sidebar_tab():
+    """Opens the sidebar and clicks its third tab (Tool, View, AutoDT) where factory settings draw it."""
+    area, _, _ = view3d()
+    area.spaces[0].show_region_ui = True
+    yield 0.5
+    _, _, sidebar = view3d()
+    click(sidebar.x + sidebar.width - 9, sidebar.y + sidebar.height - 121)
+    yield 0.5
+
+
+def screenshot(name, crop="sidebar"):
+    """Saves the window as SHOTS/name; crop="sidebar" keeps only the sidebar, "statusbar" the bottom
+    bar, None the whole window. Returns the path."""
+    path = os.path.join(SHOTS, name)
+    full = path if crop is None else path + ".full.png"
+    with bpy.context.temp_override(**override()):
+        bpy.ops.screen.screenshot(filepath=full)
+    if crop is not None:
+        _, _, sidebar = view3d()
+        if crop == "sidebar":
+            box = (sidebar.x, sidebar.y, sidebar.width, sidebar.height)
+        else:  # the status bar is a global area, not among the screen's: the window's bottom strip
+            height = int(26 * bpy.context.preferences.system.ui_scale)
+            box = (0, 0, window().width, height)
+        _crop(full, path, *box)
+        os.remove(full)
+    print(f"screenshot {path}", flush=True)
+    return path
+
+
+def _crop(source, path, x, y, w, h):
+    image = bpy.data.images.load(source)
+    try:
+        width, height = image.size
+        pixels = array.array("f", [0.0]) * (width * height * 4)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+    x, y = max(0, x), max(0, y)
+    w, h = min(w, width - x), min(h, height - y)
+    out = array.array("f")
+    for row in range(y, y + h):
+        start = (row * width + x) * 4
+        out.extend(pixels[start:start + w * 4])
+    image = bpy.data.images.new("crop", w, h, alpha=True)
+    try:
+        image.pixels.foreach_set(out)
+        image.filepath_raw = path
+        image.file_format = "PNG"
+        image.save()
+    finally:
+        bpy.data.images.remove(image)
+
+
+def info_log():
+    """Generator: switches an area to the Info editor for a moment (it fills on draw) and yields the
+    reports' text as its last value (use: `log = yield from ui.info_log()`)."""
+    area = next(a for a in window().screen.areas if a.type not in ("VIEW_3D", "STATUSBAR", "TOPBAR"))
+    old = area.type
+    area.type = "INFO"
+    try:
+        yield 0.5
+        region = next(r for r in area.regions if r.type == "WINDOW")
+        with bpy.context.temp_override(window=window(), screen=window().screen, area=area, region=region):
+            bpy.ops.info.select_all(action="SELECT")
+            bpy.ops.info.report_copy()
+        screenshot("info_log.png", crop=None)
+        return bpy.context.window_manager.clipboard
+    finally:
+        area.type = old
+
+
+def check(condition, text):
+    if not condition:
+        raise AssertionError(text)
+
+
+def run(steps, timeout_s=900):
+    """Runs the generator `steps` from a timer; quits Blender when it ends, exit 1 when it raises."""
+    started = time.monotonic()
+    iterator = steps()
+
+    def driver():
+        try:
+            if time.monotonic() - started > timeout_s:
+                raise AssertionError(f"UI test still running after {timeout_s} s")
+            return next(iterator)
+        except StopIteration:
+            print("UI test: ok", flush=True)
+            bpy.ops.wm.quit_blender()
+            return None
+        except Exception:  # noqa: B902 - any failure must reach the exit code
+            traceback.print_exc()
+            sys.stdout.flush()
+            os._exit(1)
+
+    bpy.app.timers.register(driver, first_interval=1.0, persistent=True)  # survives opening a file
