@@ -67,6 +67,12 @@ class Registration(unittest.TestCase):
         for cls in operators.classes:
             self.assertTrue((cls.__doc__ or "").strip(), f"{cls.__name__} has no tooltip")
 
+    def test_batch_script_uses_no_ui_module(self):
+        with open(os.path.join(helpers.ROOT, "scripts", "batch_transfer.py")) as f:
+            text = f.read()
+        self.assertIsNone(re.search(r"import[^\n]*\b(operators|ui)\b|autodt_blender\.(operators|ui)\b", text))
+        self.assertIn("pipeline.model_for(", text)
+
     def test_no_api_removed_in_blender_4(self):
         """Dictionary context overrides (bpy.ops.x(dict, ...)) and blf.size's dpi are gone in 4.x: the
         add-on uses context.temp_override and sizes by version."""

@@ -1,5 +1,6 @@
-"""Reading the three kinds of set out of a scene, writing results as keyed shape keys, and every bad
-input's message (shown in the panel by the operators)."""
+"""Reading the three kinds of set out of a scene, writing results as keyed shape keys or a point cache,
+removing them, the live preview's frame, and every bad input's message (shown in the panel by the
+operators)."""
 
 import array
 import os
@@ -111,6 +112,52 @@ class Sets(unittest.TestCase):
         self.assertIsNone(obj.data.shape_keys.animation_data)
 
 
+    def test_point_cache_plays_each_frame_through_a_mesh_cache_modifier(self):
+        obj = keyed_cube("Target", keys=2)
+        rest = list(scene_io.coordinates(obj.data.vertices))
+        frames = [5, 7, 9]  # every second frame
+        results = [array.array("f", [c + 0.1 * (i + 1) for c in rest]) for i in range(3)]
+        path = os.path.join(helpers.temp_dir(), "walk.pc2")
+        modifier = scene_io.write_point_cache(obj, results, frames, "walk", path)
+        self.assertEqual(os.path.getsize(path), 32 + 3 * 8 * 12)
+        with open(path, "rb") as f:
+            self.assertEqual(f.read(12), b"POINTCACHE2\0")
+        self.assertEqual((modifier.name, modifier.type, modifier.cache_format), ("AutoDT walk", "MESH_CACHE", "PC2"))
+        for frame, expected in zip(frames, results):
+            bpy.context.scene.frame_set(frame)
+            evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+            got = scene_io.coordinates(evaluated.to_mesh().vertices)
+            evaluated.to_mesh_clear()
+            self.assertLess(max(abs(a - b) for a, b in zip(got, expected)), 1e-6, f"frame {frame}")
+        # Writing again replaces the modifier; Remove takes it and the result keys, not the object's keys.
+        scene_io.write_point_cache(obj, results, frames, "walk", path)
+        scene_io.write_result(obj, results, frames, "walk")
+        self.assertEqual(scene_io.result_names(obj), (["autodt walk 0005", "autodt walk 0007", "autodt walk 0009"],
+                                                      ["AutoDT walk"]))
+        self.assertEqual(scene_io.remove_results(obj), (3, 1))
+        self.assertEqual([kb.name for kb in obj.data.shape_keys.key_blocks], ["Basis", "k1"])
+        self.assertEqual(len(obj.modifiers), 0)
+        self.assertEqual(len(obj.data.shape_keys.animation_data.action.fcurves), 0)
+
+    def test_current_shape_of_each_kind(self):
+        scene = bpy.context.scene
+        scene.frame_start = 1
+        obj = keyed_cube("Walk", keys=3)
+        self.settings.animation.object = obj
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        scene.frame_set(3)
+        self.assertEqual(list(scene_io.current_shape(self.settings.animation, scene, depsgraph)),
+                         list(scene_io.coordinates(obj.data.shape_keys.key_blocks["k2"].data)))
+        scene.frame_set(4)
+        self.assertIsNone(scene_io.current_shape(self.settings.animation, scene, depsgraph))
+        scene_io.show_preview(obj, array.array("f", [1.0] * 24))
+        self.assertEqual(obj.data.shape_keys.key_blocks[scene_io.PREVIEW_KEY].value, 1.0)
+        # The preview's key is not part of the set.
+        self.assertEqual(len(scene_io.read_set(self.settings.animation, "animation", bpy.context)), 3)
+        scene_io.remove_preview(obj)
+        self.assertNotIn(scene_io.PREVIEW_KEY, obj.data.shape_keys.key_blocks)
+
+
 class BadInput(unittest.TestCase):
     def setUp(self):
         helpers.new_scene()
@@ -122,7 +169,7 @@ class BadInput(unittest.TestCase):
         operators.set_message("", "")
         with self.assertRaises(RuntimeError) as raised:
             bpy.ops.autodt.train() if operator is None else operator()
-        level, text = operators.state.message
+        level, text = operators.message()
         self.assertEqual(str(raised.exception).strip(), f"Error: {text}")
         self.assertEqual(level, "ERROR")
         return text
@@ -155,6 +202,20 @@ class BadInput(unittest.TestCase):
         coll = bpy.data.collections.new("Nothing")
         self.settings.source.kind, self.settings.source.collection = "OBJECTS", coll
         self.assertEqual(self.message(), "source set is empty: collection 'Nothing' has no mesh objects")
+
+    def test_one_set_as_source_and_target(self):
+        cube = keyed_cube("Same", keys=3)
+        self.settings.source.object = self.settings.target.object = cube
+        self.assertEqual(self.message(), "the source and target sets are the same (Same); choose two different "
+                                         "characters")
+
+    def test_unknown_override(self):
+        self.settings.source.object = keyed_cube("Source", keys=3)
+        self.settings.target.object = keyed_cube("Target", keys=3)
+        self.settings.hyper = "vae.nope=1"
+        self.assertIn("vae.nope", self.message())
+        self.settings.hyper = "vae.iterations"
+        self.assertEqual(self.message(), "hyperparameters: expected KEY=VALUE, got 'vae.iterations'")
 
     def test_transfer_without_model(self):
         self.assertEqual(self.message(bpy.ops.autodt.transfer), "no model: train one or load a trained model first")

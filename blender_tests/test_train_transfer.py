@@ -1,6 +1,7 @@
 """Train (tiny preset, through the real background worker) and transfer end to end on the sample
 scene; model reuse, copies, cancel, and the model-related bad inputs."""
 
+import json
 import os
 import sys
 import tempfile
@@ -13,7 +14,8 @@ import helpers  # noqa: E402
 import bpy  # noqa: E402
 
 helpers.enable_addon()
-from autodt_blender import operators, scene_io  # noqa: E402
+from autodt_blender import native, operators, pipeline, scene_io  # noqa: E402
+from autodt_blender.core import cache  # noqa: E402
 
 MODELS = helpers.temp_dir()
 FRAMES = helpers.FRAMES
@@ -49,7 +51,9 @@ class TrainAndTransfer(unittest.TestCase):
         settings = configure()
         started = time.monotonic()
         if bpy.ops.autodt.train() != {"FINISHED"}:
-            raise RuntimeError(operators.state.message)
+            raise RuntimeError(operators.message())
+        with open(os.path.join(operators.state.job.folder, "job.json")) as f:
+            cls.job_options = json.load(f)["options"]
         cls.job, cls.status = run_job()
         print(f"trained through the worker in {time.monotonic() - started:.1f} s", flush=True)
         cls.model_dir = settings.model_dir
@@ -110,20 +114,64 @@ class TrainAndTransfer(unittest.TestCase):
         operators.set_message("", "")
         self.assertEqual(bpy.ops.autodt.train(), {"FINISHED"})
         self.assertIsNone(operators.state.job)
-        self.assertIn("reused the model", operators.state.message[1])
+        self.assertIn("reused the model", operators.message()[1])
         self.assertEqual(self.settings.model_dir, self.model_dir)
+
+    def test_the_configuration_is_resolved_once_for_key_and_worker(self):
+        plan = pipeline.model_for(self.settings, bpy.context)
+        self.assertTrue(plan.ready)
+        self.assertEqual(plan.folder, self.model_dir)
+        options = plan.options
+        # Every key of the preset, the overrides applied, and the same dict named the model folder.
+        self.assertLessEqual(set(native.preset_options("tiny")), set(options))
+        self.assertEqual(options["vae.iterations"], 30)
+        self.assertEqual(options["seed"], 1)
+        self.assertTrue(self.model_dir.endswith(cache.model_key(plan.source, plan.target, options)[:12]))
+        self.assertEqual(TrainAndTransfer.job_options, options)  # what the worker was given
+
+    def test_saved_model_is_found_and_a_changed_option_forgets_it(self):
+        self.settings.model_dir = ""
+        self.assertEqual(operators.refresh_model(bpy.context.scene), self.model_dir)
+        self.settings.seed = 5
+        self.assertEqual(operators.refresh_model(bpy.context.scene), "")
+        self.settings.seed = 1
+        self.assertEqual(operators.refresh_model(bpy.context.scene), self.model_dir)
+
+    def test_live_preview_shows_the_transfer_of_the_current_frame(self):
+        self.assertEqual(bpy.ops.autodt.transfer(), {"FINISHED"})
+        bar = bpy.data.objects["Bar"]
+        expected = list(scene_io.coordinates(keys_of(bar)["autodt Tube 0020"].data))
+        bpy.context.scene.frame_set(20)
+        self.settings.live_preview = True
+        preview = keys_of(bar)[scene_io.PREVIEW_KEY]
+        self.assertLess(max(abs(a - b) for a, b in zip(scene_io.coordinates(preview.data), expected)), 1e-5)
+        self.assertTrue(keys_of(bar)["autodt Tube 0020"].mute)  # the baked result hidden meanwhile
+        bpy.context.scene.frame_set(21)  # the frame-change handler follows
+        expected = list(scene_io.coordinates(keys_of(bar)["autodt Tube 0021"].data))
+        self.assertLess(max(abs(a - b) for a, b in zip(scene_io.coordinates(preview.data), expected)), 1e-5)
+        self.settings.live_preview = False
+        self.assertNotIn(scene_io.PREVIEW_KEY, keys_of(bar))
+        self.assertFalse(keys_of(bar)["autodt Tube 0020"].mute)
+
+    def test_remove_results(self):
+        bar = bpy.data.objects["Bar"]
+        count = len(keys_of(bar))
+        self.assertEqual(bpy.ops.autodt.transfer(), {"FINISHED"})
+        self.assertEqual(bpy.ops.autodt.remove_results(), {"FINISHED"})
+        self.assertEqual(len(keys_of(bar)), count)
+        self.assertEqual(operators.message()[1], f"removed {FRAMES} shape keys from 'Bar'")
 
     def test_load_model(self):
         self.settings.model_dir = ""
         self.assertEqual(bpy.ops.autodt.load_model(directory=self.model_dir), {"FINISHED"})
         self.assertEqual(self.settings.model_dir, self.model_dir)
-        self.assertIn("source 530 vertices, target 254 vertices", operators.state.message[1])
+        self.assertIn("source 530 vertices, target 254 vertices", operators.message()[1])
 
     def error(self, operator):
         operators.set_message("", "")
         with self.assertRaises(RuntimeError) as raised:
             operator()
-        level, text = operators.state.message
+        level, text = operators.message()
         self.assertEqual(level, "ERROR")
         self.assertEqual(str(raised.exception).strip(), f"Error: {text}")
         return text
@@ -167,7 +215,7 @@ class Cancel(unittest.TestCase):
         self.assertLess(took, 2.0)
         self.assertIsNotNone(job.process.poll())  # the worker has exited
         self.assertFalse(os.path.exists(job.folder))
-        self.assertIn("training cancelled", operators.state.message[1])
+        self.assertIn("Training cancelled", operators.message()[1])
         self.assertIsNone(operators.state.job)
 
 

@@ -77,6 +77,13 @@ def steps():
     yield 1.0
     screenshot("02_training.png")
     screenshot("02_training_statusbar.png", crop="statusbar")
+    # Another workspace shows the same line (a poll later).
+    layout = ui.window().workspace
+    ui.window().workspace = bpy.data.workspaces["Animation"]
+    yield 1.0
+    screenshot("02_training_animation_workspace.png", crop=None)
+    ui.window().workspace = layout
+    yield 0.5
     progress = bpy.context.window_manager.autodt.bl_rna.properties["progress"]
     check(progress.is_readonly, "the progress bar is editable")
     cancel_at = time.monotonic()
@@ -111,7 +118,7 @@ def steps():
     model = settings().model_dir
     check(model, f"no model after training: {operators.message()}")
     log = yield from ui.info_log()
-    check("Training finished: the model is ready" in log, f"the end of training is not in the Info log: {log!r}")
+    check("Training finished: the model Tube to Bar is ready" in log, f"the end of training is not in the Info log: {log!r}")
     yield 0.3
     screenshot("04_trained.png")
 
@@ -124,6 +131,10 @@ def steps():
     frame20 = list(scene_io.coordinates(result_keys()[19].data))
     yield 0.5
     screenshot("05_transferred.png")
+    ui.scroll_sidebar(20)
+    yield 0.5
+    screenshot("05_transferred_scrolled.png")
+    ui.scroll_sidebar(-20)
     ui.key("Z", ctrl=True)
     yield 0.5
     check(len(result_keys()) == 0, f"after Ctrl-Z the Bar still has {len(result_keys())} result keys")
@@ -192,8 +203,10 @@ def steps():
     mean_ms = 1000 * sum(s for _, s in operators.state.preview_seconds) / frames
     print(f"live preview while playing ({len(bar.data.vertices)} vertices): {frames / played:.1f} fps, "
           f"{mean_ms:.1f} ms per frame in the handler", flush=True)
-    yield 0.3
+    ui.scroll_sidebar(20)
+    yield 0.5
     screenshot("08_preview.png")
+    ui.scroll_sidebar(-20)
     with bpy.context.temp_override(**ui.override()):
         check(bpy.ops.autodt.transfer("INVOKE_DEFAULT", True) == {"FINISHED"}, "Bake failed")
     check(not settings().live_preview and bar.data.shape_keys.key_blocks.get(scene_io.PREVIEW_KEY) is None,

@@ -60,6 +60,15 @@ def key(type, ctrl=False, shift=False, alt=False, over="viewport"):
         window().event_simulate(type=type, value=value, ctrl=ctrl, shift=shift, alt=alt, x=x, y=y)
 
 
+def scroll_sidebar(steps):
+    """Turns the mouse wheel over the sidebar: positive steps scroll down."""
+    _, _, sidebar = view3d()
+    x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
+    move(x, y)
+    for _ in range(abs(steps)):
+        window().event_simulate(type="WHEELDOWNMOUSE" if steps > 0 else "WHEELUPMOUSE", value="PRESS", x=x, y=y)
+
+
 def open_sidebar_tab():
     """Opens the sidebar and clicks its third tab (Tool, View, AutoDT) where factory settings draw it."""
     area, _, _ = view3d()

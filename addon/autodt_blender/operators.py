@@ -14,7 +14,7 @@ import time
 import bpy
 from bpy.app.handlers import persistent
 
-from . import native, pipeline, scene_io
+from . import native, pipeline, progress_text, scene_io
 from .core import worker_process
 from .core.shapes import InputError, parse_overrides
 
@@ -27,6 +27,7 @@ class PanelState:
     """What is not saved with the file: the running job, and the live preview's timings."""
 
     def __init__(self):
+        self.status_workspaces = set()  # names of the workspaces whose status bar shows training
         self.job = None          # core.worker_process.TrainJob while training
         self.job_scene = ""      # scene whose settings started it
         self.previewing = False  # inside the frame-change handler
@@ -58,6 +59,40 @@ def redraw():
         for area in window.screen.areas:
             if area.type in ("VIEW_3D", "STATUSBAR"):
                 area.tag_redraw()
+
+
+def show_status(text):
+    """Training's line in the status bar of every window (on the workspace each shows), or none.
+    Blender sets a status text through the context's workspace, so a workspace left meanwhile is
+    cleared when a window shows it again (_clear_left_status)."""
+    wm = bpy.context.window_manager
+    if wm is None or bpy.app.background:
+        return
+    for window in wm.windows:
+        with bpy.context.temp_override(window=window, screen=window.screen):
+            window.workspace.status_text_set(text)
+        if text:
+            state.status_workspaces.add(window.workspace.name)
+        else:
+            state.status_workspaces.discard(window.workspace.name)
+    if not text and state.status_workspaces and not bpy.app.timers.is_registered(_clear_left_status):
+        bpy.app.timers.register(_clear_left_status, first_interval=1.0, persistent=True)
+
+
+def _clear_left_status():
+    """Timer after training: clears the line on workspaces that were not shown when it ended."""
+    if state.job is not None or not state.status_workspaces:
+        return None
+    show_status(None)
+    return 1.0 if state.status_workspaces else None
+
+
+def follow(job):
+    """One look at a running job from the operator or the timer: the panel and the status bar."""
+    job.poll()
+    if not job.finished:
+        show_status(progress_text.status_bar_line(job.status))
+        redraw()
 
 
 def user_errors():
@@ -107,7 +142,7 @@ def start_training(context):
     plan = pipeline.model_for(settings, context)
     if plan.ready:
         settings.model_dir = plan.folder
-        return f"reused the model already trained on these sets and options ({os.path.basename(plan.folder)})"
+        return f"reused the model {model_name(plan.folder)}, already trained on these sets and options"
     state.job = plan.start()
     state.job_scene = context.scene.name
     return f"training on {len(plan.source)} source and {len(plan.target)} target shapes in the background"
@@ -119,9 +154,8 @@ def poll_job():
     job = state.job
     if job is None:
         return None
-    job.poll()
+    follow(job)
     if not job.finished:
-        redraw()
         return POLL_INTERVAL_S
     level, text = finish_job(job)
     report_outside_operator(level, text)
@@ -134,10 +168,11 @@ def finish_job(job):
     text). The job folder is already gone (worker_process removes it)."""
     status = job.status
     state.job = None
+    show_status(None)
     scene = bpy.data.scenes.get(state.job_scene) or bpy.context.scene
     if status.state == "done":
         scene.autodt.model_dir = job.model_dir
-        level, text = "INFO", f"Training finished: the model is ready ({_short(job.model_dir)})"
+        level, text = "INFO", f"Training finished: the model {model_name(job.model_dir)} is ready"
     elif status.state == "cancelled":
         level, text = "WARNING", "Training cancelled; the finished stages are kept and the next Train goes on " \
                                  "from them"
@@ -147,8 +182,13 @@ def finish_job(job):
     return level, text
 
 
-def _short(folder):
-    return os.path.basename(folder.rstrip(os.sep))
+def model_name(folder):
+    """A model folder's name without its cache key ("Tube-to-Bar-0123456789ab" -> "Tube to Bar")."""
+    name = os.path.basename(folder.rstrip(os.sep)) if folder else ""
+    head, _, key = name.rpartition("-")
+    if head and len(key) == 12 and all(c in "0123456789abcdef" for c in key):
+        name = head
+    return name.replace("-to-", " to ")
 
 
 def sets_changed(context):
@@ -172,7 +212,9 @@ def refresh_model(scene):
     settings = scene.autodt
     found = pipeline.saved_model(settings, bpy.context)
     current = settings.model_dir
-    if found:
+    if found is None:  # animated sets: not looked up
+        pass
+    elif found:
         if found != current:
             settings.model_dir = found
     elif current and (not os.path.isdir(bpy.path.abspath(current)) or os.path.dirname(
@@ -257,7 +299,7 @@ class AUTODT_OT_train(bpy.types.Operator):
         self.report({"INFO"}, text)
         if state.job is None:
             return {"FINISHED"}
-        if context.window is None:  # background mode: no events; the caller polls or a timer does
+        if bpy.app.background or context.window is None:  # no events: the caller polls, or a timer does
             bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S, persistent=True)
             return {"FINISHED"}
         self._timer = context.window_manager.event_timer_add(POLL_INTERVAL_S, window=context.window)
@@ -271,9 +313,8 @@ class AUTODT_OT_train(bpy.types.Operator):
         if job is None:
             self._stop_timer(context)
             return {"CANCELLED"}
-        job.poll()
+        follow(job)
         if not job.finished:
-            redraw()
             return {"PASS_THROUGH"}
         done = job.status.state == "done"
         level, text = finish_job(job)
@@ -330,7 +371,7 @@ class AUTODT_OT_load_model(bpy.types.Operator):
             return fail(self, error)
         context.scene.autodt.model_dir = folder
         info = model.info
-        text = (f"loaded {os.path.basename(folder)}: source {info['source_vertices']} vertices, "
+        text = (f"loaded {model_name(folder)}: source {info['source_vertices']} vertices, "
                 f"target {info['target_vertices']} vertices")
         set_message("INFO", text)
         self.report({"INFO"}, text)
@@ -364,8 +405,8 @@ class AUTODT_OT_transfer(bpy.types.Operator):
 
 
 class AUTODT_OT_remove_results(bpy.types.Operator):
-    """Remove what AutoDT wrote on the result object: its shape keys with their animation, and its Mesh
-    Cache modifiers (the object's own shape keys stay). One undo step"""
+    """Remove Results: remove what AutoDT wrote on the result object (its shape keys with their animation,
+    its Mesh Cache modifiers); the object's own shape keys stay. One undo step"""
     bl_idname = "autodt.remove_results"
     bl_label = "Remove Results"
     bl_options = {"REGISTER", "UNDO"}
@@ -381,8 +422,9 @@ class AUTODT_OT_remove_results(bpy.types.Operator):
             settings.live_preview = False
         obj = scene_io.result_object(settings)
         keys, modifiers = scene_io.remove_results(obj)
-        text = f"removed {keys} shape keys" + (f" and {modifiers} Mesh Cache modifiers" if modifiers else "") + \
-               f" from '{obj.name}'"
+        parts = [f"{keys} shape keys"] if keys else []
+        parts += [f"{modifiers} Mesh Cache modifier{'s' if modifiers > 1 else ''}"] if modifiers else []
+        text = f"removed {' and '.join(parts)} from '{obj.name}'"
         set_message("INFO", text)
         self.report({"INFO"}, text)
         return {"FINISHED"}
@@ -470,7 +512,7 @@ def unregister():
         handlers = getattr(bpy.app.handlers, name)
         if handler in handlers:
             handlers.remove(handler)
-    for timer in (poll_job, _recheck):
+    for timer in (poll_job, _recheck, _clear_left_status):
         if bpy.app.timers.is_registered(timer):
             bpy.app.timers.unregister(timer)
     stop_job()

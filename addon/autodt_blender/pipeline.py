@@ -100,11 +100,11 @@ def model_for(settings, context, folder=None):
 
 
 def saved_model(settings, context):
-    """The folder of a trained model for exactly the settings' sets and options, or "" (nothing trained
-    yet, or sets or options that cannot train). Reads the sets: for animated sets that means evaluating
-    their frames, which this skips (returns "")."""
+    """The folder of a trained model for exactly the settings' sets and options, "" when there is none
+    (nothing trained yet, or sets or options that cannot train), None when this does not look: it reads
+    the sets, which for animated sets means evaluating their frames."""
     if "ANIMATION" in (settings.source.kind, settings.target.kind):
-        return ""
+        return None
     try:
         plan = model_for(settings, context)
     except (InputError,) + native.errors():

@@ -202,12 +202,12 @@ PREVIEW_KEY = f"{RESULT_KEY_PREFIX}preview"
 CACHE_MODIFIER_PREFIX = "AutoDT "
 
 
-def write_pc2(path, results, frames):
-    """Writes results (array('f') of #V*3 each, one per frame) as a PC2 point cache (Blender's Mesh
-    Cache format: a 32-byte header, then float32 x y z per point per sample), staged and renamed."""
-    step = frames[1] - frames[0] if len(frames) > 1 else 1
+def write_pc2(path, results):
+    """Writes results (array('f') of #V*3 each, one per sample) as a PC2 point cache (Blender's Mesh
+    Cache format: a 32-byte header, then float32 x y z per point per sample), staged and renamed. The
+    header's start is 0 and its sampling 1: the Mesh Cache modifier maps scene frames to samples."""
     count = len(results[0]) // 3
-    header = struct.pack("<12siiffi", b"POINTCACHE2\0", 1, count, float(frames[0]), float(step), len(results))
+    header = struct.pack("<12siiffi", b"POINTCACHE2\0", 1, count, 0.0, 1.0, len(results))
     tmp = f"{path}.tmp-{os.getpid()}"
     try:
         with open(tmp, "wb") as f:
@@ -229,7 +229,7 @@ def _swapped(values):
 def write_point_cache(obj, results, frames, tag, path):
     """Writes the result as the PC2 file `path` and plays it on obj through a Mesh Cache modifier named
     after the tag (replacing an earlier one of the same tag). Returns the modifier."""
-    write_pc2(path, results, frames)
+    write_pc2(path, results)
     name = f"{CACHE_MODIFIER_PREFIX}{tag}"
     modifier = obj.modifiers.get(name)
     if modifier is None or modifier.type != "MESH_CACHE":
@@ -241,9 +241,10 @@ def write_point_cache(obj, results, frames, tag, path):
     modifier.deform_mode = "OVERWRITE"
     modifier.interpolation = "NONE"
     step = frames[1] - frames[0] if len(frames) > 1 else 1
-    # Scene frame f plays sample (f - frame_start) * frame_scale.
-    modifier.frame_start = float(frames[0])
+    # Scene frame f plays sample f * frame_scale - frame_start (measured on Blender 3.4): sample i on
+    # frame frames[0] + i * step.
     modifier.frame_scale = 1.0 / step
+    modifier.frame_start = frames[0] / step
     obj.data.update()
     return modifier
 

@@ -1,6 +1,6 @@
 """The AutoDT panel in the 3D viewport's sidebar (N), tab AutoDT: a main panel with the messages and
-four collapsible sub-panels (Sets, Training, Transfer, Advanced), and a line in the status bar while
-training runs. Laid out to read at the sidebar's default width: labels left of their fields (property
+four collapsible sub-panels (Sets, Training, Transfer, Advanced) (the status bar's line while training
+runs is operators.show_status). Laid out to read at the sidebar's default width: labels left of their fields (property
 split), messages wrapped to the region's width, the Training panel the same height whether training or
 not."""
 
@@ -27,11 +27,12 @@ def _text_width(text):
 
 
 def wrap(text, width):
-    """Lines of text, broken at spaces, each at most `width` pixels wide (a longer word stays whole)."""
+    """Lines of text, broken at spaces, each at most `width` pixels wide (a longer word, such as a path,
+    is broken where it must)."""
     lines = []
     for paragraph in text.split("\n"):
         line = ""
-        for word in paragraph.split(" "):
+        for word in _pieces(paragraph.split(" "), width):
             candidate = f"{line} {word}" if line else word
             if line and _text_width(candidate) > width:
                 lines.append(line)
@@ -42,7 +43,19 @@ def wrap(text, width):
     return lines
 
 
-def _label_width(context, margin=70):
+def _pieces(words, width):
+    """The words, each longer than width cut into pieces that fit."""
+    for word in words:
+        while _text_width(word) > width and len(word) > 1:
+            cut = len(word) - 1
+            while cut > 1 and _text_width(word[:cut]) > width:
+                cut -= 1
+            yield word[:cut]
+            word = word[cut:]
+        yield word
+
+
+def _label_width(context, margin=90):
     """The pixels a label with an icon has in the sidebar: the region's width less `margin` (panel and
     box margins, the icon; more for a button on the same row)."""
     width = context.region.width if context.region else 300
@@ -70,39 +83,38 @@ def draw_message(layout, context):
         return
     box = layout.box()
     box.alert = level == "ERROR"
-    first = wrap(text, _label_width(context, margin=92))[0]
+    first = wrap(text, _label_width(context, margin=110))[0]
     rest = text[len(first):].strip()
     row = box.row(align=True)
     row.label(text=first, icon="ERROR" if level == "ERROR" else "INFO")
     row.operator("autodt.dismiss", text="", icon="X", emboss=False)
     if rest:
         col = box.column(align=True)
-        for line in wrap(rest, _label_width(context, margin=62)):
+        for line in wrap(rest, _label_width(context, margin=100)):
             col.label(text=line, icon="BLANK1")
 
 
 def labelled(layout, text):
-    """A row split into a right-aligned label (30%) and the field's column, for the narrow sidebar
+    """A row split into a right-aligned label (36%) and the field's column, for the narrow sidebar
     (property split gives labels 40% and cuts the fields' text)."""
-    split = layout.split(factor=0.3)
+    split = layout.split(factor=0.36)
     label = split.row()
     label.alignment = "RIGHT"
     label.label(text=text)
     return split.column()
 
 
-def draw_set(layout, spec, title, context):
-    col = layout.column()
-    col.label(text=title)
-    labelled(col, "Kind").prop(spec, "kind", text="")
-    if spec.kind == "OBJECTS":
-        labelled(col, "From").prop(spec, "collection", text="")
-    else:
-        labelled(col, "Object").prop(spec, "object", text="")
+def draw_set(layout, spec, title):
+    """One row: the set's title, its kind (an icon menu) and its object or collection; the frame range
+    of an animated object below."""
+    row = labelled(layout, title).row(align=True)
+    row.prop(spec, "kind", text="", icon_only=True)
+    row.prop(spec, "collection" if spec.kind == "OBJECTS" else "object", text="")
     if spec.kind == "ANIMATION":
-        labelled(col, "").prop(spec, "use_scene_range")
+        col = labelled(layout, "")
+        col.prop(spec, "use_scene_range")
         if not spec.use_scene_range:
-            sub = labelled(col, "Frames").column(align=True)
+            sub = col.column(align=True)
             sub.prop(spec, "frame_start")
             sub.prop(spec, "frame_end")
             sub.prop(spec, "frame_step")
@@ -135,18 +147,8 @@ class AUTODT_PT_sets(AutodtPanel, bpy.types.Panel):
 
     def draw(self, context):
         settings = context.scene.autodt
-        draw_set(self.layout, settings.source, "Source character (moves)", context)
-        self.layout.separator()
-        draw_set(self.layout, settings.target, "Target character", context)
-
-
-def _model_name(folder):
-    """A model folder's name without the cache key ("Tube-to-Bar-0123456789ab" -> "Tube to Bar")."""
-    name = os.path.basename(folder.rstrip(os.sep)) if folder else ""
-    head, _, key = name.rpartition("-")
-    if head and len(key) == 12 and all(c in "0123456789abcdef" for c in key):
-        name = head
-    return name.replace("-to-", " to ")
+        draw_set(self.layout, settings.source, "Source")
+        draw_set(self.layout, settings.target, "Target")
 
 
 PRESET_TIME = {"fast": "Fast: a few minutes", "paper": "Paper: an hour or more", "tiny": "Tiny: under a minute"}
@@ -160,16 +162,14 @@ class AUTODT_PT_training(AutodtPanel, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         settings = context.scene.autodt
-        col = layout.column()
-        labelled(col, "Preset").prop(settings, "preset", text="")
-        labelled(col, "Seed").prop(settings, "seed", text="")
+        labelled(layout, "Preset").prop(settings, "preset", text="")
         # Three rows whether training or not, so nothing below moves when training starts or ends.
         job = operators.state.job
         rows = layout.box().column(align=True)
         if job is None:
             if settings.model_dir:
                 rows.label(text="Model ready", icon="CHECKMARK")
-                rows.label(text=_model_name(settings.model_dir), icon="BLANK1")
+                rows.label(text=operators.model_name(settings.model_dir), icon="BLANK1")
                 rows.label(text="for these sets", icon="BLANK1")
             else:
                 rows.label(text="Not trained yet", icon="DOT")
@@ -229,27 +229,26 @@ class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
         settings = context.scene.autodt
         row = layout.row(align=True)
         if settings.model_dir:
-            row.label(text=f"Model: {_model_name(settings.model_dir)}", icon="CHECKMARK")
+            row.label(text=f"Model: {operators.model_name(settings.model_dir)}", icon="CHECKMARK")
         else:
             row.label(text="No model yet", icon="DOT")
         row.operator("autodt.load_model", text="", icon="FILEBROWSER")
-        draw_set(layout, settings.animation, "Animation to transfer", context)
-        layout.separator()
+        draw_set(layout, settings.animation, "Animation")
         col = layout.column()
-        col.label(text="Result")
-        labelled(col, "Object").prop(settings, "result_object", text="")
+        labelled(col, "Result").prop(settings, "result_object", text="")
         if settings.result_object is None:
             target = scene_io.result_object(settings)
             hint(labelled(col, ""), context, f"Blank: {target.name if target else 'the target'}")
         col.row().prop(settings, "result_mode", expand=True)
         col.row().prop(settings, "output_kind", expand=True)
         labelled(col, "").prop(settings, "root_motion")
-        layout.separator()
-        layout.prop(settings, "live_preview", toggle=True, icon="PAUSE" if settings.live_preview else "PLAY")
+        row = layout.row(align=True)
+        row.prop(settings, "live_preview", text="Preview", toggle=True,
+                 icon="PAUSE" if settings.live_preview else "PLAY")
+        row.operator("autodt.remove_results", text="Remove", icon="TRASH")
         row = layout.row()
         row.scale_y = 1.3
         row.operator("autodt.transfer", text="Bake" if settings.live_preview else "Transfer", icon="SHAPEKEY_DATA")
-        layout.operator("autodt.remove_results", icon="TRASH")
 
 
 class AUTODT_PT_advanced(AutodtPanel, bpy.types.Panel):
@@ -262,6 +261,7 @@ class AUTODT_PT_advanced(AutodtPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.autodt
         col = layout.column()
+        labelled(col, "Seed").prop(settings, "seed", text="")
         labelled(col, "Threads").prop(settings, "threads", text="")
         if settings.threads == 0:
             chosen = preferences.threads(context)
@@ -301,16 +301,6 @@ class AUTODT_PT_parameters(AutodtPanel, bpy.types.Panel):
                 row.get("meaning", "")
 
 
-def draw_status_bar(self, context):
-    """Training's progress in the status bar, on every workspace, with Cancel."""
-    job = operators.state.job
-    if job is None:
-        return
-    row = self.layout.row(align=True)
-    row.label(text=progress_text.status_bar_line(job.status), icon="TIME")
-    row.operator("autodt.cancel", text="", icon="CANCEL", emboss=False)
-
-
 classes = (AUTODT_PT_panel, AUTODT_PT_sets, AUTODT_PT_training, AUTODT_PT_training_details, AUTODT_PT_transfer,
            AUTODT_PT_advanced, AUTODT_PT_parameters)
 
@@ -318,10 +308,8 @@ classes = (AUTODT_PT_panel, AUTODT_PT_sets, AUTODT_PT_training, AUTODT_PT_traini
 def register():
     for cls in classes:
         bpy.utils.register_class(cls)
-    bpy.types.STATUSBAR_HT_header.append(draw_status_bar)
 
 
 def unregister():
-    bpy.types.STATUSBAR_HT_header.remove(draw_status_bar)
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)
