@@ -105,11 +105,10 @@ def labelled(layout, text):
 
 
 def draw_set(layout, spec, title):
-    """One row: the set's title, its kind (an icon menu) and its object or collection; the frame range
-    of an animated object below."""
-    row = labelled(layout, title).row(align=True)
-    row.prop(spec, "kind", text="", icon_only=True)
-    row.prop(spec, "collection" if spec.kind == "OBJECTS" else "object", text="")
+    """The set's title and kind on one row, its object or collection below (the field as wide as the
+    sidebar allows, so that names read), the frame range of an animated object under it."""
+    labelled(layout, title).prop(spec, "kind", text="")
+    labelled(layout, "").prop(spec, "collection" if spec.kind == "OBJECTS" else "object", text="")
     if spec.kind == "ANIMATION":
         col = labelled(layout, "")
         col.prop(spec, "use_scene_range")
