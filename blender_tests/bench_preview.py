@@ -65,7 +65,8 @@ def steps():
           f"scene at 24 fps, {PLAY_S:.0f} s of playback each, window {bpy.context.window.width}x"
           f"{bpy.context.window.height} under Xvfb")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"{'preview':<8} {'fps':>6} {'frames previewed':>17} {'ms per frame (handler)':>23} {'fps the handler allows':>23}")
+    print(f"{'preview':<8} {'fps':>6} {'frames previewed':>17} {'ms per frame (handler)':>23} "
+          f"{'fps the handler allows':>23}")
     for preview, fps, count, ms in results:
         bound = f"{1000 / ms:.1f}" if ms else "-"
         print(f"{'on' if preview else 'off':<8} {fps:6.1f} {count:17d} {ms:23.1f} {bound:>23}")

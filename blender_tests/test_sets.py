@@ -216,6 +216,9 @@ class BadInput(unittest.TestCase):
         self.assertIn("vae.nope", self.message())
         self.settings.hyper = "vae.iterations"
         self.assertEqual(self.message(), "hyperparameters: expected KEY=VALUE, got 'vae.iterations'")
+        self.settings.hyper = "seed=3"
+        self.assertEqual(self.message(), "hyperparameters: 'seed' is an option of its own (Seed, Threads, Preset), "
+                                         "not an override")
 
     def test_transfer_without_model(self):
         self.assertEqual(self.message(bpy.ops.autodt.transfer), "no model: train one or load a trained model first")

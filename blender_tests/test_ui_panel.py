@@ -118,7 +118,8 @@ def steps():
     model = settings().model_dir
     check(model, f"no model after training: {operators.message()}")
     log = yield from ui.info_log()
-    check("Training finished: the model Tube to Bar is ready" in log, f"the end of training is not in the Info log: {log!r}")
+    check("Training finished: the model Tube to Bar is ready" in log,
+          f"the end of training is not in the Info log: {log!r}")
     yield 0.3
     screenshot("04_trained.png")
 
@@ -236,6 +237,19 @@ def steps():
     settings().seed = 0
     yield from wait_for(lambda: settings().model_dir == model)
     check(settings().model_dir == model, "the model was not found again")
+
+    # The Advanced panel (closed by default) and its list of settings, opened by clicks on their headers.
+    yield 0.5
+    yield from ui.toggle_panel(*ui.last_panel_header())
+    ui.scroll_sidebar(40)  # to the end: its last child's header is the sidebar's lowest row
+    yield 0.5
+    yield from ui.toggle_panel(*ui.bottom_of_sidebar())
+    yield 0.5
+    screenshot("12_advanced.png")
+    ui.scroll_sidebar(40)
+    yield 0.5
+    screenshot("12_advanced_scrolled.png")
+    ui.scroll_sidebar(-40)
 
     # A long message wraps to the sidebar and keeps Dismiss on its first line.
     operators.set_message("ERROR", "the model was trained for other meshes: its source has 530 vertices but the "

@@ -69,6 +69,59 @@ def scroll_sidebar(steps):
         window().event_simulate(type="WHEELDOWNMOUSE" if steps > 0 else "WHEELUPMOUSE", value="PRESS", x=x, y=y)
 
 
+def _window_pixels():
+    """(width, height, array('f') RGBA from the bottom row up) of a screenshot of the window now."""
+    path = os.path.join(SHOTS, "probe.tmp.png")
+    with bpy.context.temp_override(**override()):
+        bpy.ops.screen.screenshot(filepath=path)
+    image = bpy.data.images.load(path)
+    try:
+        width, height = image.size
+        pixels = array.array("f", [0.0]) * (width * height * 4)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+        os.remove(path)
+    return width, height, pixels
+
+
+def last_panel_header():
+    """Window coordinates of the middle of the sidebar's lowest panel header, found on a screenshot:
+    the sidebar's panels are opaque over the viewport, so the lowest row of panel colour (below the
+    first panel's) is the bottom of the panels, and the header sits just above it."""
+    _, _, sidebar = view3d()
+    width, _, pixels = _window_pixels()
+    x = sidebar.x + 24
+
+    def colour(y):
+        i = (y * width + x) * 4
+        return pixels[i:i + 3]
+    panel = colour(sidebar.y + sidebar.height - 40)  # beside the AutoDT header's content, panel colour
+
+    def is_panel(y):
+        return max(abs(a - b) for a, b in zip(colour(y), panel)) < 0.004
+    for y in range(sidebar.y + 2, sidebar.y + sidebar.height - 8):
+        if all(is_panel(y + k) for k in range(8)):  # eight rows: not a grid line of the viewport
+            return sidebar.x + sidebar.width // 2, y + int(14 * bpy.context.preferences.system.ui_scale)
+    raise AssertionError("no panel found in the sidebar")
+
+
+def bottom_of_sidebar():
+    """Window coordinates of the middle of the sidebar's lowest row: a panel header there when the
+    sidebar is scrolled to its end and its panels are taller than it."""
+    _, _, sidebar = view3d()
+    return sidebar.x + sidebar.width // 2, sidebar.y + int(12 * bpy.context.preferences.system.ui_scale)
+
+
+def toggle_panel(x, y):
+    """Generator: opens or closes the panel whose header is at (x, y), a click on the header once the
+    pointer has arrived there."""
+    move(x, y)
+    yield 0.3
+    click(x, y)
+    yield 0.5
+
+
 def open_sidebar_tab():
     """Opens the sidebar and clicks its third tab (Tool, View, AutoDT) where factory settings draw it."""
     area, _, _ = view3d()

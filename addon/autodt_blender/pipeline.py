@@ -25,7 +25,11 @@ def resolve_options(settings, context):
     overrides): the dict the cache key and the worker both use. Raises InputError for bad syntax and
     the native UsageError for an unknown key or a value out of range."""
     options = {"preset": settings.preset, "seed": settings.seed, "threads": threads(settings, context)}
-    options.update(parse_overrides(settings.hyper))
+    overrides = parse_overrides(settings.hyper)
+    for key in overrides.keys() & options.keys():
+        raise InputError(f"hyperparameters: '{key}' is an option of its own (Seed, Threads, Preset), "
+                         f"not an override")
+    options.update(overrides)
     return native.resolve_options(options)
 
 

@@ -5,7 +5,8 @@ does and what a blank or zero means."""
 import bpy
 
 SET_KINDS = [
-    ("SHAPE_KEYS", "Shape Keys", "The shape keys of one mesh object; the first key is the rest shape", "SHAPEKEY_DATA", 0),
+    ("SHAPE_KEYS", "Shape Keys", "The shape keys of one mesh object; the first key is the rest shape",
+     "SHAPEKEY_DATA", 0),
     ("OBJECTS", "Objects", "The mesh objects of a collection, all with the same mesh, in name order; the first is "
      "the rest shape", "OUTLINER_COLLECTION", 1),
     ("ANIMATION", "Animated", "One mesh object as its armature and modifiers move it, frame by frame",

@@ -69,10 +69,15 @@ def wrapped(layout, context, text, icon="NONE", active=True):
         col.label(text=line, icon=icon if i == 0 else "BLANK1")
 
 
-def hint(layout, context, text):
+def hint(layout, context, text, in_field_column=True):
     """A greyed note under a field that says what its blank or zero means (Blender 3.x has no
-    placeholders)."""
-    wrapped(layout, context, text, icon="BLANK1", active=False)
+    placeholders), wrapped to the field's column (see labelled) or the whole width."""
+    region = context.region.width if context.region else 300
+    width = region * (1 - LABEL_FRACTION) - 45 * _scale() if in_field_column else _label_width(context)
+    col = layout.column(align=True)
+    col.active = False
+    for line in wrap(text, width):
+        col.label(text=line)
 
 
 def draw_message(layout, context):
@@ -94,10 +99,13 @@ def draw_message(layout, context):
             col.label(text=line, icon="BLANK1")
 
 
+LABEL_FRACTION = 0.36
+
+
 def labelled(layout, text):
     """A row split into a right-aligned label (36%) and the field's column, for the narrow sidebar
     (property split gives labels 40% and cuts the fields' text)."""
-    split = layout.split(factor=0.36)
+    split = layout.split(factor=LABEL_FRACTION)
     label = split.row()
     label.alignment = "RIGHT"
     label.label(text=text)
@@ -268,14 +276,15 @@ class AUTODT_PT_advanced(AutodtPanel, bpy.types.Panel):
                  f"0: all {os.cpu_count()} cores")
         labelled(col, "Models").prop(settings, "models_dir", text="")
         if not settings.models_dir:
-            hint(labelled(col, ""), context, "Blank: as in the preferences")
+            hint(labelled(col, ""), context, "Blank: the preferences' folder")
         labelled(col, "Caches").prop(settings, "cache_dir", text="")
         if not settings.cache_dir:
             hint(labelled(col, ""), context, "Blank: beside the .blend")
         layout.label(text="Overrides of the preset")
         layout.prop(settings, "hyper", text="")
         if not settings.hyper:
-            hint(layout, context, "Blank: the preset as it is. Click a setting below to add it.")
+            hint(layout, context, "Blank: the preset as it is. Click a setting below to add it.",
+                 in_field_column=False)
 
 
 class AUTODT_PT_parameters(AutodtPanel, bpy.types.Panel):
@@ -294,10 +303,11 @@ class AUTODT_PT_parameters(AutodtPanel, bpy.types.Panel):
         col = self.layout.column(align=True)
         for row in table:
             value = row.get(settings.preset, "")
-            text = f"{row['key']} = {value:g}" if isinstance(value, (int, float)) else f"{row['key']} = {value}"
-            op = col.operator("autodt.add_override", text=text, emboss=False)
-            op.key, op.value, op.meaning = row["key"], f"{value:g}" if isinstance(value, (int, float)) else str(value), \
-                row.get("meaning", "")
+            shown = f"{value:g}" if isinstance(value, (int, float)) else str(value)
+            line = col.row()
+            line.alignment = "LEFT"
+            op = line.operator("autodt.add_override", text=f"{row['key']} = {shown}", emboss=False)
+            op.key, op.value, op.meaning = row["key"], shown, row.get("meaning", "")
 
 
 classes = (AUTODT_PT_panel, AUTODT_PT_sets, AUTODT_PT_training, AUTODT_PT_training_details, AUTODT_PT_transfer,
