@@ -104,6 +104,11 @@ class Batch(unittest.TestCase):
         self.assertEqual(code, 2, out + err)
         self.assertIn("unknown hyperparameter 'vae.nope'", err)
         self.assertNotIn("Traceback", err)
+        code, out, err = batch("--source", "Tube", "--target", "Bar", "--animation", "Tube", "--set", "latent=0",
+                               "--cache", os.path.join(WORK, "other"), "--output", os.path.join(WORK, "y.blend"))
+        self.assertEqual(code, 2, out + err)
+        self.assertIn("'latent' must be an integer in [1, 4096], got 0", err)
+        self.assertNotIn("autodt: training", out)
 
     def test_output_that_is_the_input_is_refused(self):
         mtime = os.path.getmtime(SCENE)

@@ -14,7 +14,7 @@ import helpers  # noqa: E402
 import bpy  # noqa: E402
 
 helpers.enable_addon()
-from autodt_blender import native, operators, scene_io  # noqa: E402
+from autodt_blender import native, operators, pipeline, scene_io  # noqa: E402
 
 
 def keyed_cube(name, keys=3):
@@ -214,6 +214,10 @@ class BadInput(unittest.TestCase):
         self.settings.target.object = keyed_cube("Target", keys=3)
         self.settings.hyper = "vae.nope=1"
         self.assertIn("vae.nope", self.message())
+        self.settings.hyper = "latent=0"  # out of range: checked before anything starts
+        self.assertIn("'latent' must be an integer in [1, 4096], got 0", self.message())
+        self.settings.hyper = "simnet.hubness=auto gan.iterations=7"
+        self.assertEqual(pipeline.resolve_options(self.settings, bpy.context)["gan.iterations"], 7)
         self.settings.hyper = "vae.iterations"
         self.assertEqual(self.message(), "hyperparameters: expected KEY=VALUE, got 'vae.iterations'")
         self.settings.hyper = "seed=3"

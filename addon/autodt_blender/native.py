@@ -88,29 +88,16 @@ def preset_options(preset):
 
 
 def resolve_options(options):
-    """The whole training configuration for `options` ({"preset", "seed", "threads", KEY: value}):
-    every key resolved from the preset and the overrides and checked. This is the one place the add-on
-    resolves a configuration; the result goes unchanged to the cache key and the worker. Raises the
-    module's UsageError naming a key that is unknown or out of range."""
-    m = load()
-    if hasattr(m, "resolve_options"):
-        return m.resolve_options(dict(options))
-    # Until the module resolves configurations itself: the preset's values with the overrides applied,
-    # unknown keys refused (training checks the ranges).
-    resolved = dict(m.preset_options(options.get("preset", "fast")))
-    for key, value in options.items():
-        if key not in resolved or key in ("rest_source", "rest_target", "semantic_pairs"):
-            raise m.UsageError(f"unknown hyperparameter '{key}' (see autodt train --list-params)")
-        resolved[key] = value
-    return resolved
+    """The whole training configuration for `options` ({"preset", "seed", "threads", KEY: value}): every
+    key resolved from the preset and the overrides, typed and range-checked (autodt.resolve_options).
+    This is the one place the add-on resolves a configuration; the result goes unchanged to the cache
+    key and the worker. Raises the module's UsageError naming the key and its allowed range."""
+    return load().resolve_options(dict(options))
 
 
 def parameters():
-    """The table of hyperparameters: [{key, meaning, fast, paper, tiny, ...}] (the presets' values)."""
-    m = load()
-    if hasattr(m, "parameters"):
-        return list(m.parameters())
-    return list(m.hyperparameters())
+    """The parameter table: [{key, meaning, type, min, max, allowed, fast, paper, tiny}]."""
+    return list(load().parameters())
 
 
 def train(source, target, model_dir, options, progress=None, cancel=None, resume=True):

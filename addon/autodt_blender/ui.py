@@ -307,7 +307,9 @@ class AUTODT_PT_parameters(AutodtPanel, bpy.types.Panel):
             line = col.row()
             line.alignment = "LEFT"
             op = line.operator("autodt.add_override", text=f"{row['key']} = {shown}", emboss=False)
-            op.key, op.value, op.meaning = row["key"], shown, row.get("meaning", "")
+            allowed = row.get("allowed")
+            op.key, op.value = row["key"], shown
+            op.meaning = row.get("meaning", "") + (f"; allowed: {allowed}" if allowed else "")
 
 
 classes = (AUTODT_PT_panel, AUTODT_PT_sets, AUTODT_PT_training, AUTODT_PT_training_details, AUTODT_PT_transfer,

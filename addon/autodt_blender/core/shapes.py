@@ -84,15 +84,16 @@ def check_against_model(info, source=None, target_vertices=None, target_name=Non
 
 
 def parse_overrides(text):
-    """{key: float} of "KEY=VALUE KEY=VALUE" (spaces or commas between); InputError on bad syntax.
-    Whether a key exists is for training to say."""
+    """{key: value} of "KEY=VALUE KEY=VALUE" (spaces or commas between): a value that reads as a number
+    is a float, any other (such as "auto") stays text; InputError on bad syntax. Whether a key exists
+    and its value is allowed is for the configuration to say (autodt.resolve_options)."""
     out = {}
     for item in text.replace(",", " ").split():
         key, eq, value = item.partition("=")
-        if not eq or not key:
+        if not eq or not key or not value:
             raise InputError(f"hyperparameters: expected KEY=VALUE, got '{item}'")
         try:
             out[key] = float(value)
         except ValueError:
-            raise InputError(f"hyperparameters: '{key}' needs a number, got '{value}'") from None
+            out[key] = value
     return out
