@@ -87,6 +87,19 @@ def preset_options(preset):
     return load().preset_options(preset)
 
 
+def resolve_options(options):
+    """The whole training configuration for `options` ({"preset", "seed", "threads", KEY: value}): every
+    key resolved from the preset and the overrides, typed and range-checked (autodt.resolve_options).
+    This is the one place the add-on resolves a configuration; the result goes unchanged to the cache
+    key and the worker. Raises the module's UsageError naming the key and its allowed range."""
+    return load().resolve_options(dict(options))
+
+
+def parameters():
+    """The parameter table: [{key, meaning, type, min, max, allowed, fast, paper, tiny}]."""
+    return list(load().parameters())
+
+
 def train(source, target, model_dir, options, progress=None, cancel=None, resume=True):
     """Trains ShapeData `source` -> `target` into model_dir (blocking; GIL released while training)."""
     m = load()
