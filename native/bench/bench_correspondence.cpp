@@ -1,0 +1,180 @@
+// bench_correspondence: how well each cross-character signal finds the true pose (driver of
+// scripts/bench-correspondence.sh; scoring only, so it may read the ground truth).
+//
+//   bench_correspondence NAME SOURCE_SET TARGET_SET (--synthetic synthetic.json | --by-index)
+//                        [--cache DIR] [--threads N]
+//
+// The true partner of source training shape i: with --by-index the target shape of the same index;
+// with --synthetic the target training shape whose joint rotations are nearest to i's (mean over
+// bones of the angle of R_i^T R_j), since the synthetic pairs draw each side's poses independently.
+// Per signal it prints one row: median rank of the true partner in i's row (0: it is the nearest),
+// top-1 %, top-3 %, and for synthetic pairs the mean joint-angle distance of each row's nearest.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "autodt/acap/acap.h"
+#include "autodt/lfd/lfd.h"
+#include "autodt/match/correspondence.h"
+#include "autodt/match/gromov_wasserstein.h"
+#include "autodt/mesh/shape_set.h"
+
+namespace fs = std::filesystem;
+using namespace autodt;
+
+namespace {
+
+using Rotations = std::vector<Eigen::Matrix3d>;
+
+std::map<std::string, Rotations> read_poses(const nlohmann::json& list) {
+  std::map<std::string, Rotations> out;
+  for (const auto& p : list) {
+    Rotations r;
+    for (const auto& v : p["rotations"]) {
+      const Eigen::Vector3d w(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+      const double a = w.norm();
+      r.push_back(a > 0 ? Eigen::AngleAxisd(a, w / a).toRotationMatrix() : Eigen::Matrix3d::Identity());
+    }
+    out[p["file"].get<std::string>()] = r;
+  }
+  return out;
+}
+
+double joint_distance(const Rotations& a, const Rotations& b) {
+  double sum = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) sum += Eigen::AngleAxisd(a[k].transpose() * b[k]).angle();
+  return sum / a.size();
+}
+
+Eigen::MatrixXd lfd_matrix(const ShapeSet& s, const ShapeSet& t, const fs::path& cache, int threads) {
+  if (!cache.empty() && fs::exists(cache)) {
+    std::ifstream in(cache);
+    Eigen::MatrixXd m(s.size(), t.size());
+    for (int i = 0; i < s.size(); ++i)
+      for (int j = 0; j < t.size(); ++j) in >> m(i, j);
+    if (in) return m;
+  }
+  const auto ds = lfd_descriptors(s.shapes, s.F, threads), dt = lfd_descriptors(t.shapes, t.F, threads);
+  const auto d = lfd_distance_matrix(ds, dt, threads);
+  Eigen::MatrixXd m(s.size(), t.size());
+  for (int i = 0; i < s.size(); ++i)
+    for (int j = 0; j < t.size(); ++j) m(i, j) = d[i][j];
+  if (!cache.empty()) {
+    fs::create_directories(cache.parent_path());
+    std::ofstream out(cache);
+    out << m << "\n";
+  }
+  return m;
+}
+
+struct Truth {
+  std::vector<int> partner;      // #S, the true target of each source shape
+  Eigen::MatrixXd joint;         // #S by #T joint-angle distances (synthetic), else empty
+};
+
+void print_row(const std::string& pair, const std::string& signal, const Eigen::MatrixXd& d, const Truth& truth,
+               const std::string& note = "") {
+  const int S = d.rows();
+  std::vector<double> ranks;
+  int top1 = 0, top3 = 0;
+  double joint = 0;
+  for (int i = 0; i < S; ++i) {
+    const double v = d(i, truth.partner[i]);
+    int rank = 0;
+    for (int j = 0; j < d.cols(); ++j) rank += d(i, j) < v;
+    ranks.push_back(rank);
+    top1 += rank == 0;
+    top3 += rank < 3;
+    Eigen::Index best;
+    d.row(i).minCoeff(&best);
+    if (truth.joint.size()) joint += truth.joint(i, best);
+  }
+  std::sort(ranks.begin(), ranks.end());
+  const double median = S % 2 ? ranks[S / 2] : 0.5 * (ranks[S / 2 - 1] + ranks[S / 2]);
+  std::printf("| %s | %s | %.1f | %.0f | %.0f | %s | %s |\n", pair.c_str(), signal.c_str(), median, 100.0 * top1 / S,
+              100.0 * top3 / S, truth.joint.size() ? std::to_string(joint / S).substr(0, 5).c_str() : "-",
+              note.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    if (argc < 5) {
+      std::cerr << "usage: bench_correspondence NAME SOURCE_SET TARGET_SET (--synthetic FILE | --by-index) "
+                   "[--cache DIR] [--threads N]\n";
+      return 2;
+    }
+    const std::string name = argv[1];
+    fs::path synthetic, cache;
+    bool by_index = false;
+    int threads = 0;
+    for (int k = 4; k < argc; ++k) {
+      const std::string a = argv[k];
+      if (a == "--synthetic" && k + 1 < argc) synthetic = argv[++k];
+      else if (a == "--by-index") by_index = true;
+      else if (a == "--cache" && k + 1 < argc) cache = argv[++k];
+      else if (a == "--threads" && k + 1 < argc) threads = std::stoi(argv[++k]);
+      else throw std::runtime_error("unknown argument " + a);
+    }
+    const ShapeSet s = load_shape_set(argv[2]), t = load_shape_set(argv[3]);
+    const Eigen::MatrixXd lfd = lfd_matrix(s, t, cache.empty() ? fs::path() : cache / (name + ".lfd.txt"), threads);
+    const AcapExtractor es(s.shapes[0], s.F), et(t.shapes[0], t.F);
+    const auto fs_ = es.features(s.shapes, threads), ft = et.features(t.shapes, threads);
+
+    Truth truth;
+    if (by_index) {
+      if (s.size() != t.size()) throw std::runtime_error("--by-index needs sets of one size");
+      for (int i = 0; i < s.size(); ++i) truth.partner.push_back(i);
+    } else {
+      std::ifstream in(synthetic);
+      const nlohmann::json j = nlohmann::json::parse(in);
+      const auto ps = read_poses(j["poses"]["source_train"]), pt = read_poses(j["poses"]["target_train"]);
+      truth.joint.resize(s.size(), t.size());
+      for (int i = 0; i < s.size(); ++i)
+        for (int k = 0; k < t.size(); ++k) truth.joint(i, k) = joint_distance(ps.at(s.names[i]), pt.at(t.names[k]));
+      for (int i = 0; i < s.size(); ++i) {
+        Eigen::Index best;
+        truth.joint.row(i).minCoeff(&best);
+        truth.partner.push_back(static_cast<int>(best));
+      }
+      std::printf("| %s | (best possible: the truth) | 0.0 | 100 | 100 | %.3f | |\n", name.c_str(),
+                  truth.joint.rowwise().minCoeff().mean());
+      std::printf("| %s | (random) | - | - | - | %.3f | |\n", name.c_str(), truth.joint.mean());
+    }
+    print_row(name, "raw LFD", lfd, truth);
+    print_row(name, "LFD hubness lambda 1", autodt::hubness_corrected(lfd, 1.0), truth);
+
+    for (PoseDistance within : {PoseDistance::kAcapFeatures, PoseDistance::kAcapRotations}) {
+      const std::string wname = within == PoseDistance::kAcapFeatures ? "ACAP" : "ACAP rot";
+      const Eigen::MatrixXd Cs = pose_distance_matrix(fs_, within), Ct = pose_distance_matrix(ft, within);
+      for (double eps : {0.01, 0.02, 0.05}) {
+        CorrespondenceOptions o;
+        o.within = within;
+        o.epsilons = {eps};
+        o.alphas = {0.0, 0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0};
+        const Correspondence c = correspondence_from_distances(Cs, Ct, lfd, o);
+        for (const auto& cand : c.candidates) {
+          char label[128];
+          std::snprintf(label, sizeof label, "fused GW %s alpha %.2f eps %.2f", wname.c_str(), cand.alpha, eps);
+          char note[128];
+          std::snprintf(note, sizeof note, "gw %.4f lin %.4f score %.3f", cand.gw_term, cand.linear_term, cand.score);
+          print_row(name, label, cand.distance, truth, note);
+        }
+        char label[128];
+        std::snprintf(label, sizeof label, "fused GW %s chosen (alpha %.2f) eps %.2f", wname.c_str(), c.alpha, eps);
+        print_row(name, label, c.distance, truth);
+      }
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "bench_correspondence: " << e.what() << "\n";
+    return 1;
+  }
+}

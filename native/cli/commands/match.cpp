@@ -1,0 +1,95 @@
+// autodt match SOURCE_SET TARGET_SET --output M.csv: the pose correspondence training uses.
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "autodt/acap/acap.h"
+#include "autodt/core/error.h"
+#include "autodt/io/staged_output.h"
+#include "autodt/match/correspondence.h"
+#include "autodt/mesh/shape_set.h"
+#include "command.h"
+#include "lfd_common.h"
+
+namespace autodt::cli {
+namespace {
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+int run_match(const Args& args) {
+  const std::string output = args.required("output");
+  const int threads = thread_count(args);
+  const ShapeSet s = load_shape_set(args.positional[0]);
+  const ShapeSet t = load_shape_set(args.positional[1]);
+  const int rest_s = resolve_rest_index(s, args.get_or("rest-source", "0"));
+  const int rest_t = resolve_rest_index(t, args.get_or("rest-target", "0"));
+  const ProgressCallback progress = lfd_progress_line();
+  const auto ds = lfd_descriptors(s.shapes, s.F, threads, progress);
+  const auto dt = lfd_descriptors(t.shapes, t.F, threads, progress);
+  const auto d = lfd_distance_matrix(ds, dt, threads);
+  Eigen::MatrixXd lfd(s.size(), t.size());
+  for (int i = 0; i < s.size(); ++i)
+    for (int j = 0; j < t.size(); ++j) lfd(i, j) = d[i][j];
+  const auto fs_ = AcapExtractor(s.shapes[rest_s], s.F).features(s.shapes, threads);
+  const auto ft = AcapExtractor(t.shapes[rest_t], t.F).features(t.shapes, threads);
+  const Correspondence c = correspond(fs_, ft, lfd, CorrespondenceOptions{});
+
+  std::ostringstream csv;
+  for (const auto& name : t.names) csv << "," << csv_field(name);
+  csv << "\n";
+  char number[32];
+  for (int i = 0; i < s.size(); ++i) {
+    csv << csv_field(s.names[i]);
+    for (int j = 0; j < t.size(); ++j) {
+      std::snprintf(number, sizeof number, "%.6g", c.distance(i, j));
+      csv << "," << number;
+    }
+    csv << "\n";
+  }
+  write_file_atomically(output, csv.str());
+
+  if (args.has("json")) {
+    nlohmann::json partners = nlohmann::json::array(), candidates = nlohmann::json::array();
+    for (int i = 0; i < s.size(); ++i) partners.push_back({{"source", s.names[i]}, {"target", t.names[c.partner[i]]}});
+    for (const auto& k : c.candidates) {
+      candidates.push_back({{"alpha", k.alpha}, {"epsilon", k.epsilon}, {"gw_term", k.gw_term},
+                            {"linear_term", k.linear_term}, {"score", k.score}});
+    }
+    const nlohmann::json j = {{"alpha", c.alpha}, {"epsilon", c.epsilon}, {"hubness", CorrespondenceOptions{}.hubness},
+                              {"partners", partners}, {"candidates", candidates}};
+    std::cout << j.dump(2) << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+AUTODT_REGISTER_COMMAND((CommandSpec{
+    "match",
+    "which target shape answers which source shape: the pose correspondence training uses (CSV)",
+    "usage: autodt match SOURCE_SET TARGET_SET --output M.csv [--json] [--rest-source FILE|INDEX]\n"
+    "                    [--rest-target FILE|INDEX] [--threads N]\n\n"
+    "Pairs the poses of two characters that share nothing (no correspondences, landmarks or paired\n"
+    "shapes): a fused Gromov-Wasserstein coupling of the two sets' own pose distances (ACAP features,\n"
+    "each set against its rest shape) and their light field distances (double-centred), with the\n"
+    "weight of the light field term chosen for this pair by an unsupervised criterion. Writes the\n"
+    "matrix in lfd-matrix's CSV format: a header row with an empty first cell and the target's file\n"
+    "names, then one row per source file: its name, then its distances to the target shapes (lower\n"
+    "is more alike; a source shape's partner is its row's minimum).\n\n"
+    "  --output M.csv      the file to write (replaced atomically)\n"
+    "  --json              print each source shape's chosen partner, the chosen weight (alpha) and\n"
+    "                      entropic epsilon, and every candidate tried, as one JSON object\n"
+    "  --rest-source, --rest-target   each set's rest shape (index or file name; default the first)\n"
+    "  --threads N         worker threads (default: all cores)\n",
+    {{"output", true}, {"json", false}, {"rest-source", true}, {"rest-target", true}, {"threads", true}},
+    2,
+    2,
+    run_match}));
+
+}  // namespace autodt::cli

@@ -1,0 +1,131 @@
+#include "autodt/match/correspondence.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "autodt/core/error.h"
+#include "autodt/match/gromov_wasserstein.h"
+
+namespace autodt {
+namespace {
+
+// Scaled to [0, 1] (a constant matrix becomes 0).
+Eigen::MatrixXd unit_range(const Eigen::MatrixXd& m) {
+  const double lo = m.minCoeff(), span = m.maxCoeff() - lo;
+  return span > 0 ? Eigen::MatrixXd((m.array() - lo) / span) : Eigen::MatrixXd::Zero(m.rows(), m.cols());
+}
+
+// Scaled to max 1 (within-set distances are >= 0 with a zero diagonal).
+Eigen::MatrixXd unit_max(const Eigen::MatrixXd& m) {
+  const double hi = m.maxCoeff();
+  return hi > 0 ? Eigen::MatrixXd(m / hi) : m;
+}
+
+std::vector<int> row_argmax(const Eigen::MatrixXd& m) {
+  std::vector<int> out(m.rows());
+  for (Eigen::Index i = 0; i < m.rows(); ++i) m.row(i).maxCoeff(&out[i]);
+  return out;
+}
+
+void check_candidates(const CorrespondenceOptions& o) {
+  if (o.alphas.empty() || o.epsilons.empty()) throw UsageError("correspondence: no candidate alpha or epsilon");
+  for (double a : o.alphas)
+    if (!(a >= 0 && a <= 1)) throw UsageError("correspondence: alpha " + std::to_string(a) + " lies outside [0, 1]");
+  for (double e : o.epsilons)
+    if (!(e > 0) || !std::isfinite(e)) throw UsageError("correspondence: epsilon must be > 0");
+  if (!(o.hubness >= 0 && o.hubness <= 1)) throw UsageError("correspondence: hubness lambda lies outside [0, 1]");
+  if (o.starts < 1) throw UsageError("correspondence: starts must be at least 1");
+}
+
+}  // namespace
+
+Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, PoseDistance kind) {
+  if (features.empty()) throw UsageError("pose distances: the set is empty");
+  const Eigen::Index V = features.front().rows();
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    if (features[i].rows() != V) {
+      throw UsageError("pose distances: shape " + std::to_string(i) + " has " + std::to_string(features[i].rows()) +
+                       " vertices, shape 0 has " + std::to_string(V));
+    }
+  }
+  const int channels = kind == PoseDistance::kAcapRotations ? 3 : 9;
+  const int n = static_cast<int>(features.size());
+  Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n, n);
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b) {
+      const double sq = (features[a].leftCols(channels) - features[b].leftCols(channels)).squaredNorm();
+      d(a, b) = d(b, a) = std::sqrt(sq / std::max<Eigen::Index>(V, 1));
+    }
+  return d;
+}
+
+Eigen::MatrixXd hubness_corrected(const Eigen::MatrixXd& d, double lambda) {
+  const Eigen::VectorXd rows = d.rowwise().mean();
+  const Eigen::RowVectorXd cols = d.colwise().mean();
+  return d - lambda * (rows.replicate(1, d.cols()) + cols.replicate(d.rows(), 1) -
+                       Eigen::MatrixXd::Constant(d.rows(), d.cols(), d.mean()));
+}
+
+Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Eigen::MatrixXd& Ct,
+                                             const Eigen::MatrixXd& lfd, const CorrespondenceOptions& o) {
+  check_candidates(o);
+  if (lfd.rows() != Cs.rows() || lfd.cols() != Ct.rows()) {
+    throw UsageError("correspondence: the light field distances are " + std::to_string(lfd.rows()) + " by " +
+                     std::to_string(lfd.cols()) + ", the sets have " + std::to_string(Cs.rows()) + " and " +
+                     std::to_string(Ct.rows()) + " shapes");
+  }
+  if (!lfd.allFinite()) throw UsageError("correspondence: the light field distances have non-finite entries");
+  const Eigen::MatrixXd cs = unit_max(Cs), ct = unit_max(Ct);
+  const Eigen::MatrixXd cross = unit_range(hubness_corrected(lfd, o.hubness));
+
+  Correspondence out;
+  for (double epsilon : o.epsilons)
+    for (double alpha : o.alphas) {
+      GromovWassersteinOptions g;
+      g.alpha = alpha;
+      g.epsilon = epsilon;
+      g.starts = o.starts;
+      g.seed = o.seed;
+      const GromovWassersteinResult r = fused_gromov_wasserstein(cs, ct, cross, g);
+      CorrespondenceCandidate c;
+      c.alpha = alpha;
+      c.epsilon = epsilon;
+      c.objective = r.objective;
+      c.gw_term = r.gw_term;
+      c.linear_term = r.linear_term;
+      c.partner = row_argmax(r.coupling);
+      c.distance = -epsilon * r.log_coupling;
+      c.distance.array() -= c.distance.minCoeff();
+      out.candidates.push_back(c);
+    }
+  // Unsupervised choice: the candidate nearest to both ideals (each term over the candidates scaled
+  // to [0, 1]: 0 the least structural distortion, 0 the least cross cost), the knee of the trade-off.
+  double gw_lo = INFINITY, gw_hi = -INFINITY, lin_lo = INFINITY, lin_hi = -INFINITY;
+  for (const auto& c : out.candidates) {
+    gw_lo = std::min(gw_lo, c.gw_term), gw_hi = std::max(gw_hi, c.gw_term);
+    lin_lo = std::min(lin_lo, c.linear_term), lin_hi = std::max(lin_hi, c.linear_term);
+  }
+  std::size_t chosen = 0;
+  for (std::size_t k = 0; k < out.candidates.size(); ++k) {
+    auto& c = out.candidates[k];
+    const double a = gw_hi > gw_lo ? (c.gw_term - gw_lo) / (gw_hi - gw_lo) : 0.0;
+    const double b = lin_hi > lin_lo ? (c.linear_term - lin_lo) / (lin_hi - lin_lo) : 0.0;
+    c.score = std::hypot(a, b);
+    if (c.score < out.candidates[chosen].score) chosen = k;
+  }
+  const auto& c = out.candidates[chosen];
+  out.alpha = c.alpha;
+  out.epsilon = c.epsilon;
+  out.partner = c.partner;
+  out.distance = c.distance;
+  return out;
+}
+
+Correspondence correspond(const std::vector<AcapFeatures>& source, const std::vector<AcapFeatures>& target,
+                          const Eigen::MatrixXd& lfd, const CorrespondenceOptions& options) {
+  return correspondence_from_distances(pose_distance_matrix(source, options.within),
+                                       pose_distance_matrix(target, options.within), lfd, options);
+}
+
+}  // namespace autodt

@@ -1,0 +1,223 @@
+// Fused Gromov-Wasserstein and the pose correspondence built on it: cases with known answers, the
+// unsupervised choice, bad input, and the `autodt match` command.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include "autodt/core/error.h"
+#include "autodt/match/correspondence.h"
+#include "autodt/match/gromov_wasserstein.h"
+#include "autodt/synth/synthetic.h"
+#include "test_data.h"
+
+namespace fs = std::filesystem;
+using autodt::test::run_cli;
+using autodt::test::TempDir;
+
+namespace {
+
+Eigen::MatrixXd pairwise(const Eigen::MatrixXd& X) {
+  Eigen::MatrixXd d(X.rows(), X.rows());
+  for (int i = 0; i < X.rows(); ++i)
+    for (int j = 0; j < X.rows(); ++j) d(i, j) = (X.row(i) - X.row(j)).norm();
+  return d;
+}
+
+std::vector<int> row_argmax(const Eigen::MatrixXd& m) {
+  std::vector<int> out(m.rows());
+  for (int i = 0; i < m.rows(); ++i) m.row(i).maxCoeff(&out[i]);
+  return out;
+}
+
+// A generic point set (no isometry but the identity maps it to itself), seeded.
+Eigen::MatrixXd points(int n, int dim, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::MatrixXd X(n, dim);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < dim; ++k) X(i, k) = u(rng);
+  return X;
+}
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+}  // namespace
+
+TEST(GromovWasserstein, RecoversAPermutationFromStructureAlone) {
+  const int n = 14;
+  const Eigen::MatrixXd X = points(n, 3, 5);
+  std::vector<int> perm(n);
+  std::iota(perm.begin(), perm.end(), 0);
+  std::shuffle(perm.begin(), perm.end(), std::mt19937(9));
+  // Target point a is source point perm[a]: the answer for source i is the a with perm[a] == i.
+  Eigen::MatrixXd Y(n, 3);
+  for (int a = 0; a < n; ++a) Y.row(a) = X.row(perm[a]);
+  const Eigen::MatrixXd Cs = pairwise(X), Ct = pairwise(Y);
+  autodt::GromovWassersteinOptions o;
+  o.alpha = 0;
+  o.epsilon = 0.005;
+  o.starts = 8;
+  const auto r = autodt::fused_gromov_wasserstein(Cs / Cs.maxCoeff(), Ct / Ct.maxCoeff(), {}, o);
+  const auto partner = row_argmax(r.coupling);
+  for (int a = 0; a < n; ++a) EXPECT_EQ(partner[perm[a]], a) << "target " << a;
+  // A coupling: rows sum to 1/#S, columns to 1/#T (within Sinkhorn's tolerance).
+  EXPECT_NEAR((r.coupling.rowwise().sum().array() - 1.0 / n).abs().maxCoeff(), 0, 1e-6);
+  EXPECT_NEAR((r.coupling.colwise().sum().array() - 1.0 / n).abs().maxCoeff(), 0, 1e-6);
+  EXPECT_EQ(static_cast<int>(r.start_objectives.size()), 8);
+  EXPECT_LE(r.objective, *std::min_element(r.start_objectives.begin(), r.start_objectives.end()) + 1e-15);
+}
+
+TEST(GromovWasserstein, LinearTermBreaksAMirrorSymmetry) {
+  // A set symmetric about x = 0: point k and point k + h are mirror images. Structure alone cannot
+  // tell the identity from the mirror map; a noisy cross term that only knows the sign of x can.
+  const int h = 8, n = 2 * h;
+  Eigen::MatrixXd X = points(h, 2, 3);
+  X.col(0) = X.col(0).cwiseAbs().array() + 0.2;
+  Eigen::MatrixXd Xm(n, 2);
+  Xm.topRows(h) = X;
+  Xm.bottomRows(h) = X;
+  Xm.bottomRows(h).col(0) *= -1;
+  const Eigen::MatrixXd C = pairwise(Xm) / pairwise(Xm).maxCoeff();
+  // Cross cost: 0 for points on the same side, 1 across, plus noise: on its own the cross term picks
+  // a partner at random among the points of the right side, so it is wrong for most points.
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(0, 0.3);
+  Eigen::MatrixXd M(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) M(i, j) = ((Xm(i, 0) > 0) != (Xm(j, 0) > 0) ? 1.0 : 0.0) + u(rng);
+  int cross_alone = 0;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Index j;
+    M.row(i).minCoeff(&j);
+    cross_alone += j == i;
+  }
+  EXPECT_LT(cross_alone, n / 2);
+
+  autodt::GromovWassersteinOptions o;
+  o.epsilon = 0.005;
+  o.starts = 6;
+  o.alpha = 0;
+  const auto gw = autodt::fused_gromov_wasserstein(C, C, M, o);
+  // Identity and mirror are equally good for structure alone.
+  Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(n, n) / n, mirror = Eigen::MatrixXd::Zero(n, n);
+  for (int k = 0; k < h; ++k) mirror(k, k + h) = mirror(k + h, k) = 1.0 / n;
+  auto gw_value = [&](const Eigen::MatrixXd& P) {
+    double sum = 0;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        for (int k = 0; k < n; ++k)
+          for (int l = 0; l < n; ++l) sum += std::pow(C(i, k) - C(j, l), 2) * P(i, j) * P(k, l);
+    return sum;
+  };
+  EXPECT_NEAR(gw_value(identity), gw_value(mirror), 1e-12);
+  EXPECT_NEAR(gw.gw_term, gw_value(gw.coupling), 1e-9);
+
+  o.alpha = 0.02;
+  const auto fused = autodt::fused_gromov_wasserstein(C, C, M, o);
+  const auto partner = row_argmax(fused.coupling);
+  for (int i = 0; i < n; ++i) EXPECT_EQ(partner[i], i) << "point " << i;
+  EXPECT_LT(fused.linear_term, M.cwiseProduct(mirror).sum());
+}
+
+TEST(GromovWasserstein, BadInputIsRefused) {
+  const Eigen::MatrixXd C = pairwise(points(5, 2, 1));
+  autodt::GromovWassersteinOptions o;
+  EXPECT_THROW(autodt::fused_gromov_wasserstein(Eigen::MatrixXd::Zero(3, 4), C, {}, o), autodt::UsageError);
+  Eigen::MatrixXd asym = C;
+  asym(0, 1) += 0.5;
+  EXPECT_THROW(autodt::fused_gromov_wasserstein(asym, C, {}, o), autodt::UsageError);
+  Eigen::MatrixXd nan = C;
+  nan(1, 2) = nan(2, 1) = std::nan("");
+  EXPECT_THROW(autodt::fused_gromov_wasserstein(nan, C, {}, o), autodt::UsageError);
+  EXPECT_THROW(autodt::fused_gromov_wasserstein(Eigen::MatrixXd::Zero(1, 1), C, {}, o), autodt::UsageError);
+  o.alpha = 0.5;
+  EXPECT_THROW(autodt::fused_gromov_wasserstein(C, C, Eigen::MatrixXd::Zero(5, 4), o), autodt::UsageError);
+  o.alpha = 1.5;
+  EXPECT_THROW(autodt::fused_gromov_wasserstein(C, C, Eigen::MatrixXd::Zero(5, 5), o), autodt::UsageError);
+  o.alpha = 0.5;
+  o.epsilon = 0;
+  EXPECT_THROW(autodt::fused_gromov_wasserstein(C, C, Eigen::MatrixXd::Zero(5, 5), o), autodt::UsageError);
+
+  autodt::CorrespondenceOptions co;
+  EXPECT_THROW(autodt::correspondence_from_distances(C, C, Eigen::MatrixXd::Zero(5, 4), co), autodt::UsageError);
+  co.alphas = {};
+  EXPECT_THROW(autodt::correspondence_from_distances(C, C, Eigen::MatrixXd::Zero(5, 5), co), autodt::UsageError);
+  std::vector<autodt::AcapFeatures> ragged = {autodt::identity_features(4), autodt::identity_features(5)};
+  EXPECT_THROW(autodt::pose_distance_matrix(ragged), autodt::UsageError);
+  EXPECT_THROW(autodt::pose_distance_matrix({}), autodt::UsageError);
+}
+
+TEST(Correspondence, ChoosesOneOfItsCandidatesAndRecordsIt) {
+  // The mirror case through the whole correspondence: the chosen partner of every point is itself.
+  const int h = 6, n = 2 * h;
+  Eigen::MatrixXd X = points(h, 2, 8);
+  X.col(0) = X.col(0).cwiseAbs().array() + 0.2;
+  Eigen::MatrixXd Xm(n, 2);
+  Xm.topRows(h) = X;
+  Xm.bottomRows(h) = X;
+  Xm.bottomRows(h).col(0) *= -1;
+  const Eigen::MatrixXd C = pairwise(Xm);
+  // A "light field distance": large across sides, in raw units.
+  Eigen::MatrixXd lfd(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) lfd(i, j) = 1000 + 4000 * ((Xm(i, 0) > 0) != (Xm(j, 0) > 0)) + 300 * (Xm.row(i) - Xm.row(j)).norm();
+  autodt::CorrespondenceOptions o;
+  o.alphas = {0.05, 0.2, 0.5};
+  const auto c = autodt::correspondence_from_distances(C, C, lfd, o);
+  ASSERT_EQ(c.candidates.size(), 3u);
+  bool found = false;
+  for (const auto& k : c.candidates) found |= k.alpha == c.alpha && k.epsilon == c.epsilon;
+  EXPECT_TRUE(found);
+  ASSERT_EQ(c.distance.rows(), n);
+  ASSERT_EQ(c.distance.cols(), n);
+  EXPECT_DOUBLE_EQ(c.distance.minCoeff(), 0.0);
+  for (int i = 0; i < n; ++i) {
+    Eigen::Index j;
+    c.distance.row(i).minCoeff(&j);
+    EXPECT_EQ(c.partner[i], j);
+    EXPECT_EQ(c.partner[i], i);
+  }
+}
+
+TEST(MatchCli, WritesTheMatrixAndPartnersAndRefusesBadInput) {
+  TempDir tmp;
+  autodt::synth::PairOptions po;
+  po.seed = 3;
+  po.train = 8;
+  po.test = 1;
+  autodt::synth::write_pair(autodt::synth::make_bars_pair(po), tmp / "bars");
+  const fs::path s = tmp / "bars" / "source_train", t = tmp / "bars" / "target_train";
+  const auto r = run_cli("match " + q(s) + " " + q(t) + " --output " + q(tmp / "m.csv") + " --json --threads 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(tmp / "m.csv");
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.substr(0, 9), ",000.obj,");
+  int rows = 0;
+  while (std::getline(in, line)) {
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 8) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 8);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["partners"].size(), 8u);
+  EXPECT_EQ(j["partners"][0]["source"], "000.obj");
+  EXPECT_TRUE(j.contains("alpha"));
+  EXPECT_TRUE(j.contains("candidates"));
+
+  const auto missing = run_cli("match " + q(tmp / "nowhere") + " " + q(t) + " --output " + q(tmp / "x.csv"));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("nowhere"), std::string::npos) << missing.err;
+  EXPECT_FALSE(fs::exists(tmp / "x.csv"));
+  const auto no_output = run_cli("match " + q(s) + " " + q(t));
+  EXPECT_EQ(no_output.exit_code, 2);
+  const auto bad_rest = run_cli("match " + q(s) + " " + q(t) + " --output " + q(tmp / "x.csv") + " --rest-source 99");
+  EXPECT_EQ(bad_rest.exit_code, 2) << bad_rest.err;
+  EXPECT_FALSE(fs::exists(tmp / "x.csv"));
+}
