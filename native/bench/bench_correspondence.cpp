@@ -11,6 +11,8 @@
 // top-1 %, top-3 %, and for synthetic pairs the mean joint-angle distance of each row's nearest.
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -151,27 +153,50 @@ int main(int argc, char** argv) {
     print_row(name, "raw LFD", lfd, truth);
     print_row(name, "LFD hubness lambda 1", autodt::hubness_corrected(lfd, 1.0), truth);
 
-    for (PoseDistance within : {PoseDistance::kAcapFeatures, PoseDistance::kAcapRotations}) {
-      const std::string wname = within == PoseDistance::kAcapFeatures ? "ACAP" : "ACAP rot";
-      const Eigen::MatrixXd Cs = pose_distance_matrix(fs_, within), Ct = pose_distance_matrix(ft, within);
-      for (double eps : {0.01, 0.02, 0.05}) {
+    // The product's signal (the library's defaults) and, with BENCH_ALL set, the variants measured
+    // while choosing them: another hubness lambda for the cross term, other epsilons, and the
+    // linearised cost without the Sinkhorn potentials as the matrix (the record of what did not help).
+    const bool all = std::getenv("BENCH_ALL") != nullptr;
+    const Eigen::MatrixXd Cs = pose_distance_matrix(fs_), Ct = pose_distance_matrix(ft);
+    const Eigen::MatrixXd cs = Cs / Cs.maxCoeff(), ct = Ct / Ct.maxCoeff();
+    for (double lambda : {1.0, 0.0})
+      for (double eps : {0.02, 0.01, 0.005}) {
+        const bool product = lambda == 1.0 && eps == 0.02;
+        if (!all && !product) continue;
         CorrespondenceOptions o;
-        o.within = within;
+        o.hubness = lambda;
         o.epsilons = {eps};
-        o.alphas = {0.0, 0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0};
+        CorrespondenceOptions alone = o;
+        alone.alphas = {0.0};
+        const Correspondence gw = correspondence_from_distances(Cs, Ct, lfd, alone);
         const Correspondence c = correspondence_from_distances(Cs, Ct, lfd, o);
+        const Eigen::MatrixXd cross = [&] {
+          const Eigen::MatrixXd h = autodt::hubness_corrected(lfd, lambda);
+          return Eigen::MatrixXd((h.array() - h.minCoeff()) / (h.maxCoeff() - h.minCoeff()));
+        }();
+        char config[96], label[160], note[96];
+        std::snprintf(config, sizeof config, "%sfused GW (LFD lambda %.0f, eps %.3f)", product ? "" : "variant: ", lambda, eps);
+        std::snprintf(label, sizeof label, "%s alpha 0 (GW alone)", config);
+        std::snprintf(note, sizeof note, "distortion %.5f", gw.candidates[0].score);
+        print_row(name, label, gw.distance, truth, note);
         for (const auto& cand : c.candidates) {
-          char label[128];
-          std::snprintf(label, sizeof label, "fused GW %s alpha %.2f eps %.2f", wname.c_str(), cand.alpha, eps);
-          char note[128];
-          std::snprintf(note, sizeof note, "gw %.4f lin %.4f score %.3f", cand.gw_term, cand.linear_term, cand.score);
+          std::snprintf(label, sizeof label, "%s alpha %.2f", config, cand.alpha);
+          std::snprintf(note, sizeof note, "distortion %.5f", cand.score);
           print_row(name, label, cand.distance, truth, note);
+          if (!all) continue;
+          // The linearised cost itself: i's distance profile against j's under the coupling, plus
+          // the cross term (-epsilon log P less the Sinkhorn potentials).
+          const Eigen::ArrayXXd w = (-cand.distance.array() / eps).exp();
+          const Eigen::MatrixXd P = (w / w.sum()).matrix();
+          const Eigen::MatrixXd constC = (cs.cwiseProduct(cs).rowwise().mean()).replicate(1, t.size()) +
+                                         (ct.cwiseProduct(ct).rowwise().mean()).transpose().replicate(s.size(), 1);
+          const Eigen::MatrixXd residual = (1 - cand.alpha) * 2 * (constC - 2 * cs * P * ct) + cand.alpha * cross;
+          std::snprintf(label, sizeof label, "variant: %s alpha %.2f, linearised cost as the matrix", config, cand.alpha);
+          print_row(name, label, residual, truth);
         }
-        char label[128];
-        std::snprintf(label, sizeof label, "fused GW %s chosen (alpha %.2f) eps %.2f", wname.c_str(), c.alpha, eps);
+        std::snprintf(label, sizeof label, "%s CHOSEN (alpha %.2f)%s", config, c.alpha, product ? ": autodt match" : "");
         print_row(name, label, c.distance, truth);
       }
-    }
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "bench_correspondence: " << e.what() << "\n";

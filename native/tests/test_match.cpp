@@ -189,7 +189,7 @@ TEST(MatchCli, WritesTheMatrixAndPartnersAndRefusesBadInput) {
   TempDir tmp;
   autodt::synth::PairOptions po;
   po.seed = 3;
-  po.train = 8;
+  po.train = 6;
   po.test = 1;
   autodt::synth::write_pair(autodt::synth::make_bars_pair(po), tmp / "bars");
   const fs::path s = tmp / "bars" / "source_train", t = tmp / "bars" / "target_train";
@@ -201,12 +201,12 @@ TEST(MatchCli, WritesTheMatrixAndPartnersAndRefusesBadInput) {
   EXPECT_EQ(header.substr(0, 9), ",000.obj,");
   int rows = 0;
   while (std::getline(in, line)) {
-    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 8) << line;
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 6) << line;
     ++rows;
   }
-  EXPECT_EQ(rows, 8);
+  EXPECT_EQ(rows, 6);
   const auto j = nlohmann::json::parse(r.out);
-  EXPECT_EQ(j["partners"].size(), 8u);
+  EXPECT_EQ(j["partners"].size(), 6u);
   EXPECT_EQ(j["partners"][0]["source"], "000.obj");
   EXPECT_TRUE(j.contains("alpha"));
   EXPECT_TRUE(j.contains("candidates"));

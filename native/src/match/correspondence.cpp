@@ -38,9 +38,7 @@ void check_candidates(const CorrespondenceOptions& o) {
   if (o.starts < 1) throw UsageError("correspondence: starts must be at least 1");
 }
 
-}  // namespace
-
-Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, PoseDistance kind) {
+void check_features(const std::vector<AcapFeatures>& features) {
   if (features.empty()) throw UsageError("pose distances: the set is empty");
   const Eigen::Index V = features.front().rows();
   for (std::size_t i = 0; i < features.size(); ++i) {
@@ -49,6 +47,13 @@ Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, 
                        " vertices, shape 0 has " + std::to_string(V));
     }
   }
+}
+
+}  // namespace
+
+Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, PoseDistance kind) {
+  check_features(features);
+  const Eigen::Index V = features.front().rows();
   const int channels = kind == PoseDistance::kAcapRotations ? 3 : 9;
   const int n = static_cast<int>(features.size());
   Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n, n);
@@ -80,7 +85,7 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
   const Eigen::MatrixXd cross = unit_range(hubness_corrected(lfd, o.hubness));
 
   Correspondence out;
-  for (double epsilon : o.epsilons)
+  for (double epsilon : o.epsilons) {
     for (double alpha : o.alphas) {
       GromovWassersteinOptions g;
       g.alpha = alpha;
@@ -99,19 +104,15 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
       c.distance.array() -= c.distance.minCoeff();
       out.candidates.push_back(c);
     }
-  // Unsupervised choice: the candidate nearest to both ideals (each term over the candidates scaled
-  // to [0, 1]: 0 the least structural distortion, 0 the least cross cost), the knee of the trade-off.
-  double gw_lo = INFINITY, gw_hi = -INFINITY, lin_lo = INFINITY, lin_hi = -INFINITY;
-  for (const auto& c : out.candidates) {
-    gw_lo = std::min(gw_lo, c.gw_term), gw_hi = std::max(gw_hi, c.gw_term);
-    lin_lo = std::min(lin_lo, c.linear_term), lin_hi = std::max(lin_hi, c.linear_term);
   }
+  // Unsupervised choice: the candidate whose partner map keeps the within-set distances best.
   std::size_t chosen = 0;
   for (std::size_t k = 0; k < out.candidates.size(); ++k) {
     auto& c = out.candidates[k];
-    const double a = gw_hi > gw_lo ? (c.gw_term - gw_lo) / (gw_hi - gw_lo) : 0.0;
-    const double b = lin_hi > lin_lo ? (c.linear_term - lin_lo) / (lin_hi - lin_lo) : 0.0;
-    c.score = std::hypot(a, b);
+    double sum = 0;
+    for (Eigen::Index a = 0; a < cs.rows(); ++a)
+      for (Eigen::Index b = 0; b < cs.rows(); ++b) sum += std::pow(cs(a, b) - ct(c.partner[a], c.partner[b]), 2);
+    c.score = sum / static_cast<double>(cs.rows() * cs.rows());
     if (c.score < out.candidates[chosen].score) chosen = k;
   }
   const auto& c = out.candidates[chosen];

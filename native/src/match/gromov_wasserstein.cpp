@@ -125,13 +125,7 @@ GromovWassersteinResult fused_gromov_wasserstein(const Eigen::MatrixXd& Cs, cons
   for (int start = 0; start < o.starts; ++start) {
     Eigen::MatrixXd P = Eigen::MatrixXd::Constant(S, T, 1.0 / (S * T)), logP;
     Eigen::VectorXd f, g;
-    if (start == 0 && o.initial.size() > 0) {
-      if (o.initial.rows() != S || o.initial.cols() != T || !o.initial.allFinite() || o.initial.minCoeff() < 0) {
-        throw UsageError("Gromov-Wasserstein: the initial coupling is not a non-negative " + std::to_string(S) + " by " +
-                         std::to_string(T) + " matrix");
-      }
-      P = o.initial / o.initial.sum();
-    } else if (start > 0) {  // a random, fairly peaked coupling
+    if (start > 0) {  // a random, fairly peaked coupling
       Eigen::MatrixXd R(S, T);
       for (Eigen::Index i = 0; i < S; ++i)
         for (Eigen::Index j = 0; j < T; ++j) R(i, j) = rng.uniform();

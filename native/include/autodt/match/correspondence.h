@@ -7,7 +7,8 @@
 // sets corrected for hubness (d - lambda (row means + column means - overall mean)). Structure alone
 // cannot tell a set from its mirror image or a gait from its time reversal; the cross term breaks
 // those ties. Its weight alpha (and the entropic epsilon) are chosen per pair of sets from candidates
-// by an unsupervised criterion (no ground truth; see CorrespondenceOptions). Our notes and the
+// by an unsupervised criterion, the structural distortion of the resulting map (no ground truth; see
+// CorrespondenceOptions). Our notes and the
 // measurements behind the defaults: shared/specs/correspondence.md, scripts/bench-correspondence.sh.
 #pragma once
 
@@ -41,16 +42,22 @@ struct CorrespondenceOptions {
   // The cross term: the light field distances corrected with this lambda (in [0, 1]), then scaled
   // to [0, 1].
   double hubness = 1.0;
-  // Candidate weights of the cross term and entropic regularisations (each in the units of the
-  // scaled costs); every pair is solved and one chosen by `selection`. One value each fixes them.
-  std::vector<double> alphas = {0.05, 0.1, 0.2, 0.35, 0.5, 0.75};
+  // Candidate weights of the cross term and entropic regularisations (in the units of the scaled
+  // costs: within-set distances scaled to max 1, the cross term to [0, 1]). Every combination is
+  // solved and the one whose partner map distorts the within-set distances least is chosen:
+  //   score = mean over source pairs (a, b) of (Cs(a, b) - Ct(partner(a), partner(b)))^2
+  // (each matrix scaled to max 1), which needs no ground truth. alpha 0 is no candidate by default:
+  // structure alone cannot tell a pose from its mirror image, and at epsilon 0.02 its entropic
+  // solution is a blur (scripts/bench-correspondence.sh). One value each fixes them.
+  std::vector<double> alphas = {0.02, 0.05, 0.1, 0.2, 0.35, 0.5};
   std::vector<double> epsilons = {0.02};
   int starts = 5;  // per candidate (best by the fused objective)
   std::uint64_t seed = 1;
 };
 
 // One candidate's solve: its values, the fused objective of its coupling, the two terms, the
-// unsupervised score the choice minimises, and its distance matrix and partners (as below).
+// unsupervised score the choice minimises (the partner map's distortion, see above), and its distance
+// matrix and partners (as below).
 struct CorrespondenceCandidate {
   double alpha = 0, epsilon = 0;
   double objective = 0, gw_term = 0, linear_term = 0;

@@ -29,9 +29,6 @@ struct GromovWassersteinOptions {
   double tolerance = 1e-7;             // outer: stop when the coupling moves less (L1, total mass 1)
   double sinkhorn_tolerance = 1e-9;    // Sinkhorn: stop when the row marginals are this close (L1)
   std::uint64_t seed = 1;              // of the random starts
-  // When not empty (#S by #T, a coupling), start 0 begins from it instead of p q^T: a warm start,
-  // e.g. the solution for a larger alpha (continuation from the cross term towards structure).
-  Eigen::MatrixXd initial;
 };
 
 // coupling      #S by #T, the best start's coupling (rows sum to 1/#S, columns to 1/#T)
