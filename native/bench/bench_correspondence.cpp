@@ -75,6 +75,28 @@ Eigen::MatrixXd lfd_matrix(const ShapeSet& s, const ShapeSet& t, const fs::path&
   return m;
 }
 
+// Relative descriptors (shared/specs/correspondence.md): each shape's LFD descriptor less its own
+// character's rest descriptor, compared view by view at the same cameras (no rotation search), with
+// lfd_view_cost's weights (ART 1, Fourier 2, circularity 2, eccentricity 1). #S by #T.
+Eigen::MatrixXd relative_descriptor_matrix(const ShapeSet& s, const ShapeSet& t, int threads) {
+  const auto ds = lfd_descriptors(s.shapes, s.F, threads), dt = lfd_descriptors(t.shapes, t.F, threads);
+  auto change = [](const std::vector<LfdDescriptor>& d) {
+    Eigen::MatrixXd m(d.size(), kLfdDescriptorBytes);
+    for (std::size_t i = 0; i < d.size(); ++i)
+      for (int b = 0; b < kLfdDescriptorBytes; ++b) {
+        const int k = b % kLfdBytesPerView;
+        const double w = k < kLfdArtBytes ? 1.0 : k < kLfdArtBytes + kLfdFourierBytes ? 2.0 : k == kLfdBytesPerView - 2 ? 2.0 : 1.0;
+        m(i, b) = w * (double(d[i].bytes[b]) - double(d[0].bytes[b]));
+      }
+    return m;
+  };
+  const Eigen::MatrixXd a = change(ds), b = change(dt);
+  Eigen::MatrixXd out(a.rows(), b.rows());
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    for (Eigen::Index j = 0; j < b.rows(); ++j) out(i, j) = (a.row(i) - b.row(j)).cwiseAbs().sum();
+  return out;
+}
+
 struct Truth {
   std::vector<int> partner;      // #S, the true target of each source shape
   Eigen::MatrixXd joint;         // #S by #T joint-angle distances (synthetic), else empty
@@ -152,11 +174,19 @@ int main(int argc, char** argv) {
     }
     print_row(name, "raw LFD", lfd, truth);
     print_row(name, "LFD hubness lambda 1", autodt::hubness_corrected(lfd, 1.0), truth);
+    const bool all = std::getenv("BENCH_ALL") != nullptr;
+    if (all) {
+      const Eigen::MatrixXd rel = relative_descriptor_matrix(s, t, threads);
+      print_row(name, "variant: relative descriptors, double-centred", autodt::hubness_corrected(rel, 1.0), truth);
+      const Eigen::MatrixXd Cs = pose_distance_matrix(fs_), Ct = pose_distance_matrix(ft);
+      const Correspondence c = correspondence_from_distances(Cs, Ct, rel);
+      print_row(name, "variant: fused GW, relative descriptors as the cross term, CHOSEN (alpha " +
+                          std::to_string(c.alpha).substr(0, 4) + ")", c.distance, truth);
+    }
 
     // The product's signal (the library's defaults) and, with BENCH_ALL set, the variants measured
     // while choosing them: another hubness lambda for the cross term, other epsilons, and the
     // linearised cost without the Sinkhorn potentials as the matrix (the record of what did not help).
-    const bool all = std::getenv("BENCH_ALL") != nullptr;
     const Eigen::MatrixXd Cs = pose_distance_matrix(fs_), Ct = pose_distance_matrix(ft);
     const Eigen::MatrixXd cs = Cs / Cs.maxCoeff(), ct = Ct / Ct.maxCoeff();
     for (double lambda : {1.0, 0.0})
