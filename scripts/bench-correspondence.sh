@@ -28,7 +28,7 @@ mkdir -p "$out"
 generate() {  # generate PAIR SEED DIR (cached: regenerated when missing or older than the binary)
   if [ ! -f "$3/synthetic.json" ] || [ "$autodt" -nt "$3/synthetic.json" ]; then
     "$autodt" generate "$1" --output "$3" --seed "$2" >/dev/null
-    rm -f "$out/cache/$(basename "$3").lfd.txt"
+    rm -rf "$out/cache/$(basename "$3")"
   fi
 }
 

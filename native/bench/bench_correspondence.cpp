@@ -54,47 +54,19 @@ double joint_distance(const Rotations& a, const Rotations& b) {
   return sum / a.size();
 }
 
-Eigen::MatrixXd lfd_matrix(const ShapeSet& s, const ShapeSet& t, const fs::path& cache, int threads) {
-  if (!cache.empty() && fs::exists(cache)) {
-    std::ifstream in(cache);
-    Eigen::MatrixXd m(s.size(), t.size());
-    for (int i = 0; i < s.size(); ++i)
-      for (int j = 0; j < t.size(); ++j) in >> m(i, j);
-    if (in) return m;
+// Descriptors of a set, cached as .lfd files under `cache` (when given).
+std::vector<LfdDescriptor> descriptors(const ShapeSet& set, const fs::path& cache, int threads) {
+  if (!cache.empty() && fs::exists(cache / (std::to_string(set.size() - 1) + ".lfd"))) {
+    std::vector<LfdDescriptor> d;
+    for (int i = 0; i < set.size(); ++i) d.push_back(read_lfd_descriptor(cache / (std::to_string(i) + ".lfd")));
+    return d;
   }
-  const auto ds = lfd_descriptors(s.shapes, s.F, threads), dt = lfd_descriptors(t.shapes, t.F, threads);
-  const auto d = lfd_distance_matrix(ds, dt, threads);
-  Eigen::MatrixXd m(s.size(), t.size());
-  for (int i = 0; i < s.size(); ++i)
-    for (int j = 0; j < t.size(); ++j) m(i, j) = d[i][j];
+  const auto d = lfd_descriptors(set.shapes, set.F, threads);
   if (!cache.empty()) {
-    fs::create_directories(cache.parent_path());
-    std::ofstream out(cache);
-    out << m << "\n";
+    fs::create_directories(cache);
+    for (int i = 0; i < set.size(); ++i) write_lfd_descriptor(cache / (std::to_string(i) + ".lfd"), d[i]);
   }
-  return m;
-}
-
-// Relative descriptors (shared/specs/correspondence.md): each shape's LFD descriptor less its own
-// character's rest descriptor, compared view by view at the same cameras (no rotation search), with
-// lfd_view_cost's weights (ART 1, Fourier 2, circularity 2, eccentricity 1). #S by #T.
-Eigen::MatrixXd relative_descriptor_matrix(const ShapeSet& s, const ShapeSet& t, int threads) {
-  const auto ds = lfd_descriptors(s.shapes, s.F, threads), dt = lfd_descriptors(t.shapes, t.F, threads);
-  auto change = [](const std::vector<LfdDescriptor>& d) {
-    Eigen::MatrixXd m(d.size(), kLfdDescriptorBytes);
-    for (std::size_t i = 0; i < d.size(); ++i)
-      for (int b = 0; b < kLfdDescriptorBytes; ++b) {
-        const int k = b % kLfdBytesPerView;
-        const double w = k < kLfdArtBytes ? 1.0 : k < kLfdArtBytes + kLfdFourierBytes ? 2.0 : k == kLfdBytesPerView - 2 ? 2.0 : 1.0;
-        m(i, b) = w * (double(d[i].bytes[b]) - double(d[0].bytes[b]));
-      }
-    return m;
-  };
-  const Eigen::MatrixXd a = change(ds), b = change(dt);
-  Eigen::MatrixXd out(a.rows(), b.rows());
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (Eigen::Index j = 0; j < b.rows(); ++j) out(i, j) = (a.row(i) - b.row(j)).cwiseAbs().sum();
-  return out;
+  return d;
 }
 
 struct Truth {
@@ -148,7 +120,14 @@ int main(int argc, char** argv) {
       else throw std::runtime_error("unknown argument " + a);
     }
     const ShapeSet s = load_shape_set(argv[2]), t = load_shape_set(argv[3]);
-    const Eigen::MatrixXd lfd = lfd_matrix(s, t, cache.empty() ? fs::path() : cache / (name + ".lfd.txt"), threads);
+    const fs::path pair_cache = cache.empty() ? fs::path() : cache / name;
+    const auto ds = descriptors(s, pair_cache.empty() ? fs::path() : pair_cache / "source", threads);
+    const auto dt = descriptors(t, pair_cache.empty() ? fs::path() : pair_cache / "target", threads);
+    Eigen::MatrixXd lfd(s.size(), t.size());
+    const auto d = lfd_distance_matrix(ds, dt, threads);
+    for (int i = 0; i < s.size(); ++i)
+      for (int j = 0; j < t.size(); ++j) lfd(i, j) = d[i][j];
+    const Eigen::MatrixXd rel = relative_view_distances(ds, ds[0], dt, dt[0]);
     const AcapExtractor es(s.shapes[0], s.F), et(t.shapes[0], t.F);
     const auto fs_ = es.features(s.shapes, threads), ft = et.features(t.shapes, threads);
 
@@ -173,60 +152,60 @@ int main(int argc, char** argv) {
       std::printf("| %s | (random) | - | - | - | %.3f | |\n", name.c_str(), truth.joint.mean());
     }
     print_row(name, "raw LFD", lfd, truth);
-    print_row(name, "LFD hubness lambda 1", autodt::hubness_corrected(lfd, 1.0), truth);
-    const bool all = std::getenv("BENCH_ALL") != nullptr;
-    if (all) {
-      const Eigen::MatrixXd rel = relative_descriptor_matrix(s, t, threads);
-      print_row(name, "variant: relative descriptors, double-centred", autodt::hubness_corrected(rel, 1.0), truth);
-      const Eigen::MatrixXd Cs = pose_distance_matrix(fs_), Ct = pose_distance_matrix(ft);
-      const Correspondence c = correspondence_from_distances(Cs, Ct, rel);
-      print_row(name, "variant: fused GW, relative descriptors as the cross term, CHOSEN (alpha " +
-                          std::to_string(c.alpha).substr(0, 4) + ")", c.distance, truth);
-    }
+    print_row(name, "LFD, double-centred (lambda 1)", autodt::hubness_corrected(lfd, 1.0), truth);
+    print_row(name, "relative views, double-centred", autodt::hubness_corrected(rel, 1.0), truth);
 
-    // The product's signal (the library's defaults) and, with BENCH_ALL set, the variants measured
-    // while choosing them: another hubness lambda for the cross term, other epsilons, and the
-    // linearised cost without the Sinkhorn potentials as the matrix (the record of what did not help).
     const Eigen::MatrixXd Cs = pose_distance_matrix(fs_), Ct = pose_distance_matrix(ft);
     const Eigen::MatrixXd cs = Cs / Cs.maxCoeff(), ct = Ct / Ct.maxCoeff();
-    for (double lambda : {1.0, 0.0})
-      for (double eps : {0.02, 0.01, 0.005}) {
-        const bool product = lambda == 1.0 && eps == 0.02;
-        if (!all && !product) continue;
-        CorrespondenceOptions o;
-        o.hubness = lambda;
-        o.epsilons = {eps};
-        CorrespondenceOptions alone = o;
-        alone.alphas = {0.0};
-        const Correspondence gw = correspondence_from_distances(Cs, Ct, lfd, alone);
-        const Correspondence c = correspondence_from_distances(Cs, Ct, lfd, o);
-        const Eigen::MatrixXd cross = [&] {
-          const Eigen::MatrixXd h = autodt::hubness_corrected(lfd, lambda);
-          return Eigen::MatrixXd((h.array() - h.minCoeff()) / (h.maxCoeff() - h.minCoeff()));
-        }();
-        char config[96], label[160], note[96];
-        std::snprintf(config, sizeof config, "%sfused GW (LFD lambda %.0f, eps %.3f)", product ? "" : "variant: ", lambda, eps);
-        std::snprintf(label, sizeof label, "%s alpha 0 (GW alone)", config);
-        std::snprintf(note, sizeof note, "distortion %.5f", gw.candidates[0].score);
-        print_row(name, label, gw.distance, truth, note);
-        for (const auto& cand : c.candidates) {
-          std::snprintf(label, sizeof label, "%s alpha %.2f", config, cand.alpha);
-          std::snprintf(note, sizeof note, "distortion %.5f", cand.score);
-          print_row(name, label, cand.distance, truth, note);
-          if (!all) continue;
-          // The linearised cost itself: i's distance profile against j's under the coupling, plus
-          // the cross term (-epsilon log P less the Sinkhorn potentials).
-          const Eigen::ArrayXXd w = (-cand.distance.array() / eps).exp();
-          const Eigen::MatrixXd P = (w / w.sum()).matrix();
-          const Eigen::MatrixXd constC = (cs.cwiseProduct(cs).rowwise().mean()).replicate(1, t.size()) +
-                                         (ct.cwiseProduct(ct).rowwise().mean()).transpose().replicate(s.size(), 1);
-          const Eigen::MatrixXd residual = (1 - cand.alpha) * 2 * (constC - 2 * cs * P * ct) + cand.alpha * cross;
-          std::snprintf(label, sizeof label, "variant: %s alpha %.2f, linearised cost as the matrix", config, cand.alpha);
-          print_row(name, label, residual, truth);
-        }
-        std::snprintf(label, sizeof label, "%s CHOSEN (alpha %.2f)%s", config, c.alpha, product ? ": autodt match" : "");
-        print_row(name, label, c.distance, truth);
+    // One configuration of the fused coupling: GW alone, every candidate alpha, the choice.
+    auto fused = [&](const std::string& config, const Eigen::MatrixXd& cross, double lambda, double eps,
+                     bool product, bool linearised) {
+      CorrespondenceOptions o;
+      o.hubness = lambda;
+      o.epsilons = {eps};
+      CorrespondenceOptions alone = o;
+      alone.alphas = {0.0};
+      const Correspondence gw = correspondence_from_distances(Cs, Ct, cross, alone);
+      const Correspondence c = correspondence_from_distances(Cs, Ct, cross, o);
+      char note[64];
+      std::snprintf(note, sizeof note, "distortion %.5f", gw.candidates[0].score);
+      print_row(name, config + ", alpha 0 (GW alone)", gw.distance, truth, note);
+      const Eigen::MatrixXd h = autodt::hubness_corrected(cross, lambda);
+      const Eigen::MatrixXd unit = (h.array() - h.minCoeff()) / (h.maxCoeff() - h.minCoeff());
+      for (const auto& cand : c.candidates) {
+        std::snprintf(note, sizeof note, "distortion %.5f", cand.score);
+        print_row(name, config + ", alpha " + std::to_string(cand.alpha).substr(0, 4), cand.distance, truth, note);
+        if (!linearised) continue;
+        // The linearised cost itself as the matrix: i's distance profile against j's under the
+        // coupling, plus the cross term (-epsilon log P without the Sinkhorn potentials).
+        const Eigen::ArrayXXd w = (-cand.distance.array() / eps).exp();
+        const Eigen::MatrixXd P = (w / w.sum()).matrix();
+        const Eigen::MatrixXd constC = (cs.cwiseProduct(cs).rowwise().mean()).replicate(1, t.size()) +
+                                       (ct.cwiseProduct(ct).rowwise().mean()).transpose().replicate(s.size(), 1);
+        const Eigen::MatrixXd residual = (1 - cand.alpha) * 2 * (constC - 2 * cs * P * ct) + cand.alpha * unit;
+        print_row(name, config + ", alpha " + std::to_string(cand.alpha).substr(0, 4) + ", linearised cost as the matrix",
+                  residual, truth);
       }
+      print_row(name, "**" + config + ", CHOSEN (alpha " + std::to_string(c.alpha).substr(0, 4) + ")" +
+                          (product ? ": autodt match**" : "**"), c.distance, truth);
+    };
+    fused("fused GW, relative views", rel, 1.0, 0.02, true, false);
+    // The variants measured while choosing the method (the record of what did not help).
+    if (std::getenv("BENCH_ALL")) {
+      fused("variant: fused GW, relative views, eps 0.01", rel, 1.0, 0.01, false, false);
+      fused("variant: fused GW, relative views, lambda 0", rel, 0.0, 0.02, false, false);
+      auto unit = [](const Eigen::MatrixXd& m) {
+        const Eigen::MatrixXd h = autodt::hubness_corrected(m, 1.0);
+        return Eigen::MatrixXd((h.array() - h.minCoeff()) / (h.maxCoeff() - h.minCoeff()));
+      };
+      fused("variant: fused GW, LFD + relative views", unit(lfd) + unit(rel), 1.0, 0.02, false, false);
+      for (double lambda : {1.0, 0.0})
+        for (double eps : {0.02, 0.01, 0.005}) {
+          char config[96];
+          std::snprintf(config, sizeof config, "variant: fused GW, LFD lambda %.0f, eps %.3f", lambda, eps);
+          fused(config, lfd, lambda, eps, false, lambda == 1.0 && eps == 0.02);
+        }
+    }
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "bench_correspondence: " << e.what() << "\n";

@@ -185,6 +185,39 @@ TEST(Correspondence, ChoosesOneOfItsCandidatesAndRecordsIt) {
   }
 }
 
+TEST(Correspondence, RelativeViewsCompareChangesFromEachRest) {
+  // Two "characters" whose every descriptor differs by one fixed pattern (their build): the raw
+  // descriptors differ, the changes from each rest agree, so shape i's nearest is shape i.
+  std::mt19937 rng(2);
+  std::uniform_int_distribution<int> byte(60, 190), offset(-50, 50);
+  autodt::LfdDescriptor rest_a, build;
+  for (auto& b : rest_a.bytes) b = static_cast<std::uint8_t>(byte(rng));
+  std::vector<int> pattern(autodt::kLfdDescriptorBytes);
+  for (auto& o : pattern) o = offset(rng);
+  auto with_build = [&](const autodt::LfdDescriptor& d) {
+    autodt::LfdDescriptor out;
+    for (int b = 0; b < autodt::kLfdDescriptorBytes; ++b) out.bytes[b] = static_cast<std::uint8_t>(d.bytes[b] + pattern[b]);
+    return out;
+  };
+  std::vector<autodt::LfdDescriptor> a, b;
+  for (int i = 0; i < 5; ++i) {
+    autodt::LfdDescriptor d = rest_a;
+    for (int k = 0; k < 200; ++k) d.bytes[(i * 977 + k * 13) % autodt::kLfdDescriptorBytes] += 7;
+    a.push_back(d);
+    b.push_back(with_build(d));
+  }
+  const Eigen::MatrixXd d = autodt::relative_view_distances(a, rest_a, b, with_build(rest_a));
+  ASSERT_EQ(d.rows(), 5);
+  ASSERT_EQ(d.cols(), 5);
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(d(i, i), 0.0);
+    for (int j = 0; j < 5; ++j)
+      if (j != i) EXPECT_GT(d(i, j), 0.0);
+  }
+  EXPECT_GT(autodt::lfd_view_cost(a[0].bytes.data(), b[0].bytes.data()), 0);
+  EXPECT_THROW(autodt::relative_view_distances({}, rest_a, b, rest_a), autodt::UsageError);
+}
+
 TEST(MatchCli, WritesTheMatrixAndPartnersAndRefusesBadInput) {
   TempDir tmp;
   autodt::synth::PairOptions po;

@@ -32,13 +32,9 @@ int run_match(const Args& args) {
   const ProgressCallback progress = lfd_progress_line();
   const auto ds = lfd_descriptors(s.shapes, s.F, threads, progress);
   const auto dt = lfd_descriptors(t.shapes, t.F, threads, progress);
-  const auto d = lfd_distance_matrix(ds, dt, threads);
-  Eigen::MatrixXd lfd(s.size(), t.size());
-  for (int i = 0; i < s.size(); ++i)
-    for (int j = 0; j < t.size(); ++j) lfd(i, j) = d[i][j];
   const auto fs_ = AcapExtractor(s.shapes[rest_s], s.F).features(s.shapes, threads);
   const auto ft = AcapExtractor(t.shapes[rest_t], t.F).features(t.shapes, threads);
-  const Correspondence c = correspond(fs_, ft, lfd, CorrespondenceOptions{});
+  const Correspondence c = correspond(fs_, ft, relative_view_distances(ds, ds[rest_s], dt, dt[rest_t]));
 
   std::ostringstream csv;
   for (const auto& name : t.names) csv << "," << csv_field(name);
@@ -77,11 +73,12 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "                    [--rest-target FILE|INDEX] [--threads N]\n\n"
     "Pairs the poses of two characters that share nothing (no correspondences, landmarks or paired\n"
     "shapes): a fused Gromov-Wasserstein coupling of the two sets' own pose distances (ACAP features,\n"
-    "each set against its rest shape) and their light field distances (double-centred), with the\n"
-    "weight of the light field term chosen for this pair by an unsupervised criterion. Writes the\n"
-    "matrix in lfd-matrix's CSV format: a header row with an empty first cell and the target's file\n"
-    "names, then one row per source file: its name, then its distances to the target shapes (lower\n"
-    "is more alike; a source shape's partner is its row's minimum).\n\n"
+    "each set against its rest shape) and a cross-character term, how each shape's light field\n"
+    "views changed from its own rest shape, compared at the same cameras (double-centred), the\n"
+    "weight of that term chosen for this pair by an unsupervised criterion. Writes the matrix in\n"
+    "lfd-matrix's CSV format: a header row with an empty first cell and the target's file names,\n"
+    "then one row per source file: its name, then its distances to the target shapes (lower is more\n"
+    "alike; a source shape's partner is its row's minimum). Both sets should face the same way.\n\n"
     "  --output M.csv      the file to write (replaced atomically)\n"
     "  --json              print each source shape's chosen partner, the chosen weight (alpha) and\n"
     "                      entropic epsilon, and every candidate tried, as one JSON object\n"

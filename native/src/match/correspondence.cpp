@@ -65,6 +65,28 @@ Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, 
   return d;
 }
 
+Eigen::MatrixXd relative_view_distances(const std::vector<LfdDescriptor>& source, const LfdDescriptor& source_rest,
+                                        const std::vector<LfdDescriptor>& target, const LfdDescriptor& target_rest) {
+  if (source.empty() || target.empty()) throw UsageError("relative view distances: a set is empty");
+  // Per byte weight of lfd_view_cost: ART 1, Fourier 2, circularity 2, eccentricity 1.
+  Eigen::RowVectorXd weight(kLfdDescriptorBytes);
+  for (int b = 0; b < kLfdDescriptorBytes; ++b) {
+    const int k = b % kLfdBytesPerView;
+    weight(b) = k < kLfdArtBytes ? 1.0 : k < kLfdArtBytes + kLfdFourierBytes ? 2.0 : k == kLfdArtBytes + kLfdFourierBytes ? 2.0 : 1.0;
+  }
+  auto change = [&](const std::vector<LfdDescriptor>& d, const LfdDescriptor& rest) {
+    Eigen::MatrixXd m(d.size(), kLfdDescriptorBytes);
+    for (std::size_t i = 0; i < d.size(); ++i)
+      for (int b = 0; b < kLfdDescriptorBytes; ++b) m(i, b) = double(d[i].bytes[b]) - double(rest.bytes[b]);
+    return Eigen::MatrixXd(m.array().rowwise() * weight.array());
+  };
+  const Eigen::MatrixXd a = change(source, source_rest), b = change(target, target_rest);
+  Eigen::MatrixXd out(a.rows(), b.rows());
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    for (Eigen::Index j = 0; j < b.rows(); ++j) out(i, j) = (a.row(i) - b.row(j)).cwiseAbs().sum();
+  return out;
+}
+
 Eigen::MatrixXd hubness_corrected(const Eigen::MatrixXd& d, double lambda) {
   const Eigen::VectorXd rows = d.rowwise().mean();
   const Eigen::RowVectorXd cols = d.colwise().mean();
@@ -73,16 +95,16 @@ Eigen::MatrixXd hubness_corrected(const Eigen::MatrixXd& d, double lambda) {
 }
 
 Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Eigen::MatrixXd& Ct,
-                                             const Eigen::MatrixXd& lfd, const CorrespondenceOptions& o) {
+                                             const Eigen::MatrixXd& cross_distances, const CorrespondenceOptions& o) {
   check_candidates(o);
-  if (lfd.rows() != Cs.rows() || lfd.cols() != Ct.rows()) {
-    throw UsageError("correspondence: the light field distances are " + std::to_string(lfd.rows()) + " by " +
-                     std::to_string(lfd.cols()) + ", the sets have " + std::to_string(Cs.rows()) + " and " +
+  if (cross_distances.rows() != Cs.rows() || cross_distances.cols() != Ct.rows()) {
+    throw UsageError("correspondence: the cross distances are " + std::to_string(cross_distances.rows()) + " by " +
+                     std::to_string(cross_distances.cols()) + ", the sets have " + std::to_string(Cs.rows()) + " and " +
                      std::to_string(Ct.rows()) + " shapes");
   }
-  if (!lfd.allFinite()) throw UsageError("correspondence: the light field distances have non-finite entries");
+  if (!cross_distances.allFinite()) throw UsageError("correspondence: the cross distances have non-finite entries");
   const Eigen::MatrixXd cs = unit_max(Cs), ct = unit_max(Ct);
-  const Eigen::MatrixXd cross = unit_range(hubness_corrected(lfd, o.hubness));
+  const Eigen::MatrixXd cross = unit_range(hubness_corrected(cross_distances, o.hubness));
 
   Correspondence out;
   for (double epsilon : o.epsilons) {
@@ -124,9 +146,9 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
 }
 
 Correspondence correspond(const std::vector<AcapFeatures>& source, const std::vector<AcapFeatures>& target,
-                          const Eigen::MatrixXd& lfd, const CorrespondenceOptions& options) {
+                          const Eigen::MatrixXd& cross, const CorrespondenceOptions& options) {
   return correspondence_from_distances(pose_distance_matrix(source, options.within),
-                                       pose_distance_matrix(target, options.within), lfd, options);
+                                       pose_distance_matrix(target, options.within), cross, options);
 }
 
 }  // namespace autodt

@@ -3,8 +3,10 @@
 //
 // The signal is a fused Gromov-Wasserstein coupling (see gromov_wasserstein.h) between the two sets'
 // within-set pose distances (ACAP features, Gao et al. 2018 sec. 3.2: comparable inside one
-// character, whatever its build) and a cross-character term, the light field distance between the
-// sets corrected for hubness (d - lambda (row means + column means - overall mean)). Structure alone
+// character, whatever its build) and a cross-character term corrected for hubness (d - lambda (row
+// means + column means - overall mean)): by default relative view distances, the change of each
+// shape's light field descriptor from its own character's rest shape compared at the same cameras
+// (the light field distance between the shapes themselves can be passed instead). Structure alone
 // cannot tell a set from its mirror image or a gait from its time reversal; the cross term breaks
 // those ties. Its weight alpha (and the entropic epsilon) are chosen per pair of sets from candidates
 // by an unsupervised criterion, the structural distortion of the resulting map (no ground truth; see
@@ -17,6 +19,7 @@
 #include <vector>
 
 #include "autodt/acap/acap.h"
+#include "autodt/lfd/lfd.h"
 
 namespace autodt {
 
@@ -37,9 +40,20 @@ Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features,
 // mean); lambda 1 is double centring. d  #S by #T.
 Eigen::MatrixXd hubness_corrected(const Eigen::MatrixXd& d, double lambda);
 
+// Relative view distances: each shape's light field descriptor (Chen et al. 2003, see lfd.h) less
+// its own character's rest descriptor, byte by byte, compared between the sets view by view at the
+// same cameras (light field k, view m against light field k, view m: no rotation search, since both
+// characters stand in the same frame) as the L1 sum with lfd_view_cost's weights (ART 1, Fourier 2,
+// circularity 2, eccentricity 1). What compares is how each character's silhouettes changed from its
+// rest, not how the two characters look, which differs with their build.
+//   source  #S descriptors, source_rest the source character's rest descriptor; likewise the target.
+// Returns #S by #T (>= 0). Throws autodt::UsageError when a set is empty.
+Eigen::MatrixXd relative_view_distances(const std::vector<LfdDescriptor>& source, const LfdDescriptor& source_rest,
+                                        const std::vector<LfdDescriptor>& target, const LfdDescriptor& target_rest);
+
 struct CorrespondenceOptions {
   PoseDistance within = PoseDistance::kAcapFeatures;
-  // The cross term: the light field distances corrected with this lambda (in [0, 1]), then scaled
+  // The cross term: the given cross distances corrected with this lambda (in [0, 1]), then scaled
   // to [0, 1].
   double hubness = 1.0;
   // Candidate weights of the cross term and entropic regularisations (in the units of the scaled
@@ -78,15 +92,17 @@ struct Correspondence {
   std::vector<CorrespondenceCandidate> candidates;
 };
 
-// The correspondence from within-set distances Cs (#S by #S), Ct (#T by #T) and cross light field
-// distances lfd (#S by #T). Throws autodt::UsageError on sizes that disagree, non-finite or
-// asymmetric matrices, a set of fewer than 2 shapes, empty candidate lists or values out of range.
+// The correspondence from within-set distances Cs (#S by #S), Ct (#T by #T) and cross-character
+// distances cross (#S by #T, lower is more alike). Throws autodt::UsageError on sizes that disagree,
+// non-finite or asymmetric matrices, a set of fewer than 2 shapes, empty candidate lists or values
+// out of range.
 Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Eigen::MatrixXd& Ct,
-                                             const Eigen::MatrixXd& lfd, const CorrespondenceOptions& options = {});
+                                             const Eigen::MatrixXd& cross, const CorrespondenceOptions& options = {});
 
 // The same from the two sets' ACAP features (source #S shapes, target #T shapes, each set with its
-// own vertex count): the matrix training uses and `autodt match` writes.
+// own vertex count) and cross distances, usually relative_view_distances of their descriptors: the
+// matrix `autodt match` writes.
 Correspondence correspond(const std::vector<AcapFeatures>& source, const std::vector<AcapFeatures>& target,
-                          const Eigen::MatrixXd& lfd, const CorrespondenceOptions& options = {});
+                          const Eigen::MatrixXd& cross, const CorrespondenceOptions& options = {});
 
 }  // namespace autodt
