@@ -127,15 +127,25 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
       out.candidates.push_back(c);
     }
   }
-  // Unsupervised choice: the candidate whose partner map keeps the within-set distances best.
-  std::size_t chosen = 0;
-  for (std::size_t k = 0; k < out.candidates.size(); ++k) {
-    auto& c = out.candidates[k];
+  // Unsupervised choice: the candidate whose partner map keeps the within-set distances best; among
+  // those within kTolerance of the best, the largest alpha (the distortion of a finite sample is
+  // noisy, and where structure is indifferent the cross term is what breaks its symmetries).
+  constexpr double kTolerance = 0.05;
+  double best_score = INFINITY;
+  for (auto& c : out.candidates) {
     double sum = 0;
     for (Eigen::Index a = 0; a < cs.rows(); ++a)
       for (Eigen::Index b = 0; b < cs.rows(); ++b) sum += std::pow(cs(a, b) - ct(c.partner[a], c.partner[b]), 2);
     c.score = sum / static_cast<double>(cs.rows() * cs.rows());
-    if (c.score < out.candidates[chosen].score) chosen = k;
+    best_score = std::min(best_score, c.score);
+  }
+  std::size_t chosen = 0;
+  bool found = false;
+  for (std::size_t k = 0; k < out.candidates.size(); ++k) {
+    const auto& c = out.candidates[k];
+    if (c.score > best_score * (1 + kTolerance)) continue;
+    const auto& o = out.candidates[chosen];
+    if (!found || c.alpha > o.alpha || (c.alpha == o.alpha && c.score < o.score)) chosen = k, found = true;
   }
   const auto& c = out.candidates[chosen];
   out.alpha = c.alpha;

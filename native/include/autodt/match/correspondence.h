@@ -58,11 +58,14 @@ struct CorrespondenceOptions {
   double hubness = 1.0;
   // Candidate weights of the cross term and entropic regularisations (in the units of the scaled
   // costs: within-set distances scaled to max 1, the cross term to [0, 1]). Every combination is
-  // solved and the one whose partner map distorts the within-set distances least is chosen:
+  // solved and the one whose partner map distorts the within-set distances least is chosen,
   //   score = mean over source pairs (a, b) of (Cs(a, b) - Ct(partner(a), partner(b)))^2
-  // (each matrix scaled to max 1), which needs no ground truth. alpha 0 is no candidate by default:
-  // structure alone cannot tell a pose from its mirror image, and at epsilon 0.02 its entropic
-  // solution is a blur (scripts/bench-correspondence.sh). One value each fixes them.
+  // (each matrix scaled to max 1), which needs no ground truth; among the candidates within 5% of
+  // the least score, the largest alpha (a sample's distortion is noisy, and where structure is
+  // indifferent the cross term is what breaks its symmetries; the 5% was set on the benchmark pairs).
+  // alpha 0 is no candidate by default: structure alone cannot tell a pose from its mirror image,
+  // and at epsilon 0.02 its entropic solution is a blur (scripts/bench-correspondence.sh). One value
+  // each fixes them.
   std::vector<double> alphas = {0.02, 0.05, 0.1, 0.2, 0.35, 0.5};
   std::vector<double> epsilons = {0.02};
   int starts = 5;  // per candidate (best by the fused objective)
