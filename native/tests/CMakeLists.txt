@@ -47,3 +47,4 @@ target_include_directories(test_vcgan_nets PRIVATE ${PROJECT_SOURCE_DIR}/native/
 autodt_add_test(test_vcgan_config test_vcgan_config.cpp)
 target_compile_definitions(test_vcgan_config PRIVATE AUTODT_README="${PROJECT_SOURCE_DIR}/README.md")
 autodt_add_test(test_vcgan_train test_vcgan_train.cpp ONE_PROCESS)
+autodt_add_test(test_match test_match.cpp)

@@ -1,0 +1,164 @@
+#include "autodt/match/correspondence.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "autodt/core/error.h"
+#include "autodt/match/gromov_wasserstein.h"
+
+namespace autodt {
+namespace {
+
+// Scaled to [0, 1] (a constant matrix becomes 0).
+Eigen::MatrixXd unit_range(const Eigen::MatrixXd& m) {
+  const double lo = m.minCoeff(), span = m.maxCoeff() - lo;
+  return span > 0 ? Eigen::MatrixXd((m.array() - lo) / span) : Eigen::MatrixXd::Zero(m.rows(), m.cols());
+}
+
+// Scaled to max 1 (within-set distances are >= 0 with a zero diagonal).
+Eigen::MatrixXd unit_max(const Eigen::MatrixXd& m) {
+  const double hi = m.maxCoeff();
+  return hi > 0 ? Eigen::MatrixXd(m / hi) : m;
+}
+
+std::vector<int> row_argmax(const Eigen::MatrixXd& m) {
+  std::vector<int> out(m.rows());
+  for (Eigen::Index i = 0; i < m.rows(); ++i) m.row(i).maxCoeff(&out[i]);
+  return out;
+}
+
+void check_candidates(const CorrespondenceOptions& o) {
+  if (o.alphas.empty() || o.epsilons.empty()) throw UsageError("correspondence: no candidate alpha or epsilon");
+  for (double a : o.alphas)
+    if (!(a >= 0 && a <= 1)) throw UsageError("correspondence: alpha " + std::to_string(a) + " lies outside [0, 1]");
+  for (double e : o.epsilons)
+    if (!(e > 0) || !std::isfinite(e)) throw UsageError("correspondence: epsilon must be > 0");
+  if (!(o.hubness >= 0 && o.hubness <= 1)) throw UsageError("correspondence: hubness lambda lies outside [0, 1]");
+  if (o.starts < 1) throw UsageError("correspondence: starts must be at least 1");
+}
+
+void check_features(const std::vector<AcapFeatures>& features) {
+  if (features.empty()) throw UsageError("pose distances: the set is empty");
+  const Eigen::Index V = features.front().rows();
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    if (features[i].rows() != V) {
+      throw UsageError("pose distances: shape " + std::to_string(i) + " has " + std::to_string(features[i].rows()) +
+                       " vertices, shape 0 has " + std::to_string(V));
+    }
+  }
+}
+
+}  // namespace
+
+Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, PoseDistance kind) {
+  check_features(features);
+  const Eigen::Index V = features.front().rows();
+  const int channels = kind == PoseDistance::kAcapRotations ? 3 : 9;
+  const int n = static_cast<int>(features.size());
+  Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n, n);
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b) {
+      const double sq = (features[a].leftCols(channels) - features[b].leftCols(channels)).squaredNorm();
+      d(a, b) = d(b, a) = std::sqrt(sq / std::max<Eigen::Index>(V, 1));
+    }
+  return d;
+}
+
+Eigen::MatrixXd relative_view_distances(const std::vector<LfdDescriptor>& source, const LfdDescriptor& source_rest,
+                                        const std::vector<LfdDescriptor>& target, const LfdDescriptor& target_rest) {
+  if (source.empty() || target.empty()) throw UsageError("relative view distances: a set is empty");
+  // Per byte weight of lfd_view_cost: ART 1, Fourier 2, circularity 2, eccentricity 1.
+  Eigen::RowVectorXd weight(kLfdDescriptorBytes);
+  for (int b = 0; b < kLfdDescriptorBytes; ++b) {
+    const int k = b % kLfdBytesPerView;
+    weight(b) = k < kLfdArtBytes ? 1.0 : k < kLfdArtBytes + kLfdFourierBytes ? 2.0 : k == kLfdArtBytes + kLfdFourierBytes ? 2.0 : 1.0;
+  }
+  auto change = [&](const std::vector<LfdDescriptor>& d, const LfdDescriptor& rest) {
+    Eigen::MatrixXd m(d.size(), kLfdDescriptorBytes);
+    for (std::size_t i = 0; i < d.size(); ++i)
+      for (int b = 0; b < kLfdDescriptorBytes; ++b) m(i, b) = double(d[i].bytes[b]) - double(rest.bytes[b]);
+    return Eigen::MatrixXd(m.array().rowwise() * weight.array());
+  };
+  const Eigen::MatrixXd a = change(source, source_rest), b = change(target, target_rest);
+  Eigen::MatrixXd out(a.rows(), b.rows());
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    for (Eigen::Index j = 0; j < b.rows(); ++j) out(i, j) = (a.row(i) - b.row(j)).cwiseAbs().sum();
+  return out;
+}
+
+Eigen::MatrixXd hubness_corrected(const Eigen::MatrixXd& d, double lambda) {
+  const Eigen::VectorXd rows = d.rowwise().mean();
+  const Eigen::RowVectorXd cols = d.colwise().mean();
+  return d - lambda * (rows.replicate(1, d.cols()) + cols.replicate(d.rows(), 1) -
+                       Eigen::MatrixXd::Constant(d.rows(), d.cols(), d.mean()));
+}
+
+Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Eigen::MatrixXd& Ct,
+                                             const Eigen::MatrixXd& cross_distances, const CorrespondenceOptions& o) {
+  check_candidates(o);
+  if (cross_distances.rows() != Cs.rows() || cross_distances.cols() != Ct.rows()) {
+    throw UsageError("correspondence: the cross distances are " + std::to_string(cross_distances.rows()) + " by " +
+                     std::to_string(cross_distances.cols()) + ", the sets have " + std::to_string(Cs.rows()) + " and " +
+                     std::to_string(Ct.rows()) + " shapes");
+  }
+  if (!cross_distances.allFinite()) throw UsageError("correspondence: the cross distances have non-finite entries");
+  const Eigen::MatrixXd cs = unit_max(Cs), ct = unit_max(Ct);
+  const Eigen::MatrixXd cross = unit_range(hubness_corrected(cross_distances, o.hubness));
+
+  Correspondence out;
+  for (double epsilon : o.epsilons) {
+    for (double alpha : o.alphas) {
+      GromovWassersteinOptions g;
+      g.alpha = alpha;
+      g.epsilon = epsilon;
+      g.starts = o.starts;
+      g.seed = o.seed;
+      const GromovWassersteinResult r = fused_gromov_wasserstein(cs, ct, cross, g);
+      CorrespondenceCandidate c;
+      c.alpha = alpha;
+      c.epsilon = epsilon;
+      c.objective = r.objective;
+      c.gw_term = r.gw_term;
+      c.linear_term = r.linear_term;
+      c.partner = row_argmax(r.coupling);
+      c.distance = -epsilon * r.log_coupling;
+      c.distance.array() -= c.distance.minCoeff();
+      out.candidates.push_back(c);
+    }
+  }
+  // Unsupervised choice: the candidate whose partner map keeps the within-set distances best; among
+  // those within kTolerance of the best, the largest alpha (the distortion of a finite sample is
+  // noisy, and where structure is indifferent the cross term is what breaks its symmetries).
+  constexpr double kTolerance = 0.05;
+  double best_score = INFINITY;
+  for (auto& c : out.candidates) {
+    double sum = 0;
+    for (Eigen::Index a = 0; a < cs.rows(); ++a)
+      for (Eigen::Index b = 0; b < cs.rows(); ++b) sum += std::pow(cs(a, b) - ct(c.partner[a], c.partner[b]), 2);
+    c.score = sum / static_cast<double>(cs.rows() * cs.rows());
+    best_score = std::min(best_score, c.score);
+  }
+  std::size_t chosen = 0;
+  bool found = false;
+  for (std::size_t k = 0; k < out.candidates.size(); ++k) {
+    const auto& c = out.candidates[k];
+    if (c.score > best_score * (1 + kTolerance)) continue;
+    const auto& o = out.candidates[chosen];
+    if (!found || c.alpha > o.alpha || (c.alpha == o.alpha && c.score < o.score)) chosen = k, found = true;
+  }
+  const auto& c = out.candidates[chosen];
+  out.alpha = c.alpha;
+  out.epsilon = c.epsilon;
+  out.partner = c.partner;
+  out.distance = c.distance;
+  return out;
+}
+
+Correspondence correspond(const std::vector<AcapFeatures>& source, const std::vector<AcapFeatures>& target,
+                          const Eigen::MatrixXd& cross, const CorrespondenceOptions& options) {
+  return correspondence_from_distances(pose_distance_matrix(source, options.within),
+                                       pose_distance_matrix(target, options.within), cross, options);
+}
+
+}  // namespace autodt
