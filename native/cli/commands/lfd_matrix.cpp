@@ -8,18 +8,11 @@
 #include "autodt/mesh/shape_set.h"
 #include "command.h"
 #include "autodt/lfd/lfd.h"
+#include "matrix_csv.h"
 #include "progress_display.h"
 
 namespace autodt::cli {
 namespace {
-
-// CSV fields are file names: quote those that need it.
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
 
 int run_lfd_matrix(const Args& args) {
   const std::string output = args.required("output");
@@ -31,15 +24,7 @@ int run_lfd_matrix(const Args& args) {
   const auto db = lfd_descriptors(b.shapes, b.F, threads, display.callback());
   display.finish();
   const auto d = lfd_distance_matrix(da, db, threads);
-  std::ostringstream csv;
-  for (const auto& name : b.names) csv << "," << csv_field(name);
-  csv << "\n";
-  for (std::size_t i = 0; i < d.size(); ++i) {
-    csv << csv_field(a.names[i]);
-    for (int v : d[i]) csv << "," << v;
-    csv << "\n";
-  }
-  write_file_atomically(output, csv.str());
+  write_file_atomically(output, matrix_csv(a.names, b.names, [&](std::size_t i, std::size_t j) { return std::to_string(d[i][j]); }));
   return 0;
 }
 

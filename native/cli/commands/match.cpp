@@ -1,4 +1,6 @@
 // autodt match SOURCE_SET TARGET_SET --output M.csv: the pose correspondence training uses.
+#include <unistd.h>
+
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -10,17 +12,12 @@
 #include "autodt/match/correspondence.h"
 #include "autodt/mesh/shape_set.h"
 #include "command.h"
-#include "lfd_common.h"
+#include "autodt/lfd/lfd.h"
+#include "matrix_csv.h"
+#include "progress_display.h"
 
 namespace autodt::cli {
 namespace {
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
 
 int run_match(const Args& args) {
   const std::string output = args.required("output");
@@ -29,26 +26,19 @@ int run_match(const Args& args) {
   const ShapeSet t = load_shape_set(args.positional[1]);
   const int rest_s = resolve_rest_index(s, args.get_or("rest-source", "0"));
   const int rest_t = resolve_rest_index(t, args.get_or("rest-target", "0"));
-  const ProgressCallback progress = lfd_progress_line();
-  const auto ds = lfd_descriptors(s.shapes, s.F, threads, progress);
-  const auto dt = lfd_descriptors(t.shapes, t.F, threads, progress);
+  ProgressDisplay display(false, isatty(STDERR_FILENO) != 0, false);
+  const auto ds = lfd_descriptors(s.shapes, s.F, threads, display.callback());
+  const auto dt = lfd_descriptors(t.shapes, t.F, threads, display.callback());
+  display.finish();
   const auto fs_ = AcapExtractor(s.shapes[rest_s], s.F).features(s.shapes, threads);
   const auto ft = AcapExtractor(t.shapes[rest_t], t.F).features(t.shapes, threads);
   const Correspondence c = correspond(fs_, ft, relative_view_distances(ds, ds[rest_s], dt, dt[rest_t]));
 
-  std::ostringstream csv;
-  for (const auto& name : t.names) csv << "," << csv_field(name);
-  csv << "\n";
-  char number[32];
-  for (int i = 0; i < s.size(); ++i) {
-    csv << csv_field(s.names[i]);
-    for (int j = 0; j < t.size(); ++j) {
-      std::snprintf(number, sizeof number, "%.6g", c.distance(i, j));
-      csv << "," << number;
-    }
-    csv << "\n";
-  }
-  write_file_atomically(output, csv.str());
+  write_file_atomically(output, matrix_csv(s.names, t.names, [&](std::size_t i, std::size_t j) {
+                          char number[32];
+                          std::snprintf(number, sizeof number, "%.6g", c.distance(i, j));
+                          return std::string(number);
+                        }));
 
   if (args.has("json")) {
     nlohmann::json partners = nlohmann::json::array(), candidates = nlohmann::json::array();

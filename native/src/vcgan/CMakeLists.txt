@@ -1,6 +1,6 @@
 autodt_library(autodt_vcgan allocator.cpp mesh_conv_kernels.cpp mesh_conv.cpp adam.cpp networks.cpp stage_reporter.cpp stages.cpp distances.cpp prepare.cpp features.cpp model_files.cpp config.cpp
                train.cpp model.cpp)
-target_link_libraries(autodt_vcgan PUBLIC autodt_core autodt_mesh autodt_acap autodt_lfd PRIVATE autodt_io ${TORCH_LIBRARIES}
+target_link_libraries(autodt_vcgan PUBLIC autodt_core autodt_mesh autodt_acap autodt_lfd autodt_match PRIVATE autodt_io ${TORCH_LIBRARIES}
                       nlohmann_json::nlohmann_json)
 
 # Benchmark helper for scripts/bench-vcgan-quality.sh (needs the private networks).

@@ -111,6 +111,11 @@ const std::vector<Entry>& table() {
             "the paper's losses only; ignored with --pairs)"),
       field("gan.anchor_k", &C::gan, &CycleGanConfig::anchor_k, 1, 1000000,
             "a retrieval anchor is the mean code of this many nearest shapes of the other set"),
+      field("match.anchors", &C::match, &MatchConfig::anchors, 0, 1,
+            "1: the retrieval anchors are the nearest shapes by the pose correspondence of autodt match (fused "
+            "Gromov-Wasserstein of the sets' ACAP pose distances and relative light field views, its weight chosen "
+            "per pair, recorded in the manifest) instead of by the hubness-corrected light field distance; 0 in every "
+            "preset until measured in transfer"),
       field("gan.residual", &C::gan, &CycleGanConfig::residual, 0, 1,
             "1: the generators add their input back (z + tanh(net(z))), as the authors' code; 0: plain MLP (the "
             "tanh bounds the residual to one standard deviation per dimension, too little to reach the retrieval "

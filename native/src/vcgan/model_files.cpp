@@ -78,7 +78,7 @@ void write_manifest(const fs::path& dir, const Manifest& m) {
                   {"preset", preset_name(m.config.preset)}, {"seed", m.seed},
                   {"threads", m.threads},     {"hyper", config_json(m.config)},
                   {"semantic_pairs", pairs},  {"source", set_json(m.source)},
-                  {"target", set_json(m.target)}, {"hubness", m.hubness}, {"lfd_min", m.lfd_min},
+                  {"target", set_json(m.target)}, {"hubness", m.hubness}, {"match_alpha", m.match_alpha}, {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
                   {"stages", stages}};
   write_file_atomically(dir / "manifest.json", j.dump(2) + "\n");
@@ -114,6 +114,7 @@ Manifest read_manifest(const fs::path& dir) {
     m.source = set_from(j.at("source"));
     m.target = set_from(j.at("target"));
     m.hubness = j.value("hubness", 0.0);  // absent before it existed: no correction
+    m.match_alpha = j.value("match_alpha", -1.0);
     m.lfd_min = j.at("lfd_min").get<double>();
     m.lfd_max = j.at("lfd_max").get<double>();
     m.finished = j.at("finished_stages").get<std::vector<std::string>>();

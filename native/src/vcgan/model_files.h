@@ -52,6 +52,7 @@ struct Manifest {
   SetRecord source, target;
   double hubness = 0;               // lambda of the hubness correction SimNet's distances had
   double lfd_min = 0, lfd_max = 0;  // range of those corrected distances (SimNet scaling)
+  double match_alpha = -1;          // the correspondence's chosen weight (match.anchors); -1: not used
   std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan
   std::map<std::string, StageRecord> stages;
 

@@ -7,6 +7,7 @@
 #include "autodt/core/threads.h"
 #include "autodt/io/npy.h"
 #include "autodt/lfd/lfd.h"
+#include "autodt/match/correspondence.h"
 #include "vcgan/allocator.h"
 #include "vcgan/distances.h"
 #include "vcgan/features.h"
@@ -157,14 +158,17 @@ std::vector<MatrixX3d> similarity_shapes(Vae& vae, const PreparedSet& p, const t
 }
 
 // The raw light field distances of the training shapes [#S, #T], kept in the model folder as lfd.npy
-// for the CycleGAN's retrieval anchors (and for a person to inspect).
+// for the CycleGAN's retrieval anchors (and for a person to inspect). With `relative`, also their
+// relative view distances (autodt/match/correspondence.h), each set against its rest shape.
 torch::Tensor training_lfd(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const PreparedSet& T, const torch::Tensor& zs,
-                           const torch::Tensor& zt, bool decoded, const fs::path& file, const StageContext& ctx) {
+                           const torch::Tensor& zt, bool decoded, const fs::path& file, const StageContext& ctx,
+                           Eigen::MatrixXd* relative) {
   const auto shapes_s = similarity_shapes(vae_s, S, zs, decoded, ctx);
   const auto shapes_t = similarity_shapes(vae_t, T, zt, decoded, ctx);
   const auto lfd_s = lfd_descriptors(shapes_s, S.F, ctx.threads, ctx.progress, ctx.cancel);
   const auto lfd_t = lfd_descriptors(shapes_t, T.F, ctx.threads, ctx.progress, ctx.cancel);
   const auto dist = lfd_distance_matrix(lfd_s, lfd_t, ctx.threads, ctx.cancel);
+  if (relative) *relative = relative_view_distances(lfd_s, lfd_s[S.record.rest_index], lfd_t, lfd_t[T.record.rest_index]);
   std::vector<float> flat;
   for (const auto& row : dist) flat.insert(flat.end(), row.begin(), row.end());
   write_npy(file, flat, {dist.size(), dist[0].size()});
@@ -174,7 +178,8 @@ torch::Tensor training_lfd(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const P
 torch::Tensor read_training_lfd(const fs::path& file, int64_t ns, int64_t nt) {
   const NpyArray a = read_npy(file);
   if (a.shape.size() != 2 || static_cast<int64_t>(a.shape[0]) != ns || static_cast<int64_t>(a.shape[1]) != nt) {
-    throw Error("model " + file.parent_path().string() + ": lfd.npy does not match the training sets (train into a new folder)");
+    throw Error("model " + file.parent_path().string() + ": " + file.filename().string() +
+                " does not match the training sets (train into a new folder)");
   }
   return torch::from_blob(const_cast<float*>(a.data.data()), {ns, nt}, torch::kFloat).clone();
 }
@@ -183,7 +188,9 @@ torch::Tensor read_training_lfd(const fs::path& file, int64_t ns, int64_t nt) {
 struct SimilarityModel {
   SimNet simnet{nullptr};
   SemanticSim semantic{nullptr};
-  torch::Tensor distances;  // the hubness-corrected light field distances; undefined in semantic transfer
+  // What the retrieval anchors use: the hubness-corrected light field distances, or with
+  // match.anchors the pose correspondence's matrix; undefined in semantic transfer.
+  torch::Tensor distances;
 
   torch::Tensor operator()(const torch::Tensor& zs, const torch::Tensor& zt) const {
     return semantic ? semantic.ptr()->forward(zs, zt) : simnet.ptr()->forward(zs, zt);
@@ -206,9 +213,12 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
   const fs::path weights = folder.file(semantic ? "semantic.pt" : "simnet.pt");
   const fs::path lfd_file = folder.file("lfd.npy");
   Manifest& m = folder.manifest();
+  const fs::path match_file = folder.file("match.npy");
+  const bool match = !semantic && config.match.anchors;
   if (folder.finished("simnet")) {
     load_module(module, weights);
     if (!semantic) sim.distances = hubness_corrected(read_training_lfd(lfd_file, S.x.size(0), T.x.size(0)), m.hubness);
+    if (match) sim.distances = read_training_lfd(match_file, S.x.size(0), T.x.size(0));
   } else {
     StageReporter rep("simnet", ctx.progress, ctx.cancel);
     std::map<std::string, double> values;
@@ -219,7 +229,9 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
     } else {
       rep.message("light field distances of " + std::to_string(S.x.size(0)) + " x " + std::to_string(T.x.size(0)) +
                   (sc.decoded ? " decoded shapes" : " shapes"));
-      const torch::Tensor lfd = training_lfd(vae_s, vae_t, S, T, enc_s.mean, enc_t.mean, sc.decoded, lfd_file, ctx);
+      Eigen::MatrixXd relative;
+      const torch::Tensor lfd = training_lfd(vae_s, vae_t, S, T, enc_s.mean, enc_t.mean, sc.decoded, lfd_file, ctx,
+                                             match ? &relative : nullptr);
       m.hubness = hubness_lambda(lfd, enc_s.mean, enc_t.mean, sc.hubness);
       rep.message("hubness correction of the light field distances: lambda " + std::to_string(m.hubness).substr(0, 4) +
                   (sc.hubness ? "" : " (chosen by round-trip retrieval)"));
@@ -230,6 +242,18 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
       values["lfd_seconds"] = rep.elapsed();
       r = train_simnet(sim.simnet, enc_s.mean, enc_t.mean, t.scaled, t.raw_scaled, t.raw_per_unit, sc, rep);
       sim.distances = t.corrected;
+      if (match) {
+        // The anchors' matrix, kept as match.npy (source rows by target columns) for --resume.
+        const Correspondence c = correspond(S.features, T.features, relative);
+        m.match_alpha = c.alpha;
+        values["match_alpha"] = c.alpha;
+        rep.message("pose correspondence for the retrieval anchors: alpha " + std::to_string(c.alpha).substr(0, 4) +
+                    " (chosen by the distortion of the within-set distances)");
+        const Eigen::Matrix<float, -1, -1, Eigen::RowMajor> f = c.distance.cast<float>();
+        write_npy(match_file, std::vector<float>(f.data(), f.data() + f.size()),
+                  {static_cast<std::size_t>(f.rows()), static_cast<std::size_t>(f.cols())});
+        sim.distances = torch::from_blob(const_cast<float*>(f.data()), {f.rows(), f.cols()}, torch::kFloat).clone();
+      }
     }
     save_module(module, weights);
     values["iterations"] = static_cast<double>(r.iterations);

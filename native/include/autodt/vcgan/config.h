@@ -71,6 +71,12 @@ struct CycleGanConfig {
   double prior_fraction = 0;
 };
 
+// The pose correspondence of autodt/match (autodt match): a fused Gromov-Wasserstein coupling of the
+// two sets' ACAP pose distances and their relative light field views, its weight chosen per pair.
+struct MatchConfig {
+  bool anchors = false;  // the retrieval anchors come from it instead of the hubness-corrected LFD
+};
+
 // Every hyperparameter of training. The member initialisers are the fast preset.
 struct TrainConfig {
   Preset preset = Preset::fast;  // the preset the values started from (a record: overrides may follow)
@@ -79,6 +85,7 @@ struct TrainConfig {
   SimNetConfig simnet;
   SemanticConfig semantic;
   CycleGanConfig gan;
+  MatchConfig match;
 };
 
 // The values of a preset.
