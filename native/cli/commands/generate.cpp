@@ -15,6 +15,7 @@ int run_generate(const Args& args) {
   options.seed = static_cast<std::uint64_t>(args.get_int("seed", 1, 0));
   options.train = static_cast<int>(args.get_int("train", 60, 2, 100000));
   options.test = static_cast<int>(args.get_int("test", 20, 1, 100000));
+  options.density = args.get_double("density", 1.0);
   const std::string output = args.required("output");
   const synth::SyntheticPair pair = synth::make_pair(args.positional[0], options);
   synth::write_pair(pair, output);
@@ -24,6 +25,7 @@ int run_generate(const Args& args) {
                         {"output", output},
                         {"source_vertices", pair.source.rest.V.rows()},
                         {"target_vertices", pair.target.rest.V.rows()},
+                        {"density", options.density},
                         {"train", options.train},
                         {"test", options.test}};
     std::cout << j.dump() << "\n";
@@ -42,7 +44,8 @@ int run_generate(const Args& args) {
 AUTODT_REGISTER_COMMAND((CommandSpec{
     "generate",
     "a synthetic character pair with ground truth (bars, quadrupeds)",
-    "usage: autodt generate PAIR --output DIR [--seed N] [--train N] [--test N] [--json]\n\n"
+    "usage: autodt generate PAIR --output DIR [--seed N] [--train N] [--test N]\n"
+    "                       [--density X] [--json]\n\n"
     "PAIR is one of\n"
     "  bars        a round tube and a square bar, bending and twisting (under 1k vertices each, instant)\n"
     "  quadrupeds  a slender long-legged and a stout short-legged animal (about 4.8k and 6.4k vertices,\n"
@@ -59,8 +62,10 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  --seed N      random seed (default 1)\n"
     "  --train N     shapes per training set (default 60, at least 2)\n"
     "  --test N      test shapes (default 20)\n"
+    "  --density X   vertex count relative to the default (default 1; 0.1..100): the quadrupeds reach\n"
+    "                about 100k vertices each at 16 (stout) to 22 (slender); same skeletons and poses\n"
     "  --json        print a JSON summary\n",
-    {{"output"}, {"seed"}, {"train"}, {"test"}, {"json", false}},
+    {{"output"}, {"seed"}, {"train"}, {"test"}, {"density"}, {"json", false}},
     1,
     1,
     run_generate}));

@@ -100,8 +100,12 @@ SyntheticPair make_bars_pair(const PairOptions& options) {
   SyntheticPair pair;
   pair.name = "bars";
   pair.seed = options.seed;
+  pair.density = options.density;
 
-  const int tube_sides = 20, tube_rings = 41;
+  // Density d multiplies both the vertices around and along by sqrt(d) (exactly the defaults at 1).
+  const double per_axis = std::sqrt(options.density);
+  const auto scaled = [per_axis](int n) { return std::max(3, static_cast<int>(std::lround(n * per_axis))); };
+  const int tube_sides = scaled(20), tube_rings = scaled(40) + 1;
   const double tube_length = 2.0, tube_radius = 0.16;
   std::vector<Eigen::Vector2d> circle;
   for (int k = 0; k < tube_sides; ++k) {
@@ -111,7 +115,7 @@ SyntheticPair make_bars_pair(const PairOptions& options) {
   pair.source = bar_character("round tube", sweep(circle, tube_rings, tube_length, 0.5 * tube_radius, 0.5), tube_length);
 
   // Counter-clockwise around the square, `per_side` segments per side, starting at a corner.
-  const int per_side = 6, bar_rings = 31;
+  const int per_side = scaled(6), bar_rings = scaled(30) + 1;
   const double bar_length = 1.5, half = 0.14;
   std::vector<Eigen::Vector2d> square;
   const Eigen::Vector2d corners[4] = {{half, -half}, {half, half}, {-half, half}, {-half, -half}};

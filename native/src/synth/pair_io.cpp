@@ -82,6 +82,7 @@ void write_pair(const SyntheticPair& pair, const fs::path& folder) {
   j["version"] = kGeneratorVersion;
   j["pair"] = pair.name;
   j["seed"] = pair.seed;
+  j["density"] = pair.density;
   j["rest"] = file_name(0);
   j["source"] = character_json(pair.source);
   j["target"] = character_json(pair.target);

@@ -90,7 +90,7 @@ void build(const Proportions& p, Skeleton& s, std::vector<Cone>& cones) {
   }
 }
 
-Character quadruped(const Proportions& p) {
+Character quadruped(const Proportions& p, double density) {
   Character c;
   c.name = p.name;
   std::vector<Cone> cones;
@@ -109,11 +109,11 @@ Character quadruped(const Proportions& p) {
   // The vertex count goes with 1 / spacing^2: one trial polygonisation calibrates the spacing.
   const double trial_h = 0.04;
   const Mesh trial = detail::polygonise(body, lo, hi, trial_h, p.name);
-  const double h = trial_h * std::sqrt(static_cast<double>(trial.V.rows()) / p.target_vertices);
+  const double h = trial_h * std::sqrt(static_cast<double>(trial.V.rows()) / (p.target_vertices * density));
   c.rest = detail::polygonise(body, lo, hi, h, p.name);
-  if (c.rest.V.rows() < 3000 || c.rest.V.rows() > 10000)
-    throw Error("the " + p.name + " came out with " + std::to_string(c.rest.V.rows()) +
-                " vertices, outside 3000..10000");
+  if (c.rest.V.rows() < 3000 * density || c.rest.V.rows() > 10000 * density)
+    throw Error("the " + p.name + " came out with " + std::to_string(c.rest.V.rows()) + " vertices, outside " +
+                std::to_string(static_cast<long>(3000 * density)) + ".." + std::to_string(static_cast<long>(10000 * density)));
 
   // Weights: Gaussian in the excess of the radius-relative distance over the vertex's nearest cone.
   const double width = 0.3;
@@ -199,8 +199,9 @@ SyntheticPair make_quadrupeds_pair(const PairOptions& options) {
   SyntheticPair pair;
   pair.name = "quadrupeds";
   pair.seed = options.seed;
-  pair.source = quadruped(kSlender);
-  pair.target = quadruped(kStout);
+  pair.density = options.density;
+  pair.source = quadruped(kSlender, options.density);
+  pair.target = quadruped(kStout, options.density);
   detail::Rng source_rng = detail::stream(options.seed, "quadrupeds/source_train");
   detail::Rng target_rng = detail::stream(options.seed, "quadrupeds/target_train");
   detail::Rng test_rng = detail::stream(options.seed, "quadrupeds/test");

@@ -47,6 +47,8 @@ std::vector<std::string> pair_names() { return {"bars", "quadrupeds"}; }
 SyntheticPair make_pair(const std::string& name, const PairOptions& options) {
   if (options.train < 2) throw UsageError("a training set needs at least 2 shapes, got " + std::to_string(options.train));
   if (options.test < 1) throw UsageError("at least 1 test shape is needed, got " + std::to_string(options.test));
+  if (!(options.density >= 0.1 && options.density <= 100))
+    throw UsageError("the density must be in [0.1, 100], got " + std::to_string(options.density));
   if (name == "bars") return make_bars_pair(options);
   if (name == "quadrupeds") return make_quadrupeds_pair(options);
   throw UsageError("unknown pair '" + name + "' (known: bars, quadrupeds)");

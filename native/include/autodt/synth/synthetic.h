@@ -56,6 +56,10 @@ struct PairOptions {
   std::uint64_t seed = 1;
   int train = 60;  // shapes per training set (the first is the rest pose)
   int test = 20;   // test source poses (and their ground-truth targets)
+  // Vertex count of both characters relative to the default (about proportional to it): the
+  // quadrupeds reach about 100k vertices each between 16 and 22. The poses and the skeletons do not
+  // depend on it, so a pair at another density has the same truth, only sampled more finely.
+  double density = 1.0;
 };
 
 // source_train / target_train: poses drawn independently for each side (shape 0 of each is the rest
@@ -63,6 +67,7 @@ struct PairOptions {
 struct SyntheticPair {
   std::string name;  // "bars" or "quadrupeds"
   std::uint64_t seed = 0;
+  double density = 1.0;
   Character source;
   Character target;
   std::vector<Pose> source_train;
@@ -74,7 +79,8 @@ struct SyntheticPair {
 std::vector<std::string> pair_names();
 
 // "bars": a round tube (source) and a shorter square bar (target), both tapering to half their
-// thickness along x, a few hundred to about a thousand vertices each, on a chain of six bones along x;
+// thickness along x, a few hundred to about a thousand vertices each at density 1 (the rings and the
+// vertices around them both grow with its square root), on a chain of six bones along x;
 // poses are a swimming cycle: an upward bend wave (about z) travelling along the chain at a random
 // phase and amplitude, a small twist riding on it, and a small random perturbation of every joint.
 // The taper and the one-sided bends keep poses apart that a rotation would otherwise make look alike
@@ -83,7 +89,7 @@ std::vector<std::string> pair_names();
 SyntheticPair make_bars_pair(const PairOptions& options);
 
 // "quadrupeds": a slender long-legged animal (source) and a stout short-legged one (target), each a
-// single closed manifold surface of 3k-10k vertices (a smooth union of one round cone per bone,
+// single closed manifold surface of 3k-10k vertices at density 1 (a smooth union of one round cone per bone,
 // polygonised by surface nets), on one 13-bone skeleton (two spine bones, neck, head, tail, two bones
 // per leg); poses from a walk or gallop cycle at a random phase and amplitude, plus a small random
 // perturbation of every joint (about 1 degree). The stout one's legs are about 70% as long and its body
@@ -93,7 +99,7 @@ SyntheticPair make_bars_pair(const PairOptions& options);
 SyntheticPair make_quadrupeds_pair(const PairOptions& options);
 
 // make_bars_pair or make_quadrupeds_pair by name; throws autodt::UsageError for another name, and for
-// train < 2 or test < 1.
+// train < 2, test < 1 or a density outside [0.1, 100].
 SyntheticPair make_pair(const std::string& name, const PairOptions& options);
 
 // Writes the pair under `folder`:
