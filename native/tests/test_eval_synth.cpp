@@ -178,3 +178,35 @@ TEST(EvalSynth, QuadrupedsAreSingleClosedSurfacesOfDifferentSizes) {
   EXPECT_TRUE(pair.test[0].label == "walk" || pair.test[0].label == "gallop");
   EXPECT_EQ(pair.test[0].params.count("phase"), 1u);
 }
+
+TEST(EvalSynth, DensityScalesTheMeshesAndKeepsThePoses) {
+  auto dense = small(3);
+  dense.density = 3;
+  const auto base = autodt::synth::make_quadrupeds_pair(small(3));
+  const auto fine = autodt::synth::make_quadrupeds_pair(dense);
+  for (const auto& [a, b] : {std::pair{&base.source, &fine.source}, std::pair{&base.target, &fine.target}}) {
+    SCOPED_TRACE(a->name);
+    const double ratio = static_cast<double>(b->rest.V.rows()) / a->rest.V.rows();
+    EXPECT_GT(ratio, 2.5);
+    EXPECT_LT(ratio, 3.5);
+    expect_closed_manifold(b->rest);
+    // The same body, sampled more finely.
+    EXPECT_NEAR(b->rest.V.col(1).maxCoeff(), a->rest.V.col(1).maxCoeff(), 0.01);
+  }
+  ASSERT_EQ(fine.test.size(), base.test.size());
+  for (std::size_t i = 0; i < base.test.size(); ++i) EXPECT_EQ(fine.test[i].rotations, base.test[i].rotations);
+  const auto bars = autodt::synth::make_bars_pair(small(3));
+  auto bars_options = small(3);
+  bars_options.density = 4;
+  const auto dense_bars = autodt::synth::make_bars_pair(bars_options);
+  EXPECT_NEAR(static_cast<double>(dense_bars.source.rest.V.rows()) / bars.source.rest.V.rows(), 4.0, 0.3);
+  expect_closed_manifold(dense_bars.target.rest);
+  EXPECT_EQ(dense_bars.source_train[2].rotations, bars.source_train[2].rotations);
+  bars_options.density = 0.01;
+  EXPECT_THROW(autodt::synth::make_pair("bars", bars_options), autodt::UsageError);
+  TempDir tmp;
+  auto bad = run_cli("generate bars --output '" + (tmp / "b").string() + "' --density 500");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("density"), std::string::npos) << bad.err;
+  EXPECT_EQ(run_cli("generate bars --output '" + (tmp / "b").string() + "' --density many").exit_code, 2);
+}

@@ -109,6 +109,10 @@ TEST(Proxy, RigidMotionCarriedToTheFullMeshExactly) {
   const MatrixX3d moved = (bar.V * R.transpose()).rowwise() + Eigen::RowVector3d(0.3, -1.0, 2.0);
   const MatrixX3d carried = round_trip(p, bar, moved);
   EXPECT_LT((carried - moved).rowwise().norm().maxCoeff(), 1e-8 * diagonal(bar.V));
+  const ShapeSet set = proxy_shape_set(p, make_shape_set({bar.V, moved}, bar.F, {"a.obj", "b.obj"}));
+  EXPECT_EQ(set.F, p.F);
+  EXPECT_EQ(set.names[1], "b.obj");
+  EXPECT_EQ(set.shapes[1], proxy_shape(p, moved));
 }
 
 TEST(Proxy, BentShapeCarriedWithItsDetail) {
@@ -158,6 +162,8 @@ TEST(Proxy, BadInput) {
   }
   const Proxy p = make_proxy(bar.V, bar.F, {20});
   EXPECT_THROW(proxy_shape(p, bar.V.topRows(10)), Error);
+  const Mesh other = test::capped_bar(4, 3, 1.0, 0.2);
+  EXPECT_THROW(proxy_shape_set(p, make_shape_set({other.V, other.V}, other.F)), Error);
   EXPECT_THROW(full_features(p, identity_features(p.vertex_count() + 1)), Error);
 }
 

@@ -225,4 +225,14 @@ MatrixX3d proxy_shape(const Proxy& proxy, const MatrixX3d& full_shape) {
   return out;
 }
 
+ShapeSet proxy_shape_set(const Proxy& proxy, const ShapeSet& full) {
+  ShapeSet out;
+  out.names = full.names;
+  out.paths = full.paths;
+  out.F = proxy.F;
+  out.shapes.reserve(full.shapes.size());
+  for (const MatrixX3d& shape : full.shapes) out.shapes.push_back(proxy_shape(proxy, shape));
+  return out;
+}
+
 }  // namespace autodt

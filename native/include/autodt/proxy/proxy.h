@@ -20,6 +20,7 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/mesh/mesh.h"
+#include "autodt/mesh/shape_set.h"
 
 namespace autodt {
 
@@ -66,6 +67,10 @@ Proxy identity_proxy(int vertices, const MatrixX3i& F);
 // The proxy's vertex positions in one shape of the full mesh: #P by 3, the rows `kept` of
 // full_shape. Throws autodt::Error when full_shape has another vertex count than the proxy's mesh.
 MatrixX3d proxy_shape(const Proxy& proxy, const MatrixX3d& full_shape);
+
+// A whole set carried to the proxy: the same names and paths, faces proxy.F, every shape through
+// proxy_shape. Throws autodt::Error when the set's vertex count is not the proxy's full mesh's.
+ShapeSet proxy_shape_set(const Proxy& proxy, const ShapeSet& full);
 
 // Per-vertex ACAP features of a proxy shape carried onto the full mesh: each full vertex gets the
 // barycentric blend of its proxy triangle's corner features (rotation logs and stretches alike; the
