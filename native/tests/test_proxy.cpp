@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <utility>
 
 #include "acap_fixtures.h"
@@ -11,6 +12,7 @@
 #include "autodt/core/error.h"
 #include "autodt/io/npy.h"
 #include "autodt/proxy/proxy.h"
+#include "test_data.h"
 
 namespace fs = std::filesystem;
 using namespace autodt;
@@ -193,4 +195,22 @@ TEST(Proxy, FilesRoundTripAndRefuseDamage) {
     EXPECT_NE(std::string(e.what()).find("target_proxy_map.npy"), std::string::npos) << e.what();
   }
   fs::remove_all(dir);
+}
+
+TEST(Proxy, ProxyCommand) {
+  test::TempDir tmp;
+  const std::string pair = (tmp / "bars").string();
+  ASSERT_EQ(test::run_cli("generate bars --output '" + pair + "' --train 3 --test 1 --density 4").exit_code, 0);
+  const std::string set = pair + "/target_train";
+  const auto ok = test::run_cli("proxy '" + set + "' --vertices 800 --threads 1 --json --output '" + (tmp / "p").string() + "'");
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const auto j = nlohmann::json::parse(ok.out);
+  EXPECT_GT(j["vertices"].get<int>(), 2000);
+  EXPECT_NEAR(j["proxy_vertices"].get<int>(), 800, 10);
+  EXPECT_EQ(j["shapes"], 3);
+  // The rest shape comes back exactly; bent ones within a fraction of a percent of the diagonal.
+  EXPECT_LT(j["per_shape"][0]["max_error"].get<double>(), 1e-9);
+  EXPECT_LT(j["mean_error"].get<double>(), 5e-3);
+  EXPECT_TRUE(has_proxy_files(tmp / "p", "set"));
+  EXPECT_EQ(test::run_cli("proxy '" + set + "' --vertices 2").exit_code, 2);
 }
