@@ -11,6 +11,7 @@
 #         quads5    the quadrupeds at density 5 (~24k / 32k)
 #         quads18   the quadrupeds at density 18 (~83k / 115k)
 #         quads5x200, quads5x500   density 5 with 200 / 500 training shapes per side
+#         bars4     the bars at density 4 (~3k vertices; with PRESET=tiny PROXY=800 a quick check)
 #   default: quads quads18 (the 100k case and its default-density reference)
 # Each synthetic pair has 20 test poses (seed 1); training uses SEED (default 0). The load average
 # is printed with each row: timings on a shared machine are only comparable at similar load.
@@ -43,7 +44,7 @@ run_case() {  # run_case NAME SOURCE TARGET TRANSFER_INPUT [TRUTH]
   "$bin" transfer --model "$model" --input "$input" --output "$out" --threads "$threads" --json >"$work/transfer-$name.json"
   local rigid=-
   if [ -n "$truth" ]; then
-    rigid=$("$bin" evaluate --pred "$out" --truth "$truth" --json | python3 -c 'import json,sys; print(f"{json.load(sys.stdin)[\"mean_error_rigid\"]:.4f}")')
+    rigid=$("$bin" evaluate --pred "$out" --truth "$truth" --json | python3 -c 'import json,sys; print("%.4f" % json.load(sys.stdin)["mean_error_rigid"])')
   fi
   rows+=("$(python3 - "$name" "$model/manifest.json" "$work/transfer-$name.json" "$work/time-$name" "$rigid" "$load_before" "$(uptime | sed 's/.*load average: //; s/,.*//')" <<'PY'
 import json, re, sys
@@ -61,9 +62,9 @@ PY
   echo "${rows[-1]}" >&2
 }
 
-synthetic() {  # synthetic NAME DENSITY TRAIN
+synthetic() {  # synthetic NAME DENSITY TRAIN [PAIR]
   local dir="$work/pair-$1"
-  "$bin" generate quadrupeds --output "$dir" --density "$2" --train "$3" --test 20 --seed 1 >/dev/null
+  "$bin" generate "${4:-quadrupeds}" --output "$dir" --density "$2" --train "$3" --test 20 --seed 1 >/dev/null
   run_case "$1" "$dir/source_train" "$dir/target_train" "$dir/source_test" "$dir/target_truth"
   rm -rf "$dir" "$work/out-$1"
 }
@@ -85,7 +86,8 @@ for c in "${cases[@]}"; do
     quads18) synthetic quads18 18 50 ;;
     quads5x200) synthetic quads5x200 5 200 ;;
     quads5x500) synthetic quads5x500 5 500 ;;
-    *) echo "bench-scale: unknown case $c (crane face quads quads5 quads18 quads5x200 quads5x500)" >&2; exit 2 ;;
+    bars4) synthetic bars4 4 50 bars ;;
+    *) echo "bench-scale: unknown case $c (crane face quads quads5 quads18 quads5x200 quads5x500 bars4)" >&2; exit 2 ;;
   esac
 done
 

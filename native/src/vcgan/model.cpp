@@ -5,6 +5,7 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
+#include "autodt/proxy/proxy.h"
 #include "vcgan/allocator.h"
 #include "vcgan/features.h"
 #include "vcgan/model_files.h"
@@ -19,11 +20,13 @@ struct TransferModel::Impl {
   fs::path dir;
   vcgan::Manifest manifest;
   ModelInfo info;
-  Mesh source_rest, target_rest;
+  Mesh source_rest, target_rest;  // full resolution
+  // The proxies the networks work on (identity proxies for a model trained without them).
+  Proxy source_proxy, target_proxy;
   vcgan::Vae vae_s{nullptr}, vae_t{nullptr};
   vcgan::Generator G{nullptr};
-  std::unique_ptr<AcapExtractor> extractor;
-  std::unique_ptr<AcapReconstructor> reconstructor;
+  std::unique_ptr<AcapExtractor> extractor;          // of the source proxy
+  std::unique_ptr<AcapReconstructor> reconstructor;  // of the full target mesh
 };
 
 ModelInfo read_model_info(const fs::path& model_dir) {
@@ -63,8 +66,18 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   }
   const Hyper h(m.hyper);
   const int64_t latent = h.integer("latent");
-  auto mean_s = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.source_rest.F, m.source.vertices));
-  auto mean_t = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.target_rest.F, m.target.vertices));
+  const auto load_proxy = [&](const std::string& role, const SetRecord& record, const Mesh& full) {
+    if (record.proxy_vertices == 0) return identity_proxy(static_cast<int>(full.V.rows()), full.F);
+    Proxy proxy = read_proxy_files(model_dir, role, record.vertices);
+    if (proxy.vertex_count() != record.proxy_vertices)
+      throw Error("model " + model_dir.string() + ": the " + role + " proxy has " + std::to_string(proxy.vertex_count()) +
+                  " vertices, the manifest says " + std::to_string(record.proxy_vertices));
+    return proxy;
+  };
+  p.source_proxy = load_proxy("source", m.source, p.source_rest);
+  p.target_proxy = load_proxy("target", m.target, p.target_rest);
+  auto mean_s = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.source_proxy.F, p.source_proxy.vertex_count()));
+  auto mean_t = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.target_proxy.F, p.target_proxy.vertex_count()));
   p.vae_s = Vae(mean_s, latent);
   p.vae_t = Vae(mean_t, latent);
   p.G = Generator(latent, h.integer("gan.residual") != 0);
@@ -74,7 +87,7 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   p.vae_s->eval();
   p.vae_t->eval();
   p.G->eval();
-  p.extractor = std::make_unique<AcapExtractor>(p.source_rest.V, p.source_rest.F);
+  p.extractor = std::make_unique<AcapExtractor>(proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F);
   p.reconstructor = std::make_unique<AcapReconstructor>(p.target_rest.V, p.target_rest.F);
   return model;
 }
@@ -103,7 +116,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   Generator& G = const_cast<Generator&>(p.G);
   const Eigen::RowVector3d c_s0 = centroid(p.source_rest.V), c_t0 = centroid(p.target_rest.V);
   const double ratio = rest_size(p.target_rest.V) / rest_size(p.source_rest.V);
-  const int64_t vt = p.target_rest.V.rows();
+  const int64_t vt = p.target_proxy.vertex_count();
   std::vector<MatrixX3d> out(frames.size());
   // The frames go through in pieces, each piece's ACAP features continuing the rotation choices of
   // the piece before: the buffers of one piece are freed and reused by the next, so a long animation
@@ -113,8 +126,8 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   AcapFeatures last;
   for (size_t begin = 0; begin < frames.size(); begin += kPiece) {
     const size_t end = std::min(frames.size(), begin + kPiece);
-    const std::vector<MatrixX3d> piece(frames.begin() + static_cast<std::ptrdiff_t>(begin),
-                                       frames.begin() + static_cast<std::ptrdiff_t>(end));
+    std::vector<MatrixX3d> piece;
+    for (size_t k = begin; k < end; ++k) piece.push_back(proxy_shape(p.source_proxy, frames[k]));
     std::vector<AcapFeatures> features = p.extractor->features(piece, threads, {}, nullptr, begin > 0 ? &last : nullptr);
     last = features.back();
     const torch::Tensor zs = vae_s->encode_mean(scale_features(features, p.manifest.source));
@@ -128,7 +141,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
         const Eigen::RowVector3d c =
             options.root_motion ? Eigen::RowVector3d(c_t0 + ratio * (centroid(frame) - c_s0)) : c_t0;
         unscale_shape(x + k * vt * 9, vt, p.manifest.target, f);
-        out[begin + static_cast<size_t>(k)] = p.reconstructor->reconstruct(f, &c);
+        out[begin + static_cast<size_t>(k)] = reconstruct_full(p.target_proxy, *p.reconstructor, f, &c);
       }
     });
   }

@@ -15,7 +15,7 @@ namespace {
 
 json set_json(const SetRecord& s) {
   return {{"rest_name", s.rest_name}, {"rest_index", s.rest_index}, {"vertices", s.vertices},
-          {"shapes", s.shapes},       {"augmented", s.augmented},   {"fingerprint", std::to_string(s.fingerprint)},
+          {"proxy_vertices", s.proxy_vertices}, {"shapes", s.shapes},       {"augmented", s.augmented},   {"fingerprint", std::to_string(s.fingerprint)},
           {"feature_lo", s.lo},       {"feature_hi", s.hi}};
 }
 
@@ -24,6 +24,7 @@ SetRecord set_from(const json& j) {
   s.rest_name = j.at("rest_name").get<std::string>();
   s.rest_index = j.at("rest_index").get<int>();
   s.vertices = j.at("vertices").get<int>();
+  s.proxy_vertices = j.value("proxy_vertices", 0);  // absent before proxies existed: none
   s.shapes = j.at("shapes").get<int>();
   s.augmented = j.at("augmented").get<int>();
   s.fingerprint = std::stoull(j.at("fingerprint").get<std::string>());

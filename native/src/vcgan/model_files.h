@@ -4,7 +4,13 @@
 //                     hyperparameter, semantic pairs, per set (rest file, rest index, vertex and shape
 //                     counts, augmentation, per-channel feature range, a fingerprint of the shapes),
 //                     the LFD scaling, and per finished stage its seconds and final losses
-//   source_rest.obj   target_rest.obj   the rest meshes (features are relative to them)
+//   source_rest.obj   target_rest.obj   the full-resolution rest meshes
+//   source_proxy.obj  source_proxy_vertices.npy  source_proxy_map.npy   (and the same for target)
+//                     only for a set whose proxy is smaller than its mesh (SetRecord::proxy_vertices;
+//                     format in autodt/proxy/proxy.h): the proxy the networks and the ACAP features
+//                     work on (features are relative to the proxy's rest, the rows of the full rest it
+//                     kept), which vertices of the full mesh it kept, and the map of every full vertex
+//                     onto it that carries decoded target features back to the full mesh
 //   vae_source.pt vae_target.pt simnet.pt (or semantic.pt) G.pt F.pt D_source.pt D_target.pt
 //
 // Every file is written to a temporary sibling and renamed; the manifest is rewritten after a stage's
@@ -27,7 +33,8 @@ constexpr int kFormatVersion = 1;
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
   int rest_index = 0;
-  int vertices = 0;
+  int vertices = 0;        // of the full mesh
+  int proxy_vertices = 0;  // of the proxy the networks saw; 0: no proxy (the full mesh itself)
   int shapes = 0;         // shapes given
   int augmented = 0;      // blends added
   std::uint64_t fingerprint = 0;
