@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <utility>
@@ -213,4 +214,40 @@ TEST(Proxy, ProxyCommand) {
   EXPECT_LT(j["mean_error"].get<double>(), 5e-3);
   EXPECT_TRUE(has_proxy_files(tmp / "p", "set"));
   EXPECT_EQ(test::run_cli("proxy '" + set + "' --vertices 2").exit_code, 2);
+}
+
+// Training on proxies and transferring at full resolution, through the CLI (tiny preset).
+TEST(Proxy, TrainOnProxiesTransferAtFullResolution) {
+  test::TempDir tmp;
+  const std::string pair = (tmp / "bars").string(), model = (tmp / "model").string();
+  ASSERT_EQ(test::run_cli("generate bars --output '" + pair + "' --train 8 --test 3").exit_code, 0);
+  const auto trained = test::run_cli("train --source '" + pair + "/source_train' --target '" + pair + "/target_train' --model '" +
+                                     model + "' --preset tiny --seed 3 --threads 1 --set proxy.vertices=400 --json"
+                                     // short schedules: this test is about the files and meshes, not quality
+                                     " --set vae.iterations=30 --set simnet.iterations=20 --set simnet.iterations2=10"
+                                     " --set gan.iterations=10");
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  EXPECT_NE(trained.out.find("training on a proxy of 400 vertices"), std::string::npos);
+  const auto manifest = nlohmann::json::parse(std::ifstream(tmp / "model" / "manifest.json"));
+  EXPECT_EQ(manifest["source"]["vertices"], 822);
+  EXPECT_EQ(manifest["source"]["proxy_vertices"], 400);
+  EXPECT_EQ(manifest["target"]["proxy_vertices"], 400);
+  for (const char* role : {"source", "target"}) EXPECT_TRUE(has_proxy_files(tmp / "model", role)) << role;
+
+  const auto moved = test::run_cli("transfer --model '" + model + "' --input '" + pair + "/source_test' --output '" +
+                                   (tmp / "out").string() + "' --threads 1");
+  ASSERT_EQ(moved.exit_code, 0) << moved.err;
+  const ShapeSet out = load_shape_set(tmp / "out");
+  const ShapeSet target = load_shape_set(tmp / "bars" / "target_train");
+  ASSERT_EQ(out.size(), 3);
+  EXPECT_EQ(out.vertex_count(), target.vertex_count());
+  EXPECT_EQ(out.F, target.F);
+
+  // A model whose map is gone is refused, naming the file.
+  fs::remove(tmp / "model" / "target_proxy_map.npy");
+  const auto refused = test::run_cli("transfer --model '" + model + "' --input '" + pair + "/source_test' --output '" +
+                                     (tmp / "out2").string() + "' --threads 1");
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("target_proxy_map.npy"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(tmp / "out2"));
 }
