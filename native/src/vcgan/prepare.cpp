@@ -1,0 +1,91 @@
+#include "vcgan/prepare.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cmath>
+
+#include "autodt/core/error.h"
+#include "vcgan/features.h"
+
+namespace autodt::vcgan {
+
+PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const ProxyConfig& proxy,
+                        const AugmentConfig& augment, double validation, unsigned long seed, int threads,
+                        StageReporter& reporter) {
+  if (set.size() < 2) throw Error("the " + role + " set has " + std::to_string(set.size()) + " shape(s); training needs at least 2");
+  if (rest_index < 0 || rest_index >= set.size()) {
+    throw UsageError("rest shape index " + std::to_string(rest_index) + " is outside the " + role + " set (0.." +
+                     std::to_string(set.size() - 1) + ")");
+  }
+  PreparedSet p;
+  p.role = role;
+  p.full_rest = rounded_rest(set.shapes[rest_index]);
+  p.full_F = set.F;
+  const auto start = std::chrono::steady_clock::now();
+  p.proxy = make_proxy(p.full_rest, set.F, {proxy.vertices});
+  if (!p.proxy.is_identity()) {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    char line[200];
+    std::snprintf(line, sizeof line, "the %s set's %d-vertex mesh: training on a proxy of %d vertices (simplified and mapped in %.1f s)",
+                  role.c_str(), set.vertex_count(), p.proxy.vertex_count(), seconds);
+    reporter.message(line);
+  }
+  p.rest = proxy_shape(p.proxy, p.full_rest);
+  p.F = p.proxy.F;
+  p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.F, p.proxy.vertex_count()));
+  p.record.rest_name = set.names.empty() ? std::to_string(rest_index) : set.names[rest_index];
+  p.record.rest_index = rest_index;
+  p.record.vertices = set.vertex_count();
+  p.record.proxy_vertices = p.proxy.is_identity() ? 0 : p.proxy.vertex_count();
+  p.record.shapes = set.size();
+  p.record.fingerprint = fingerprint(set);
+  reporter.message("computing ACAP features of the " + role + " set (" + std::to_string(set.size()) + " shapes, " +
+                   std::to_string(p.proxy.vertex_count()) + (p.proxy.is_identity() ? " vertices)" : "-vertex proxy)"));
+  const AcapExtractor extractor(p.rest, p.F);
+  p.features = extractor.features(p.proxy.is_identity() ? set.shapes : proxy_shape_set(p.proxy, set).shapes, threads);
+  fit_scaling(p.features, p.record);
+
+  // Held-out shapes for the VAE's early stopping, then blends of the remaining ones.
+  const int n = set.size();
+  torch::manual_seed(seed * 7919 + (role == "source" ? 11 : 13));
+  int n_val = static_cast<int>(std::floor(validation * n));
+  if (n - n_val < 2) n_val = 0;
+  const torch::Tensor perm = torch::randperm(n);
+  std::vector<int64_t> val(perm.data_ptr<int64_t>(), perm.data_ptr<int64_t>() + n_val);
+  std::vector<int64_t> train(perm.data_ptr<int64_t>() + n_val, perm.data_ptr<int64_t>() + n);
+  std::sort(val.begin(), val.end());
+  std::sort(train.begin(), train.end());
+
+  const int min_shapes = augment.min_shapes;
+  if (n < min_shapes && train.size() >= 2) {
+    const torch::Tensor xs = scale_features(p.features, p.record);
+    const torch::Tensor flat = xs.index_select(0, torch::tensor(train)).reshape({static_cast<int64_t>(train.size()), -1});
+    torch::Tensor d = torch::cdist(flat.unsqueeze(0), flat.unsqueeze(0)).squeeze(0);
+    d.fill_diagonal_(INFINITY);
+    const torch::Tensor nearest = d.argmin(1);
+    const int want = min_shapes - n;
+    const int per = (want + static_cast<int>(train.size()) - 1) / static_cast<int>(train.size());
+    const torch::Tensor order = torch::randperm(static_cast<int64_t>(train.size()));
+    int added = 0;
+    for (int k = 1; k <= per && added < want; ++k) {
+      const double w = static_cast<double>(k) / (per + 1);
+      for (int64_t r = 0; r < order.size(0) && added < want; ++r) {
+        const int64_t a = order[r].item<int64_t>(), b = nearest[a].item<int64_t>();
+        p.features.push_back((1.0 - w) * p.features[train[a]] + w * p.features[train[b]]);
+        train.push_back(static_cast<int64_t>(p.features.size()) - 1);
+        ++added;
+      }
+    }
+    p.record.augmented = added;
+    reporter.message("the " + role + " set has " + std::to_string(n) + " shapes (< " + std::to_string(min_shapes) +
+                     "): added " + std::to_string(added) +
+                     " blends of shapes with their nearest neighbour in feature space");
+  }
+  p.x = scale_features(p.features, p.record);
+  p.train_idx = torch::tensor(train, torch::kLong);
+  p.val_idx = torch::tensor(val, torch::kLong);
+  return p;
+}
+
+}  // namespace autodt::vcgan
