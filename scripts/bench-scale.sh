@@ -53,9 +53,10 @@ m = json.load(open(manifest)); t = json.load(open(transfer)); tv = open(timing).
 rss = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", tv).group(1)) / 1024
 wall = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (\S+)", tv).group(1).split(":")
 wall_s = sum(float(x) * 60 ** i for i, x in enumerate(reversed(wall)))
+cpu_s = sum(float(re.search(rf"{k} time \(seconds\): (\S+)", tv).group(1)) for k in ("User", "System"))
 s, g = m["source"], m["target"]
-print(f"{name:<11} {s['vertices']:>7} {g['vertices']:>7} {s.get('proxy_vertices', s['vertices']):>6} "
-      f"{g.get('proxy_vertices', g['vertices']):>6} {s['shapes']:>4} {wall_s:8.0f} {rss:8.0f} "
+print(f"{name:<11} {s['vertices']:>7} {g['vertices']:>7} {s.get('proxy_vertices', s['vertices']) or s['vertices']:>6} "
+      f"{g.get('proxy_vertices', g['vertices']) or g['vertices']:>6} {s['shapes']:>4} {wall_s:8.0f} {cpu_s:7.0f} {rss:8.0f} "
       f"{t['ms_per_frame']:8.1f} {rigid:>7} {load0:>5}-{load1:<5}")
 PY
 )")
@@ -92,6 +93,9 @@ for c in "${cases[@]}"; do
 done
 
 echo
-echo "preset $preset, threads $threads, seed $seed${PROXY:+, proxy.vertices $PROXY}; train s: the whole command (reading the sets included)"
-echo "case        src v   tgt v  src px tgt px  set  train s  peak MB  ms/frame  rigid  load"
+echo "preset $preset, threads $threads, seed $seed${PROXY:+, proxy.vertices $PROXY}; train s / cpu s: wall-clock and CPU"
+echo "(user + system) seconds of the whole train command, reading the sets included; px: proxy vertices"
+echo "(the mesh's own count when it is at most proxy.vertices); ms/frame: transfer at full resolution;"
+echo "rigid: rigid mean error against the truth; load: 1-minute load average before and after training"
+echo "case        src v   tgt v  src px tgt px  set  train s   cpu s  peak MB  ms/frame  rigid  load"
 printf '%s\n' "${rows[@]}"

@@ -137,7 +137,7 @@ TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {
   test::TempDir dir;
   fs::copy(model(), dir / "m", fs::copy_options::recursive);
   std::string manifest = slurp(dir / "m" / "manifest.json");
-  const auto at = manifest.find("\"format_version\": 2");
+  const auto at = manifest.find("\"format_version\": 3");
   ASSERT_NE(at, std::string::npos);
   manifest.replace(at, 19, "\"format_version\": 99");
   std::ofstream(dir / "m" / "manifest.json") << manifest;
