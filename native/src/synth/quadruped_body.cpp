@@ -92,7 +92,7 @@ void build(const Proportions& p, Skeleton& s, std::vector<Part>& parts) {
 
 }  // namespace
 
-Character make_quadruped(const Proportions& p) {
+Character make_quadruped(const Proportions& p, double density) {
   Character c;
   c.name = p.name;
   std::vector<Part> parts;
@@ -111,11 +111,11 @@ Character make_quadruped(const Proportions& p) {
   // The vertex count goes with 1 / spacing^2: one trial polygonisation calibrates the spacing.
   const double trial_h = 0.04;
   const Mesh trial = polygonise(body, lo, hi, trial_h, p.name);
-  const double h = trial_h * std::sqrt(static_cast<double>(trial.V.rows()) / p.target_vertices);
+  const double h = trial_h * std::sqrt(static_cast<double>(trial.V.rows()) / (p.target_vertices * density));
   c.rest = polygonise(body, lo, hi, h, p.name);
-  if (c.rest.V.rows() < 3000 || c.rest.V.rows() > 10000)
-    throw Error("the " + p.name + " came out with " + std::to_string(c.rest.V.rows()) +
-                " vertices, outside 3000..10000");
+  if (c.rest.V.rows() < 3000 * density || c.rest.V.rows() > 10000 * density)
+    throw Error("the " + p.name + " came out with " + std::to_string(c.rest.V.rows()) + " vertices, outside " +
+                std::to_string(static_cast<long>(3000 * density)) + ".." + std::to_string(static_cast<long>(10000 * density)));
 
   // Weights: Gaussian in the excess of the radius-relative distance to a bone (its nearest cone) over
   // the vertex's nearest bone.
@@ -219,8 +219,9 @@ SyntheticPair make_gait_pair(const std::string& name, const Proportions& source,
   SyntheticPair pair;
   pair.name = name;
   pair.seed = options.seed;
-  pair.source = make_quadruped(source);
-  pair.target = make_quadruped(target);
+  pair.density = options.density;
+  pair.source = make_quadruped(source, options.density);
+  pair.target = make_quadruped(target, options.density);
   Rng source_rng = stream(options.seed, name + "/source_train");
   Rng target_rng = stream(options.seed, name + "/target_train");
   Rng test_rng = stream(options.seed, name + "/test");

@@ -30,12 +30,12 @@ struct Proportions {
   double trunk_length = 0, trunk_radius = 0, trunk_tip_radius = 0;
 };
 
-// The character: one closed manifold surface of 3k-10k vertices (the smooth union of the cones,
-// polygonised by surface nets at a spacing calibrated to target_vertices), skinned to the skeleton
+// The character: one closed manifold surface of 3k-10k vertices times `density` (the smooth union of
+// the cones, polygonised by surface nets at a spacing calibrated to target_vertices), skinned to the skeleton
 // (each vertex weighted to the bones whose cones it lies nearest to, in units of the cone's local
 // radius, so that a thin leg does not claim the belly of a thick torso above it). Throws
-// autodt::Error when the vertex count falls outside 3000..10000 or no closed surface comes out.
-Character make_quadruped(const Proportions& proportions);
+// autodt::Error when the vertex count falls outside that range or no closed surface comes out.
+Character make_quadruped(const Proportions& proportions, double density);
 
 // All joints at rest.
 Pose quadruped_rest_pose();

@@ -55,6 +55,10 @@ const std::vector<Entry>& table() {
   using C = TrainConfig;
   static const std::vector<Entry> entries = {
       field("latent", &C::vae, &VaeConfig::latent, 1, 4096, "latent dimension of both VAEs"),
+      field("proxy.vertices", &C::proxy, &ProxyConfig::vertices, 0, 10000000,
+            "a set whose mesh has more vertices is trained on a proxy of this many (its rest mesh simplified by "
+            "OpenMesh's Decimater; transfer carries the result to the full mesh through the ACAP features); 0 "
+            "disables, 1 to 3 are refused"),
       field("augment.min_shapes", &C::augment, &AugmentConfig::min_shapes, 0, 100000,
             "a set with fewer shapes is augmented with blends of each shape and its nearest neighbour (in ACAP "
             "feature space) up to this count; 0 disables"),

@@ -15,7 +15,7 @@ namespace {
 
 json set_json(const SetRecord& s) {
   return {{"rest_name", s.rest_name}, {"rest_index", s.rest_index}, {"vertices", s.vertices},
-          {"shapes", s.shapes},       {"augmented", s.augmented},   {"fingerprint", std::to_string(s.fingerprint)},
+          {"proxy_vertices", s.proxy_vertices}, {"shapes", s.shapes},       {"augmented", s.augmented},   {"fingerprint", std::to_string(s.fingerprint)},
           {"feature_lo", s.lo},       {"feature_hi", s.hi}};
 }
 
@@ -24,6 +24,7 @@ SetRecord set_from(const json& j) {
   s.rest_name = j.at("rest_name").get<std::string>();
   s.rest_index = j.at("rest_index").get<int>();
   s.vertices = j.at("vertices").get<int>();
+  s.proxy_vertices = j.value("proxy_vertices", 0);  // absent before proxies existed: none
   s.shapes = j.at("shapes").get<int>();
   s.augmented = j.at("augmented").get<int>();
   s.fingerprint = std::stoull(j.at("fingerprint").get<std::string>());
@@ -48,6 +49,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
   TrainConfig c = preset_config(parse_preset(preset.get<std::string>()));
   for (const auto& [key, value] : hyper.items()) parameter_value(c, key);  // unknown keys throw
   for (const auto& p : parameters()) {
+    if (format_version < 3 && p.key == "proxy.vertices" && !hyper.contains(p.key)) {
+      set_parameter(c, p.key, 0.0);  // before proxies: every set trained on its own mesh
+      continue;
+    }
     const json& v = hyper.at(p.key);
     std::optional<double> value;
     if (v.is_string()) {
@@ -99,7 +104,7 @@ Manifest read_manifest(const fs::path& dir) {
     if (j.value("format", "") != "autodt-vcgan") throw Error("model manifest " + path.string() + " is not an autodt VC-GAN model");
     Manifest m;
     m.format_version = j.at("format_version").get<int>();
-    if (m.format_version != kFormatVersion && m.format_version != 1) {
+    if (m.format_version < 1 || m.format_version > kFormatVersion) {
       throw Error("model " + path.string() + " has format version " + std::to_string(m.format_version) +
                   "; this autodt reads versions 1 to " + std::to_string(kFormatVersion));
     }

@@ -1,6 +1,8 @@
 #include "vcgan/prepare.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <cmath>
 
 #include "autodt/core/error.h"
@@ -8,8 +10,9 @@
 
 namespace autodt::vcgan {
 
-PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const AugmentConfig& augment,
-                        double validation, unsigned long seed, int threads, StageReporter& reporter) {
+PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const ProxyConfig& proxy,
+                        const AugmentConfig& augment, double validation, unsigned long seed, int threads,
+                        StageReporter& reporter) {
   if (set.size() < 2) throw Error("the " + role + " set has " + std::to_string(set.size()) + " shape(s); training needs at least 2");
   if (rest_index < 0 || rest_index >= set.size()) {
     throw UsageError("rest shape index " + std::to_string(rest_index) + " is outside the " + role + " set (0.." +
@@ -17,18 +20,30 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   }
   PreparedSet p;
   p.role = role;
-  p.rest = rounded_rest(set.shapes[rest_index]);
-  p.F = set.F;
-  p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(set.F, set.vertex_count()));
+  p.full_rest = rounded_rest(set.shapes[rest_index]);
+  p.full_F = set.F;
+  const auto start = std::chrono::steady_clock::now();
+  p.proxy = make_proxy(p.full_rest, set.F, {proxy.vertices});
+  if (!p.proxy.is_identity()) {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    char line[200];
+    std::snprintf(line, sizeof line, "the %s set's %d-vertex mesh: training on a proxy of %d vertices (simplified and mapped in %.1f s)",
+                  role.c_str(), set.vertex_count(), p.proxy.vertex_count(), seconds);
+    reporter.message(line);
+  }
+  p.rest = proxy_shape(p.proxy, p.full_rest);
+  p.F = p.proxy.F;
+  p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.F, p.proxy.vertex_count()));
   p.record.rest_name = set.names.empty() ? std::to_string(rest_index) : set.names[rest_index];
   p.record.rest_index = rest_index;
   p.record.vertices = set.vertex_count();
+  p.record.proxy_vertices = p.proxy.is_identity() ? 0 : p.proxy.vertex_count();
   p.record.shapes = set.size();
   p.record.fingerprint = fingerprint(set);
   reporter.message("computing ACAP features of the " + role + " set (" + std::to_string(set.size()) + " shapes, " +
-                   std::to_string(set.vertex_count()) + " vertices)");
-  const AcapExtractor extractor(p.rest, set.F);
-  p.features = extractor.features(set.shapes, threads);
+                   std::to_string(p.proxy.vertex_count()) + (p.proxy.is_identity() ? " vertices)" : "-vertex proxy)"));
+  const AcapExtractor extractor(p.rest, p.F);
+  p.features = extractor.features(p.proxy.is_identity() ? set.shapes : proxy_shape_set(p.proxy, set).shapes, threads);
   fit_scaling(p.features, p.record);
 
   // Held-out shapes for the VAE's early stopping, then blends of the remaining ones.

@@ -1,4 +1,5 @@
-// One training set as the networks see it (private to autodt_vcgan): the rest shape, ACAP features
+// One training set as the networks see it (private to autodt_vcgan): its proxy (autodt/proxy/proxy.h;
+// the set's own mesh when that is small enough), the rest shape, ACAP features
 // of every shape scaled for the networks, the VAE's training / validation split and the blends that
 // small sets are augmented with (our addition; augment.min_shapes).
 #pragma once
@@ -11,6 +12,7 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/proxy/proxy.h"
 #include "autodt/vcgan/config.h"
 #include "vcgan/model_files.h"
 #include "vcgan/networks.h"
@@ -20,8 +22,11 @@ namespace autodt::vcgan {
 
 struct PreparedSet {
   std::string role;  // "source" / "target"
-  MatrixX3d rest;
-  MatrixX3i F;
+  MatrixX3d full_rest;  // the set's own rest mesh (rounded as rest)
+  MatrixX3i full_F;
+  Proxy proxy;          // of full_rest: what the networks see
+  MatrixX3d rest;       // the proxy's rest shape (full_rest itself without a proxy)
+  MatrixX3i F;          // the proxy's faces
   std::shared_ptr<const NeighbourMean> mean;
   SetRecord record;
   std::vector<AcapFeatures> features;  // the given shapes, then the blends
@@ -29,12 +34,15 @@ struct PreparedSet {
   torch::Tensor train_idx, val_idx;    // rows of x for VAE training / validation
 };
 
-// Prepares `set` with shape `rest_index` as the rest: ACAP features, their scaling, a held-out
+// Prepares `set` with shape `rest_index` as the rest: its proxy (proxy.vertices; the reporter says when
+// there is one), the ACAP features of every shape carried to it, their scaling, a held-out
 // `validation` share of the given shapes (drawn with a generator seeded from `seed` and the role),
 // then, when the set has fewer than augment.min_shapes shapes, blends of each remaining shape with
 // its nearest neighbour in feature space. Throws autodt::Error for a set of fewer than 2 shapes,
-// autodt::UsageError for a rest index outside the set; autodt::Cancelled through the reporter.
-PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const AugmentConfig& augment,
-                        double validation, unsigned long seed, int threads, StageReporter& reporter);
+// autodt::UsageError for a rest index outside the set, make_proxy's errors (a mesh the simplifier
+// cannot hold); autodt::Cancelled through the reporter.
+PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const ProxyConfig& proxy,
+                        const AugmentConfig& augment, double validation, unsigned long seed, int threads,
+                        StageReporter& reporter);
 
 }  // namespace autodt::vcgan

@@ -88,8 +88,10 @@ public:
       m_.lfd_max = saved.lfd_max;
     } else {
       fs::create_directories(dir_);
-      write_obj(dir_ / "source_rest.obj", S.rest, S.F);
-      write_obj(dir_ / "target_rest.obj", T.rest, T.F);
+      write_obj(dir_ / "source_rest.obj", S.full_rest, S.full_F);
+      write_obj(dir_ / "target_rest.obj", T.full_rest, T.full_F);
+      for (const PreparedSet* set : {&S, &T})
+        if (!set->proxy.is_identity()) write_proxy_files(dir_, set->role, set->proxy, set->full_rest);
       write_manifest(dir_, m_);
     }
   }
@@ -309,8 +311,10 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
 
   StageReporter prep("prepare", progress, cancel);
   const double validation = config.vae.validation;
-  const PreparedSet S = prepare_set("source", source, options.rest_source, config.augment, validation, options.seed, ctx.threads, prep);
-  const PreparedSet T = prepare_set("target", target, options.rest_target, config.augment, validation, options.seed, ctx.threads, prep);
+  const PreparedSet S = prepare_set("source", source, options.rest_source, config.proxy, config.augment, validation,
+                                    options.seed, ctx.threads, prep);
+  const PreparedSet T = prepare_set("target", target, options.rest_target, config.proxy, config.augment, validation,
+                                    options.seed, ctx.threads, prep);
   prep.check_cancelled();
   ModelFolder folder(model_dir, new_manifest(options, ctx.threads, S, T), S, T);
 

@@ -22,6 +22,14 @@ enum class Preset {
 const char* preset_name(Preset preset);
 Preset parse_preset(const std::string& name);
 
+// Production-size meshes (issue 15; autodt/proxy/proxy.h): a set whose mesh has more vertices is
+// trained on a proxy of this many, the rest mesh simplified; transfer carries the result back to the
+// full mesh. 0: never (every set trained on its own mesh). 12000 keeps every set measured so far
+// (up to crane's 10k vertices) on its own mesh, where the networks still fit in memory and minutes.
+struct ProxyConfig {
+  int vertices = 12000;
+};
+
 struct AugmentConfig {
   int min_shapes = 50;  // a smaller set gets blends of shape pairs up to this count; 0: off
 };
@@ -80,6 +88,7 @@ struct MatchConfig {
 // Every hyperparameter of training. The member initialisers are the fast preset.
 struct TrainConfig {
   Preset preset = Preset::fast;  // the preset the values started from (a record: overrides may follow)
+  ProxyConfig proxy;
   AugmentConfig augment;
   VaeConfig vae;
   SimNetConfig simnet;
