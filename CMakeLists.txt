@@ -11,6 +11,7 @@ endif()
 
 option(AUTODT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(AUTODT_BUILD_PYTHON "Build the pybind11 module for Blender's Python" ON)
+option(AUTODT_FUZZ "Also build the libFuzzer targets (clang; see scripts/fuzz.sh)" OFF)
 option(AUTODT_USE_CCACHE "Compile through ccache when it is installed" ON)
 
 if(AUTODT_USE_CCACHE)

@@ -51,16 +51,16 @@ class Buffers(unittest.TestCase):
         self.assertEqual(s.faces(), TETRA_FACES)
         self.assertEqual(autodt.ShapeSet([TETRA, TETRA], array.array("q", TETRA_FACES)).faces(), TETRA_FACES)
 
-    def test_wrong_buffers_are_type_and_value_errors(self):
-        with self.assertRaisesRegex(TypeError, "shapes\\[0\\]: expected a buffer"):
+    def test_wrong_buffers_are_usage_errors(self):
+        with self.assertRaisesRegex(autodt.UsageError, "shapes\\[0\\]: expected a buffer"):
             autodt.ShapeSet([[0.0] * 12, TETRA], TETRA_FACES)
-        with self.assertRaisesRegex(ValueError, "shapes\\[1\\]: length 11 is not a multiple of 3"):
+        with self.assertRaisesRegex(autodt.UsageError, "shapes\\[1\\]: length 11 is not a multiple of 3"):
             autodt.ShapeSet([TETRA, array.array("f", [0.0] * 11)], TETRA_FACES)
-        with self.assertRaisesRegex(TypeError, "faces: expected 32- or 64-bit integer indices, got buffer format 'f'"):
+        with self.assertRaisesRegex(autodt.UsageError, "faces: expected 32- or 64-bit integer indices, got buffer format 'f'"):
             autodt.ShapeSet([TETRA, TETRA], TETRA)
-        with self.assertRaisesRegex(ValueError, "faces: vertex index -1 is out of range"):
+        with self.assertRaisesRegex(autodt.UsageError, "faces: vertex index -1 is out of range"):
             autodt.ShapeSet([TETRA, TETRA], array.array("i", [0, 1, -1]))
-        with self.assertRaises(IndexError):
+        with self.assertRaisesRegex(autodt.UsageError, "index: 2 is outside 0..1"):
             autodt.ShapeSet([TETRA, TETRA], TETRA_FACES).shape(2)
 
     def test_library_errors_keep_their_messages(self):
@@ -97,6 +97,62 @@ class Buffers(unittest.TestCase):
                          (14, 24, 1, 0))
 
 
+class HostileArguments(unittest.TestCase):
+    """Every wrong argument is an autodt.Error (UsageError) with a message naming it: never a bare
+    TypeError / ValueError / RuntimeError, and never a crash (issue 13)."""
+
+    def test_none_and_wrong_types(self):
+        s = autodt.ShapeSet([TETRA, TETRA], TETRA_FACES)
+        cases = [
+            (lambda: autodt.ShapeSet(None, TETRA_FACES), "shapes: expected a list of vertex buffers, got NoneType"),
+            (lambda: autodt.ShapeSet([TETRA, TETRA], None), "faces: expected a buffer"),
+            (lambda: autodt.ShapeSet([TETRA, TETRA], TETRA_FACES, names=[1, 2]), "names\\[0\\]: expected a str"),
+            (lambda: autodt.ShapeSet.load(None), "path: expected a path"),
+            (lambda: autodt.read_mesh(3), "path: expected a path"),
+            (lambda: autodt.mesh_report(TETRA, "faces"), "faces: expected a buffer"),
+            (lambda: autodt.mesh_report(array.array("b", [1, 2, 3]), TETRA_FACES), "vertices: expected float32"),
+            (lambda: s.shape("0"), "index: expected an integer, got str"),
+            (lambda: s.save(None), "folder: expected a path"),
+            (lambda: autodt.lfd_descriptors(None), "set: expected an autodt.ShapeSet, got NoneType"),
+            (lambda: autodt.lfd_descriptors(s, threads=10000), "threads: 10000 is outside 0..256"),
+            (lambda: autodt.lfd_descriptors(s, progress=3), "progress: expected a callable"),
+            (lambda: autodt.lfd_descriptors(s, cancel="no"), "cancel: expected an autodt.CancelToken or None"),
+            (lambda: autodt.lfd_distance(None, b""), "a: expected an LFD descriptor"),
+            (lambda: autodt.lfd_distance_matrix(b"x", []), "a: expected a list of LFD descriptors"),
+            (lambda: autodt.train(None, s, "m"), "source: expected an autodt.ShapeSet, got NoneType"),
+            (lambda: autodt.train(s, s, None), "model_dir: expected a path"),
+            (lambda: autodt.train(s, s, "m", options=[1]), "options: expected a dict or None"),
+            (lambda: autodt.train(s, s, "m", options={"seed": "x"}), "options\\['seed'\\]: expected an integer"),
+            (lambda: autodt.train(s, s, "m", options={"seed": -1}), "options\\['seed'\\]: -1 is outside"),
+            (lambda: autodt.train(s, s, "m", options={"threads": 10000}), "options\\['threads'\\]: 10000 is outside"),
+            (lambda: autodt.train(s, s, "m", options={"latent": "big"}), "options\\['latent'\\]: expected a number"),
+            (lambda: autodt.train(s, s, "m", options={"preset": 1}), "options\\['preset'\\]: expected a str"),
+            (lambda: autodt.train(s, s, "m", options={"rest_source": 5}), "options\\['rest_source'\\]: 5 is outside 0..1"),
+            (lambda: autodt.train(s, s, "m", resume=1), "resume: expected True or False"),
+            (lambda: autodt.TransferModel.load(None), "model_dir: expected a path"),
+            (lambda: autodt.read_model_info(b"x"), "model_dir: expected a path"),
+            (lambda: autodt.preset_options(None), "preset: expected a str"),
+        ]
+        for call, message in cases:
+            with self.subTest(message=message):
+                with self.assertRaisesRegex(autodt.UsageError, message):
+                    call()
+
+    def test_mesh_report_with_an_index_beyond_the_vertices_is_an_error_not_a_crash(self):
+        with self.assertRaisesRegex(autodt.Error, "refers to vertex 4, outside 0..3"):
+            autodt.mesh_report(TETRA, array.array("i", [0, 1, 4]))
+        with self.assertRaisesRegex(autodt.Error, "refers to vertex 1000000"):
+            autodt.mesh_report(TETRA, array.array("i", [0, 1, 1000000]))
+
+    def test_saving_names_that_are_not_plain_file_names_writes_nothing(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for names in (["../x", "y"], ["/abs", "y"], ["a/b", "y"]):
+                s = autodt.ShapeSet([TETRA, TETRA], TETRA_FACES, names=names)
+                with self.assertRaisesRegex(autodt.UsageError, "is not a plain file name"):
+                    s.save(os.path.join(tmp, "out"))
+            self.assertEqual(os.listdir(tmp), [])
+
+
 class Tokens(unittest.TestCase):
     def test_cancel_token(self):
         token = autodt.CancelToken()
@@ -130,7 +186,7 @@ class Lfd(unittest.TestCase):
         m = autodt.lfd_distance_matrix(d, d, threads=1)
         self.assertEqual([m[i][i] for i in range(3)], [0, 0, 0])
         self.assertEqual(m[0][2], m[2][0])
-        with self.assertRaisesRegex(ValueError, "expected 4700 bytes, got 3"):
+        with self.assertRaisesRegex(autodt.UsageError, "b: an LFD descriptor has 4700 bytes, got 3"):
             autodt.lfd_distance(d[0], b"abc")
 
     def test_an_exception_in_the_callback_cancels_and_propagates(self):

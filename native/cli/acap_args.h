@@ -23,6 +23,8 @@ inline MatrixX3d rest_shape(const Args& args, const ShapeSet& set, std::string* 
   }
   if (index >= 0) {
     if (label) *label = set.names[index];
+    check_rest_shape(set.shapes[index], set.F,
+                     "rest shape " + (index < static_cast<int>(set.paths.size()) ? set.paths[index].string() : set.names[index]));
     return set.shapes[index];
   }
   const Mesh mesh = read_mesh(choice);
@@ -30,6 +32,7 @@ inline MatrixX3d rest_shape(const Args& args, const ShapeSet& set, std::string* 
     throw Error(choice + ": rest shape has " + std::to_string(mesh.V.rows()) + " vertices, the set " +
                 std::to_string(set.vertex_count()));
   if (mesh.F != set.F) throw Error(choice + ": rest shape's face list differs from the set's");
+  check_rest_shape(mesh.V, mesh.F, "rest shape " + choice);
   if (label) *label = choice;
   return mesh.V;
 }

@@ -1,9 +1,9 @@
 #include "command.h"
 
 #include <climits>
-#include <thread>
 
 #include "autodt/core/error.h"
+#include "autodt/core/threads.h"
 
 namespace autodt::cli {
 namespace {
@@ -119,8 +119,7 @@ Args parse_args(const CommandSpec& spec, const std::vector<std::string>& argv) {
 }
 
 int thread_count(const Args& args) {
-  const long hw = std::max(1u, std::thread::hardware_concurrency());
-  return static_cast<int>(args.get_int("threads", hw, 1, 1024));
+  return resolve_thread_count(static_cast<int>(args.get_int("threads", 0, 1, kMaxThreads)));
 }
 
 }  // namespace autodt::cli

@@ -1,6 +1,7 @@
 #include <pybind11/stl.h>
-#include <pybind11/stl/filesystem.h>
 
+#include "autodt/core/error.h"
+#include "autodt/core/threads.h"
 #include "autodt/lfd/lfd.h"
 #include "autodt/mesh/shape_set.h"
 #include "bindings.h"
@@ -9,20 +10,27 @@
 namespace autodt::python {
 namespace {
 
-LfdDescriptor to_descriptor(const py::bytes& b) {
-  const std::string s = b;
+LfdDescriptor to_descriptor(const py::handle& value, const std::string& what) {
+  if (!py::isinstance<py::bytes>(value))
+    throw UsageError(what + ": expected an LFD descriptor (bytes), got " +
+                     std::string(py::str(py::type::handle_of(value).attr("__name__"))));
+  const std::string s = value.cast<std::string>();
   if (s.size() != static_cast<std::size_t>(kLfdDescriptorBytes))
-    throw py::value_error("LFD descriptor: expected " + std::to_string(kLfdDescriptorBytes) + " bytes, got " +
-                          std::to_string(s.size()));
+    throw UsageError(what + ": an LFD descriptor has " + std::to_string(kLfdDescriptorBytes) + " bytes, got " +
+                     std::to_string(s.size()));
   LfdDescriptor d;
   std::copy(s.begin(), s.end(), d.bytes.begin());
   return d;
 }
 
-std::vector<LfdDescriptor> to_descriptors(const std::vector<py::bytes>& list) {
+std::vector<LfdDescriptor> to_descriptors(const py::handle& list, const char* what) {
+  if (!py::isinstance<py::sequence>(list) || py::isinstance<py::bytes>(list) || py::isinstance<py::str>(list))
+    throw UsageError(std::string(what) + ": expected a list of LFD descriptors (bytes), got " +
+                     std::string(py::str(py::type::handle_of(list).attr("__name__"))));
+  const py::sequence seq = py::reinterpret_borrow<py::sequence>(list);
   std::vector<LfdDescriptor> out;
-  out.reserve(list.size());
-  for (const auto& b : list) out.push_back(to_descriptor(b));
+  out.reserve(seq.size());
+  for (std::size_t i = 0; i < seq.size(); ++i) out.push_back(to_descriptor(seq[i], std::string(what) + "[" + std::to_string(i) + "]"));
   return out;
 }
 
@@ -35,8 +43,11 @@ py::bytes from_descriptor(const LfdDescriptor& d) {
 void bind_lfd(py::module_& m) {
   m.attr("LFD_DESCRIPTOR_BYTES") = kLfdDescriptorBytes;
   m.def("lfd_descriptors",
-        [](const ShapeSet& set, int threads, py::object progress, CancelToken* cancel) {
-          NativeCall call(std::move(progress), cancel);
+        [](const py::object& set_object, const py::object& threads_object, py::object progress,
+           const py::object& cancel) {
+          const ShapeSet& set = to_shape_set(set_object, "set");
+          const int threads = static_cast<int>(to_integer(threads_object, "threads", 0, kMaxThreads));
+          NativeCall call(std::move(progress), to_cancel_token(cancel, "cancel"));
           const auto descriptors = call.run([&] {
             return lfd_descriptors(set.shapes, set.F, threads, call.progress(), call.token());
           });
@@ -44,19 +55,20 @@ void bind_lfd(py::module_& m) {
           for (const auto& d : descriptors) out.append(from_descriptor(d));
           return out;
         },
-        py::arg("set"), py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("cancel") = nullptr,
+        py::arg("set"), py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
         "Light field descriptors (bytes of LFD_DESCRIPTOR_BYTES each) of every shape of `set`.");
   m.def("lfd_distance",
-        [](const py::bytes& a, const py::bytes& b) { return lfd_distance(to_descriptor(a), to_descriptor(b)); },
+        [](const py::object& a, const py::object& b) { return lfd_distance(to_descriptor(a, "a"), to_descriptor(b, "b")); },
         py::arg("a"), py::arg("b"), "The integer light field distance of two descriptors.");
   m.def("lfd_distance_matrix",
-        [](const std::vector<py::bytes>& a, const std::vector<py::bytes>& b, int threads, CancelToken* cancel) {
-          const auto da = to_descriptors(a);
-          const auto db = to_descriptors(b);
-          NativeCall call(py::none(), cancel);
+        [](const py::object& a, const py::object& b, const py::object& threads_object, const py::object& cancel) {
+          const auto da = to_descriptors(a, "a");
+          const auto db = to_descriptors(b, "b");
+          const int threads = static_cast<int>(to_integer(threads_object, "threads", 0, kMaxThreads));
+          NativeCall call(py::none(), to_cancel_token(cancel, "cancel"));
           return call.run([&] { return lfd_distance_matrix(da, db, threads, call.token()); });
         },
-        py::arg("a"), py::arg("b"), py::arg("threads") = 0, py::arg("cancel") = nullptr,
+        py::arg("a"), py::arg("b"), py::arg("threads") = 0, py::arg("cancel") = py::none(),
         "distances[i][j] = lfd_distance(a[i], b[j]).");
 }
 

@@ -8,19 +8,42 @@
 #include <pybind11/pybind11.h>
 
 #include <exception>
+#include <filesystem>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "autodt/core/cancel.h"
 #include "autodt/mesh/mesh.h"
+#include "autodt/mesh/shape_set.h"
 
 namespace autodt::python {
 
 namespace py = pybind11;
 
+// Every conversion of an argument throws autodt::UsageError naming the argument (`what`) and what
+// it got, so Python sees autodt.UsageError (an autodt.Error), never a bare TypeError or ValueError.
+// The bindings therefore take py::object and convert here instead of letting pybind11 match types.
+
+// A str or os.PathLike.
+std::filesystem::path to_path(const py::handle& value, const char* what);
+// A Python int (not bool) within [min, max].
+long long to_integer(const py::handle& value, const char* what, long long min, long long max);
+// A real number (int or float).
+double to_number(const py::handle& value, const char* what);
+bool to_bool(const py::handle& value, const char* what);
+std::string to_string(const py::handle& value, const char* what);
+// A sequence of str.
+std::vector<std::string> to_string_list(const py::handle& value, const char* what);
+// An autodt.ShapeSet (the object stays owned by Python).
+const ShapeSet& to_shape_set(const py::handle& value, const char* what);
+// An autodt.CancelToken or None (nullptr).
+CancelToken* to_cancel_token(const py::handle& value, const char* what);
+// A dict (None: empty).
+py::dict to_dict_argument(const py::handle& value, const char* what);
+
 // A float32 or float64 buffer of #V*3 values (1-D) or #V by 3 (2-D, C order) -> #V by 3.
-// Raises TypeError / ValueError naming `what` when the buffer has another type or shape.
 MatrixX3d to_vertices(const py::handle& buffer, const char* what);
 // A sequence of such buffers.
 std::vector<MatrixX3d> to_vertex_list(const py::handle& sequence, const char* what);

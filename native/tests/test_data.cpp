@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <csignal>
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <cstdio>
@@ -52,9 +54,28 @@ TempDir::~TempDir() {
   fs::remove_all(path_, ec);
 }
 
-CommandResult run_cli(const std::string& arguments) {
+FileSizeLimit::FileSizeLimit(unsigned long bytes) {
+  previous_signal_ = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit limit{};
+  getrlimit(RLIMIT_FSIZE, &limit);
+  previous_ = limit.rlim_cur;
+  limit.rlim_cur = bytes;
+  setrlimit(RLIMIT_FSIZE, &limit);
+}
+
+FileSizeLimit::~FileSizeLimit() {
+  rlimit limit{};
+  getrlimit(RLIMIT_FSIZE, &limit);
+  limit.rlim_cur = previous_;
+  setrlimit(RLIMIT_FSIZE, &limit);
+  std::signal(SIGXFSZ, previous_signal_);
+}
+
+CommandResult run_cli(const std::string& arguments, long file_size_blocks) {
   TempDir tmp;
-  const std::string command = std::string("'") + AUTODT_CLI_PATH + "' " + arguments + " >'" +
+  const std::string limit =
+      file_size_blocks >= 0 ? "trap '' XFSZ; ulimit -f " + std::to_string(file_size_blocks) + "; " : std::string();
+  const std::string command = limit + "'" + AUTODT_CLI_PATH + "' " + arguments + " >'" +
                               (tmp / "out").string() + "' 2>'" + (tmp / "err").string() + "'";
   CommandResult result;
   const int status = std::system(command.c_str());

@@ -32,14 +32,31 @@ private:
   std::filesystem::path path_;
 };
 
+// While it lives, every file this process writes is limited to `bytes` (RLIMIT_FSIZE, SIGXFSZ
+// ignored): a write beyond fails with EFBIG, as on a full disk, without root or a small filesystem.
+class FileSizeLimit {
+public:
+  explicit FileSizeLimit(unsigned long bytes);
+  ~FileSizeLimit();
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+private:
+  unsigned long previous_ = 0;
+  void (*previous_signal_)(int) = nullptr;
+};
+
 struct CommandResult {
   int exit_code = -1;
   std::string out;  // stdout
   std::string err;  // stderr
 };
 
-// Runs the built `autodt` CLI with the given argument string (shell-quoted by the caller).
-CommandResult run_cli(const std::string& arguments);
+// Runs the built `autodt` CLI with the given argument string (shell-quoted by the caller). With
+// `file_size_blocks` >= 0 every file the command writes is limited to that many 512-byte blocks
+// (ulimit -f, SIGXFSZ ignored), so a larger write fails as on a full disk; stdout and stderr are
+// files too, so keep what they carry under the limit.
+CommandResult run_cli(const std::string& arguments, long file_size_blocks = -1);
 
 // Writes a mesh as OBJ (test fixtures).
 void write_fixture(const std::filesystem::path& path, const Mesh& mesh);

@@ -2,6 +2,7 @@
 // rest-pose baseline, determinism, save/load, cancellation and resume, and the errors a user meets.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -136,9 +137,10 @@ TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {
   test::TempDir dir;
   fs::copy(model(), dir / "m", fs::copy_options::recursive);
   std::string manifest = slurp(dir / "m" / "manifest.json");
-  const auto at = manifest.find("\"format_version\": 1");
+  const std::string key = "\"format_version\": ";
+  const auto at = manifest.find(key);
   ASSERT_NE(at, std::string::npos);
-  manifest.replace(at, 19, "\"format_version\": 99");
+  manifest.replace(at, key.size() + 1, key + "99");
   std::ofstream(dir / "m" / "manifest.json") << manifest;
   try {
     TransferModel::load(dir / "m");
@@ -146,6 +148,39 @@ TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("format version 99"), std::string::npos) << e.what();
   }
+}
+
+// Bytes flipped inside a weight file were accepted before (the transfers moved by 0.02-0.29): the
+// manifest's CRC-32 of every file finds them, and edits too.
+TEST_F(VcganTrain, DamagedOrEditedModelFilesAreRefusedNamingTheFile) {
+  for (const std::string file : {"G.pt", "vae_source.pt", "target_rest.obj"}) {
+    test::TempDir dir;
+    fs::copy(model(), dir / "m", fs::copy_options::recursive);
+    std::string bytes = slurp(dir / "m" / file);
+    for (std::size_t k = 0; k < 64; ++k) bytes[bytes.size() / 2 + k] ^= 0x5a;
+    std::ofstream(dir / "m" / file, std::ios::binary) << bytes;
+    try {
+      TransferModel::load(dir / "m");
+      ADD_FAILURE() << "loaded a model with a damaged " << file;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find((dir / "m" / file).string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("damaged"), std::string::npos) << e.what();
+    }
+  }
+  // A manifest whose values are impossible is damaged, named, not a torch trace.
+  test::TempDir dir;
+  fs::copy(model(), dir / "m", fs::copy_options::recursive);
+  std::string manifest = slurp(dir / "m" / "manifest.json");
+  const std::string key = "\"vertices\": ";
+  const auto at = manifest.find(key);
+  ASSERT_NE(at, std::string::npos);
+  manifest.insert(at + key.size(), "-");
+  std::ofstream(dir / "m" / "manifest.json") << manifest;
+  const auto r = test::run_cli("transfer --model '" + (dir / "m").string() + "' --input '" +
+                               (bars_->dir / "bars" / "source_test").string() + "' --output '" + (dir / "o").string() + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("manifest.json is damaged"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
 
 TEST_F(VcganTrain, WrongConnectivityInputIsAClearError) {

@@ -25,13 +25,17 @@ int run_features(const Args& args) {
   const AcapExtractor extractor(rest, set.F, options);
   const std::vector<AcapFeatures> features = extractor.features(set.shapes, threads);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // The array and its names file appear together or not at all.
+  StagedFiles staged;
+  const std::filesystem::path array_file = staged.add(output);
   if (auto names = args.get("names")) {
     std::string text;
     for (const auto& n : set.names) text += n + "\n";
-    write_file_atomically(*names, text);
+    write_file_atomically(staged.add(*names), text);
   }
-  write_npy(output, pack_features(features),
+  write_npy(array_file, pack_features(features),
             {features.size(), static_cast<std::size_t>(set.vertex_count()), std::size_t{9}});
+  staged.commit();
   if (!args.has("quiet"))
     std::fprintf(stderr, "features: %d shapes x %d vertices relative to %s in %.2f s -> %s\n", set.size(),
                  set.vertex_count(), rest_label.c_str(), seconds, output.c_str());

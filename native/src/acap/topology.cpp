@@ -1,5 +1,7 @@
 #include "topology.h"
 
+#include "autodt/core/threads.h"
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -26,13 +28,6 @@ double guarded_weight(double c) {
   return std::sqrt(c <= 0.0 ? std::exp(c) : 1.0 + c);
 }
 
-void check_input(const MatrixX3d& rest, const MatrixX3i& F) {
-  if (!rest.allFinite()) throw Error("ACAP rest shape has non-finite coordinates");
-  if (F.size() > 0 && (F.minCoeff() < 0 || F.maxCoeff() >= rest.rows()))
-    throw Error("ACAP faces refer to vertices outside the rest shape (" + std::to_string(rest.rows()) +
-                " vertices)");
-}
-
 int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
@@ -40,14 +35,9 @@ int find_root(std::vector<int>& parent, int x) {
 
 }  // namespace
 
-int resolve_threads(int threads) {
-  if (threads > 0) return threads;
-  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
-
 void parallel_for(int n, int threads, const std::function<void(int)>& fn, const std::string& stage,
                   const ProgressCallback& progress, const CancelToken* cancel) {
-  const int workers = std::max(1, std::min(resolve_threads(threads), n));
+  const int workers = std::max(1, std::min(resolve_thread_count(threads), n));
   const auto start = std::chrono::steady_clock::now();
   std::atomic<int> next{0};
   std::atomic<bool> failed{false};
@@ -84,7 +74,7 @@ void parallel_for(int n, int threads, const std::function<void(int)>& fn, const 
 }
 
 Topology build_topology(const MatrixX3d& rest, const MatrixX3i& F) {
-  check_input(rest, F);
+  autodt::check_rest_shape(rest, F);
   Topology topo;
   const int nv = static_cast<int>(rest.rows());
   topo.vertex_count = nv;
@@ -176,6 +166,21 @@ MatrixX3d scaled_normals(const Topology& topo, const MatrixX3d& V, const MatrixX
 }
 
 }  // namespace acap_detail
+
+void check_rest_shape(const MatrixX3d& rest, const MatrixX3i& F, const std::string& what) {
+  if (!rest.allFinite()) throw Error(what + " has non-finite coordinates");
+  if (F.size() > 0 && (F.minCoeff() < 0 || F.maxCoeff() >= rest.rows()))
+    throw Error(what + ": faces refer to vertices outside its " + std::to_string(rest.rows()) + " vertices");
+  if (rest.rows() == 0 || F.rows() == 0) throw Error(what + " has no vertices or no faces");
+  const double diagonal = (rest.colwise().maxCoeff() - rest.colwise().minCoeff()).norm();
+  double largest = 0;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    largest = std::max(largest, (rest.row(F(f, 1)) - rest.row(F(f, 0))).cross(rest.row(F(f, 2)) - rest.row(F(f, 0))).norm());
+  if (!(largest > 1e-12 * diagonal * diagonal))
+    throw Error(what + " is degenerate: " +
+                (diagonal == 0 ? std::string("all its vertices coincide") : std::string("every face has zero area")) +
+                ", so it cannot be a rest shape");
+}
 
 AcapEdgeWeights acap_edge_weights(const MatrixX3d& rest, const MatrixX3i& F) {
   return acap_detail::build_topology(rest, F).edges;

@@ -36,6 +36,4 @@ MatrixX3d scaled_normals(const Topology& topo, const MatrixX3d& V, const MatrixX
 void parallel_for(int n, int threads, const std::function<void(int)>& fn, const std::string& stage = {},
                   const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr);
 
-int resolve_threads(int threads);
-
 }  // namespace autodt::acap_detail

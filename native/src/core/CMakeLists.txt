@@ -1,1 +1,1 @@
-autodt_library(autodt_core cancel.cpp)
+autodt_library(autodt_core cancel.cpp threads.cpp)

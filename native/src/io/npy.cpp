@@ -1,5 +1,6 @@
 #include "autodt/io/npy.h"
 
+#include <cctype>
 #include <cstring>
 #include <fstream>
 #include <numeric>
@@ -55,19 +56,30 @@ void write_npy(const fs::path& path, const std::vector<float>& data,
 NpyArray read_npy(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot open " + path.string() + ": no such file or not readable");
+  std::error_code ec;
+  const std::uintmax_t file_bytes = fs::file_size(path, ec);
+  if (ec) throw Error("cannot read " + path.string() + ": " + ec.message());
   char magic[10];
   in.read(magic, 10);
   if (!in || std::memcmp(magic, "\x93NUMPY", 6) != 0)
     throw Error(path.string() + " is not a .npy file");
-  std::size_t header_len;
-  if (magic[6] == 1) {
-    header_len = static_cast<unsigned char>(magic[8]) | (static_cast<unsigned char>(magic[9]) << 8);
-  } else {
+  const int major = static_cast<unsigned char>(magic[6]);
+  if (major < 1 || major > 3)
+    throw Error(path.string() + ": .npy format version " + std::to_string(major) + " is not supported (1 to 3)");
+  std::size_t header_len = static_cast<unsigned char>(magic[8]) | (static_cast<unsigned char>(magic[9]) << 8);
+  std::uintmax_t prefix = 10;
+  if (major >= 2) {
     char more[2];
     in.read(more, 2);
-    header_len = static_cast<unsigned char>(magic[8]) | (static_cast<unsigned char>(magic[9]) << 8) |
-                 (static_cast<unsigned char>(more[0]) << 16) | (static_cast<unsigned char>(more[1]) << 24);
+    if (!in) throw Error(path.string() + ": truncated .npy header");
+    header_len |= (static_cast<std::size_t>(static_cast<unsigned char>(more[0])) << 16) |
+                  (static_cast<std::size_t>(static_cast<unsigned char>(more[1])) << 24);
+    prefix = 12;
   }
+  // Sizes the file claims are checked against its real size before anything is allocated.
+  if (header_len > file_bytes - prefix)
+    throw Error(path.string() + ": truncated .npy header (it claims " + std::to_string(header_len) +
+                " bytes, the file holds " + std::to_string(file_bytes - prefix) + ")");
   std::string header(header_len, '\0');
   in.read(header.data(), static_cast<std::streamsize>(header_len));
   if (!in) throw Error(path.string() + ": truncated .npy header");
@@ -77,14 +89,39 @@ NpyArray read_npy(const fs::path& path) {
   const bool is_f4 = descr == "'<f4'";
   const bool is_f8 = descr == "'<f8'";
   if (!is_f4 && !is_f8) throw Error(path.string() + ": dtype " + descr + " is not float32 or float64");
+  const std::size_t item_bytes = is_f4 ? 4 : 8;
+  const std::uintmax_t data_bytes = file_bytes - prefix - header_len;
+
   NpyArray array;
-  std::string dims = header_value(header, "shape");
-  for (char& c : dims)
-    if (c == '(' || c == ')' || c == ',') c = ' ';
-  std::istringstream ds(dims);
-  std::size_t d;
-  while (ds >> d) array.shape.push_back(d);
-  const std::size_t n = element_count(array.shape);
+  const std::string dims = header_value(header, "shape");
+  if (dims.size() < 2 || dims.front() != '(' || dims.back() != ')')
+    throw Error(path.string() + ": the .npy header has no readable shape");
+  // Each dimension a plain non-negative integer; the product may not exceed what the file holds.
+  std::size_t n = 1;
+  const std::uintmax_t max_values = data_bytes / item_bytes;
+  for (std::size_t i = 1; i + 1 < dims.size();) {
+    const char c = dims[i];
+    if (c == ' ' || c == ',') {
+      ++i;
+      continue;
+    }
+    if (!std::isdigit(static_cast<unsigned char>(c)))
+      throw Error(path.string() + ": the .npy shape " + dims + " is not a tuple of non-negative integers");
+    std::uintmax_t d = 0;
+    for (; i + 1 < dims.size() && std::isdigit(static_cast<unsigned char>(dims[i])); ++i) {
+      d = d * 10 + static_cast<unsigned>(dims[i] - '0');
+      if (d > max_values) break;
+    }
+    if ((d > max_values) || (d != 0 && n > max_values / d))
+      throw Error(path.string() + ": the .npy shape " + dims + " needs more data than the file's " +
+                  std::to_string(data_bytes) + " bytes (truncated or damaged)");
+    while (i + 1 < dims.size() && std::isdigit(static_cast<unsigned char>(dims[i]))) ++i;
+    n *= static_cast<std::size_t>(d);
+    array.shape.push_back(static_cast<std::size_t>(d));
+  }
+  if (static_cast<std::uintmax_t>(n) * item_bytes > data_bytes)
+    throw Error(path.string() + ": truncated .npy data (expected " + std::to_string(n) + " values, the file holds " +
+                std::to_string(data_bytes / item_bytes) + ")");
   array.data.resize(n);
   if (is_f4) {
     in.read(reinterpret_cast<char*>(array.data.data()), static_cast<std::streamsize>(n * 4));

@@ -19,10 +19,17 @@ fs::path temporary_sibling(const fs::path& target) {
 }
 
 void write_file_atomically(const fs::path& path, const std::string& contents) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw Error("cannot write " + path.string() + ": it is a folder, not a file");
   const fs::path tmp = temporary_sibling(path);
   {
     std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw Error("cannot write " + path.string() + ": cannot create a file in its folder");
+    if (!out) {
+      const fs::path folder = fs::absolute(path).parent_path();
+      throw Error("cannot write " + path.string() + ": " +
+                  (fs::is_directory(folder, ec) ? "cannot create a file in its folder (permission denied?)"
+                                                : "its folder " + folder.string() + " does not exist"));
+    }
     out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
     out.close();
     if (!out) {
@@ -31,11 +38,41 @@ void write_file_atomically(const fs::path& path, const std::string& contents) {
       throw Error("cannot write " + path.string() + ": write failed (disk full?)");
     }
   }
-  std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
+    const std::string why = ec.message();
     fs::remove(tmp, ec);
-    throw Error("cannot write " + path.string() + ": " + ec.message());
+    throw Error("cannot write " + path.string() + ": " + why);
+  }
+}
+
+fs::path StagedFiles::add(const fs::path& destination) {
+  std::error_code ec;
+  if (fs::is_directory(destination, ec))
+    throw Error("cannot write " + destination.string() + ": it is a folder, not a file");
+  for (const auto& [dest, tmp] : files_)
+    if (dest == destination) throw UsageError("two outputs are the same file " + destination.string());
+  files_.emplace_back(destination, temporary_sibling(destination));
+  return files_.back().second;
+}
+
+void StagedFiles::commit() {
+  for (const auto& [dest, tmp] : files_) {
+    std::error_code ec;
+    if (!fs::is_regular_file(tmp, ec)) throw Error("cannot write " + dest.string() + ": it was not written");
+  }
+  for (const auto& [dest, tmp] : files_) {
+    std::error_code ec;
+    fs::rename(tmp, dest, ec);
+    if (ec) throw Error("cannot write " + dest.string() + ": " + ec.message());
+  }
+  files_.clear();
+}
+
+StagedFiles::~StagedFiles() {
+  for (const auto& [dest, tmp] : files_) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
   }
 }
 
@@ -64,6 +101,10 @@ void StagedDirectory::commit() {
   std::error_code ec;
   fs::create_directories(destination_, ec);
   if (ec) throw Error("cannot create " + destination_.string() + ": " + ec.message());
+  // A rename that would fail is found before any file moves, so the folder never gets half of them.
+  for (const auto& entry : fs::directory_iterator(staging_))
+    if (fs::is_directory(destination_ / entry.path().filename(), ec) && !entry.is_directory())
+      throw Error("cannot write " + (destination_ / entry.path().filename()).string() + ": it is a folder, not a file");
   for (const auto& entry : fs::directory_iterator(staging_)) {
     fs::rename(entry.path(), destination_ / entry.path().filename(), ec);
     if (ec) throw Error("cannot move into " + destination_.string() + ": " + ec.message());

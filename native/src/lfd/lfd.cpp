@@ -158,7 +158,10 @@ void write_lfd_descriptor(const std::filesystem::path& path, const LfdDescriptor
 LfdDescriptor read_lfd_descriptor(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path.string() + ": no such file or not readable");
-  const std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Read at most one byte more than a descriptor file has, whatever the file's size.
+  std::string s(16 + kLfdDescriptorBytes + 1, '\0');
+  in.read(s.data(), static_cast<std::streamsize>(s.size()));
+  s.resize(static_cast<std::size_t>(in.gcount()));
   if (s.size() < 16 || std::memcmp(s.data(), kMagic, sizeof kMagic) != 0)
     throw Error(path.string() + ": not an autodt LFD descriptor file (bad magic)");
   if (get_u32(s, 8) != kVersion)

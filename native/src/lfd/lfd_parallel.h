@@ -11,11 +11,12 @@
 
 #include "autodt/core/cancel.h"
 #include "autodt/core/error.h"
+#include "autodt/core/threads.h"
 
 namespace autodt::lfd_detail {
 
 inline int resolve_threads(int threads, std::size_t items) {
-  int t = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int t = resolve_thread_count(threads);
   return static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(t), items)));
 }
 

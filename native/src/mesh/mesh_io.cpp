@@ -14,6 +14,7 @@
 #include "autodt/core/error.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/mesh.h"
+#include "file_checks.h"
 
 namespace fs = std::filesystem;
 
@@ -24,19 +25,27 @@ using namespace OpenMesh;
 
 // Collects vertices and polygons exactly as the file lists them; no halfedge structure, so nothing
 // is merged or duplicated. Attributes we do not use are ignored.
+//
+// A reader trusts the counts in a file's header and loops that many times even past the end of the
+// file, so the importer refuses more vertices or faces than the file's size can hold (every vertex
+// takes at least 3 bytes and every face at least 3 in any of the formats), before memory grows.
 class ArrayImporter : public IO::BaseImporter {
 public:
+  struct TooMany {};  // thrown out of OpenMesh's reader, caught by read_mesh
   std::vector<Vec3d> points;
   std::vector<std::vector<int>> polygons;
+  std::uintmax_t max_vertices = 0, max_faces = 0;
 
   VertexHandle add_vertex(const Vec3f& p) override { return add_vertex(Vec3d(p)); }
   VertexHandle add_vertex(const Vec3d& p) override {
+    if (points.size() >= max_vertices) throw TooMany{};
     points.push_back(p);
     return VertexHandle(static_cast<int>(points.size()) - 1);
   }
   VertexHandle add_vertex() override { return add_vertex(Vec3d(0, 0, 0)); }
   HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return HalfedgeHandle(); }
   FaceHandle add_face(const VHandles& indices) override {
+    if (polygons.size() >= max_faces) throw TooMany{};
     std::vector<int> polygon;
     polygon.reserve(indices.size());
     for (const auto& vh : indices) polygon.push_back(vh.idx());
@@ -96,32 +105,6 @@ private:
   std::streambuf* saved_;
 };
 
-// OpenMesh's OBJ reader silently skips a `v` line it cannot parse (for example one with "nan"),
-// which would shift every later vertex index. Scan the `v` lines ourselves so such a file fails
-// loudly, naming the line.
-void check_obj_vertex_lines(const fs::path& path, std::size_t vertices_read) {
-  std::ifstream in(path);
-  std::string line;
-  std::size_t line_number = 0, vertex_lines = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.size() < 2 || line[0] != 'v' || (line[1] != ' ' && line[1] != '\t')) continue;
-    ++vertex_lines;
-    const char* p = line.c_str() + 2;
-    for (int c = 0; c < 3; ++c) {
-      char* end = nullptr;
-      const double x = std::strtod(p, &end);
-      if (end == p || !std::isfinite(x))
-        throw Error(path.string() + ": line " + std::to_string(line_number) + ", vertex " +
-                    std::to_string(vertex_lines) + " has a non-finite or unreadable coordinate (NaN or infinity)");
-      p = end;
-    }
-  }
-  if (vertex_lines != vertices_read)
-    throw Error(path.string() + ": " + std::to_string(vertex_lines) + " vertex lines but only " +
-                std::to_string(vertices_read) + " could be read");
-}
-
 }  // namespace
 
 Mesh read_mesh(const fs::path& path) {
@@ -131,17 +114,35 @@ Mesh read_mesh(const fs::path& path) {
   if (!std::ifstream(path).good()) throw Error("cannot read " + path.string() + ": permission denied");
   if (fs::file_size(path, ec) == 0) throw Error("cannot read " + path.string() + ": the file is empty");
 
-  ArrayImporter importer;
-  IO::Options options;
-  bool ok;
+  std::string text;
   {
-    SilenceStderr quiet;
-    ok = IO::IOManager().read(path.string(), importer, options);
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream buffer;
+    buffer << in.rdbuf();
+    if (!in) throw Error("cannot read " + path.string() + ": read failed");
+    text = buffer.str();
   }
-  if (!ok) throw Error("cannot read " + path.string() + ": not a valid OBJ, OFF, PLY or STL mesh");
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".obj") check_obj_vertex_lines(path, importer.points.size());
+  if (ext == ".off") mesh_detail::check_off(path, text);
+  if (ext == ".ply") mesh_detail::check_ply(path, text);
+  if (ext == ".stl") mesh_detail::check_stl(path, text);
+  if (ext == ".obj") mesh_detail::check_obj(path, text);
+
+  ArrayImporter importer;
+  importer.max_vertices = text.size() / 3;
+  importer.max_faces = text.size() / 3;
+  IO::Options options;
+  bool ok;
+  try {
+    SilenceStderr quiet;
+    ok = IO::IOManager().read(path.string(), importer, options);
+  } catch (const ArrayImporter::TooMany&) {
+    throw Error("cannot read " + path.string() + ": it claims more vertices or faces than its " +
+                std::to_string(text.size()) + " bytes can hold (truncated or damaged)");
+  }
+  if (!ok) throw Error("cannot read " + path.string() + ": not a valid OBJ, OFF, PLY or STL mesh");
+  if (ext == ".obj") mesh_detail::check_obj_counts(path, text, importer.points.size(), importer.polygons.size());
   if (importer.points.empty()) throw Error("cannot read " + path.string() + ": the mesh has no vertices");
   if (importer.polygons.empty()) throw Error("cannot read " + path.string() + ": the mesh has no faces");
 
@@ -170,6 +171,11 @@ Mesh read_mesh(const fs::path& path) {
       if (idx < 0 || idx >= nv)
         throw Error(path.string() + ": face " + std::to_string(f + 1) + " refers to vertex " +
                     std::to_string(idx + 1) + " of " + std::to_string(nv));
+    std::vector<int> corners = polygon;
+    std::sort(corners.begin(), corners.end());
+    if (std::adjacent_find(corners.begin(), corners.end()) != corners.end())
+      throw Error(path.string() + ": face " + std::to_string(f + 1) +
+                  " uses one vertex twice (a degenerate face)");
     for (std::size_t k = 1; k + 1 < polygon.size(); ++k)
       mesh.F.row(row++) << polygon[0], polygon[k], polygon[k + 1];
   }

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <numeric>
 #include <unordered_map>
+#include <string>
 #include <vector>
+
+#include "autodt/core/error.h"
 
 namespace autodt {
 namespace {
@@ -16,6 +19,11 @@ int find_root(std::vector<int>& parent, int x) {
 }  // namespace
 
 MeshReport mesh_report(const MatrixX3d& V, const MatrixX3i& F) {
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (F(f, k) < 0 || F(f, k) >= V.rows())
+        throw Error("mesh report: face " + std::to_string(f) + " refers to vertex " + std::to_string(F(f, k)) +
+                    ", outside 0.." + std::to_string(V.rows() - 1));
   MeshReport r;
   r.vertices = static_cast<int>(V.rows());
   r.faces = static_cast<int>(F.rows());

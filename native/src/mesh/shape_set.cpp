@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "autodt/core/error.h"
+#include "autodt/io/staged_output.h"
 
 namespace fs = std::filesystem;
 
@@ -91,8 +92,18 @@ ShapeSet load_shape_set(const fs::path& folder_or_file, const ShapeSetOptions& o
     throw Error("cannot read shape set " + folder_or_file.string() + ": no such file or folder");
   std::vector<fs::path> files;
   if (fs::is_directory(folder_or_file, ec)) {
-    for (const auto& entry : fs::directory_iterator(folder_or_file))
-      if (entry.is_regular_file() && is_mesh_file(entry.path())) files.push_back(entry.path());
+    for (const auto& entry : fs::directory_iterator(folder_or_file)) {
+      if (!is_mesh_file(entry.path())) continue;
+      // A mesh file that cannot be read (a dangling link, a folder named like a mesh) is an error,
+      // not a shape silently left out of the set.
+      if (entry.is_symlink(ec) && !fs::exists(entry.path(), ec))
+        throw Error("shape set " + folder_or_file.string() + ": " + entry.path().string() +
+                    " is a link to a missing file");
+      if (!entry.is_regular_file(ec))
+        throw Error("shape set " + folder_or_file.string() + ": " + entry.path().string() +
+                    " is not a regular file");
+      files.push_back(entry.path());
+    }
     if (files.empty())
       throw Error("shape set " + folder_or_file.string() + " has no mesh files (.obj .off .ply .stl)");
     std::sort(files.begin(), files.end(), [](const fs::path& x, const fs::path& y) {
@@ -150,6 +161,27 @@ ShapeSet make_shape_set(std::vector<MatrixX3d> shapes, MatrixX3i F, std::vector<
   }
   check_size(set, "shape set", options);
   return set;
+}
+
+bool is_plain_file_name(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos &&
+         name.find('\\') == std::string::npos && name.find('\0') == std::string::npos;
+}
+
+void save_shape_set(const ShapeSet& set, const fs::path& folder) {
+  std::vector<std::string> files;
+  for (const auto& name : set.names) {
+    if (!is_plain_file_name(name))
+      throw UsageError("cannot save the shape set into " + folder.string() + ": shape name '" + name +
+                       "' is not a plain file name (no folders, '.' or '..')");
+    files.push_back(lower(fs::path(name).extension().string()) == ".obj" ? name : name + ".obj");
+    for (std::size_t k = 0; k + 1 < files.size(); ++k)
+      if (files[k] == files.back())
+        throw UsageError("cannot save the shape set into " + folder.string() + ": two shapes are named " + files.back());
+  }
+  StagedDirectory staged(folder);
+  for (int i = 0; i < set.size(); ++i) write_obj(staged.file(files[i]), set.shapes[i], set.F);
+  staged.commit();
 }
 
 int resolve_rest_index(const ShapeSet& set, const std::string& index_or_file) {

@@ -1,6 +1,7 @@
-autodt_library(autodt_vcgan allocator.cpp mesh_conv.cpp adam.cpp networks.cpp stages.cpp features.cpp model_files.cpp hyper.cpp
+find_package(ZLIB REQUIRED)
+autodt_library(autodt_vcgan allocator.cpp mesh_conv.cpp adam.cpp networks.cpp stages.cpp features.cpp model_files.cpp module_io.cpp hyper.cpp
                train.cpp model.cpp)
-target_link_libraries(autodt_vcgan PUBLIC autodt_core autodt_mesh autodt_acap autodt_lfd PRIVATE autodt_io ${TORCH_LIBRARIES}
+target_link_libraries(autodt_vcgan PUBLIC autodt_core autodt_mesh autodt_acap autodt_lfd PRIVATE autodt_io ${TORCH_LIBRARIES} ZLIB::ZLIB
                       nlohmann_json::nlohmann_json)
 
 # Benchmark helper for scripts/bench-vcgan-quality.sh (needs the private networks).

@@ -5,6 +5,7 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
+#include "autodt/core/threads.h"
 #include "vcgan/allocator.h"
 #include "vcgan/features.h"
 #include "vcgan/model_files.h"
@@ -55,6 +56,8 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
                   "' (finish it with autodt train --resume)");
     }
   }
+  // A weight file damaged or changed since training would give other transfers without a word.
+  verify_model_files(model_dir, m);
   p.info = read_model_info(model_dir);
   p.source_rest = read_mesh(model_dir / "source_rest.obj");
   p.target_rest = read_mesh(model_dir / "target_rest.obj");
@@ -95,7 +98,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
     }
   }
   if (frames.empty()) return {};
-  const int threads = options.threads > 0 ? options.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = resolve_thread_count(options.threads);
   torch::set_num_threads(threads);
   torch::NoGradGuard guard;
   Vae& vae_s = const_cast<Vae&>(p.vae_s);

@@ -1,10 +1,16 @@
 #include "vcgan/model_files.h"
 
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "autodt/core/error.h"
+#include "autodt/core/threads.h"
 #include "autodt/io/staged_output.h"
 
 namespace fs = std::filesystem;
@@ -19,17 +25,69 @@ json set_json(const SetRecord& s) {
           {"feature_lo", s.lo},       {"feature_hi", s.hi}};
 }
 
-SetRecord set_from(const json& j) {
+// A field that holds an impossible value: the manifest was damaged or edited.
+struct Impossible {
+  std::string what;
+};
+
+SetRecord set_from(const json& j, const std::string& role) {
   SetRecord s;
   s.rest_name = j.at("rest_name").get<std::string>();
   s.rest_index = j.at("rest_index").get<int>();
   s.vertices = j.at("vertices").get<int>();
   s.shapes = j.at("shapes").get<int>();
   s.augmented = j.at("augmented").get<int>();
-  s.fingerprint = std::stoull(j.at("fingerprint").get<std::string>());
+  const std::string fingerprint = j.at("fingerprint").get<std::string>();
+  if (fingerprint.empty() || fingerprint.size() > 20 ||
+      !std::all_of(fingerprint.begin(), fingerprint.end(), [](unsigned char c) { return std::isdigit(c); }))
+    throw Impossible{role + ".fingerprint '" + fingerprint + "' is not a number"};
+  try {
+    s.fingerprint = std::stoull(fingerprint);
+  } catch (const std::exception&) {
+    throw Impossible{role + ".fingerprint '" + fingerprint + "' is out of range"};
+  }
   s.lo = j.at("feature_lo").get<std::array<double, 9>>();
   s.hi = j.at("feature_hi").get<std::array<double, 9>>();
+  if (s.vertices < 3) throw Impossible{role + ".vertices " + std::to_string(s.vertices) + " is below 3"};
+  if (s.shapes < 2) throw Impossible{role + ".shapes " + std::to_string(s.shapes) + " is below 2"};
+  if (s.rest_index < 0 || s.rest_index >= s.shapes)
+    throw Impossible{role + ".rest_index " + std::to_string(s.rest_index) + " is outside its " +
+                     std::to_string(s.shapes) + " shapes"};
+  if (s.augmented < 0) throw Impossible{role + ".augmented is negative"};
+  for (int c = 0; c < 9; ++c)
+    if (!std::isfinite(s.lo[c]) || !std::isfinite(s.hi[c]) || !(s.lo[c] <= s.hi[c]))
+      throw Impossible{role + ".feature_lo / feature_hi channel " + std::to_string(c) + " is not a finite range"};
   return s;
+}
+
+std::string hex(std::uint32_t crc) {
+  char text[9];
+  std::snprintf(text, sizeof text, "%08x", crc);
+  return text;
+}
+
+}  // namespace
+
+std::uint32_t bytes_crc32(const std::string& bytes) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  const auto* data = reinterpret_cast<const Bytef*>(bytes.data());
+  for (std::size_t at = 0; at < bytes.size();) {
+    const uInt n = static_cast<uInt>(std::min<std::size_t>(bytes.size() - at, 1u << 30));
+    crc = crc32(crc, data + at, n);
+    at += n;
+  }
+  return static_cast<std::uint32_t>(crc);
+}
+
+namespace {
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("model file " + path.string() + " is missing or unreadable");
+  std::ostringstream out;
+  out << in.rdbuf();
+  if (in.bad()) throw Error("model file " + path.string() + " could not be read");
+  return out.str();
 }
 
 }  // namespace
@@ -40,7 +98,78 @@ bool Manifest::has(const std::string& stage) const {
   return false;
 }
 
-void write_manifest(const fs::path& dir, const Manifest& m) {
+const std::vector<std::string>& stage_names() {
+  static const std::vector<std::string> names = {"vae_source", "vae_target", "simnet", "cyclegan"};
+  return names;
+}
+
+std::vector<std::string> stage_files(const Manifest& m, const std::string& stage) {
+  if (stage == "vae_source" || stage == "vae_target") return {stage + ".pt"};
+  if (stage == "simnet") {
+    if (!m.semantic_pairs.empty()) return {"semantic.pt"};
+    return {"simnet.pt", "lfd.npy"};
+  }
+  if (stage == "cyclegan") return {"G.pt", "F.pt", "D_source.pt", "D_target.pt"};
+  throw Error("unknown training stage '" + stage + "'");
+}
+
+const std::vector<std::string>& rest_files() {
+  static const std::vector<std::string> names = {"source_rest.obj", "target_rest.obj"};
+  return names;
+}
+
+std::uint32_t file_crc32(const fs::path& path) { return bytes_crc32(slurp(path)); }
+
+void record_file(Manifest& m, const fs::path& dir, const std::string& name) { m.files[name] = file_crc32(dir / name); }
+
+std::string first_damaged_file(const fs::path& dir, const Manifest& m, const std::vector<std::string>& names) {
+  for (const auto& name : names) {
+    const auto it = m.files.find(name);
+    std::error_code ec;
+    if (it == m.files.end() || !fs::is_regular_file(dir / name, ec)) return name;
+    try {
+      if (file_crc32(dir / name) != it->second) return name;
+    } catch (const Error&) {
+      return name;
+    }
+  }
+  return {};
+}
+
+void verify_model_files(const fs::path& dir, const Manifest& m) {
+  std::vector<std::string> names = rest_files();
+  for (const auto& stage : m.finished)
+    for (const auto& f : stage_files(m, stage)) names.push_back(f);
+  const std::string damaged = first_damaged_file(dir, m, names);
+  if (damaged.empty()) return;
+  const fs::path path = dir / damaged;
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error("model file " + path.string() + " is missing");
+  throw Error("model file " + path.string() +
+              " is damaged or was changed after training (its CRC-32 differs from the manifest's); "
+              "autodt train --resume trains its stage again");
+}
+
+int remove_stale_temporaries(const fs::path& dir) {
+  int removed = 0;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return 0;
+  std::vector<fs::path> stale;
+  for (const auto& entry : fs::directory_iterator(dir, ec))
+    if (entry.path().filename().string().find(".tmp-") != std::string::npos) stale.push_back(entry.path());
+  for (const auto& path : stale) removed += fs::remove_all(path, ec) > 0 ? 1 : 0;
+  return removed;
+}
+
+void write_manifest(const fs::path& dir, const Manifest& m_in) {
+  Manifest m = m_in;
+  std::vector<std::string> names = rest_files();
+  for (const auto& stage : m.finished)
+    for (const auto& f : stage_files(m, stage)) names.push_back(f);
+  for (const auto& name : names)
+    if (!m.files.count(name)) record_file(m, dir, name);
+  json files = json::object();
+  for (const auto& [name, crc] : m.files) files[name] = hex(crc);
   json stages = json::object();
   for (const auto& [name, r] : m.stages) stages[name] = {{"seconds", r.seconds}, {"values", r.values}};
   json pairs = json::array();
@@ -51,71 +180,79 @@ void write_manifest(const fs::path& dir, const Manifest& m) {
                   {"semantic_pairs", pairs},  {"source", set_json(m.source)},
                   {"target", set_json(m.target)}, {"hubness", m.hubness}, {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
-                  {"stages", stages}};
+                  {"stages", stages},         {"files", files}};
   write_file_atomically(dir / "manifest.json", j.dump(2) + "\n");
 }
 
 Manifest read_manifest(const fs::path& dir) {
   const fs::path path = dir / "manifest.json";
-  if (!fs::is_directory(dir)) throw Error("model folder " + dir.string() + " does not exist");
-  std::ifstream in(path);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw Error("model folder " + dir.string() + " does not exist");
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("model folder " + dir.string() + " has no manifest.json (not an autodt model)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_manifest(text.str(), path);
+}
+
+Manifest parse_manifest(const std::string& text, const fs::path& path) {
   json j;
   try {
-    in >> j;
+    j = json::parse(text);
   } catch (const std::exception& e) {
     throw Error("model manifest " + path.string() + " is not valid JSON: " + e.what());
   }
   try {
-    if (j.value("format", "") != "autodt-vcgan") throw Error("model manifest " + path.string() + " is not an autodt VC-GAN model");
+    if (!j.is_object() || j.value("format", "") != "autodt-vcgan")
+      throw Error("model manifest " + path.string() + " is not an autodt VC-GAN model");
     Manifest m;
     m.format_version = j.at("format_version").get<int>();
     if (m.format_version != kFormatVersion) {
       throw Error("model " + path.string() + " has format version " + std::to_string(m.format_version) +
-                  "; this autodt reads version " + std::to_string(kFormatVersion));
+                  "; this autodt reads version " + std::to_string(kFormatVersion) + " (train the model again)");
     }
     m.preset = j.at("preset").get<std::string>();
     m.seed = j.at("seed").get<unsigned long>();
     m.threads = j.at("threads").get<int>();
+    if (m.threads < 1 || m.threads > kMaxThreads)
+      throw Impossible{"threads " + std::to_string(m.threads) + " is outside 1.." + std::to_string(kMaxThreads)};
     m.hyper = j.at("hyper").get<std::map<std::string, double>>();
+    for (const auto& [key, value] : m.hyper)
+      if (!std::isfinite(value)) throw Impossible{"hyperparameter " + key + " is not a finite number"};
     for (const auto& p : j.at("semantic_pairs")) m.semantic_pairs.push_back({p.at(0).get<std::string>(), p.at(1).get<std::string>()});
-    m.source = set_from(j.at("source"));
-    m.target = set_from(j.at("target"));
-    m.hubness = j.value("hubness", 0.0);  // absent before it existed: no correction
+    m.source = set_from(j.at("source"), "source");
+    m.target = set_from(j.at("target"), "target");
+    m.hubness = j.at("hubness").get<double>();
     m.lfd_min = j.at("lfd_min").get<double>();
     m.lfd_max = j.at("lfd_max").get<double>();
+    if (!std::isfinite(m.hubness) || !std::isfinite(m.lfd_min) || !std::isfinite(m.lfd_max) || m.lfd_min > m.lfd_max)
+      throw Impossible{"hubness / lfd_min / lfd_max are not finite or lfd_min exceeds lfd_max"};
     m.finished = j.at("finished_stages").get<std::vector<std::string>>();
+    // Finished stages are a prefix of the training order, except that the two VAEs are independent.
+    const auto& order = stage_names();
+    for (std::size_t k = 0; k < m.finished.size(); ++k) {
+      if (std::find(order.begin(), order.end(), m.finished[k]) == order.end())
+        throw Impossible{"finished stage '" + m.finished[k] + "' is not a stage"};
+      if (std::count(m.finished.begin(), m.finished.end(), m.finished[k]) != 1)
+        throw Impossible{"finished stage '" + m.finished[k] + "' is listed twice"};
+    }
+    if ((m.has("simnet") && !(m.has("vae_source") && m.has("vae_target"))) || (m.has("cyclegan") && !m.has("simnet")))
+      throw Impossible{"finished stages are not in training order"};
     for (const auto& [name, r] : j.at("stages").items()) {
       m.stages[name] = StageRecord{r.at("seconds").get<double>(), r.at("values").get<std::map<std::string, double>>()};
+    }
+    for (const auto& [name, crc] : j.at("files").items()) {
+      const std::string text_crc = crc.get<std::string>();
+      if (text_crc.size() != 8 ||
+          !std::all_of(text_crc.begin(), text_crc.end(), [](unsigned char c) { return std::isxdigit(c); }))
+        throw Impossible{"the checksum of " + name + " is not 8 hex digits"};
+      m.files[name] = static_cast<std::uint32_t>(std::stoul(text_crc, nullptr, 16));
     }
     return m;
   } catch (const json::exception& e) {
     throw Error("model manifest " + path.string() + " is incomplete or damaged: " + e.what());
-  }
-}
-
-void save_module(const std::shared_ptr<torch::nn::Module>& module, const fs::path& path) {
-  const fs::path tmp = temporary_sibling(path);
-  try {
-    torch::serialize::OutputArchive archive;
-    module->save(archive);
-    archive.save_to(tmp.string());
-    fs::rename(tmp, path);
-  } catch (const std::exception& e) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw Error("could not write model weights " + path.string() + ": " + e.what());
-  }
-}
-
-void load_module(const std::shared_ptr<torch::nn::Module>& module, const fs::path& path) {
-  if (!fs::exists(path)) throw Error("model weights " + path.string() + " are missing");
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(path.string());
-    module->load(archive);
-  } catch (const std::exception& e) {
-    throw Error("model weights " + path.string() + " could not be read (damaged or from another network size)");
+  } catch (const Impossible& e) {
+    throw Error("model manifest " + path.string() + " is damaged: " + e.what);
   }
 }
 

@@ -6,23 +6,30 @@
 //                     the LFD scaling, and per finished stage its seconds and final losses
 //   source_rest.obj   target_rest.obj   the rest meshes (features are relative to them)
 //   vae_source.pt vae_target.pt simnet.pt (or semantic.pt) G.pt F.pt D_source.pt D_target.pt
+//   lfd.npy           the light field distances SimNet learned (not with semantic pairs)
 //
 // Every file is written to a temporary sibling and renamed; the manifest is rewritten after a stage's
-// weight files, so a folder always describes a consistent set of finished stages.
+// weight files, so a folder always describes a consistent set of finished stages. Since format
+// version 2 the manifest lists the CRC-32 (zlib) of every file of a finished stage and of the rest
+// meshes, so a file damaged or changed afterwards is found when the model loads (TransferModel) or
+// resumes (its stage is trained again), instead of giving other transfers without a word.
 #pragma once
-
-#include <torch/torch.h>
 
 #include <array>
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
+namespace torch::nn {
+class Module;
+}
+
 namespace autodt::vcgan {
 
-constexpr int kFormatVersion = 1;
+constexpr int kFormatVersion = 2;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -51,18 +58,48 @@ struct Manifest {
   double lfd_min = 0, lfd_max = 0;  // range of those corrected distances (SimNet scaling)
   std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan
   std::map<std::string, StageRecord> stages;
+  std::map<std::string, std::uint32_t> files;  // file name in the folder -> CRC-32 of its bytes
 
   bool has(const std::string& stage) const;
 };
 
-// Throws autodt::Error naming the file when it is missing, unreadable, not an autodt model or of
-// another format version.
+// The stages in training order, and the files each writes into the model folder (simnet: simnet.pt
+// and lfd.npy, or semantic.pt with semantic pairs). The rest meshes belong to no stage.
+const std::vector<std::string>& stage_names();
+std::vector<std::string> stage_files(const Manifest& m, const std::string& stage);
+const std::vector<std::string>& rest_files();  // source_rest.obj, target_rest.obj
+
+// Throws autodt::Error naming the file when it is missing, unreadable, not an autodt model, of
+// another format version, or has a missing, mistyped or impossible field.
 Manifest read_manifest(const std::filesystem::path& dir);
+// The same for the manifest's text; `path` only names it in messages (also the fuzz target's entry).
+Manifest parse_manifest(const std::string& text, const std::filesystem::path& path);
+// Writes dir/manifest.json atomically. Every file of a finished stage and the rest meshes must have
+// their checksum in m.files (record_file); one that does not is checksummed from the disk now.
 void write_manifest(const std::filesystem::path& dir, const Manifest& m);
 
-// torch::save / torch::load of one module through a temporary sibling; load throws autodt::Error
-// naming the file.
-void save_module(const std::shared_ptr<torch::nn::Module>& module, const std::filesystem::path& path);
+// CRC-32 (zlib's) of bytes in memory.
+std::uint32_t bytes_crc32(const std::string& bytes);
+// CRC-32 of a file's bytes; throws autodt::Error naming it when it cannot be read.
+std::uint32_t file_crc32(const std::filesystem::path& path);
+// m.files[name] = the CRC-32 of dir/name as it is now.
+void record_file(Manifest& m, const std::filesystem::path& dir, const std::string& name);
+// The first of `names` that is missing from dir or whose bytes do not match m.files (a name without
+// a recorded checksum counts as damaged); empty when all match.
+std::string first_damaged_file(const std::filesystem::path& dir, const Manifest& m, const std::vector<std::string>& names);
+// Throws autodt::Error naming the first damaged file of the rest meshes and every finished stage.
+void verify_model_files(const std::filesystem::path& dir, const Manifest& m);
+
+// Removes temporaries ("NAME.tmp-PID-N", and staging folders) a killed or failed training left in
+// dir; returns how many were removed.
+int remove_stale_temporaries(const std::filesystem::path& dir);
+
+// One module's weights through a temporary sibling (module_io.cpp, the only part that needs libtorch). The archive is made in memory first, so a full
+// disk or an unwritable folder is an autodt::Error naming the file (libtorch's own writer aborts the
+// process when its file fails), and nothing is left behind. Returns the CRC-32 of the bytes written.
+std::uint32_t save_module(const std::shared_ptr<torch::nn::Module>& module, const std::filesystem::path& path);
+// Loads weights; throws autodt::Error naming the file when it is missing or libtorch cannot read it.
+// The checksum is verified by verify_model_files / first_damaged_file, not here.
 void load_module(const std::shared_ptr<torch::nn::Module>& module, const std::filesystem::path& path);
 
 }  // namespace autodt::vcgan

@@ -41,6 +41,13 @@ struct AcapEdgeWeights {
   Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> edges;
   Eigen::VectorXd weights;
 };
+// Checks that rest (#V by 3) with F (#F by 3) can be a rest shape: finite coordinates, faces within
+// the vertices, and not degenerate (some face with an area above 1e-12 of the squared bounding-box
+// diagonal: when all vertices coincide or lie on one line no edge describes a deformation, and every
+// feature would be NaN). Throws autodt::Error whose message starts with `what` (a file name, say).
+// AcapExtractor and AcapReconstructor call it on their rest shape.
+void check_rest_shape(const MatrixX3d& rest, const MatrixX3i& F, const std::string& what = "the ACAP rest shape");
+
 // Throws autodt::Error when F refers to vertices outside rest.
 AcapEdgeWeights acap_edge_weights(const MatrixX3d& rest, const MatrixX3i& F);
 
@@ -89,8 +96,8 @@ struct AcapOptions {
 // decomposition T = R S (R a proper rotation) and the consistent rotation representatives above.
 class AcapExtractor {
 public:
-  // rest  #V by 3, F  #F by 3 (the set's connectivity). Throws autodt::Error when F refers to
-  // vertices outside rest or rest has non-finite coordinates.
+  // rest  #V by 3, F  #F by 3 (the set's connectivity). Throws autodt::Error when check_rest_shape
+  // refuses rest (faces outside it, non-finite or degenerate).
   AcapExtractor(const MatrixX3d& rest, const MatrixX3i& F, const AcapOptions& options = {});
   ~AcapExtractor();
   AcapExtractor(AcapExtractor&&) noexcept;

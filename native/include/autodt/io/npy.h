@@ -17,8 +17,10 @@ struct NpyArray {
 void write_npy(const std::filesystem::path& path, const std::vector<float>& data,
                const std::vector<std::size_t>& shape);
 
-// Reads a float32 (or float64, converted) C-order .npy file. Throws autodt::Error naming the file
-// when it is missing, not an .npy file, Fortran-ordered, of another dtype, or truncated.
+// Reads a float32 (or float64, converted) C-order .npy file (format 1.0 to 3.0). Throws autodt::Error
+// naming the file when it is missing, not an .npy file, Fortran-ordered, of another dtype, its shape
+// unreadable, or truncated; the sizes the header claims are checked against the file's size before
+// anything is allocated, so a damaged header cannot ask for gigabytes.
 NpyArray read_npy(const std::filesystem::path& path);
 
 }  // namespace autodt

@@ -26,7 +26,9 @@ struct Mesh {
 // its coincident corners.
 //
 // Throws autodt::Error naming the file when it is missing, unreadable, has no vertices or no faces,
-// a face index out of range, or a non-finite coordinate.
+// a face index out of range, a face that uses one vertex twice, a non-finite or unreadable
+// coordinate, or a header claiming more vertices or faces than the file holds (checked against the
+// file's size before anything grows, see native/src/mesh/file_checks.h).
 Mesh read_mesh(const std::filesystem::path& path);
 
 // Writes V and F as a Wavefront OBJ (`v x y z`, `f a b c`, 1-based) with enough digits to round-trip

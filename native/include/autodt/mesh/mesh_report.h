@@ -22,7 +22,8 @@ struct MeshReport {
   double bbox_diagonal() const { return (bbox_max - bbox_min).norm(); }
 };
 
-// Computes the report of V (#V by 3) and F (#F by 3).
+// Computes the report of V (#V by 3) and F (#F by 3, 0-based). Throws autodt::Error when a face
+// refers to a vertex outside 0..#V-1.
 MeshReport mesh_report(const MatrixX3d& V, const MatrixX3i& F);
 
 }  // namespace autodt

@@ -37,7 +37,8 @@ bool natural_less(const std::string& a, const std::string& b);
 bool is_mesh_file(const std::filesystem::path& path);
 
 // Loads a set from a folder (every mesh file in it, natural order) or from one mesh file.
-// Throws autodt::Error naming the file for: a missing path, an empty folder, any error of
+// Throws autodt::Error naming the file for: a missing path, an empty folder, an entry with a mesh
+// extension that is not a readable file (a dangling link, a folder), any error of
 // read_mesh, a vertex count or face list that differs from the first shape (saying which count or
 // which face differs), or fewer than options.min_shapes shapes.
 ShapeSet load_shape_set(const std::filesystem::path& folder_or_file,
@@ -52,6 +53,15 @@ ShapeSet load_shape_set(const std::vector<std::filesystem::path>& files,
 ShapeSet make_shape_set(std::vector<MatrixX3d> shapes, MatrixX3i F,
                         std::vector<std::string> names = {},
                         const ShapeSetOptions& options = {});
+
+// True when `name` is a file name without a folder: not empty, ".", "..", and no '/', '\\' or NUL.
+bool is_plain_file_name(const std::string& name);
+
+// Writes every shape as NAME.obj (NAME as it is when it ends in .obj) into `folder`, created if
+// needed; files of other names there are kept. The files are staged and moved in together, so a
+// failure leaves none of them. Throws autodt::UsageError when a name is not a plain file name (a
+// set made in memory may carry any names) or two names give one file, autodt::Error on I/O failure.
+void save_shape_set(const ShapeSet& set, const std::filesystem::path& folder);
 
 // Resolves a rest-shape choice: an integer index into the set, or a file name (or path) of one of its
 // members. Throws autodt::UsageError when it names no member.

@@ -32,7 +32,9 @@ ModelInfo read_model_info(const std::filesystem::path& model_dir);
 class TransferModel {
 public:
   // Loads a model folder written by train_model. Throws autodt::Error naming the folder when it is
-  // missing, of an unknown format version, or lacks the finished stages transfer needs.
+  // missing, of an unknown format version, or lacks the finished stages transfer needs, and naming
+  // the file when one is missing or its bytes differ from the CRC-32 the manifest recorded for it
+  // (damaged or changed after training).
   static TransferModel load(const std::filesystem::path& model_dir);
   ~TransferModel();
   TransferModel(TransferModel&&) noexcept;

@@ -1,0 +1,324 @@
+// Hostile input (issue 13): files whose headers lie, values that do not parse, degenerate shapes,
+// absurd arguments, and outputs that fail half-way. Each case must end in one autodt::Error naming
+// the file (or a UsageError), quickly and without a large allocation, and leave nothing written.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <functional>
+
+#include "autodt/acap/acap.h"
+#include "autodt/core/error.h"
+#include "autodt/core/threads.h"
+#include "autodt/io/npy.h"
+#include "autodt/io/staged_output.h"
+#include "autodt/lfd/lfd.h"
+#include "autodt/mesh/mesh_report.h"
+#include "autodt/mesh/shape_set.h"
+#include "test_data.h"
+
+namespace fs = std::filesystem;
+using namespace autodt;
+
+namespace {
+
+void write_bytes(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+
+// The message of the autodt::Error f throws ("" when it throws none; another exception fails).
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Fails unless reading `p` throws an autodt::Error naming it and containing `words`, within 2 s.
+void expect_read_error(const fs::path& p, const std::string& words) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::string e = error_of([&] { read_mesh(p); });
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_NE(e.find(p.string()), std::string::npos) << "message does not name the file: '" << e << "'";
+  EXPECT_NE(e.find(words), std::string::npos) << "'" << e << "' lacks '" << words << "'";
+  EXPECT_LT(s, 2.0) << p;
+}
+
+const std::string kTriangleVertices = "0 0 0\n1 0 0\n0 1 0\n";
+
+// Files (everything in a folder) whose names contain ".tmp-": temporaries left behind.
+int temporaries_in(const fs::path& folder) {
+  int n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(folder))
+    if (e.path().filename().string().find(".tmp-") != std::string::npos) ++n;
+  return n;
+}
+
+}  // namespace
+
+// --- Unbounded resources: counts checked against the file's size before anything grows.
+
+TEST(HostileMesh, HeadersClaimingAbsurdCountsFailAtOnce) {
+  test::TempDir tmp;
+  write_bytes(tmp / "huge.off", "OFF\n2000000000 1 0\n" + kTriangleVertices + "3 0 1 2\n");
+  expect_read_error(tmp / "huge.off", "bytes");
+  write_bytes(tmp / "huge.ply",
+              "ply\nformat ascii 1.0\nelement vertex 2000000000\nproperty float x\nproperty float y\n"
+              "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n" +
+                  kTriangleVertices + "3 0 1 2\n");
+  expect_read_error(tmp / "huge.ply", "bytes");
+  write_bytes(tmp / "huge_binary.ply",
+              "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nproperty float y\n"
+              "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n" +
+                  std::string(64, '\0'));
+  expect_read_error(tmp / "huge_binary.ply", "bytes");
+  // Fewer vertices than the header claims: the end of the file, not uninitialised values.
+  write_bytes(tmp / "short.off", "OFF\n5 1 0\n" + kTriangleVertices + "3 0 1 2\n");
+  expect_read_error(tmp / "short.off", "ends after");
+}
+
+TEST(HostileNpy, ShapesLargerThanTheFileAreClearErrorsWithoutAllocating) {
+  test::TempDir tmp;
+  write_npy(tmp / "ok.npy", std::vector<float>(2 * 3 * 9, 1.0f), {2, 3, 9});
+  std::ifstream in(tmp / "ok.npy", std::ios::binary);
+  const std::string ok((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const std::string shape : {"(99999999, 42, 9)", "(1000000, 42, 9)", "(18446744073709551615, 2)",
+                                  "(4294967296, 4294967296, 4294967296)", "(-5, 9)", "(2, x)"}) {
+    std::string bad = ok;
+    const auto at = bad.find("(2,3,9)");
+    ASSERT_NE(at, std::string::npos);
+    bad.replace(at, 7, shape);
+    write_bytes(tmp / "bad.npy", bad);
+    const std::string e = error_of([&] { read_npy(tmp / "bad.npy"); });
+    EXPECT_NE(e.find((tmp / "bad.npy").string()), std::string::npos) << shape << ": " << e;
+  }
+  // A header length beyond the file.
+  std::string bad = ok;
+  bad[8] = '\xff';
+  bad[9] = '\xff';
+  write_bytes(tmp / "bad.npy", bad);
+  EXPECT_NE(error_of([&] { read_npy(tmp / "bad.npy"); }).find("truncated"), std::string::npos);
+  EXPECT_EQ(read_npy(tmp / "ok.npy").data.size(), 54u);
+}
+
+TEST(HostileThreads, AbsurdThreadCountsAreRefused) {
+  EXPECT_THROW(resolve_thread_count(10000), UsageError);
+  EXPECT_THROW(resolve_thread_count(-1), UsageError);
+  EXPECT_EQ(resolve_thread_count(kMaxThreads), kMaxThreads);
+  EXPECT_GE(resolve_thread_count(0), 1);
+  const Mesh m = test::icosphere(1);
+  EXPECT_THROW(AcapExtractor(m.V, m.F).features({m.V}, 10000), UsageError);
+  const auto r = test::run_cli("features x --output z.npy --threads 10000");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("threads"), std::string::npos) << r.err;
+}
+
+// --- Silent damage: values that do not parse, degenerate faces and shapes, missing set members.
+
+TEST(HostileMesh, UnreadableValuesAreNamedNotReadAsZeroOrGarbage) {
+  test::TempDir tmp;
+  write_bytes(tmp / "nan.stl",
+              "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex nan 0 0\nvertex 0 1 0\nendloop\n"
+              "endfacet\nendsolid x\n");
+  expect_read_error(tmp / "nan.stl", "non-finite");
+  write_bytes(tmp / "inf.stl",
+              "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 inf 0\nendloop\n"
+              "endfacet\nendsolid x\n");
+  expect_read_error(tmp / "inf.stl", "non-finite");
+  // "face 1 refers to vertex 1713384565 of 3" before: the NaN left the reader's stream failed.
+  write_bytes(tmp / "nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n");
+  expect_read_error(tmp / "nan.off", "line 4: vertex 2 has a non-finite");
+  write_bytes(tmp / "nan.ply",
+              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+              "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n");
+  expect_read_error(tmp / "nan.ply", "non-finite");
+  write_bytes(tmp / "index.off", "OFF\n3 1 0\n" + kTriangleVertices + "3 0 1 7\n");
+  expect_read_error(tmp / "index.off", "refers to vertex '7'");
+}
+
+TEST(HostileMesh, FacesUsingOneVertexTwiceAreErrors) {
+  test::TempDir tmp;
+  write_bytes(tmp / "repeat.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 1 1 2\n");
+  expect_read_error(tmp / "repeat.obj", "degenerate face");
+  write_bytes(tmp / "repeat.off", "OFF\n3 2 0\n" + kTriangleVertices + "3 0 1 2\n3 2 2 1\n");
+  expect_read_error(tmp / "repeat.off", "degenerate face");
+  write_bytes(tmp / "repeat.ply",
+              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+              "element face 1\nproperty list uchar int vertex_indices\nend_header\n" +
+                  kTriangleVertices + "3 0 0 1\n");
+  expect_read_error(tmp / "repeat.ply", "degenerate face");
+}
+
+TEST(HostileShapeSet, DanglingLinksAndFoldersNamedLikeMeshesAreErrors) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  const Mesh m = test::icosphere(0);
+  test::write_fixture(tmp / "set" / "0.obj", m);
+  test::write_fixture(tmp / "set" / "1.obj", m);
+  fs::create_symlink(tmp / "nowhere.obj", tmp / "set" / "2.obj");
+  std::string e = error_of([&] { load_shape_set(tmp / "set"); });
+  EXPECT_NE(e.find("2.obj"), std::string::npos) << e;
+  EXPECT_NE(e.find("missing"), std::string::npos) << e;
+  fs::remove(tmp / "set" / "2.obj");
+  fs::create_directories(tmp / "set" / "3.obj");
+  e = error_of([&] { load_shape_set(tmp / "set"); });
+  EXPECT_NE(e.find("3.obj"), std::string::npos) << e;
+  fs::remove(tmp / "set" / "3.obj");
+  EXPECT_EQ(load_shape_set(tmp / "set").size(), 2);
+}
+
+TEST(HostileAcap, DegenerateRestShapesAreRefusedWithAClearMessage) {
+  const Mesh m = test::icosphere(1);
+  MatrixX3d coincident = MatrixX3d::Ones(m.V.rows(), 3);
+  std::string e = error_of([&] { AcapExtractor(coincident, m.F); });
+  EXPECT_NE(e.find("all its vertices coincide"), std::string::npos) << e;
+  MatrixX3d line = m.V;
+  line.col(1).setZero();
+  line.col(2) = 2 * line.col(0);
+  e = error_of([&] { AcapReconstructor(line, m.F); });
+  EXPECT_NE(e.find("every face has zero area"), std::string::npos) << e;
+  // Through the CLI, naming the file (roundtrip printed mean_error null before).
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  test::write_fixture(tmp / "set" / "0.obj", Mesh{coincident, m.F});
+  test::write_fixture(tmp / "set" / "1.obj", m);
+  const auto r = test::run_cli("roundtrip '" + (tmp / "set").string() + "' --json");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.err.find("0.obj"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("degenerate"), std::string::npos) << r.err;
+}
+
+// --- Crashes: unchecked indices.
+
+TEST(HostileMeshReport, FaceIndicesOutsideTheVerticesAreErrors) {
+  const Mesh m = test::icosphere(0);
+  MatrixX3i F = m.F;
+  F(3, 1) = static_cast<int>(m.V.rows());
+  EXPECT_THROW(mesh_report(m.V, F), Error);
+  F(3, 1) = -1;
+  EXPECT_THROW(mesh_report(m.V, F), Error);
+}
+
+// --- Half-written output.
+
+TEST(HostileOutput, SavingASetRefusesNamesThatAreNotPlainFileNames) {
+  test::TempDir tmp;
+  const Mesh m = test::icosphere(0);
+  for (const std::string name : {"../x", "/abs", "a/b", "..", ".", ""}) {
+    const ShapeSet set = make_shape_set({m.V, m.V}, m.F, {"ok", name});
+    EXPECT_THROW(save_shape_set(set, tmp / "out"), UsageError) << name;
+  }
+  EXPECT_FALSE(fs::exists(tmp / "out"));
+  EXPECT_FALSE(fs::exists(tmp / "x.obj"));
+  EXPECT_THROW(save_shape_set(make_shape_set({m.V, m.V}, m.F, {"a", "a.obj"}), tmp / "out"), UsageError);
+  save_shape_set(make_shape_set({m.V, m.V}, m.F, {"a", "b.obj"}), tmp / "out");
+  EXPECT_TRUE(fs::exists(tmp / "out" / "a.obj"));
+  EXPECT_TRUE(fs::exists(tmp / "out" / "b.obj"));
+}
+
+TEST(HostileOutput, AFailedWriteLeavesNothingAndSaysWhy) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "folder");
+  // Writing onto a folder said "Success" before.
+  std::string e = error_of([&] { write_file_atomically(tmp / "folder", "x"); });
+  EXPECT_NE(e.find("is a folder"), std::string::npos) << e;
+  e = error_of([&] { write_file_atomically(tmp / "missing" / "f.txt", "x"); });
+  EXPECT_NE(e.find("does not exist"), std::string::npos) << e;
+  // A full disk: every temporary removed, the destination as it was.
+  write_bytes(tmp / "f.txt", "old");
+  {
+    test::FileSizeLimit limit(1000);
+    e = error_of([&] { write_file_atomically(tmp / "f.txt", std::string(5000, 'x')); });
+  }
+  EXPECT_NE(e.find("f.txt"), std::string::npos) << e;
+  std::ifstream in(tmp / "f.txt");
+  std::string kept;
+  in >> kept;
+  EXPECT_EQ(kept, "old");
+  EXPECT_EQ(temporaries_in(tmp.path()), 0);
+}
+
+TEST(HostileOutput, StagedFilesAppearTogetherOrNotAtAll) {
+  test::TempDir tmp;
+  {
+    StagedFiles staged;
+    write_file_atomically(staged.add(tmp / "names.txt"), "a\nb\n");
+    const fs::path array = staged.add(tmp / "a.npy");
+    test::FileSizeLimit limit(1000);
+    EXPECT_THROW(write_npy(array, std::vector<float>(1000, 0.0f), {1000}), Error);
+  }
+  EXPECT_FALSE(fs::exists(tmp / "names.txt"));
+  EXPECT_FALSE(fs::exists(tmp / "a.npy"));
+  EXPECT_EQ(temporaries_in(tmp.path()), 0);
+  {
+    StagedFiles staged;
+    write_file_atomically(staged.add(tmp / "names.txt"), "a\nb\n");
+    write_npy(staged.add(tmp / "a.npy"), {1.0f}, {1});
+    staged.commit();
+  }
+  EXPECT_TRUE(fs::exists(tmp / "names.txt"));
+  EXPECT_EQ(read_npy(tmp / "a.npy").data.size(), 1u);
+}
+
+TEST(HostileLfd, OversizedDescriptorFilesAreNotReadWhole) {
+  test::TempDir tmp;
+  write_bytes(tmp / "big.lfd", "AUTODTLF" + std::string(1 << 20, '\x01'));
+  const std::string e = error_of([&] { read_lfd_descriptor(tmp / "big.lfd"); });
+  EXPECT_NE(e.find("big.lfd"), std::string::npos) << e;
+}
+
+// --- The README's promise for every command that writes: a failed write (a full disk) is exit 1,
+// one line naming the output, and nothing of it left behind.
+
+TEST(HostileCli, EveryWritingCommandFailsCleanlyOnAFullDisk) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  // Four shapes with long names, so that every output (the LFD matrix's CSV included) is larger than
+  // the limit of one 512-byte block.
+  const std::string name = "shape_with_a_long_file_name_so_that_the_csv_outgrows_the_limit_";
+  Mesh m = test::icosphere(2);
+  for (int k = 0; k < 4; ++k) {
+    Mesh shape = m;
+    shape.V.col(0) *= 1.0 + 0.05 * k;
+    test::write_fixture(tmp / "set" / (name + std::to_string(k) + ".obj"), shape);
+  }
+  const std::string set = "'" + (tmp / "set").string() + "'";
+  const std::string mesh = "'" + (tmp / "set" / (name + "0.obj")).string() + "'";
+  ASSERT_EQ(test::run_cli("features " + set + " --output '" + (tmp / "f.npy").string() + "' --quiet").exit_code, 0);
+  fs::create_directories(tmp / "out");
+  const std::string out = (tmp / "out").string();
+  struct Case {
+    std::string arguments;
+    std::string output;  // what must not exist afterwards
+  };
+  const std::vector<Case> cases = {
+      {"features " + set + " --output '" + out + "/a.npy' --names '" + out + "/names.txt' --quiet", out + "/a.npy"},
+      {"reconstruct --rest " + mesh + " --features '" + (tmp / "f.npy").string() + "' --output '" + out + "/rec'",
+       out + "/rec"},
+      {"lfd-descriptor " + mesh + " --output '" + out + "/d.lfd'", out + "/d.lfd"},
+      {"lfd-matrix " + set + " " + set + " --output '" + out + "/m.csv'", out + "/m.csv"},
+      {"lfd-views " + mesh + " --output '" + out + "/views'", out + "/views"},
+      {"render " + set + " --output '" + out + "/sheet.png'", out + "/sheet.png"},
+      {"generate bars --train 3 --test 2 --output '" + out + "/pair'", out + "/pair"},
+      {"baseline rest-pose --target " + set + " --input " + set + " --output '" + out + "/base'", out + "/base"},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::run_cli(c.arguments, 1);
+    EXPECT_EQ(r.exit_code, 1) << c.arguments << "\n" << r.err;
+    EXPECT_NE(r.err.find(out), std::string::npos) << "the error does not name the output: " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(c.output)) << c.arguments;
+    EXPECT_TRUE(fs::is_empty(tmp / "out")) << c.arguments << " left " << fs::directory_iterator(tmp / "out")->path();
+    if (!fs::is_empty(tmp / "out")) {
+      fs::remove_all(tmp / "out");
+      fs::create_directories(tmp / "out");
+    }
+  }
+  EXPECT_FALSE(fs::exists(tmp / "out" / "names.txt"));
+  // An output that is a folder was reported as "cannot write fo2: Success".
+  const auto r = test::run_cli("features " + set + " --output '" + out + "' --quiet");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("is a folder"), std::string::npos) << r.err;
+}
