@@ -58,7 +58,11 @@ void bind_lfd(py::module_& m) {
         py::arg("set"), py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
         "Light field descriptors (bytes of LFD_DESCRIPTOR_BYTES each) of every shape of `set`.");
   m.def("lfd_distance",
-        [](const py::object& a, const py::object& b) { return lfd_distance(to_descriptor(a, "a"), to_descriptor(b, "b")); },
+        [](const py::object& a, const py::object& b) {
+          const LfdDescriptor da = to_descriptor(a, "a");  // in order, so the first bad one is named
+          const LfdDescriptor db = to_descriptor(b, "b");
+          return lfd_distance(da, db);
+        },
         py::arg("a"), py::arg("b"), "The integer light field distance of two descriptors.");
   m.def("lfd_distance_matrix",
         [](const py::object& a, const py::object& b, const py::object& threads_object, const py::object& cancel) {
