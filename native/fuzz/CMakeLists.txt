@@ -19,7 +19,8 @@ target_link_options(fuzz_lfd PRIVATE ${AUTODT_FUZZ_LINK})
 
 # The manifest reader is compiled in directly: the rest of autodt_vcgan needs libtorch.
 find_package(ZLIB REQUIRED)
-add_library(autodt_fuzz_manifest STATIC ${PROJECT_SOURCE_DIR}/native/src/vcgan/model_files.cpp)
+add_library(autodt_fuzz_manifest STATIC ${PROJECT_SOURCE_DIR}/native/src/vcgan/model_files.cpp
+                                        ${PROJECT_SOURCE_DIR}/native/src/vcgan/config.cpp)
 target_include_directories(autodt_fuzz_manifest PUBLIC ${PROJECT_SOURCE_DIR}/native/src)
 target_link_libraries(autodt_fuzz_manifest PUBLIC autodt_core autodt_io nlohmann_json::nlohmann_json ZLIB::ZLIB)
 add_executable(fuzz_manifest fuzz_manifest.cpp)

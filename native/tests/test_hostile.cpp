@@ -322,3 +322,16 @@ TEST(HostileCli, EveryWritingCommandFailsCleanlyOnAFullDisk) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("is a folder"), std::string::npos) << r.err;
 }
+
+// --- The training configuration's ranges (autodt/vcgan/config.h) from the CLI: a value out of range
+// gave a 30-line torch trace or was accepted before; now a usage error naming the key, before any
+// set is read.
+TEST(HostileConfig, OutOfRangeOverridesAreUsageErrorsNamingTheKey) {
+  for (const std::string kv : {"latent=0", "latent=-4", "latent=2.5", "gan.batch=0", "vae.batch=0",
+                               "vae.iterations=-5", "simnet.validation=1.5"}) {
+    const auto r = test::run_cli("train --source /no/such/set --target /no/such/set --model /no/model --set " + kv);
+    EXPECT_EQ(r.exit_code, 2) << kv << ": " << r.err;
+    EXPECT_NE(r.err.find(kv.substr(0, kv.find('='))), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+}

@@ -36,7 +36,8 @@ struct Bars {
 };
 
 TrainOptions tiny() {
-  TrainOptions o = preset_options("tiny");
+  TrainOptions o;
+  o.config = preset_config(Preset::tiny);
   o.seed = 7;
   o.threads = 1;
   return o;
@@ -129,7 +130,7 @@ TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {
   for (size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k]) << k;
   // Resuming with other options is refused.
   TrainOptions other = tiny();
-  other.hyper["gan.iterations"] = 5;
+  other.config.gan.iterations = 5;
   EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "m", other, {}, nullptr, true), UsageError);
 }
 
@@ -181,6 +182,105 @@ TEST_F(VcganTrain, DamagedOrEditedModelFilesAreRefusedNamingTheFile) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("manifest.json is damaged"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  // A hyperparameter out of its range, read back by transfer and by --resume (a torch trace before).
+  fs::remove_all(dir / "m");
+  fs::copy(model(), dir / "m", fs::copy_options::recursive);
+  manifest = slurp(dir / "m" / "manifest.json");
+  const std::string latent = "\"latent\": ";
+  const auto l = manifest.find(latent);
+  ASSERT_NE(l, std::string::npos);
+  manifest.insert(l + latent.size(), "-");
+  std::ofstream(dir / "m" / "manifest.json") << manifest;
+  const auto t = test::run_cli("transfer --model '" + (dir / "m").string() + "' --input '" +
+                               (bars_->dir / "bars" / "source_test").string() + "' --output '" + (dir / "o").string() + "'");
+  EXPECT_EQ(t.exit_code, 1) << t.err;
+  EXPECT_NE(t.err.find("latent"), std::string::npos) << t.err;
+  EXPECT_EQ(std::count(t.err.begin(), t.err.end(), '\n'), 1) << t.err;
+  try {
+    train_model(bars_->source, bars_->target, dir / "m", tiny(), {}, nullptr, true);
+    ADD_FAILURE() << "resumed a model whose manifest has latent < 0";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("latent"), std::string::npos) << e.what();
+  }
+}
+
+// Faults in training (issue 13, item 3): a damaged stage is trained again on --resume, with the
+// stages after it; what an interrupted run left is removed; the model ends bit-identical to the
+// uninterrupted one. (kill -9 in each stage, a full disk in each stage and a damaged file of every
+// stage: scripts/faults.sh.)
+int temporaries_in(const fs::path& folder) {
+  int n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(folder))
+    if (e.path().filename().string().find(".tmp-") != std::string::npos) ++n;
+  return n;
+}
+
+TEST_F(VcganTrain, ResumeTrainsADamagedStageAgainAndRemovesStaleTemporaries) {
+  test::TempDir dir;
+  fs::copy(model(), dir / "m", fs::copy_options::recursive);
+  std::string bytes = slurp(dir / "m" / "simnet.pt");
+  for (std::size_t k = 0; k < 64; ++k) bytes[bytes.size() / 2 + k] ^= 0x5a;
+  std::ofstream(dir / "m" / "simnet.pt", std::ios::binary) << bytes;
+  std::ofstream(dir / "m" / "G.pt.tmp-99999-0") << "left by a killed run";
+  std::vector<std::string> messages;
+  const ProgressCallback log = [&](const ProgressEvent& e) {
+    if (!e.message.empty()) messages.push_back(e.message);
+  };
+  const TrainResult r = train_model(bars_->source, bars_->target, dir / "m", tiny(), log, nullptr, true);
+  EXPECT_EQ(r.stages_run, (std::vector<std::string>{"simnet", "cyclegan"}));
+  EXPECT_EQ(temporaries_in(dir / "m"), 0);
+  bool named = false;
+  for (const auto& m : messages) named = named || m.find("simnet.pt is missing or damaged") != std::string::npos;
+  EXPECT_TRUE(named);
+  const auto a = TransferModel::load(model()).transfer(bars_->test_source.shapes);
+  const auto b = TransferModel::load(dir / "m").transfer(bars_->test_source.shapes);
+  for (size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k]) << k;
+  // Resuming with another thread count would make a model neither run gives: refused.
+  TrainOptions other = tiny();
+  other.threads = 2;
+  try {
+    train_model(bars_->source, bars_->target, dir / "m", other, {}, nullptr, true);
+    ADD_FAILURE() << "resumed with other threads";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("--threads 1"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(VcganTrain, AFullDiskIsAnErrorNamingTheFileAndLeavesNothingHalfWritten) {
+  // From the start: no model folder is left (an empty one was before).
+  test::TempDir dir;
+  {
+    test::FileSizeLimit limit(1000);
+    try {
+      train_model(bars_->source, bars_->target, dir / "m", tiny());
+      ADD_FAILURE() << "trained onto a full disk";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("rest.obj"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir / "m"));
+  EXPECT_EQ(temporaries_in(dir.path()), 0);
+  // While saving the first VAE (room for the rest meshes and the manifest, not for its weights):
+  // libtorch's writer aborted the process before and left *.pt.tmp-* files.
+  const auto size = [&](const char* name) { return fs::file_size(model() / name); };
+  const unsigned long room = std::max({size("source_rest.obj"), size("target_rest.obj"), size("manifest.json")}) + 1;
+  if (room >= size("vae_source.pt")) GTEST_SKIP() << "the tiny VAE's weights are smaller than the rest meshes";
+  {
+    test::FileSizeLimit limit(room);
+    try {
+      train_model(bars_->source, bars_->target, dir / "m", tiny());
+      ADD_FAILURE() << "trained onto a full disk";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("vae_source.pt"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(temporaries_in(dir.path()), 0);
+  EXPECT_TRUE(read_model_info(dir / "m").finished_stages.empty());
+  const TrainResult r = train_model(bars_->source, bars_->target, dir / "m", tiny(), {}, nullptr, true);
+  EXPECT_EQ(r.stages_run.size(), 4u);
+  const auto a = TransferModel::load(model()).transfer(bars_->test_source.shapes);
+  const auto b = TransferModel::load(dir / "m").transfer(bars_->test_source.shapes);
+  for (size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k]) << k;
 }
 
 TEST_F(VcganTrain, WrongConnectivityInputIsAClearError) {

@@ -90,6 +90,35 @@ std::string slurp(const fs::path& path) {
   return out.str();
 }
 
+json config_json(const TrainConfig& c) {
+  json j = json::object();
+  for (const auto& p : parameters()) {
+    const std::optional<double> v = parameter_value(c, p.key);
+    if (!v) j[p.key] = "auto";
+    else if (p.type == ParameterType::real || p.type == ParameterType::real_or_auto) j[p.key] = *v;
+    else j[p.key] = static_cast<long long>(*v);
+  }
+  return j;
+}
+
+// Every key of the table must be present: a manifest is written whole.
+TrainConfig config_from(const json& preset, const json& hyper, int format_version, const fs::path& path) {
+  TrainConfig c = preset_config(parse_preset(preset.get<std::string>()));
+  for (const auto& [key, value] : hyper.items()) parameter_value(c, key);  // unknown keys throw
+  for (const auto& p : parameters()) {
+    const json& v = hyper.at(p.key);
+    std::optional<double> value;
+    if (v.is_string()) {
+      if (v.get<std::string>() != "auto") throw Error("model manifest " + path.string() + ": hyperparameter '" + p.key + "' is not a number");
+    } else {
+      value = v.get<double>();
+      if (format_version == 1 && p.type == ParameterType::real_or_auto && (*value < p.min || *value > p.max)) value.reset();
+    }
+    set_parameter(c, p.key, value);
+  }
+  return c;
+}
+
 }  // namespace
 
 bool Manifest::has(const std::string& stage) const {
@@ -137,6 +166,7 @@ std::string first_damaged_file(const fs::path& dir, const Manifest& m, const std
 }
 
 void verify_model_files(const fs::path& dir, const Manifest& m) {
+  if (m.format_version < 3) return;  // written before checksums were kept
   std::vector<std::string> names = rest_files();
   for (const auto& stage : m.finished)
     for (const auto& f : stage_files(m, stage)) names.push_back(f);
@@ -175,8 +205,8 @@ void write_manifest(const fs::path& dir, const Manifest& m_in) {
   json pairs = json::array();
   for (const auto& [a, b] : m.semantic_pairs) pairs.push_back({a, b});
   const json j = {{"format", "autodt-vcgan"}, {"format_version", m.format_version},
-                  {"preset", m.preset},       {"seed", m.seed},
-                  {"threads", m.threads},     {"hyper", m.hyper},
+                  {"preset", preset_name(m.config.preset)}, {"seed", m.seed},
+                  {"threads", m.threads},     {"hyper", config_json(m.config)},
                   {"semantic_pairs", pairs},  {"source", set_json(m.source)},
                   {"target", set_json(m.target)}, {"hubness", m.hubness}, {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
@@ -207,22 +237,23 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
       throw Error("model manifest " + path.string() + " is not an autodt VC-GAN model");
     Manifest m;
     m.format_version = j.at("format_version").get<int>();
-    if (m.format_version != kFormatVersion) {
+    if (m.format_version < 1 || m.format_version > kFormatVersion) {
       throw Error("model " + path.string() + " has format version " + std::to_string(m.format_version) +
-                  "; this autodt reads version " + std::to_string(kFormatVersion) + " (train the model again)");
+                  "; this autodt reads versions 1 to " + std::to_string(kFormatVersion) + " (train the model again)");
     }
-    m.preset = j.at("preset").get<std::string>();
+    try {
+      m.config = config_from(j.at("preset"), j.at("hyper"), m.format_version, path);
+    } catch (const UsageError& e) {
+      throw Error("model manifest " + path.string() + ": " + e.what());
+    }
     m.seed = j.at("seed").get<unsigned long>();
     m.threads = j.at("threads").get<int>();
     if (m.threads < 1 || m.threads > kMaxThreads)
       throw Impossible{"threads " + std::to_string(m.threads) + " is outside 1.." + std::to_string(kMaxThreads)};
-    m.hyper = j.at("hyper").get<std::map<std::string, double>>();
-    for (const auto& [key, value] : m.hyper)
-      if (!std::isfinite(value)) throw Impossible{"hyperparameter " + key + " is not a finite number"};
     for (const auto& p : j.at("semantic_pairs")) m.semantic_pairs.push_back({p.at(0).get<std::string>(), p.at(1).get<std::string>()});
     m.source = set_from(j.at("source"), "source");
     m.target = set_from(j.at("target"), "target");
-    m.hubness = j.at("hubness").get<double>();
+    m.hubness = j.value("hubness", 0.0);  // absent before it existed: no correction
     m.lfd_min = j.at("lfd_min").get<double>();
     m.lfd_max = j.at("lfd_max").get<double>();
     if (!std::isfinite(m.hubness) || !std::isfinite(m.lfd_min) || !std::isfinite(m.lfd_max) || m.lfd_min > m.lfd_max)
@@ -241,7 +272,9 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
     for (const auto& [name, r] : j.at("stages").items()) {
       m.stages[name] = StageRecord{r.at("seconds").get<double>(), r.at("values").get<std::map<std::string, double>>()};
     }
-    for (const auto& [name, crc] : j.at("files").items()) {
+    // Checksums since version 3; older models have none to verify.
+    const json no_files = json::object();
+    for (const auto& [name, crc] : (m.format_version >= 3 ? j.at("files") : no_files).items()) {
       const std::string text_crc = crc.get<std::string>();
       if (text_crc.size() != 8 ||
           !std::all_of(text_crc.begin(), text_crc.end(), [](unsigned char c) { return std::isxdigit(c); }))

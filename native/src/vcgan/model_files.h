@@ -1,7 +1,8 @@
 // The model folder: manifest.json, the two rest meshes and one weight file per module.
 //
 //   manifest.json     format "autodt-vcgan", format_version, preset, seed, threads, every
-//                     hyperparameter, semantic pairs, per set (rest file, rest index, vertex and shape
+//                     hyperparameter ("hyper": key -> number, or "auto" where training chose the
+//                     value; see autodt/vcgan/config.h), semantic pairs, per set (rest file, rest index, vertex and shape
 //                     counts, augmentation, per-channel feature range, a fingerprint of the shapes),
 //                     the LFD scaling, and per finished stage its seconds and final losses
 //   source_rest.obj   target_rest.obj   the rest meshes (features are relative to them)
@@ -10,7 +11,7 @@
 //
 // Every file is written to a temporary sibling and renamed; the manifest is rewritten after a stage's
 // weight files, so a folder always describes a consistent set of finished stages. Since format
-// version 2 the manifest lists the CRC-32 (zlib) of every file of a finished stage and of the rest
+// version 3 the manifest lists the CRC-32 (zlib) of every file of a finished stage and of the rest
 // meshes, so a file damaged or changed afterwards is found when the model loads (TransferModel) or
 // resumes (its stage is trained again), instead of giving other transfers without a word.
 #pragma once
@@ -23,13 +24,17 @@
 #include <string>
 #include <vector>
 
+#include "autodt/vcgan/config.h"
+
 namespace torch::nn {
 class Module;
 }
 
 namespace autodt::vcgan {
 
-constexpr int kFormatVersion = 2;
+// Version 3 lists the CRC-32 of every file ("files"); version 2 records "auto" as text (version 1
+// wrote -1 for simnet.hubness). Versions 1 and 2 are still read, without checksums to verify.
+constexpr int kFormatVersion = 3;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -48,10 +53,9 @@ struct StageRecord {
 
 struct Manifest {
   int format_version = kFormatVersion;
-  std::string preset;
+  TrainConfig config;
   unsigned long seed = 0;
   int threads = 0;
-  std::map<std::string, double> hyper;
   std::vector<std::pair<std::string, std::string>> semantic_pairs;
   SetRecord source, target;
   double hubness = 0;               // lambda of the hubness correction SimNet's distances had
@@ -70,7 +74,8 @@ std::vector<std::string> stage_files(const Manifest& m, const std::string& stage
 const std::vector<std::string>& rest_files();  // source_rest.obj, target_rest.obj
 
 // Throws autodt::Error naming the file when it is missing, unreadable, not an autodt model, of
-// another format version, or has a missing, mistyped or impossible field.
+// another format version, records a configuration out of range, or has a missing, mistyped or
+// impossible field.
 Manifest read_manifest(const std::filesystem::path& dir);
 // The same for the manifest's text; `path` only names it in messages (also the fuzz target's entry).
 Manifest parse_manifest(const std::string& text, const std::filesystem::path& path);
