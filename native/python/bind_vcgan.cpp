@@ -1,6 +1,4 @@
 #include <pybind11/stl.h>
-#include <pybind11/stl/filesystem.h>
-
 #include <climits>
 #include <cmath>
 
@@ -131,16 +129,18 @@ py::list parameter_table() {
 }  // namespace
 
 void bind_vcgan(py::module_& m) {
-  m.def("preset_options", [](const std::string& preset) {
+  m.def("preset_options", [](const py::object& preset) {
           TrainOptions o;
-          o.config = preset_config(parse_preset(preset));
+          o.config = preset_config(parse_preset(to_string(preset, "preset")));
           return options_to_dict(o);
         },
         py::arg("preset") = "fast",
         "Every training option of a preset (\"fast\", \"paper\", \"tiny\") as one flat dict.");
 
   m.def("resolve_options",
-        [](const py::dict& options) { return options_to_dict(options_from_dict(options, nullptr, nullptr)); },
+        [](const py::object& options) {
+          return options_to_dict(options_from_dict(to_dict_argument(options, "options"), nullptr, nullptr));
+        },
         py::arg("options"),
         "Resolves training options once: the dict's \"preset\" (default fast) with its other keys applied\n"
         "and checked. Returns every option (the form train() takes and a model's manifest records).\n"
@@ -151,19 +151,21 @@ void bind_vcgan(py::module_& m) {
         "The parameter table: [{key, meaning, type, min, max, allowed, fast, paper, tiny}] (the presets'\n"
         "values; type integer, real, flag or real_or_auto).");
 
-  m.def("read_model_info", [](const std::filesystem::path& dir) { return info_to_dict(read_model_info(dir)); },
+  m.def("read_model_info",
+        [](const py::object& dir) { return info_to_dict(read_model_info(to_path(dir, "model_dir"))); },
         py::arg("model_dir"),
         "What a model folder holds, without loading weights (also for a cancelled or running training):\n"
         "{format_version, source_vertices, target_vertices, finished_stages}.");
 
   m.def("train",
-        [](const ShapeSet& source, const ShapeSet& target, const std::filesystem::path& model_dir,
-           const py::object& options, py::object progress, CancelToken* cancel, bool resume) {
-          if (!options.is_none() && !py::isinstance<py::dict>(options)) {
-            throw UsageError("train: options must be a dict (see autodt.resolve_options)");
-          }
-          const TrainOptions o = options.is_none() ? TrainOptions{} : options_from_dict(options.cast<py::dict>(), &source, &target);
-          NativeCall call(std::move(progress), cancel);
+        [](const py::object& source_object, const py::object& target_object, const py::object& model_dir_object,
+           const py::object& options, py::object progress, const py::object& cancel, const py::object& resume_object) {
+          const ShapeSet& source = to_shape_set(source_object, "source");
+          const ShapeSet& target = to_shape_set(target_object, "target");
+          const std::filesystem::path model_dir = to_path(model_dir_object, "model_dir");
+          const bool resume = to_bool(resume_object, "resume");
+          const TrainOptions o = options_from_dict(to_dict_argument(options, "options"), &source, &target);
+          NativeCall call(std::move(progress), to_cancel_token(cancel, "cancel"));
           const TrainResult r = call.run(
               [&] { return train_model(source, target, model_dir, o, call.progress(), call.token(), resume); });
           py::dict d;
@@ -173,25 +175,32 @@ void bind_vcgan(py::module_& m) {
           return d;
         },
         py::arg("source"), py::arg("target"), py::arg("model_dir"), py::arg("options") = py::none(),
-        py::arg("progress") = py::none(), py::arg("cancel") = nullptr, py::arg("resume") = false,
+        py::arg("progress") = py::none(), py::arg("cancel") = py::none(), py::arg("resume") = false,
         "Trains a source -> target model into model_dir (see autodt train --help). options: a dict as\n"
         "resolve_options() returns (any subset; \"preset\" picks the base). progress(event: dict) is called\n"
         "with the GIL held; an exception it raises cancels training and is re-raised. Returns\n"
         "{stages_run, stage_seconds, final_losses}. Raises autodt.Cancelled when cancelled.");
 
   py::class_<TransferModel>(m, "TransferModel", "A trained model folder, loaded for transfer.")
-      .def_static("load", &TransferModel::load, py::arg("model_dir"), py::call_guard<py::gil_scoped_release>())
+      .def_static("load",
+                  [](const py::object& dir) {
+                    const std::filesystem::path path = to_path(dir, "model_dir");
+                    py::gil_scoped_release release;
+                    return TransferModel::load(path);
+                  },
+                  py::arg("model_dir"))
       .def_property_readonly("info", [](const TransferModel& t) { return info_to_dict(t.info()); })
       .def("source_rest", [](const TransferModel& t) { return from_vertices(t.source_rest()); })
       .def("source_faces", [](const TransferModel& t) { return from_faces(t.source_faces()); })
       .def("target_rest", [](const TransferModel& t) { return from_vertices(t.target_rest()); })
       .def("target_faces", [](const TransferModel& t) { return from_faces(t.target_faces()); })
       .def("transfer",
-           [](const TransferModel& t, const py::object& frames, bool root_motion, int threads) {
+           [](const TransferModel& t, const py::object& frames, const py::object& root_motion,
+              const py::object& threads) {
              const std::vector<MatrixX3d> input = to_vertex_list(frames, "frames");
              TransferOptions o;
-             o.root_motion = root_motion;
-             o.threads = threads;
+             o.root_motion = to_bool(root_motion, "root_motion");
+             o.threads = static_cast<int>(to_integer(threads, "threads", 0, kMaxThreads));
              NativeCall call(py::none(), nullptr);
              const std::vector<MatrixX3d> out = call.run([&] { return t.transfer(input, o); });
              py::list result;

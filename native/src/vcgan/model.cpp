@@ -57,6 +57,8 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
                   "' (finish it with autodt train --resume)");
     }
   }
+  // A weight file damaged or changed since training would give other transfers without a word.
+  verify_model_files(model_dir, m);
   p.info = read_model_info(model_dir);
   p.source_rest = read_mesh(model_dir / "source_rest.obj");
   p.target_rest = read_mesh(model_dir / "target_rest.obj");

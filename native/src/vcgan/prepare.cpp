@@ -18,6 +18,10 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
     throw UsageError("rest shape index " + std::to_string(rest_index) + " is outside the " + role + " set (0.." +
                      std::to_string(set.size() - 1) + ")");
   }
+  check_rest_shape(set.shapes[rest_index], set.F,
+                   "the " + role + " set's rest shape " +
+                       (rest_index < static_cast<int>(set.paths.size()) ? set.paths[rest_index].string()
+                                                                         : (set.names.empty() ? std::to_string(rest_index) : set.names[rest_index])));
   PreparedSet p;
   p.role = role;
   p.full_rest = rounded_rest(set.shapes[rest_index]);

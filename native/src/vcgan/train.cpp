@@ -3,9 +3,12 @@
 // soon as it finishes; a resumed run loads the finished ones instead.
 #include "autodt/vcgan/train.h"
 
+#include <algorithm>
+
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
 #include "autodt/io/npy.h"
+#include "autodt/io/staged_output.h"
 #include "autodt/lfd/lfd.h"
 #include "autodt/match/correspondence.h"
 #include "vcgan/allocator.h"
@@ -58,10 +61,25 @@ void check_resumable(const Manifest& saved, const Manifest& now, const fs::path&
   for (const auto& p : parameters()) {
     if (parameter_value(saved.config, p.key) != parameter_value(now.config, p.key)) fail("hyperparameter " + p.key);
   }
+  // The same seed and thread count give the same model; another count would make one that matches
+  // neither run, under a manifest that could name only one of them.
+  if (saved.threads != now.threads) {
+    throw UsageError("cannot resume the model in " + dir.string() + " with " + std::to_string(now.threads) +
+                     " threads: it was trained with " + std::to_string(saved.threads) + " (pass --threads " +
+                     std::to_string(saved.threads) + ")");
+  }
+}
+
+// The stages that need `stage` (retraining it invalidates them).
+std::vector<std::string> dependents(const std::string& stage) {
+  if (stage == "vae_source" || stage == "vae_target") return {"simnet", "cyclegan"};
+  if (stage == "simnet") return {"cyclegan"};
+  return {};
 }
 
 // The model folder being trained into. The manifest lists a stage only after the stage's files are
-// written, so the folder always describes a consistent set of finished stages.
+// written (and their CRC-32 recorded), so the folder always describes a consistent set of finished
+// stages.
 class ModelFolder {
 public:
   // Refuses a folder that holds a model (unless resuming) or other files, before any work is done.
@@ -77,8 +95,13 @@ public:
   }
 
   // Continues the saved model in `dir` (checked against `m`) or starts a new one with the rest meshes.
-  ModelFolder(fs::path dir, Manifest m, const PreparedSet& S, const PreparedSet& T) : dir_(std::move(dir)), m_(std::move(m)) {
+  // A resumed folder loses what a killed run left (temporaries), and a stage whose files are missing
+  // or damaged (their CRC-32 differs from the manifest's) is trained again, with those after it.
+  ModelFolder(fs::path dir, Manifest m, const PreparedSet& S, const PreparedSet& T, StageReporter& reporter)
+      : dir_(std::move(dir)), m_(std::move(m)) {
     if (fs::exists(dir_ / "manifest.json")) {
+      if (const int stale = remove_stale_temporaries(dir_))
+        reporter.message("removed " + std::to_string(stale) + " temporary file(s) an interrupted run left in " + dir_.string());
       const Manifest saved = read_manifest(dir_);
       check_resumable(saved, m_, dir_);
       m_.finished = saved.finished;
@@ -86,23 +109,34 @@ public:
       m_.hubness = saved.hubness;
       m_.lfd_min = saved.lfd_min;
       m_.lfd_max = saved.lfd_max;
+      m_.files = saved.files;
+      repair(saved, S, T, reporter);
     } else {
-      fs::create_directories(dir_);
-      write_obj(dir_ / "source_rest.obj", S.full_rest, S.full_F);
-      write_obj(dir_ / "target_rest.obj", T.full_rest, T.full_F);
+      // The folder appears with its rest meshes, proxies and manifest, or not at all (a full disk, say).
+      StagedDirectory staged(dir_);
+      write_obj(staged.file("source_rest.obj"), S.full_rest, S.full_F);
+      write_obj(staged.file("target_rest.obj"), T.full_rest, T.full_F);
       for (const PreparedSet* set : {&S, &T})
-        if (!set->proxy.is_identity()) write_proxy_files(dir_, set->role, set->proxy, set->full_rest);
-      write_manifest(dir_, m_);
+        if (!set->proxy.is_identity()) write_proxy_files(staged.staging(), set->role, set->proxy, set->full_rest);
+      for (const auto& name : rest_files()) record_file(m_, staged.staging(), name);
+      write_manifest(staged.staging(), m_);
+      staged.commit();
     }
   }
 
+  // Where a finished stage's file is read from.
   fs::path file(const std::string& name) const { return dir_ / name; }
+  // Where a running stage writes a file: beside its place, moved in by finish().
+  fs::path output(const std::string& name) { return pending_.add(dir_ / name); }
   bool finished(const std::string& stage) const { return m_.has(stage); }
   Manifest& manifest() { return m_; }
   const TrainResult& result() const { return result_; }
 
-  // Records a finished stage whose files are written.
+  // Records a finished stage whose files were written to output(): moves them into place together,
+  // records their checksums, then the manifest.
   void finish(const std::string& stage, double seconds, const std::map<std::string, double>& values) {
+    pending_.commit();
+    for (const auto& name : stage_files(m_, stage)) record_file(m_, dir_, name);
     m_.stages[stage] = StageRecord{seconds, values};
     m_.finished.push_back(stage);
     write_manifest(dir_, m_);
@@ -112,8 +146,41 @@ public:
   }
 
 private:
+  void repair(const Manifest& saved, const PreparedSet& S, const PreparedSet& T, StageReporter& reporter) {
+    if (saved.format_version < 3) return;  // no checksums to compare
+    bool changed = false;
+    const std::string rest = first_damaged_file(dir_, m_, rest_files());
+    if (!rest.empty()) {
+      reporter.message(rest + " is missing or damaged: written again from the set");
+      write_obj(dir_ / "source_rest.obj", S.rest, S.F);
+      write_obj(dir_ / "target_rest.obj", T.rest, T.F);
+      for (const auto& name : rest_files()) record_file(m_, dir_, name);
+      changed = true;
+    }
+    for (const auto& stage : stage_names()) {
+      if (!m_.has(stage)) continue;
+      const std::string damaged = first_damaged_file(dir_, m_, stage_files(m_, stage));
+      if (damaged.empty()) continue;
+      std::vector<std::string> redo = {stage};
+      for (const auto& d : dependents(stage))
+        if (m_.has(d)) redo.push_back(d);
+      std::string list;
+      for (const auto& r : redo) {
+        list += (list.empty() ? "" : ", ") + r;
+        m_.finished.erase(std::remove(m_.finished.begin(), m_.finished.end(), r), m_.finished.end());
+        m_.stages.erase(r);
+        for (const auto& name : stage_files(m_, r)) m_.files.erase(name);
+      }
+      reporter.message(damaged + " is missing or damaged (its CRC-32 differs from the manifest's): training " + list +
+                       " again");
+      changed = true;
+    }
+    if (changed) write_manifest(dir_, m_);
+  }
+
   fs::path dir_;
   Manifest m_;
+  StagedFiles pending_;
   TrainResult result_;
 };
 
@@ -139,7 +206,7 @@ Vae vae_stage(int k, const PreparedSet& P, const VaeConfig& config, ModelFolder&
     vae = Vae(P.mean, config.latent);
     StageReporter rep(stage, ctx.progress, ctx.cancel);
     const VaeStageResult r = train_vae(vae, P.x.index_select(0, P.train_idx), P.x.index_select(0, P.val_idx), config, rep);
-    save_module(vae.ptr(), folder.file(stage + ".pt"));
+    save_module(vae.ptr(), folder.output(stage + ".pt"));
     std::map<std::string, double> values = {{"iterations", static_cast<double>(r.iterations)},
                                             {"best_iteration", static_cast<double>(r.best_iteration)},
                                             {"train_recon", r.train_recon}};
@@ -212,15 +279,13 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
   if (!semantic) sim.semantic = nullptr;
   const std::shared_ptr<torch::nn::Module> module =
       semantic ? std::static_pointer_cast<torch::nn::Module>(sim.semantic.ptr()) : std::static_pointer_cast<torch::nn::Module>(sim.simnet.ptr());
-  const fs::path weights = folder.file(semantic ? "semantic.pt" : "simnet.pt");
-  const fs::path lfd_file = folder.file("lfd.npy");
+  const std::string weights_name = semantic ? "semantic.pt" : "simnet.pt";
   Manifest& m = folder.manifest();
-  const fs::path match_file = folder.file("match.npy");
   const bool match = !semantic && config.match.anchors;
   if (folder.finished("simnet")) {
-    load_module(module, weights);
-    if (!semantic) sim.distances = hubness_corrected(read_training_lfd(lfd_file, S.x.size(0), T.x.size(0)), m.hubness);
-    if (match) sim.distances = read_training_lfd(match_file, S.x.size(0), T.x.size(0));
+    load_module(module, folder.file(weights_name));
+    if (!semantic) sim.distances = hubness_corrected(read_training_lfd(folder.file("lfd.npy"), S.x.size(0), T.x.size(0)), m.hubness);
+    if (match) sim.distances = read_training_lfd(folder.file("match.npy"), S.x.size(0), T.x.size(0));
   } else {
     StageReporter rep("simnet", ctx.progress, ctx.cancel);
     std::map<std::string, double> values;
@@ -232,8 +297,8 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
       rep.message("light field distances of " + std::to_string(S.x.size(0)) + " x " + std::to_string(T.x.size(0)) +
                   (sc.decoded ? " decoded shapes" : " shapes"));
       Eigen::MatrixXd relative;
-      const torch::Tensor lfd = training_lfd(vae_s, vae_t, S, T, enc_s.mean, enc_t.mean, sc.decoded, lfd_file, ctx,
-                                             match ? &relative : nullptr);
+      const torch::Tensor lfd = training_lfd(vae_s, vae_t, S, T, enc_s.mean, enc_t.mean, sc.decoded, folder.output("lfd.npy"),
+                                             ctx, match ? &relative : nullptr);
       m.hubness = hubness_lambda(lfd, enc_s.mean, enc_t.mean, sc.hubness);
       rep.message("hubness correction of the light field distances: lambda " + std::to_string(m.hubness).substr(0, 4) +
                   (sc.hubness ? "" : " (chosen by round-trip retrieval)"));
@@ -252,12 +317,12 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
         rep.message("pose correspondence for the retrieval anchors: alpha " + std::to_string(c.alpha).substr(0, 4) +
                     " (chosen by the distortion of the within-set distances)");
         const Eigen::Matrix<float, -1, -1, Eigen::RowMajor> f = c.distance.cast<float>();
-        write_npy(match_file, std::vector<float>(f.data(), f.data() + f.size()),
+        write_npy(folder.output("match.npy"), std::vector<float>(f.data(), f.data() + f.size()),
                   {static_cast<std::size_t>(f.rows()), static_cast<std::size_t>(f.cols())});
         sim.distances = torch::from_blob(const_cast<float*>(f.data()), {f.rows(), f.cols()}, torch::kFloat).clone();
       }
     }
-    save_module(module, weights);
+    save_module(module, folder.output(weights_name));
     values["iterations"] = static_cast<double>(r.iterations);
     values["loss"] = r.loss;
     values["train_rel_error"] = r.train_rel_error;
@@ -287,10 +352,10 @@ void cyclegan_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const Prepared
     dt.anchor = retrieval_anchors(sim.distances.t(), enc_s.mean, config.anchor_k);
   }
   const auto losses = train_cyclegan(G, F, Ds, Dt, ds, dt, std::cref(sim), config, rep);
-  save_module(G.ptr(), folder.file("G.pt"));
-  save_module(F.ptr(), folder.file("F.pt"));
-  save_module(Ds.ptr(), folder.file("D_source.pt"));
-  save_module(Dt.ptr(), folder.file("D_target.pt"));
+  save_module(G.ptr(), folder.output("G.pt"));
+  save_module(F.ptr(), folder.output("F.pt"));
+  save_module(Ds.ptr(), folder.output("D_source.pt"));
+  save_module(Dt.ptr(), folder.output("D_target.pt"));
   folder.finish("cyclegan", rep.elapsed(), losses);
 }
 
@@ -316,7 +381,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   const PreparedSet T = prepare_set("target", target, options.rest_target, config.proxy, config.augment, validation,
                                     options.seed, ctx.threads, prep);
   prep.check_cancelled();
-  ModelFolder folder(model_dir, new_manifest(options, ctx.threads, S, T), S, T);
+  ModelFolder folder(model_dir, new_manifest(options, ctx.threads, S, T), S, T, prep);
 
   Vae vae_s = vae_stage(0, S, config.vae, folder, ctx);
   Vae vae_t = vae_stage(1, T, config.vae, folder, ctx);
