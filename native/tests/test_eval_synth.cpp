@@ -286,6 +286,7 @@ TEST(EvalSynth, WalkCycleIsSmoothAndEvenlyPhased) {
   EXPECT_TRUE(autodt::synth::make_quadrupeds_pair(options).walk.empty());
   options.walk = -1;
   EXPECT_THROW(autodt::synth::make_pair("quadrupeds", options), autodt::UsageError);
+}
 
 TEST(EvalSynth, DensityScalesTheMeshesAndKeepsThePoses) {
   auto dense = small(3);
