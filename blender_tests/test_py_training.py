@@ -83,7 +83,7 @@ class Training(unittest.TestCase):
                           ({"threads": -1}, "threads"), ({"seed": "x"}, "seed"), ({"preset": 3}, "preset")]:
             with self.subTest(bad=bad), self.assertRaisesRegex(autodt.UsageError, text):
                 autodt.resolve_options(bad)
-        with self.assertRaisesRegex(autodt.UsageError, "options must be a dict"):
+        with self.assertRaisesRegex(autodt.UsageError, "options: expected a dict"):
             autodt.train(SOURCE, TARGET, tempfile.mkdtemp(), ["tiny"])
 
     def test_trained_every_stage_with_progress(self):
