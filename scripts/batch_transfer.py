@@ -298,6 +298,8 @@ def main():
         else:
             traceback.print_exc()
         code = EXIT_USAGE if _is_usage_error(error) else EXIT_FAILED
+    # The outcome is decided: a Ctrl-C arriving now (the second of two) must not cut the exit short.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.stdout.flush()
     sys.stderr.flush()
     if code:
