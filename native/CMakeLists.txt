@@ -22,6 +22,7 @@ add_subdirectory(src/proxy)
 add_subdirectory(src/synth)
 add_subdirectory(src/eval)
 add_subdirectory(src/match)
+add_subdirectory(src/direct)
 add_subdirectory(src/vcgan)
 
 # Everything the library offers, for the CLI, the Python module and the tests.
@@ -29,7 +30,7 @@ add_library(autodt_all INTERFACE)
 target_link_libraries(autodt_all INTERFACE autodt_core autodt_io autodt_mesh autodt_acap autodt_proxy autodt_synth autodt_eval)
 target_link_libraries(autodt_all INTERFACE autodt_render)
 target_link_libraries(autodt_all INTERFACE autodt_lfd)
-target_link_libraries(autodt_all INTERFACE autodt_match)
+target_link_libraries(autodt_all INTERFACE autodt_match autodt_direct)
 target_link_libraries(autodt_all INTERFACE autodt_vcgan)
 
 add_subdirectory(cli)

@@ -19,9 +19,12 @@
 #                              partners (every pose held out once: 9 scored per direction; 6 trainings,
 #                              run after the baselines of both directions). Skipped with a message
 #                              when ../shared/data is absent.
-# Methods: rest-pose, nearest-lfd, pca (baselines), and when `autodt train` exists: vcgan (trained
-# with its default preset unless AUTODT_TRAIN_ARGS says otherwise) and vae-floor (the truth itself
-# through the trained target VAE, `autodt autoencode`: the best any mapping in latent space can do).
+# Methods: rest-pose, nearest-lfd, pca, direct (baselines: `autodt baseline --help`), and when
+# `autodt train` exists: vcgan (trained with its default preset unless AUTODT_TRAIN_ARGS says
+# otherwise, transferred through the networks: `transfer --method vcgan`), autodt (the same model as
+# it transfers by default: direct or through the networks, as training chose) and vae-floor (the
+# truth itself through the trained target VAE, `autodt autoencode`: the best any mapping in latent
+# space can do).
 # Environment: PAIRS (the default pair list), SEED (generator seed, 1), THREADS (all cores),
 # CATLION_FOLDS (which of catlion's folds 0 1 2 to run and score, default all: "0" takes a third of
 # the time and scores 3 poses per direction),
@@ -46,9 +49,9 @@ done
 mkdir -p "$out"
 
 has_command() { "$autodt" "$1" --help >/dev/null 2>&1; }
-methods="rest-pose nearest-lfd pca"
+methods="rest-pose nearest-lfd pca direct"
 learned=0
-if has_command train && has_command transfer && has_command autoencode; then methods="$methods vcgan vae-floor"; learned=1; fi
+if has_command train && has_command transfer && has_command autoencode; then methods="$methods vcgan autodt vae-floor"; learned=1; fi
 
 now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
@@ -66,8 +69,8 @@ baseline() {
   case "$1" in
     rest-pose|nearest-lfd)
       "$autodt" baseline "$1" --target "$3" --input "$4" --output "$5" --threads "$threads" >>"$6" 2>&1 ;;
-    pca)
-      "$autodt" baseline pca --source "$2" --target "$3" --input "$4" --output "$5" --threads "$threads" >>"$6" 2>&1 ;;
+    pca|direct)
+      "$autodt" baseline "$1" --source "$2" --target "$3" --input "$4" --output "$5" --threads "$threads" >>"$6" 2>&1 ;;
   esac
 }
 
@@ -122,10 +125,12 @@ synthetic_pair() {  # synthetic_pair NAME
     : >"$log"
     start=$(now)
     case "$method" in
-      rest-pose|nearest-lfd|pca)
+      rest-pose|nearest-lfd|pca|direct)
         baseline "$method" "$data/source_train" "$data/target_train" "$data/source_test" "$pred" "$log" ;;
       vcgan)
         train_model "$data/source_train" "$data/target_train" "$model" "$log" &&
+        "$autodt" transfer --model "$model" --method vcgan --input "$data/source_test" --output "$pred" >>"$log" 2>&1 ;;
+      autodt)
         "$autodt" transfer --model "$model" --input "$data/source_test" --output "$pred" >>"$log" 2>&1 ;;
       vae-floor)
         [ -f "$model/G.pt" ] && "$autodt" autoencode --model "$model" --input "$data/target_truth" --output "$pred" >>"$log" 2>&1 ;;
@@ -135,9 +140,10 @@ synthetic_pair() {  # synthetic_pair NAME
     labels+=(--label "$pair: $method (rigid mean error $last_rigid)")
     if [ "$walk" = 1 ]; then
       case "$method" in
-        rest-pose|nearest-lfd|pca)
+        rest-pose|nearest-lfd|pca|direct)
           baseline "$method" "$data/source_train" "$data/target_train" "$data/source_walk" "$pred-walk" "$log" ;;
-        vcgan) "$autodt" transfer --model "$model" --input "$data/source_walk" --output "$pred-walk" >>"$log" 2>&1 ;;
+        vcgan) "$autodt" transfer --model "$model" --method vcgan --input "$data/source_walk" --output "$pred-walk" >>"$log" 2>&1 ;;
+        autodt) "$autodt" transfer --model "$model" --input "$data/source_walk" --output "$pred-walk" >>"$log" 2>&1 ;;
         vae-floor) "$autodt" autoencode --model "$model" --input "$data/target_walk_truth" --output "$pred-walk" >>"$log" 2>&1 ;;
       esac && walk_row "$pair" "$method" "$pred-walk" "$data" ||
         echo "bench-quality: $pair $method on the walk failed (see $log)" >&2
@@ -195,10 +201,12 @@ catlion_method() {
     local fold="$dir/fold$f"
     echo "bench-quality: $name fold $f (of 0-$((catlion_folds_count - 1))): $method" >&2
     case "$method" in
-      rest-pose|nearest-lfd|pca)
+      rest-pose|nearest-lfd|pca|direct)
         baseline "$method" "$fold/source_train" "$fold/target_train" "$fold/source_test" "$pred" "$log" ;;
       vcgan)
         train_model "$fold/source_train" "$fold/target_train" "$fold/model" "$log" &&
+        "$autodt" transfer --model "$fold/model" --method vcgan --input "$fold/source_test" --output "$pred" >>"$log" 2>&1 ;;
+      autodt)
         "$autodt" transfer --model "$fold/model" --input "$fold/source_test" --output "$pred" >>"$log" 2>&1 ;;
       vae-floor)
         [ -f "$fold/model/G.pt" ] && "$autodt" autoencode --model "$fold/model" --input "$fold/target_truth" --output "$pred" >>"$log" 2>&1 ;;
@@ -227,7 +235,7 @@ catlion() {
   catlion_folds cat-lion "$data/cat-poses" "$data/lion-poses"
   catlion_folds lion-cat "$data/lion-poses" "$data/cat-poses"
   for method in $methods; do
-    case "$method" in vcgan|vae-floor) continue ;; esac
+    case "$method" in vcgan|autodt|vae-floor) continue ;; esac
     catlion_method "cat->lion" cat-lion "$method"
     catlion_method "lion->cat" lion-cat "$method"
   done
@@ -235,6 +243,7 @@ catlion() {
     for direction in "cat->lion cat-lion" "lion->cat lion-cat"; do
       read -r name folder <<<"$direction"
       catlion_method "$name" "$folder" vcgan
+      catlion_method "$name" "$folder" autodt
       catlion_method "$name" "$folder" vae-floor
     done
   fi

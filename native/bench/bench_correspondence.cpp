@@ -22,6 +22,8 @@
 #include <string>
 
 #include "autodt/acap/acap.h"
+#include "autodt/direct/direct_transfer.h"
+#include "autodt/eval/evaluate.h"
 #include "autodt/lfd/lfd.h"
 #include "autodt/match/correspondence.h"
 #include "autodt/match/gromov_wasserstein.h"
@@ -190,6 +192,16 @@ int main(int argc, char** argv) {
                           (product ? ": autodt match**" : "**"), c.distance, truth);
     };
     fused("fused GW, relative views", rel, 1.0, 0.02, true, false);
+    // Direct transfer (autodt/direct): each source shape carried onto the target through the surface
+    // map of the rest meshes, its rigid error against every target shape.
+    const DirectTransfer direct(s.shapes[0], s.F, t.shapes[0], t.F);
+    Eigen::MatrixXd carried(s.size(), t.size());
+    for (int i = 0; i < s.size(); ++i) {
+      const MatrixX3d shape = direct.transfer({s.shapes[i]}, threads).front();
+      for (int j = 0; j < t.size(); ++j) carried(i, j) = eval::shape_error(shape, t.shapes[j]).error_rigid;
+    }
+    print_row(name, "direct transfer (rigid error to each target shape)", carried, truth);
+    fused("fused GW, direct transfer", carried, 0.0, 0.02, false, false);
     // The variants measured while choosing the method (the record of what did not help).
     if (std::getenv("BENCH_ALL")) {
       fused("variant: fused GW, relative views, eps 0.01", rel, 1.0, 0.01, false, false);

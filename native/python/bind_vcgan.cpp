@@ -19,6 +19,9 @@ py::dict info_to_dict(const ModelInfo& info) {
   d["source_vertices"] = info.source_vertices;
   d["target_vertices"] = info.target_vertices;
   d["finished_stages"] = info.finished_stages;
+  d["transfer_method"] = info.direct ? "direct" : "vcgan";
+  d["direct_median_rank"] = info.direct_median_rank;
+  d["direct_top1"] = info.direct_top1;
   return d;
 }
 
@@ -196,9 +199,13 @@ void bind_vcgan(py::module_& m) {
       .def("target_faces", [](const TransferModel& t) { return from_faces(t.target_faces()); })
       .def("transfer",
            [](const TransferModel& t, const py::object& frames, const py::object& root_motion,
-              const py::object& threads) {
+              const py::object& threads, const py::object& method) {
              const std::vector<MatrixX3d> input = to_vertex_list(frames, "frames");
              TransferOptions o;
+             const std::string m = to_string(method, "method");
+             if (m == "vcgan") o.method = TransferMethod::vcgan;
+             else if (m == "direct") o.method = TransferMethod::direct;
+             else if (m != "chosen") throw UsageError("method: expected 'chosen', 'vcgan' or 'direct', got '" + m + "'");
              o.root_motion = to_bool(root_motion, "root_motion");
              o.threads = static_cast<int>(to_integer(threads, "threads", 0, kMaxThreads));
              NativeCall call(py::none(), nullptr);
@@ -207,9 +214,10 @@ void bind_vcgan(py::module_& m) {
              for (const auto& V : out) result.append(from_vertices(V));
              return result;
            },
-           py::arg("frames"), py::arg("root_motion") = true, py::arg("threads") = 0,
+           py::arg("frames"), py::arg("root_motion") = true, py::arg("threads") = 0, py::arg("method") = "chosen",
            "Transfers animation frames (buffers of the source's #V*3 coordinates, in time order) to the\n"
-           "target: one array('f') of the target's #V*3 coordinates per frame.");
+           "target: one array('f') of the target's #V*3 coordinates per frame. method: 'chosen' (as\n"
+           "training chose, info['transfer_method']), 'vcgan' (through the networks) or 'direct'.");
 }
 
 }  // namespace autodt::python

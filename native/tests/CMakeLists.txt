@@ -50,3 +50,4 @@ target_compile_definitions(test_vcgan_config PRIVATE AUTODT_README="${PROJECT_SO
 autodt_add_test(test_vcgan_train test_vcgan_train.cpp ONE_PROCESS)
 autodt_add_test(test_match test_match.cpp)
 autodt_add_test(test_hostile test_hostile.cpp)
+autodt_add_test(test_direct test_direct.cpp)

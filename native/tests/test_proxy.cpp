@@ -243,6 +243,36 @@ TEST(Proxy, TrainOnProxiesTransferAtFullResolution) {
   EXPECT_EQ(out.vertex_count(), target.vertex_count());
   EXPECT_EQ(out.F, target.F);
 
+  // Both ways of transferring decode on the proxy and come back at full resolution.
+  for (const char* method : {"vcgan", "direct"}) {
+    const std::string dir = (tmp / (std::string("out-") + method)).string();
+    const auto r = test::run_cli("transfer --model '" + model + "' --input '" + pair + "/source_test' --output '" + dir +
+                                 "' --threads 1 --method " + method);
+    ASSERT_EQ(r.exit_code, 0) << method << ": " << r.err;
+    const ShapeSet o = load_shape_set(dir);
+    EXPECT_EQ(o.F, target.F) << method;
+  }
+
+  // The proxy files are checksummed (format 4): an edited one is refused, naming it, and --resume
+  // writes it again from the set.
+  {
+    std::fstream f(tmp / "model" / "source_proxy.obj", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(40);
+    f.put('7');
+  }
+  const auto edited = test::run_cli("transfer --model '" + model + "' --input '" + pair + "/source_test' --output '" +
+                                    (tmp / "out3").string() + "' --threads 1");
+  EXPECT_EQ(edited.exit_code, 1);
+  EXPECT_NE(edited.err.find("source_proxy.obj is damaged"), std::string::npos) << edited.err;
+  const auto resumed = test::run_cli("train --source '" + pair + "/source_train' --target '" + pair + "/target_train' --model '" +
+                                     model + "' --preset tiny --seed 3 --threads 1 --set proxy.vertices=400 --resume --json"
+                                     " --set vae.iterations=30 --set simnet.iterations=20 --set simnet.iterations2=10"
+                                     " --set gan.iterations=10");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.out.find("source_proxy.obj is missing or damaged"), std::string::npos) << resumed.out;
+  EXPECT_EQ(test::run_cli("transfer --model '" + model + "' --input '" + pair + "/source_test' --output '" +
+                          (tmp / "out3").string() + "' --threads 1").exit_code, 0);
+
   // A model whose map is gone is refused, naming the file.
   fs::remove(tmp / "model" / "target_proxy_map.npy");
   const auto refused = test::run_cli("transfer --model '" + model + "' --input '" + pair + "/source_test' --output '" +

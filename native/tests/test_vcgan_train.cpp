@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "autodt/core/error.h"
@@ -75,7 +76,7 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
   ASSERT_EQ(result_->stages_run, (std::vector<std::string>{"vae_source", "vae_target", "simnet", "cyclegan"}));
   const std::string manifest = slurp(model() / "manifest.json");
   for (const char* key : {"format_version", "feature_lo", "feature_hi", "vae.kl_weight", "gan.cycle_weight",
-                          "val_rel_error", "seconds", "fingerprint"}) {
+                          "val_rel_error", "seconds", "fingerprint", "transfer_method", "direct_median_rank", "direct_top1"}) {
     EXPECT_NE(manifest.find(key), std::string::npos) << key;
   }
   const TransferModel a = TransferModel::load(model());
@@ -92,16 +93,34 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
 }
 
 // The answer a transfer must beat: doing nothing (the target's rest shape for every input), scored
-// like the transfers, after the least-squares rigid alignment (the paper's Table 4 protocol).
-TEST_F(VcganTrain, TransferBeatsTheRestPoseBaseline) {
-  const auto out = TransferModel::load(model()).transfer(bars_->test_source.shapes);
-  ASSERT_EQ(out.size(), bars_->truth.shapes.size());
-  double transfer = 0, rest = 0;
-  for (size_t k = 0; k < out.size(); ++k) {
-    transfer += eval::shape_error(out[k], bars_->truth.shapes[k]).error_rigid / out.size();
-    rest += eval::shape_error(bars_->target.shapes[0], bars_->truth.shapes[k]).error_rigid / out.size();
+// like the transfers, after the least-squares rigid alignment (the paper's Table 4 protocol); through
+// the networks and directly. On the bars the direct fit holds (the tube and the bar lie along one
+// axis and bend alike), so training chooses direct.
+TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineThroughTheNetworksAndDirectly) {
+  const TransferModel m = TransferModel::load(model());
+  EXPECT_TRUE(m.info().direct);
+  EXPECT_GE(m.info().direct_median_rank, 0);
+  EXPECT_LT(m.info().direct_median_rank, 0.1 * bars_->target.size());
+  double rest = 0;
+  for (size_t k = 0; k < bars_->truth.shapes.size(); ++k)
+    rest += eval::shape_error(bars_->target.shapes[0], bars_->truth.shapes[k]).error_rigid / bars_->truth.shapes.size();
+  std::map<std::string, double> errors;
+  for (const auto& [name, method] : {std::pair{"vcgan", TransferMethod::vcgan}, std::pair{"direct", TransferMethod::direct}}) {
+    TransferOptions o;
+    o.method = method;
+    const auto out = m.transfer(bars_->test_source.shapes, o);
+    ASSERT_EQ(out.size(), bars_->truth.shapes.size());
+    double& transfer = errors[name];
+    for (size_t k = 0; k < out.size(); ++k)
+      transfer += eval::shape_error(out[k], bars_->truth.shapes[k]).error_rigid / out.size();
+    EXPECT_LT(transfer, 0.5 * rest) << name << ": rigid mean error " << transfer << ", rest-pose baseline " << rest;
   }
-  EXPECT_LT(transfer, 0.5 * rest) << "rigid mean error " << transfer << ", rest-pose baseline " << rest;
+  // The chosen method is direct, bit for bit.
+  const auto chosen = m.transfer(bars_->test_source.shapes);
+  TransferOptions direct;
+  direct.method = TransferMethod::direct;
+  EXPECT_TRUE(chosen.front() == m.transfer(bars_->test_source.shapes, direct).front());
+  EXPECT_LT(errors["direct"], errors["vcgan"]);
 }
 
 TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {
@@ -312,7 +331,10 @@ TEST_F(VcganTrain, CliTransferWritesOneObjPerInputWithTheSameNames) {
 TEST_F(VcganTrain, AutoencodeGivesTheFloorOfAnyLatentMapping) {
   const TransferModel m = TransferModel::load(model());
   const auto floor = m.autoencode(bars_->truth.shapes);
-  const auto transferred = m.transfer(bars_->test_source.shapes);
+  // The floor of transfer through the latent space (direct transfer goes around it).
+  TransferOptions through_networks;
+  through_networks.method = TransferMethod::vcgan;
+  const auto transferred = m.transfer(bars_->test_source.shapes, through_networks);
   ASSERT_EQ(floor.size(), bars_->truth.shapes.size());
   double floor_error = 0, transfer_error = 0, rest_error = 0;
   for (size_t k = 0; k < floor.size(); ++k) {

@@ -27,12 +27,9 @@ int run_match(const Args& args) {
   const int rest_s = resolve_rest_index(s, args.get_or("rest-source", "0"));
   const int rest_t = resolve_rest_index(t, args.get_or("rest-target", "0"));
   ProgressDisplay display(false, isatty(STDERR_FILENO) != 0, false);
-  const auto ds = lfd_descriptors(s.shapes, s.F, threads, display.callback());
-  const auto dt = lfd_descriptors(t.shapes, t.F, threads, display.callback());
+  const Correspondence c =
+      correspond_shapes(s.shapes, s.shapes[rest_s], s.F, t.shapes, t.shapes[rest_t], t.F, threads, display.callback());
   display.finish();
-  const auto fs_ = AcapExtractor(s.shapes[rest_s], s.F).features(s.shapes, threads);
-  const auto ft = AcapExtractor(t.shapes[rest_t], t.F).features(t.shapes, threads);
-  const Correspondence c = correspond(fs_, ft, relative_view_distances(ds, ds[rest_s], dt, dt[rest_t]));
 
   write_file_atomically(output, matrix_csv(s.names, t.names, [&](std::size_t i, std::size_t j) {
                           char number[32];

@@ -37,6 +37,12 @@ int run_transfer(const Args& args) {
     throw Error("input " + where + " has the source's vertex count but another face list (wrong connectivity for this model)");
   }
   TransferOptions options;
+  const std::string method = args.get_or("method", "chosen");
+  if (method == "vcgan") options.method = TransferMethod::vcgan;
+  else if (method == "direct") options.method = TransferMethod::direct;
+  else if (method != "chosen") throw UsageError("--method must be chosen, vcgan or direct, got '" + method + "'");
+  const bool direct = options.method == TransferMethod::direct ||
+                      (options.method == TransferMethod::chosen && model.info().direct);
   options.root_motion = !args.has("no-root-motion");
   options.threads = thread_count(args);
   const auto t1 = std::chrono::steady_clock::now();
@@ -55,11 +61,11 @@ int run_transfer(const Args& args) {
   const double ms_per_frame = 1000.0 * transfer_s / static_cast<double>(out.size());
   if (args.has("json")) {
     nlohmann::json j = {{"frames", out.size()},       {"output", args.required("output")}, {"files", written},
-                        {"ms_per_frame", ms_per_frame}, {"seconds", total_s}};
+                        {"ms_per_frame", ms_per_frame}, {"seconds", total_s}, {"method", direct ? "direct" : "vcgan"}};
     std::cout << j.dump() << "\n";
   } else {
-    std::printf("transferred %zu shape(s) to %s (%.1f ms per shape, %.2f s in all)\n", out.size(),
-                args.required("output").c_str(), ms_per_frame, total_s);
+    std::printf("transferred %zu shape(s) to %s %s (%.1f ms per shape, %.2f s in all)\n", out.size(),
+                args.required("output").c_str(), direct ? "directly" : "through the networks", ms_per_frame, total_s);
   }
   return 0;
 }
@@ -80,9 +86,12 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  --no-root-motion   place every output at the target rest centroid (default: the output's\n"
     "                     centroid follows the input's path relative to the source rest, scaled by\n"
     "                     the ratio of the rest shapes' bounding-box diagonals)\n"
+    "  --method M         chosen (default: as training chose, see the manifest's transfer_method),\n"
+    "                     vcgan (through the networks) or direct (each target vertex takes the\n"
+    "                     deformation of the source vertex its rest lies on; autodt baseline --help)\n"
     "  --threads N        worker threads (default: all cores)\n"
-    "  --json             one JSON object: frames, output, files, ms_per_frame, seconds\n",
-    {{"model"}, {"input", true, true}, {"output"}, {"no-root-motion", false}, {"threads"}, {"json", false}},
+    "  --json             one JSON object: frames, output, files, ms_per_frame, seconds, method\n",
+    {{"model"}, {"input", true, true}, {"output"}, {"no-root-motion", false}, {"method"}, {"threads"}, {"json", false}},
     0,
     0,
     run_transfer}));

@@ -161,4 +161,18 @@ Correspondence correspond(const std::vector<AcapFeatures>& source, const std::ve
                                        pose_distance_matrix(target, options.within), cross, options);
 }
 
+Correspondence correspond_shapes(const std::vector<MatrixX3d>& source, const MatrixX3d& source_rest,
+                                 const MatrixX3i& source_F, const std::vector<MatrixX3d>& target,
+                                 const MatrixX3d& target_rest, const MatrixX3i& target_F, int threads,
+                                 const ProgressCallback& progress, const CancelToken* cancel,
+                                 const CorrespondenceOptions& options) {
+  const auto ds = lfd_descriptors(source, source_F, threads, progress, cancel);
+  const auto dt = lfd_descriptors(target, target_F, threads, progress, cancel);
+  const auto rest_ds = lfd_descriptors({source_rest}, source_F, 1, {}, cancel).front();
+  const auto rest_dt = lfd_descriptors({target_rest}, target_F, 1, {}, cancel).front();
+  const auto fs = AcapExtractor(source_rest, source_F).features(source, threads, {}, cancel);
+  const auto ft = AcapExtractor(target_rest, target_F).features(target, threads, {}, cancel);
+  return correspond(fs, ft, relative_view_distances(ds, rest_ds, dt, rest_dt), options);
+}
+
 }  // namespace autodt

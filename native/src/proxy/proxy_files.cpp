@@ -16,6 +16,10 @@ fs::path map_file(const fs::path& dir, const std::string& prefix) { return dir /
 
 }  // namespace
 
+std::vector<std::string> proxy_file_names(const std::string& prefix) {
+  return {mesh_file({}, prefix).string(), vertices_file({}, prefix).string(), map_file({}, prefix).string()};
+}
+
 bool has_proxy_files(const fs::path& dir, const std::string& prefix) {
   return fs::exists(mesh_file(dir, prefix)) && fs::exists(vertices_file(dir, prefix)) && fs::exists(map_file(dir, prefix));
 }

@@ -1,7 +1,7 @@
 find_package(ZLIB REQUIRED)
 autodt_library(autodt_vcgan allocator.cpp mesh_conv_kernels.cpp mesh_conv.cpp adam.cpp networks.cpp stage_reporter.cpp stages.cpp distances.cpp prepare.cpp features.cpp model_files.cpp module_io.cpp config.cpp
                train.cpp model.cpp)
-target_link_libraries(autodt_vcgan PUBLIC autodt_core autodt_mesh autodt_acap autodt_match autodt_proxy autodt_lfd PRIVATE autodt_io ${TORCH_LIBRARIES} ZLIB::ZLIB
+target_link_libraries(autodt_vcgan PUBLIC autodt_core autodt_mesh autodt_acap autodt_match autodt_direct autodt_proxy autodt_lfd PRIVATE autodt_io ${TORCH_LIBRARIES} ZLIB::ZLIB
                       nlohmann_json::nlohmann_json)
 
 # Benchmark helper for scripts/bench-vcgan-quality.sh (needs the private networks).

@@ -120,6 +120,12 @@ const std::vector<Entry>& table() {
             "Gromov-Wasserstein of the sets' ACAP pose distances and relative light field views, its weight chosen "
             "per pair, recorded in the manifest) instead of by the hubness-corrected light field distance; 0 in every "
             "preset until measured in transfer"),
+      field("direct.max_rank", &C::direct, &DirectConfig::max_rank, 0, 1,
+            "transfer without the networks, each target vertex taking the deformation of the source vertex its rest "
+            "lies on (autodt baseline direct), when that fits the pair: each source shape transferred so, the "
+            "target shapes ordered by their distance to it, and its partner by the pose correspondence ranked "
+            "among them; direct when the median rank is below this share of the target shapes (chance: about "
+            "0.5); 0: always through the networks (the paper); transfer --method overrides the choice"),
       field("gan.residual", &C::gan, &CycleGanConfig::residual, 0, 1,
             "1: the generators add their input back (z + tanh(net(z))), as the authors' code; 0: plain MLP (the "
             "tanh bounds the residual to one standard deviation per dimension, too little to reach the retrieval "
@@ -207,6 +213,7 @@ TrainConfig preset_config(Preset preset) {
     c.gan.anchor_k = 1;
     c.gan.residual = true;
     c.gan.prior_fraction = 1;
+    c.direct.max_rank = 0;
   } else if (preset == Preset::tiny) {
     c.vae.latent = 32;
     c.augment.min_shapes = 0;

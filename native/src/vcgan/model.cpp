@@ -5,6 +5,7 @@
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
+#include "autodt/direct/surface_map.h"
 #include "autodt/proxy/proxy.h"
 #include "vcgan/allocator.h"
 #include "vcgan/features.h"
@@ -26,6 +27,7 @@ struct TransferModel::Impl {
   vcgan::Generator G{nullptr};
   std::unique_ptr<AcapExtractor> extractor;          // of the source proxy
   std::unique_ptr<AcapReconstructor> reconstructor;  // of the full target mesh
+  Eigen::VectorXi direct_map;  // per target proxy vertex, its source proxy vertex (direct transfer)
 };
 
 ModelInfo read_model_info(const fs::path& model_dir) {
@@ -35,6 +37,9 @@ ModelInfo read_model_info(const fs::path& model_dir) {
   info.source_vertices = m.source.vertices;
   info.target_vertices = m.target.vertices;
   info.finished_stages = m.finished;
+  info.direct = m.direct;
+  info.direct_median_rank = m.direct_median_rank;
+  info.direct_top1 = m.direct_top1;
   return info;
 }
 
@@ -89,6 +94,9 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   p.G->eval();
   p.extractor = std::make_unique<AcapExtractor>(proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F);
   p.reconstructor = std::make_unique<AcapReconstructor>(p.target_rest.V, p.target_rest.F);
+  // Recomputed rather than stored: it depends only on the rest meshes (the same map training measured).
+  p.direct_map = map_rest_surfaces(proxy_shape(p.target_proxy, p.target_rest.V), p.target_proxy.F,
+                                   proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F);
   return model;
 }
 
@@ -117,6 +125,11 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   const Eigen::RowVector3d c_s0 = centroid(p.source_rest.V), c_t0 = centroid(p.target_rest.V);
   const double ratio = rest_size(p.target_rest.V) / rest_size(p.source_rest.V);
   const int64_t vt = p.target_proxy.vertex_count();
+  const auto place = [&](const MatrixX3d& frame) -> Eigen::RowVector3d {
+    return options.root_motion ? Eigen::RowVector3d(c_t0 + ratio * (centroid(frame) - c_s0)) : c_t0;
+  };
+  const bool direct = options.method == TransferMethod::direct ||
+                      (options.method == TransferMethod::chosen && p.manifest.direct);
   std::vector<MatrixX3d> out(frames.size());
   // The frames go through in pieces, each piece's ACAP features continuing the rotation choices of
   // the piece before: the buffers of one piece are freed and reused by the next, so a long animation
@@ -130,6 +143,16 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
     for (size_t k = begin; k < end; ++k) piece.push_back(proxy_shape(p.source_proxy, frames[k]));
     std::vector<AcapFeatures> features = p.extractor->features(piece, threads, {}, nullptr, begin > 0 ? &last : nullptr);
     last = features.back();
+    if (direct) {
+      at::parallel_for(0, static_cast<int64_t>(end - begin), 1, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+          const Eigen::RowVector3d c = place(frames[begin + static_cast<size_t>(k)]);
+          out[begin + static_cast<size_t>(k)] =
+              reconstruct_full(p.target_proxy, *p.reconstructor, pull_features(p.direct_map, features[k]), &c);
+        }
+      });
+      continue;
+    }
     const torch::Tensor zs = vae_s->encode_mean(scale_features(features, p.manifest.source));
     features.clear();
     const torch::Tensor decoded = vae_t->decode(G->forward(zs)).contiguous();
@@ -137,9 +160,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
     at::parallel_for(0, static_cast<int64_t>(end - begin), 1, [&](int64_t b, int64_t e) {
       AcapFeatures f;
       for (int64_t k = b; k < e; ++k) {
-        const MatrixX3d& frame = frames[begin + static_cast<size_t>(k)];
-        const Eigen::RowVector3d c =
-            options.root_motion ? Eigen::RowVector3d(c_t0 + ratio * (centroid(frame) - c_s0)) : c_t0;
+        const Eigen::RowVector3d c = place(frames[begin + static_cast<size_t>(k)]);
         unscale_shape(x + k * vt * 9, vt, p.manifest.target, f);
         out[begin + static_cast<size_t>(k)] = reconstruct_full(p.target_proxy, *p.reconstructor, f, &c);
       }

@@ -12,6 +12,7 @@
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
 #include "autodt/io/staged_output.h"
+#include "autodt/proxy/proxy.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -111,6 +112,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 0.0);  // before proxies: every set trained on its own mesh
       continue;
     }
+    if (format_version < 4 && p.key == "direct.max_rank" && !hyper.contains(p.key)) {
+      set_parameter(c, p.key, 0.0);  // before direct transfer: always through the networks
+      continue;
+    }
     const json& v = hyper.at(p.key);
     std::optional<double> value;
     if (v.is_string()) {
@@ -148,8 +153,12 @@ std::vector<std::string> stage_files(const Manifest& m, const std::string& stage
   throw Error("unknown training stage '" + stage + "'");
 }
 
-const std::vector<std::string>& rest_files() {
-  static const std::vector<std::string> names = {"source_rest.obj", "target_rest.obj"};
+std::vector<std::string> rest_files(const Manifest& m) {
+  std::vector<std::string> names = {"source_rest.obj", "target_rest.obj"};
+  if (m.format_version < 4) return names;
+  for (const auto& [role, record] : {std::pair{"source", &m.source}, std::pair{"target", &m.target}})
+    if (record->proxy_vertices > 0)
+      for (const auto& name : proxy_file_names(role)) names.push_back(name);
   return names;
 }
 
@@ -173,7 +182,7 @@ std::string first_damaged_file(const fs::path& dir, const Manifest& m, const std
 
 void verify_model_files(const fs::path& dir, const Manifest& m) {
   if (m.format_version < 3) return;  // written before checksums were kept
-  std::vector<std::string> names = rest_files();
+  std::vector<std::string> names = rest_files(m);
   for (const auto& stage : m.finished)
     for (const auto& f : stage_files(m, stage)) names.push_back(f);
   const std::string damaged = first_damaged_file(dir, m, names);
@@ -199,7 +208,7 @@ int remove_stale_temporaries(const fs::path& dir) {
 
 void write_manifest(const fs::path& dir, const Manifest& m_in) {
   Manifest m = m_in;
-  std::vector<std::string> names = rest_files();
+  std::vector<std::string> names = rest_files(m);
   for (const auto& stage : m.finished)
     for (const auto& f : stage_files(m, stage)) names.push_back(f);
   for (const auto& name : names)
@@ -214,7 +223,9 @@ void write_manifest(const fs::path& dir, const Manifest& m_in) {
                   {"preset", preset_name(m.config.preset)}, {"seed", m.seed},
                   {"threads", m.threads},     {"hyper", config_json(m.config)},
                   {"semantic_pairs", pairs},  {"source", set_json(m.source)},
-                  {"target", set_json(m.target)}, {"hubness", m.hubness}, {"match_alpha", m.match_alpha}, {"lfd_min", m.lfd_min},
+                  {"target", set_json(m.target)}, {"hubness", m.hubness}, {"match_alpha", m.match_alpha},
+                  {"direct_median_rank", m.direct_median_rank}, {"direct_top1", m.direct_top1},
+                  {"transfer_method", m.direct ? "direct" : "vcgan"}, {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
                   {"stages", stages},         {"files", files}};
   write_file_atomically(dir / "manifest.json", j.dump(2) + "\n");
@@ -261,6 +272,13 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
     m.target = set_from(j.at("target"), "target");
     m.hubness = j.value("hubness", 0.0);  // absent before it existed: no correction
     m.match_alpha = j.value("match_alpha", -1.0);
+    m.direct_median_rank = j.value("direct_median_rank", -1.0);
+    m.direct_top1 = j.value("direct_top1", -1.0);
+    const std::string method = j.value("transfer_method", "vcgan");
+    if (method != "vcgan" && method != "direct") throw Impossible{"transfer_method '" + method + "' is neither vcgan nor direct"};
+    m.direct = method == "direct";
+    if (!std::isfinite(m.direct_median_rank) || !std::isfinite(m.direct_top1) || m.direct_top1 > 1)
+      throw Impossible{"direct_median_rank / direct_top1 are not finite or direct_top1 exceeds 1"};
     m.lfd_min = j.at("lfd_min").get<double>();
     m.lfd_max = j.at("lfd_max").get<double>();
     if (!std::isfinite(m.hubness) || !std::isfinite(m.lfd_min) || !std::isfinite(m.lfd_max) || m.lfd_min > m.lfd_max)

@@ -40,8 +40,10 @@ namespace autodt::vcgan {
 
 // Version 3 adds proxies (proxy.vertices, SetRecord::proxy_vertices, the proxy files) and lists the
 // CRC-32 of every file ("files"); version 2 records "auto" as text (version 1 wrote -1 for
-// simnet.hubness). Versions 1 and 2 are still read, without proxies or checksums to verify.
-constexpr int kFormatVersion = 3;
+// simnet.hubness). Version 4 adds direct transfer (direct.max_rank, direct_median_rank,
+// direct_top1, transfer_method). Versions 1 and 2 are still read, without proxies or checksums to
+// verify; versions 1 to 3 with direct.max_rank 0 (they always transferred through the networks).
+constexpr int kFormatVersion = 4;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -69,6 +71,11 @@ struct Manifest {
   double hubness = 0;               // lambda of the hubness correction SimNet's distances had
   double lfd_min = 0, lfd_max = 0;  // range of those corrected distances (SimNet scaling)
   double match_alpha = -1;          // the correspondence's chosen weight (match.anchors); -1: not used
+  // The direct transfer's fit (autodt/direct/direct_transfer.h), measured on the training shapes when
+  // direct.max_rank > 0 (-1: not measured), and whether transfer goes direct (its rank share below
+  // direct.max_rank).
+  double direct_median_rank = -1, direct_top1 = -1;
+  bool direct = false;
   std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan
   std::map<std::string, StageRecord> stages;
   std::map<std::string, std::uint32_t> files;  // file name in the folder -> CRC-32 of its bytes
@@ -81,7 +88,9 @@ struct Manifest {
 // meshes belong to no stage.
 const std::vector<std::string>& stage_names();
 std::vector<std::string> stage_files(const Manifest& m, const std::string& stage);
-const std::vector<std::string>& rest_files();  // source_rest.obj, target_rest.obj
+// The files of a model that belong to no stage: source_rest.obj, target_rest.obj and, since format 4
+// (checksums of proxies), the proxy files of each set trained on a proxy.
+std::vector<std::string> rest_files(const Manifest& m);
 
 // Throws autodt::Error naming the file when it is missing, unreadable, not an autodt model, of
 // another format version, records a configuration out of range, or has a missing, mistyped or

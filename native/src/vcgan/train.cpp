@@ -4,9 +4,11 @@
 #include "autodt/vcgan/train.h"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
+#include "autodt/direct/direct_transfer.h"
 #include "autodt/io/npy.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/lfd/lfd.h"
@@ -118,7 +120,7 @@ public:
       write_obj(staged.file("target_rest.obj"), T.full_rest, T.full_F);
       for (const PreparedSet* set : {&S, &T})
         if (!set->proxy.is_identity()) write_proxy_files(staged.staging(), set->role, set->proxy, set->full_rest);
-      for (const auto& name : rest_files()) record_file(m_, staged.staging(), name);
+      for (const auto& name : rest_files(m_)) record_file(m_, staged.staging(), name);
       write_manifest(staged.staging(), m_);
       staged.commit();
     }
@@ -149,12 +151,14 @@ private:
   void repair(const Manifest& saved, const PreparedSet& S, const PreparedSet& T, StageReporter& reporter) {
     if (saved.format_version < 3) return;  // no checksums to compare
     bool changed = false;
-    const std::string rest = first_damaged_file(dir_, m_, rest_files());
+    const std::string rest = first_damaged_file(dir_, m_, rest_files(m_));
     if (!rest.empty()) {
       reporter.message(rest + " is missing or damaged: written again from the set");
-      write_obj(dir_ / "source_rest.obj", S.rest, S.F);
-      write_obj(dir_ / "target_rest.obj", T.rest, T.F);
-      for (const auto& name : rest_files()) record_file(m_, dir_, name);
+      write_obj(dir_ / "source_rest.obj", S.full_rest, S.full_F);
+      write_obj(dir_ / "target_rest.obj", T.full_rest, T.full_F);
+      for (const PreparedSet* set : {&S, &T})
+        if (!set->proxy.is_identity()) write_proxy_files(dir_, set->role, set->proxy, set->full_rest);
+      for (const auto& name : rest_files(m_)) record_file(m_, dir_, name);
       changed = true;
     }
     for (const auto& stage : stage_names()) {
@@ -193,6 +197,35 @@ Manifest new_manifest(const TrainOptions& options, int threads, const PreparedSe
   m.source = S.record;
   m.target = T.record;
   return m;
+}
+
+// Whether transfer goes direct: the fit of direct transfer (autodt/direct/direct_transfer.h) measured
+// on the training shapes as the networks see them (on the proxies), at most 100 of each set, evenly
+// spread (its cost grows with the product of the counts). Nothing when direct.max_rank is 0.
+void measure_direct_fit(const ShapeSet& source, const ShapeSet& target, const PreparedSet& S, const PreparedSet& T,
+                        const DirectConfig& config, Manifest& m, int threads, StageReporter& reporter,
+                        const CancelToken* cancel) {
+  if (config.max_rank <= 0) return;
+  const auto sample = [](const PreparedSet& p, const ShapeSet& set) {
+    constexpr int kMost = 100;
+    const int n = set.size(), count = std::min(n, kMost);
+    std::vector<MatrixX3d> out;
+    for (int k = 0; k < count; ++k) out.push_back(proxy_shape(p.proxy, set.shapes[static_cast<size_t>(k) * n / count]));
+    return out;
+  };
+  const DirectTransfer direct(S.rest, S.F, T.rest, T.F);
+  const DirectFit fit = direct_fit(direct, sample(S, source), sample(T, target), threads, cancel);
+  m.direct_median_rank = fit.median_rank;
+  m.direct_top1 = fit.top1;
+  m.direct = fit.rank_share() < config.max_rank;
+  char line[400];
+  std::snprintf(line, sizeof line,
+                "direct transfer: each source shape carried onto the target comes out nearest to its partner by the "
+                "pose correspondence for %.0f%% of them (median rank %.1f of %d, %s direct.max_rank %.2f of them), so "
+                "transfer goes %s",
+                100 * fit.top1, fit.median_rank, fit.target_shapes, m.direct ? "below" : "not below", config.max_rank,
+                m.direct ? "direct (the networks are trained too: transfer --method vcgan)" : "through the networks");
+  reporter.message(line);
 }
 
 // Stage 1 (k = 0 source, 1 target): one VAE, trained or loaded.
@@ -380,8 +413,10 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
                                     options.seed, ctx.threads, prep);
   const PreparedSet T = prepare_set("target", target, options.rest_target, config.proxy, config.augment, validation,
                                     options.seed, ctx.threads, prep);
+  Manifest manifest = new_manifest(options, ctx.threads, S, T);
+  measure_direct_fit(source, target, S, T, config.direct, manifest, ctx.threads, prep, cancel);
   prep.check_cancelled();
-  ModelFolder folder(model_dir, new_manifest(options, ctx.threads, S, T), S, T, prep);
+  ModelFolder folder(model_dir, std::move(manifest), S, T, prep);
 
   Vae vae_s = vae_stage(0, S, config.vae, folder, ctx);
   Vae vae_t = vae_stage(1, T, config.vae, folder, ctx);

@@ -19,6 +19,8 @@
 #include <vector>
 
 #include "autodt/acap/acap.h"
+#include "autodt/core/cancel.h"
+#include "autodt/mesh/mesh.h"
 #include "autodt/lfd/lfd.h"
 
 namespace autodt {
@@ -107,5 +109,16 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
 // matrix `autodt match` writes.
 Correspondence correspond(const std::vector<AcapFeatures>& source, const std::vector<AcapFeatures>& target,
                           const Eigen::MatrixXd& cross, const CorrespondenceOptions& options = {});
+
+// The same from the shapes themselves: each set's ACAP features against its rest shape (the shapes
+// taken in order, as a set), light field descriptors and relative_view_distances, then correspond.
+// source  #S shapes of #V_S by 3 with faces source_F and rest source_rest; target likewise. threads
+// 0: all cores; progress gets the descriptors' stages; cancel is polled between shapes. Throws what
+// those steps throw (autodt::Error on a wrong vertex count or non-finite coordinates).
+Correspondence correspond_shapes(const std::vector<MatrixX3d>& source, const MatrixX3d& source_rest,
+                                 const MatrixX3i& source_F, const std::vector<MatrixX3d>& target,
+                                 const MatrixX3d& target_rest, const MatrixX3i& target_F, int threads = 0,
+                                 const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr,
+                                 const CorrespondenceOptions& options = {});
 
 }  // namespace autodt

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "autodt/acap/acap.h"
 #include "autodt/mesh/mesh.h"
@@ -100,6 +101,9 @@ void write_proxy_files(const std::filesystem::path& dir, const std::string& pref
 // other or with full_vertices (an index out of range, a kept vertex that does not map to itself,
 // weights that are negative or do not sum to 1).
 Proxy read_proxy_files(const std::filesystem::path& dir, const std::string& prefix, int full_vertices);
+
+// The names of those three files for PREFIX, in the order above.
+std::vector<std::string> proxy_file_names(const std::string& prefix);
 
 // True when all three proxy files of PREFIX are in dir.
 bool has_proxy_files(const std::filesystem::path& dir, const std::string& prefix);

@@ -86,6 +86,12 @@ struct MatchConfig {
 };
 
 // Every hyperparameter of training. The member initialisers are the fast preset.
+struct DirectConfig {
+  // Transfer directly (autodt/direct/direct_transfer.h) when the direct fit's median rank, as a share
+  // of the target shapes, is below this; 0: always through the networks, as the paper.
+  double max_rank = 0.1;
+};
+
 struct TrainConfig {
   Preset preset = Preset::fast;  // the preset the values started from (a record: overrides may follow)
   ProxyConfig proxy;
@@ -95,6 +101,7 @@ struct TrainConfig {
   SemanticConfig semantic;
   CycleGanConfig gan;
   MatchConfig match;
+  DirectConfig direct;
 };
 
 // The values of a preset.

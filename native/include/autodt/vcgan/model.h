@@ -10,11 +10,18 @@
 
 namespace autodt {
 
+// How a model transfers: as training chose it (manifest's transfer_method), or one way regardless.
+//   vcgan   through the networks: the source VAE's code, G, the target VAE's decoder
+//   direct  each target vertex takes the deformation of the source vertex its rest lies on
+//           (autodt/direct/direct_transfer.h), on the proxies the networks see
+enum class TransferMethod { chosen, vcgan, direct };
+
 struct TransferOptions {
   // Output centroids follow the input's centroid path relative to the source rest, scaled by the
   // ratio of the two rest sizes; false places every output at the target rest centroid.
   bool root_motion = true;
   int threads = 0;
+  TransferMethod method = TransferMethod::chosen;
 };
 
 // Which of a model's two characters.
@@ -25,6 +32,11 @@ struct ModelInfo {
   int source_vertices = 0;
   int target_vertices = 0;
   std::vector<std::string> finished_stages;
+  // The transfer training chose: direct when the direct fit's median rank (measured on the training
+  // shapes, autodt/direct/direct_transfer.h; -1 when not measured) was below direct.max_rank of the
+  // target shapes.
+  bool direct = false;
+  double direct_median_rank = -1, direct_top1 = -1;
 };
 
 // Reads what a model folder holds without loading its weights: works on a folder whose training was

@@ -1,0 +1,2 @@
+autodt_library(autodt_direct surface_map.cpp direct_transfer.cpp)
+target_link_libraries(autodt_direct PUBLIC autodt_core autodt_mesh autodt_acap autodt_match Eigen3::Eigen PRIVATE autodt_eval)

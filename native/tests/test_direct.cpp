@@ -1,0 +1,131 @@
+// Direct transfer (autodt/direct): the surface map between rest meshes, carrying deformations
+// through it, and the check that tells whether it fits a pair.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <numeric>
+#include <random>
+
+#include "acap_fixtures.h"
+#include "autodt/core/error.h"
+#include "autodt/direct/direct_transfer.h"
+#include "autodt/direct/surface_map.h"
+
+using namespace autodt;
+
+namespace {
+
+// Bends a bar along x about the z axis by `angle` over its length (x in [0, length]).
+MatrixX3d bend(const MatrixX3d& V, double angle, double length) {
+  MatrixX3d out = V;
+  const double radius = length / angle;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    const double phi = V(i, 0) / radius, r = radius - V(i, 1);
+    out(i, 0) = r * std::sin(phi);
+    out(i, 1) = radius - r * std::cos(phi);
+  }
+  return out;
+}
+
+// The same mesh with its vertices in another order (vertex v of the result is vertex order[v] of m),
+// scaled and moved: another "character" whose answer is known.
+Mesh shuffled_copy(const Mesh& m, const std::vector<int>& order, double scale, const Eigen::RowVector3d& shift) {
+  std::vector<int> where(order.size());
+  for (size_t v = 0; v < order.size(); ++v) where[order[v]] = static_cast<int>(v);
+  Mesh out;
+  out.V.resize(m.V.rows(), 3);
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v) out.V.row(v) = scale * m.V.row(order[v]) + shift;
+  out.F = m.F;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) out.F(f, k) = where[m.F(f, k)];
+  return out;
+}
+
+std::vector<int> random_order(int n, unsigned seed) {
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), std::mt19937(seed));
+  return order;
+}
+
+}  // namespace
+
+TEST(SurfaceMap, AMeshMapsOntoItselfAndOntoAShuffledScaledCopy) {
+  const Mesh bar = test::capped_bar(12, 20, 2.0, 0.25);
+  const Eigen::VectorXi self = map_rest_surfaces(bar.V, bar.F, bar.V, bar.F);
+  for (Eigen::Index v = 0; v < self.size(); ++v) ASSERT_EQ(self(v), v);
+
+  const std::vector<int> order = random_order(static_cast<int>(bar.V.rows()), 5);
+  const Mesh copy = shuffled_copy(bar, order, 3.0, Eigen::RowVector3d(1, -2, 0.5));
+  // Each vertex of the copy lies where vertex order[v] of the bar lies, once both are normalised.
+  const Eigen::VectorXi map = map_rest_surfaces(copy.V, copy.F, bar.V, bar.F);
+  for (Eigen::Index v = 0; v < map.size(); ++v) ASSERT_EQ(map(v), order[v]) << "vertex " << v;
+}
+
+TEST(SurfaceMap, RefusesBadInput) {
+  const Mesh bar = test::capped_bar(6, 6, 1.0, 0.2);
+  MatrixX3d nan = bar.V;
+  nan(3, 1) = std::nan("");
+  EXPECT_THROW(map_rest_surfaces(nan, bar.F, bar.V, bar.F), Error);
+  EXPECT_THROW(map_rest_surfaces(MatrixX3d(0, 3), MatrixX3i(0, 3), bar.V, bar.F), Error);
+  const MatrixX3d point = MatrixX3d::Ones(bar.V.rows(), 3);
+  EXPECT_THROW(map_rest_surfaces(bar.V, bar.F, point, bar.F), Error);  // no extent
+  MatrixX3i bad = bar.F;
+  bad(0, 0) = static_cast<int>(bar.V.rows());
+  EXPECT_THROW(map_rest_surfaces(bar.V, bad, bar.V, bar.F), Error);
+  EXPECT_THROW(map_rest_surfaces(bar.V, bar.F, bar.V, bar.F, SurfaceMapOptions{-1}), UsageError);
+  Eigen::VectorXi map(2);
+  map << 0, 7;
+  EXPECT_THROW(pull_features(map, AcapFeatures::Zero(5, 9)), Error);
+}
+
+TEST(DirectTransfer, CarriesABendOntoAShuffledScaledCopyExactly) {
+  const Mesh bar = test::capped_bar(12, 24, 2.0, 0.25);
+  const std::vector<int> order = random_order(static_cast<int>(bar.V.rows()), 11);
+  const double scale = 1.7;
+  const Mesh copy = shuffled_copy(bar, order, scale, Eigen::RowVector3d(0, 3, 0));
+  const DirectTransfer direct(bar.V, bar.F, copy.V, copy.F);
+  const std::vector<MatrixX3d> frames = {bend(bar.V, 0.6, 2.0), bend(bar.V, 1.4, 2.0), bend(bar.V, 2.6, 2.0)};
+  const std::vector<MatrixX3d> out = direct.transfer(frames, 1);
+  ASSERT_EQ(out.size(), frames.size());
+  // The answer: the bar's own round trip through its ACAP features (which is not exact without
+  // --refine), scaled, in the copy's vertex order, up to a translation.
+  const std::vector<MatrixX3d> own =
+      AcapReconstructor(bar.V, bar.F).reconstruct(AcapExtractor(bar.V, bar.F).features(frames, 1), 1);
+  for (size_t k = 0; k < frames.size(); ++k) {
+    ASSERT_EQ(out[k].rows(), copy.V.rows());
+    MatrixX3d expected(copy.V.rows(), 3);
+    for (Eigen::Index v = 0; v < copy.V.rows(); ++v) expected.row(v) = scale * own[k].row(order[v]);
+    const Eigen::RowVector3d shift = out[k].colwise().mean() - expected.colwise().mean();
+    const double error = ((expected.rowwise() + shift) - out[k]).rowwise().norm().maxCoeff();
+    EXPECT_LT(error, 1e-6 * scale * 2.0) << "frame " << k;
+  }
+  // The rest shape transfers to the target's rest.
+  const MatrixX3d rest = direct.transfer({bar.V}, 1).front();
+  const Eigen::RowVector3d c = copy.V.colwise().mean();
+  EXPECT_LT(((rest.rowwise() - rest.colwise().mean()) - (copy.V.rowwise() - c)).norm(), 1e-6);
+  EXPECT_THROW(direct.transfer({test::capped_bar(6, 6, 1.0, 0.2).V}), Error);  // not the source's vertex count
+}
+
+TEST(DirectFit, PartnersRankFirstWhenTheMapIsRightAndByChanceWhenNot) {
+  const Mesh bar = test::capped_bar(10, 20, 2.0, 0.25);
+  const Mesh copy = shuffled_copy(bar, random_order(static_cast<int>(bar.V.rows()), 3), 1.3, Eigen::RowVector3d::Zero());
+  const DirectTransfer direct(bar.V, bar.F, copy.V, copy.F);
+  std::vector<MatrixX3d> source, target;
+  for (double angle : {0.3, 0.9, 1.5, 2.1, 2.7, 3.3}) source.push_back(bend(bar.V, angle, 2.0));
+  // The target holds the same bends in reverse order: the partner of source a is target 5 - a.
+  for (auto it = source.rbegin(); it != source.rend(); ++it) target.push_back(direct.transfer({*it}, 1).front());
+  std::vector<int> right = {5, 4, 3, 2, 1, 0}, wrong = {0, 1, 2, 3, 4, 5};
+  const DirectFit fit = direct_fit(direct, source, target, right, 1);
+  EXPECT_EQ(fit.median_rank, 0);
+  EXPECT_EQ(fit.top1, 1.0);
+  EXPECT_EQ(fit.target_shapes, 6);
+  EXPECT_EQ(fit.rank_share(), 0);
+  const DirectFit bad = direct_fit(direct, source, target, wrong, 1);
+  EXPECT_GE(bad.median_rank, 1);
+  EXPECT_LT(bad.top1, 0.5);
+  EXPECT_THROW(direct_fit(direct, source, target, {0, 1}, 1), Error);                   // one partner per source shape
+  EXPECT_THROW(direct_fit(direct, source, target, {0, 1, 2, 3, 4, 6}, 1), Error);       // out of range
+  EXPECT_THROW(direct_fit(direct, source, {target[0]}, std::vector<int>(6, 0), 1), Error);  // one target shape
+}
