@@ -81,6 +81,27 @@ train_model() {
   "$autodt" train --source "$1" --target "$2" --model "$3" --threads "$threads" ${AUTODT_TRAIN_ARGS:-} >>"$4" 2>&1
 }
 
+# predict METHOD SOURCE_TRAIN TARGET_TRAIN INPUT OUTPUT MODEL TRUTH LOG: one method's predictions for
+# INPUT (vcgan and autodt transfer with MODEL, trained before; vae-floor autoencodes TRUTH with it).
+predict() {
+  case "$1" in
+    rest-pose|nearest-lfd|pca|direct) baseline "$1" "$2" "$3" "$4" "$5" "$8" ;;
+    vcgan) "$autodt" transfer --model "$6" --method vcgan --input "$4" --output "$5" >>"$8" 2>&1 ;;
+    autodt) "$autodt" transfer --model "$6" --input "$4" --output "$5" >>"$8" 2>&1 ;;
+    vae-floor) "$autodt" autoencode --model "$6" --input "$7" --output "$5" >>"$8" 2>&1 ;;
+  esac
+}
+# train_row PAIR SOURCE_TRAIN TARGET_TRAIN MODEL LOG: trains MODEL (when the learned methods are built),
+# with a row of its wall time; returns 1 (and a "failed" row) when training fails.
+train_row() {
+  [ "$learned" = 1 ] || return 0
+  local start
+  start=$(now)
+  : >"$5"
+  train_model "$2" "$3" "$4" "$5" || { failed "$1" training "$5"; return 1; }
+  printf '%-11s | %-12s | %10s | %16s | %8s\n' "$1" "(training)" - - "$(since "$start")" >>"$table"
+}
+
 # score PAIR METHOD PRED TRUTH WALL: one row of the table (the last line of evaluate's text report is
 # "mean of N  error  rigid").
 score() {
@@ -118,34 +139,22 @@ synthetic_pair() {  # synthetic_pair NAME
   [ -d "$data/source_walk" ] && walk=1
   local rows=("$data/source_test" "$data/target_truth")
   local labels=(--label "$pair: source test poses" --label "$pair: target truth")
-  local model="$out/$pair/model"
+  local model="$out/$pair/model" trained=1
+  train_row "$pair" "$data/source_train" "$data/target_train" "$model" "$out/$pair/train.log" || trained=0
   for method in $methods; do
     local pred="$out/$pair/$method" log="$out/$pair/$method.log" start
     rm -rf "$pred" "$pred-walk"
     : >"$log"
+    case "$method" in vcgan|autodt|vae-floor) [ "$trained" = 1 ] || continue ;; esac
     start=$(now)
-    case "$method" in
-      rest-pose|nearest-lfd|pca|direct)
-        baseline "$method" "$data/source_train" "$data/target_train" "$data/source_test" "$pred" "$log" ;;
-      vcgan)
-        train_model "$data/source_train" "$data/target_train" "$model" "$log" &&
-        "$autodt" transfer --model "$model" --method vcgan --input "$data/source_test" --output "$pred" >>"$log" 2>&1 ;;
-      autodt)
-        "$autodt" transfer --model "$model" --input "$data/source_test" --output "$pred" >>"$log" 2>&1 ;;
-      vae-floor)
-        [ -f "$model/G.pt" ] && "$autodt" autoencode --model "$model" --input "$data/target_truth" --output "$pred" >>"$log" 2>&1 ;;
-    esac || { failed "$pair" "$method" "$log"; continue; }
+    predict "$method" "$data/source_train" "$data/target_train" "$data/source_test" "$pred" "$model" \
+      "$data/target_truth" "$log" || { failed "$pair" "$method" "$log"; continue; }
     score "$pair" "$method" "$pred" "$data/target_truth" "$(since "$start")"
     rows+=("$pred")
     labels+=(--label "$pair: $method (rigid mean error $last_rigid)")
     if [ "$walk" = 1 ]; then
-      case "$method" in
-        rest-pose|nearest-lfd|pca|direct)
-          baseline "$method" "$data/source_train" "$data/target_train" "$data/source_walk" "$pred-walk" "$log" ;;
-        vcgan) "$autodt" transfer --model "$model" --method vcgan --input "$data/source_walk" --output "$pred-walk" >>"$log" 2>&1 ;;
-        autodt) "$autodt" transfer --model "$model" --input "$data/source_walk" --output "$pred-walk" >>"$log" 2>&1 ;;
-        vae-floor) "$autodt" autoencode --model "$model" --input "$data/target_walk_truth" --output "$pred-walk" >>"$log" 2>&1 ;;
-      esac && walk_row "$pair" "$method" "$pred-walk" "$data" ||
+      predict "$method" "$data/source_train" "$data/target_train" "$data/source_walk" "$pred-walk" "$model" \
+        "$data/target_walk_truth" "$log" && walk_row "$pair" "$method" "$pred-walk" "$data" ||
         echo "bench-quality: $pair $method on the walk failed (see $log)" >&2
     fi
   done
@@ -190,7 +199,8 @@ for f in $catlion_selected; do
   case "$f" in 0|1|2) ;; *) echo "bench-quality: CATLION_FOLDS holds '$f' (folds are 0, 1, 2)" >&2; exit 2 ;; esac
 done
 
-# catlion_method NAME FOLDER METHOD: one method on every fold of a direction, scored on all poses.
+# catlion_method NAME FOLDER METHOD: one method on every fold of a direction, scored on all poses
+# (METHOD "training": each fold's model, with a row of the wall time).
 catlion_method() {
   local name=$1 dir="$out/$2" method=$3
   local pred="$dir/$method" log="$dir/$method.log" start f
@@ -200,19 +210,18 @@ catlion_method() {
   for f in $catlion_selected; do
     local fold="$dir/fold$f"
     echo "bench-quality: $name fold $f (of 0-$((catlion_folds_count - 1))): $method" >&2
-    case "$method" in
-      rest-pose|nearest-lfd|pca|direct)
-        baseline "$method" "$fold/source_train" "$fold/target_train" "$fold/source_test" "$pred" "$log" ;;
-      vcgan)
-        train_model "$fold/source_train" "$fold/target_train" "$fold/model" "$log" &&
-        "$autodt" transfer --model "$fold/model" --method vcgan --input "$fold/source_test" --output "$pred" >>"$log" 2>&1 ;;
-      autodt)
-        "$autodt" transfer --model "$fold/model" --input "$fold/source_test" --output "$pred" >>"$log" 2>&1 ;;
-      vae-floor)
-        [ -f "$fold/model/G.pt" ] && "$autodt" autoencode --model "$fold/model" --input "$fold/target_truth" --output "$pred" >>"$log" 2>&1 ;;
-    esac || { failed "$name" "$method" "$log"; return 0; }
+    if [ "$method" = training ]; then
+      train_model "$fold/source_train" "$fold/target_train" "$fold/model" "$log"
+    else
+      predict "$method" "$fold/source_train" "$fold/target_train" "$fold/source_test" "$pred" "$fold/model" \
+        "$fold/target_truth" "$log"
+    fi || { failed "$name" "$method" "$log"; return 1; }
   done
-  score "$name" "$method" "$pred" "$dir/scored" "$(since "$start")"
+  if [ "$method" = training ]; then
+    printf '%-11s | %-12s | %10s | %16s | %8s\n' "$name" "(training)" - - "$(since "$start")" >>"$table"
+  else
+    score "$name" "$method" "$pred" "$dir/scored" "$(since "$start")"
+  fi
 }
 
 catlion_sheet() {  # catlion_sheet NAME FOLDER: source poses, truth, then each method that finished
@@ -236,15 +245,14 @@ catlion() {
   catlion_folds lion-cat "$data/lion-poses" "$data/cat-poses"
   for method in $methods; do
     case "$method" in vcgan|autodt|vae-floor) continue ;; esac
-    catlion_method "cat->lion" cat-lion "$method"
-    catlion_method "lion->cat" lion-cat "$method"
+    catlion_method "cat->lion" cat-lion "$method" || true
+    catlion_method "lion->cat" lion-cat "$method" || true
   done
   if [ "$learned" = 1 ]; then
     for direction in "cat->lion cat-lion" "lion->cat lion-cat"; do
       read -r name folder <<<"$direction"
-      catlion_method "$name" "$folder" vcgan
-      catlion_method "$name" "$folder" autodt
-      catlion_method "$name" "$folder" vae-floor
+      catlion_method "$name" "$folder" training || continue
+      for method in vcgan autodt vae-floor; do catlion_method "$name" "$folder" "$method" || true; done
     done
   fi
   catlion_sheet "cat->lion" cat-lion
