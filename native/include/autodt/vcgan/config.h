@@ -82,7 +82,7 @@ struct CycleGanConfig {
 // The pose correspondence of autodt/match (autodt match): a fused Gromov-Wasserstein coupling of the
 // two sets' ACAP pose distances and their relative light field views, its weight chosen per pair.
 struct MatchConfig {
-  bool anchors = false;  // the retrieval anchors come from it instead of the hubness-corrected LFD
+  bool anchors = true;  // the retrieval anchors come from it instead of the hubness-corrected LFD
 };
 
 // Every hyperparameter of training. The member initialisers are the fast preset.
