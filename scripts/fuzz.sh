@@ -4,6 +4,7 @@
 # reader and the model manifest's reader.
 #
 #   bash scripts/fuzz.sh SECONDS [TARGET...]     # default: every target, SECONDS each, one at a time
+#   FUZZ_PARALLEL=1 bash scripts/fuzz.sh SECONDS  # all targets at once (they share the cores)
 #
 # Builds with clang-14 in its own folder (build-fuzz/, or $AUTODT_FUZZ_BUILD_DIR), installing
 # clang-14 and libclang-rt-14-dev first when they are missing (not part of scripts/install-deps.sh:
@@ -63,11 +64,10 @@ mkdir -p "$build/corpus" "$build/crashes" "$build/logs"
 export ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 printf '%-16s %8s %12s %8s %8s\n' target seconds executions corpus crashes
-failed=0
-for t in "${targets[@]}"; do
-  corpus="$build/corpus/$t"
+# fuzz_one TARGET: runs one target for SECONDS, then prints its row (and any crash) into its report.
+fuzz_one() {
+  local t=$1 corpus="$build/corpus/$1" log="$build/logs/$1.log" before after start elapsed status runs crashes
   mkdir -p "$corpus"
-  log="$build/logs/$t.log"
   before=$(ls "$build/crashes" | grep -c "^$t-" || true)
   start=$(date +%s)
   # -malloc_limit_mb: an allocation the input makes larger than this is a finding (unbounded resources).
@@ -82,12 +82,23 @@ for t in "${targets[@]}"; do
   after=$(ls "$build/crashes" | grep -c "^$t-" || true)
   crashes=$((after - before))
   [ "$status" -ne 0 ] && [ "$crashes" -eq 0 ] && crashes=1
-  printf '%-16s %8s %12s %8s %8s\n' "$t" "$elapsed" "${runs:-?}" "$(ls "$corpus" | wc -l)" "$crashes"
-  if [ "$crashes" -ne 0 ]; then
-    failed=1
-    (grep -a -m3 -E 'ERROR: |runtime error|SUMMARY' "$log" || true) | sed 's/^/    /'
-    ls "$build/crashes" | grep "^$t-" | sed "s|^|    input: $build/crashes/|" || true
-    echo "    report: $log"
-  fi
-done
+  {
+    printf '%-16s %8s %12s %8s %8s\n' "$t" "$elapsed" "${runs:-?}" "$(ls "$corpus" | wc -l)" "$crashes"
+    if [ "$crashes" -ne 0 ]; then
+      (grep -a -m3 -E 'ERROR: |runtime error|SUMMARY' "$log" || true) | sed 's/^/    /'
+      ls "$build/crashes" | grep "^$t-" | sed "s|^|    input: $build/crashes/|" || true
+      echo "    report: $log"
+    fi
+  } >"$build/logs/$t.row"
+  [ "$crashes" -eq 0 ]
+}
+failed=0
+if [ "${FUZZ_PARALLEL:-0}" = 1 ]; then
+  pids=()
+  for t in "${targets[@]}"; do fuzz_one "$t" & pids+=($!); done
+  for p in "${pids[@]}"; do wait "$p" || failed=1; done
+else
+  for t in "${targets[@]}"; do fuzz_one "$t" || failed=1; done
+fi
+for t in "${targets[@]}"; do cat "$build/logs/$t.row"; done
 exit "$failed"

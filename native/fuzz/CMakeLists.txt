@@ -22,7 +22,7 @@ find_package(ZLIB REQUIRED)
 add_library(autodt_fuzz_manifest STATIC ${PROJECT_SOURCE_DIR}/native/src/vcgan/model_files.cpp
                                         ${PROJECT_SOURCE_DIR}/native/src/vcgan/config.cpp)
 target_include_directories(autodt_fuzz_manifest PUBLIC ${PROJECT_SOURCE_DIR}/native/src)
-target_link_libraries(autodt_fuzz_manifest PUBLIC autodt_core autodt_io nlohmann_json::nlohmann_json ZLIB::ZLIB)
+target_link_libraries(autodt_fuzz_manifest PUBLIC autodt_core autodt_io autodt_proxy nlohmann_json::nlohmann_json ZLIB::ZLIB)
 add_executable(fuzz_manifest fuzz_manifest.cpp)
 target_link_libraries(fuzz_manifest PRIVATE autodt_fuzz_manifest)
 target_link_options(fuzz_manifest PRIVATE ${AUTODT_FUZZ_LINK})

@@ -11,6 +11,7 @@
 #include "autodt/io/npy.h"
 #include "autodt/lfd/lfd.h"
 #include "autodt/mesh/mesh.h"
+#include "autodt/vcgan/config.h"
 #include "vcgan/model_files.h"
 
 namespace fs = std::filesystem;
@@ -138,25 +139,33 @@ int main(int argc, char** argv) {
   fs::create_directories(out / "lfd");
   write_lfd_descriptor(out / "lfd" / "cube.lfd", lfd_descriptors({m.V}, m.F, 1).front());
 
-  // A manifest of a finished model (checksums filled in, so no weight file is needed).
+  // A manifest of a finished model trained on proxies that went direct (checksums filled in, so no
+  // weight file is needed), with a typed configuration of the tiny preset and two overrides.
   vcgan::Manifest manifest;
-  manifest.preset = "tiny";
+  manifest.config = preset_config(Preset::tiny);
+  apply_override(manifest.config, "latent=16");
+  apply_override(manifest.config, "gan.batch=8");
   manifest.seed = 7;
   manifest.threads = 1;
-  manifest.hyper = {{"latent", 16}, {"vae.iterations", 20}, {"gan.batch", 8}};
   manifest.semantic_pairs = {{"a.obj", "b.obj"}};
   for (auto* s : {&manifest.source, &manifest.target}) {
     s->rest_name = "0.obj";
     s->vertices = 8;
+    s->proxy_vertices = 6;
     s->shapes = 4;
     s->fingerprint = 1234567890123ull;
     s->lo.fill(-1);
     s->hi.fill(1);
   }
   manifest.lfd_max = 9000;
+  manifest.hubness = 0.75;
+  manifest.match_alpha = 0.2;
+  manifest.direct_median_rank = 0.5;
+  manifest.direct_top1 = 0.6;
+  manifest.direct = true;
   manifest.finished = vcgan::stage_names();
   manifest.stages["vae_source"] = {1.5, {{"val_recon", 0.01}}};
-  for (const auto& name : vcgan::rest_files()) manifest.files[name] = 0x12345678u;
+  for (const auto& name : vcgan::rest_files(manifest)) manifest.files[name] = 0x12345678u;
   for (const auto& stage : manifest.finished)
     for (const auto& name : vcgan::stage_files(manifest, stage)) manifest.files[name] = 0x9abcdef0u;
   const fs::path model = out / "manifest_model";

@@ -136,6 +136,12 @@ TEST(HostileMesh, UnreadableValuesAreNamedNotReadAsZeroOrGarbage) {
   expect_read_error(tmp / "nan.ply", "non-finite");
   write_bytes(tmp / "index.off", "OFF\n3 1 0\n" + kTriangleVertices + "3 0 1 7\n");
   expect_read_error(tmp / "index.off", "refers to vertex '7'");
+  // OpenMesh's OFF reader skips no comments: after "OFF 0#2" it read a face of 2^31 corners and
+  // allocated without limit (found by fuzz_mesh_off). A comment is refused, naming its line.
+  write_bytes(tmp / "comment.off", "OFF 0#2 \n0 100 00 -100 0 8");
+  expect_read_error(tmp / "comment.off", "line 1: a comment");
+  write_bytes(tmp / "comment2.off", "OFF\n# a comment line\n3 1 0\n" + kTriangleVertices + "3 0 1 2\n");
+  expect_read_error(tmp / "comment2.off", "line 2: a comment");
 }
 
 TEST(HostileMesh, FacesUsingOneVertexTwiceAreErrors) {

@@ -201,6 +201,23 @@ TEST_F(VcganTrain, DamagedOrEditedModelFilesAreRefusedNamingTheFile) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("manifest.json is damaged"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  // A whole-number field holding a number no integer can hold (found by fuzz_manifest: converting it
+  // was undefined behaviour) is damage too.
+  for (const std::string field : {"\"seed\": ", "\"threads\": ", "\"shapes\": "}) {
+    fs::remove_all(dir / "m");
+    fs::copy(model(), dir / "m", fs::copy_options::recursive);
+    std::string text = slurp(dir / "m" / "manifest.json");
+    const auto where = text.find(field);
+    ASSERT_NE(where, std::string::npos) << field;
+    text.insert(where + field.size(), "8e+32, \"was\": ");
+    std::ofstream(dir / "m" / "manifest.json") << text;
+    try {
+      TransferModel::load(dir / "m");
+      ADD_FAILURE() << "loaded a manifest with " << field << "8e+32";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("manifest.json is damaged"), std::string::npos) << e.what();
+    }
+  }
   // A hyperparameter out of its range, read back by transfer and by --resume (a torch trace before).
   fs::remove_all(dir / "m");
   fs::copy(model(), dir / "m", fs::copy_options::recursive);

@@ -117,10 +117,17 @@ void check_off(const fs::path& path, const std::string& text) {
   Lines lines(text);
   std::string line;
   std::vector<std::string> header;
+  // A line's content. OpenMesh's OFF reader skips no comments: after a '#' it reads other counts than
+  // these checks would (a fuzzed header "OFF 0#2" led it to a face of 2^31 corners), and after a
+  // comment line it reads no vertices, so a '#' anywhere in an ASCII OFF is refused.
+  const auto content = [&](const std::string& l) {
+    if (l.find('#') != std::string::npos)
+      fail(path, at_line(lines.number()) + "a comment ('#'), which OpenMesh's OFF reader does not skip");
+    return l;
+  };
   // The keyword ([ST][C][N][4][n]OFF), possibly followed by BINARY and the counts.
   while (lines.next(line)) {
-    const std::string content = line.substr(0, line.find('#'));
-    header = tokens(content);
+    header = tokens(content(line));
     if (!header.empty()) break;
   }
   if (header.empty() || header[0].size() < 3 || header[0].compare(header[0].size() - 3, 3, "OFF") != 0)
@@ -143,7 +150,7 @@ void check_off(const fs::path& path, const std::string& text) {
   }
   std::vector<std::string> counts(header.begin() + 1, header.end());
   while (counts.size() < 2 && lines.next(line)) {
-    const auto more = tokens(line.substr(0, line.find('#')));
+    const auto more = tokens(content(line));
     counts.insert(counts.end(), more.begin(), more.end());
   }
   std::uintmax_t nv = 0, nf = 0;
@@ -154,7 +161,7 @@ void check_off(const fs::path& path, const std::string& text) {
   for (std::uintmax_t v = 0; v < nv;) {
     if (!lines.next(line))
       fail(path, "the header claims " + std::to_string(nv) + " vertices but the file ends after " + std::to_string(v));
-    const auto t = tokens(line.substr(0, line.find('#')));
+    const auto t = tokens(content(line));
     if (t.empty()) continue;
     if (t.size() < 3 || !finite_number(t[0]) || !finite_number(t[1]) || !finite_number(t[2]))
       fail(path, at_line(lines.number()) + "vertex " + std::to_string(v + 1) +
@@ -164,7 +171,7 @@ void check_off(const fs::path& path, const std::string& text) {
   for (std::uintmax_t f = 0; f < nf;) {
     if (!lines.next(line))
       fail(path, "the header claims " + std::to_string(nf) + " faces but the file ends after " + std::to_string(f));
-    const auto t = tokens(line.substr(0, line.find('#')));
+    const auto t = tokens(content(line));
     if (t.empty()) continue;
     check_face_tokens(path, t, lines.number(), f, nv, /*extra_allowed=*/true);  // a face color may follow
     ++f;

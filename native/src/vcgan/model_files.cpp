@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -31,14 +32,33 @@ struct Impossible {
   std::string what;
 };
 
+// A whole-number field within [min, max]. nlohmann converts a floating-point value (8e+32, say) to an
+// integer type without a range check, which is undefined behaviour; here it is an impossible value.
+long long integer_at(const json& j, const std::string& key, long long min, long long max) {
+  const json& v = j.at(key);
+  long long x = 0;
+  if (v.is_number_unsigned()) {
+    if (v.get<unsigned long long>() > static_cast<unsigned long long>(max)) throw Impossible{key + " is out of range"};
+    x = static_cast<long long>(v.get<unsigned long long>());
+  } else if (v.is_number_integer()) {
+    x = v.get<long long>();
+  } else {
+    throw Impossible{key + " is not a whole number"};
+  }
+  if (x < min || x > max) throw Impossible{key + " " + std::to_string(x) + " is outside " + std::to_string(min) + ".." + std::to_string(max)};
+  return x;
+}
+
 SetRecord set_from(const json& j, const std::string& role) {
   SetRecord s;
   s.rest_name = j.at("rest_name").get<std::string>();
-  s.rest_index = j.at("rest_index").get<int>();
-  s.vertices = j.at("vertices").get<int>();
-  s.proxy_vertices = j.value("proxy_vertices", 0);  // absent before proxies existed: none
-  s.shapes = j.at("shapes").get<int>();
-  s.augmented = j.at("augmented").get<int>();
+  constexpr long long kMost = std::numeric_limits<int>::max();
+  s.rest_index = static_cast<int>(integer_at(j, "rest_index", -kMost, kMost));
+  s.vertices = static_cast<int>(integer_at(j, "vertices", -kMost, kMost));
+  // Absent before proxies existed: none.
+  s.proxy_vertices = j.contains("proxy_vertices") ? static_cast<int>(integer_at(j, "proxy_vertices", 0, kMost)) : 0;
+  s.shapes = static_cast<int>(integer_at(j, "shapes", -kMost, kMost));
+  s.augmented = static_cast<int>(integer_at(j, "augmented", -kMost, kMost));
   const std::string fingerprint = j.at("fingerprint").get<std::string>();
   if (fingerprint.empty() || fingerprint.size() > 20 ||
       !std::all_of(fingerprint.begin(), fingerprint.end(), [](unsigned char c) { return std::isdigit(c); }))
@@ -253,7 +273,7 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
     if (!j.is_object() || j.value("format", "") != "autodt-vcgan")
       throw Error("model manifest " + path.string() + " is not an autodt VC-GAN model");
     Manifest m;
-    m.format_version = j.at("format_version").get<int>();
+    m.format_version = static_cast<int>(integer_at(j, "format_version", 0, std::numeric_limits<int>::max()));
     if (m.format_version < 1 || m.format_version > kFormatVersion) {
       throw Error("model " + path.string() + " has format version " + std::to_string(m.format_version) +
                   "; this autodt reads versions 1 to " + std::to_string(kFormatVersion) + " (train the model again)");
@@ -263,8 +283,8 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
     } catch (const UsageError& e) {
       throw Error("model manifest " + path.string() + ": " + e.what());
     }
-    m.seed = j.at("seed").get<unsigned long>();
-    m.threads = j.at("threads").get<int>();
+    m.seed = static_cast<unsigned long>(integer_at(j, "seed", 0, std::numeric_limits<long long>::max()));
+    m.threads = static_cast<int>(integer_at(j, "threads", -1000000, 1000000));
     if (m.threads < 1 || m.threads > kMaxThreads)
       throw Impossible{"threads " + std::to_string(m.threads) + " is outside 1.." + std::to_string(kMaxThreads)};
     for (const auto& p : j.at("semantic_pairs")) m.semantic_pairs.push_back({p.at(0).get<std::string>(), p.at(1).get<std::string>()});
