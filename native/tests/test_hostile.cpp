@@ -75,7 +75,7 @@ TEST(HostileMesh, HeadersClaimingAbsurdCountsFailAtOnce) {
                   std::string(64, '\0'));
   expect_read_error(tmp / "huge_binary.ply", "bytes");
   // Fewer vertices than the header claims: the end of the file, not uninitialised values.
-  write_bytes(tmp / "short.off", "OFF\n5 1 0\n" + kTriangleVertices + "3 0 1 2\n");
+  write_bytes(tmp / "short.off", "OFF\n5 1 0\n" + kTriangleVertices + "0 0 1\n");
   expect_read_error(tmp / "short.off", "ends after");
 }
 
@@ -142,6 +142,14 @@ TEST(HostileMesh, UnreadableValuesAreNamedNotReadAsZeroOrGarbage) {
   expect_read_error(tmp / "comment.off", "line 1: a comment");
   write_bytes(tmp / "comment2.off", "OFF\n# a comment line\n3 1 0\n" + kTriangleVertices + "3 0 1 2\n");
   expect_read_error(tmp / "comment2.off", "line 2: a comment");
+  // Counts on the keyword's line, or junk after a vertex's coordinates, made OpenMesh read other
+  // counts than the checks (fuzz_mesh_off again): both refused.
+  write_bytes(tmp / "counts.off", "OFF 0 0 x\n3 1  53\n3 3 7 junk\n3 1 53\n3 3 7\n-30 13\n");
+  expect_read_error(tmp / "counts.off", "the counts go on the next line");
+  write_bytes(tmp / "junk.off", "OFF\n3 1 0\n0 0 0 junk\n1 0 0\n0 1 0\n3 0 1 2\n");
+  expect_read_error(tmp / "junk.off", "line 3: vertex 1 has values other than its three coordinates");
+  write_bytes(tmp / "colour.off", "COFF\n3 1 0\n0 0 0 1 0 0 1\n1 0 0 1 0 0 1\n0 1 0 1 0 0 1\n3 0 1 2 x\n");
+  expect_read_error(tmp / "colour.off", "line 6: face 1 has values that are not numbers");
 }
 
 TEST(HostileMesh, FacesUsingOneVertexTwiceAreErrors) {

@@ -148,7 +148,11 @@ void check_off(const fs::path& path, const std::string& text) {
                      " faces, more than the file's " + std::to_string(text.size()) + " bytes hold (truncated or damaged)");
     return;
   }
-  std::vector<std::string> counts(header.begin() + 1, header.end());
+  // OpenMesh reads the counts from the line after the keyword's: anything else on the keyword's line
+  // would make it read other counts than these checks (found by fuzz_mesh_off).
+  if (header.size() > 1)
+    fail(path, "the OFF keyword's line holds more than the keyword; the counts go on the next line");
+  std::vector<std::string> counts;
   while (counts.size() < 2 && lines.next(line)) {
     const auto more = tokens(content(line));
     counts.insert(counts.end(), more.begin(), more.end());
@@ -166,6 +170,11 @@ void check_off(const fs::path& path, const std::string& text) {
     if (t.size() < 3 || !finite_number(t[0]) || !finite_number(t[1]) || !finite_number(t[2]))
       fail(path, at_line(lines.number()) + "vertex " + std::to_string(v + 1) +
                      " has a non-finite or unreadable coordinate (NaN or infinity)");
+    // Colours, normals and texture coordinates follow only where the keyword announces them (COFF,
+    // NOFF, STOFF); they are numbers. Anything else is read by OpenMesh as the next vertex.
+    if ((header[0] == "OFF" && t.size() != 3) || !std::all_of(t.begin(), t.end(), finite_number))
+      fail(path, at_line(lines.number()) + "vertex " + std::to_string(v + 1) + " has values other than its " +
+                     (header[0] == "OFF" ? "three coordinates" : "coordinates and the numbers its keyword announces"));
     ++v;
   }
   for (std::uintmax_t f = 0; f < nf;) {
@@ -174,6 +183,8 @@ void check_off(const fs::path& path, const std::string& text) {
     const auto t = tokens(content(line));
     if (t.empty()) continue;
     check_face_tokens(path, t, lines.number(), f, nv, /*extra_allowed=*/true);  // a face color may follow
+    if (!std::all_of(t.begin(), t.end(), finite_number))
+      fail(path, at_line(lines.number()) + "face " + std::to_string(f + 1) + " has values that are not numbers");
     ++f;
   }
 }
