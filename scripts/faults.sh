@@ -90,7 +90,7 @@ EOF
   transfer_to "$model" "$work/damaged_${file%%.*}_out" >/dev/null 2>&1
   if ! same_transfers "$work/damaged_${file%%.*}_out"; then fail "$case_name" "resumed transfers differ"
   elif [ "$(temporaries "$model")" -ne 0 ]; then fail "$case_name" "temporaries left"
-  else pass "$case_name (transfer refused it; resume: $(grep -c -i 'again' "$work/damaged.log") stage(s) trained again)"; fi
+  else pass "$case_name (transfer refused it; resume: $(grep -i -m1 'again' "$work/damaged.log" | sed 's/^\[[a-z_]*\] //'))"; fi
 done
 
 # --- a full disk during each stage (a tmpfs filled to leave only the space the stages before need).

@@ -133,21 +133,10 @@ void check_off(const fs::path& path, const std::string& text) {
   if (header.empty() || header[0].size() < 3 || header[0].compare(header[0].size() - 3, 3, "OFF") != 0)
     fail(path, "no OFF header");
   if (header[0].find('n') != std::string::npos) return;  // nOFF: a dimension first; OpenMesh reads no such file
-  const bool binary = header.size() > 1 && header[1] == "BINARY";
-  if (binary) {
-    // Counts are binary too: 3 little-endian int32 after the header line.
-    const std::size_t start = text.find('\n');
-    if (start == std::string::npos || text.size() < start + 1 + 12) fail(path, "truncated binary OFF header");
-    std::int32_t counts[2];
-    std::memcpy(counts, text.data() + start + 1, sizeof counts);
-    if (counts[0] < 0 || counts[1] < 0) fail(path, "negative vertex or face count in the binary OFF header");
-    // A vertex takes 3 floats, a face at least its corner count and 3 corners, 4 bytes each.
-    const std::uintmax_t need = 12u * static_cast<std::uintmax_t>(counts[0]) + 16u * static_cast<std::uintmax_t>(counts[1]);
-    if (need > text.size() - start - 13)
-      fail(path, "the header claims " + std::to_string(counts[0]) + " vertices and " + std::to_string(counts[1]) +
-                     " faces, more than the file's " + std::to_string(text.size()) + " bytes hold (truncated or damaged)");
-    return;
-  }
+  // OpenMesh's binary OFF reader trusts every face's corner count (a fuzzed file made it allocate
+  // without limit), and these checks would have to parse the whole layout to bound it: not read.
+  if (header.size() > 1 && header[1] == "BINARY")
+    fail(path, "binary OFF is not read (save it as ASCII OFF, OBJ or PLY)");
   // OpenMesh reads the counts from the line after the keyword's: anything else on the keyword's line
   // would make it read other counts than these checks (found by fuzz_mesh_off).
   if (header.size() > 1)

@@ -19,7 +19,7 @@ namespace autodt::mesh_detail {
 // ASCII OFF (any of the OFF / COFF / NOFF / STOFF ... headers): the header's vertex and face counts
 // against the lines that follow, each vertex's first three values finite numbers, each face's corner
 // count and corners integers referring to listed vertices, and no comment ('#': OpenMesh does not skip
-// them, so it would read other counts). A binary OFF is checked only for its size.
+// them, so it would read other counts). A binary OFF is refused (OpenMesh trusts its face sizes).
 void check_off(const std::filesystem::path& path, const std::string& text);
 
 // PLY: the header's element counts against the size of the body (binary: the bytes its properties
