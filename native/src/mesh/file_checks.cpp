@@ -132,7 +132,11 @@ void check_off(const fs::path& path, const std::string& text) {
   }
   if (header.empty() || header[0].size() < 3 || header[0].compare(header[0].size() - 3, 3, "OFF") != 0)
     fail(path, "no OFF header");
-  if (header[0].find('n') != std::string::npos) return;  // nOFF: a dimension first; OpenMesh reads no such file
+  // OpenMesh takes its flags from anywhere in the keyword ("OFFFnOCOCOFF" passed for one), and 4OFF /
+  // nOFF change the layout: only the keywords whose layout these checks know are read.
+  static const std::vector<std::string> known = {"OFF", "COFF", "NOFF", "CNOFF", "STOFF", "STCOFF", "STNOFF", "STCNOFF"};
+  if (std::find(known.begin(), known.end(), header[0]) == known.end())
+    fail(path, "the OFF keyword '" + header[0] + "' is not one of OFF, COFF, NOFF, CNOFF, STOFF, STCOFF, STNOFF, STCNOFF");
   // OpenMesh's binary OFF reader trusts every face's corner count (a fuzzed file made it allocate
   // without limit), and these checks would have to parse the whole layout to bound it: not read.
   if (header.size() > 1 && header[1] == "BINARY")
