@@ -150,6 +150,10 @@ TEST(HostileMesh, UnreadableValuesAreNamedNotReadAsZeroOrGarbage) {
   expect_read_error(tmp / "junk.off", "line 3: vertex 1 has values other than its three coordinates");
   write_bytes(tmp / "keyword.off", "OFFFnOCOCOFF\n3 1 0\n" + kTriangleVertices + "3 0 1 2\n");
   expect_read_error(tmp / "keyword.off", "the OFF keyword 'OFFFnOCOCOFF' is not one of");
+  write_bytes(tmp / "nul.off", std::string("COFF\n0 1\n\n0 33353333333") + '\0' + "\n");
+  expect_read_error(tmp / "nul.off", "a control byte (code 0)");
+  write_bytes(tmp / "corners.off", "OFF\n3 1 0\n" + kTriangleVertices + "2 0 1\n");
+  expect_read_error(tmp / "corners.off", "line 6: face 1 has fewer than 3 corners");
   write_bytes(tmp / "binary.off", std::string("OFF BINARY\n") + std::string(12, '\0') + std::string(40, '\x7f'));
   expect_read_error(tmp / "binary.off", "binary OFF is not read");
   write_bytes(tmp / "colour.off", "COFF\n3 1 0\n0 0 0 1 0 0 1\n1 0 0 1 0 0 1\n0 1 0 1 0 0 1\n3 0 1 2 x\n");

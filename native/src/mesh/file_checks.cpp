@@ -141,6 +141,13 @@ void check_off(const fs::path& path, const std::string& text) {
   // without limit), and these checks would have to parse the whole layout to bound it: not read.
   if (header.size() > 1 && header[1] == "BINARY")
     fail(path, "binary OFF is not read (save it as ASCII OFF, OBJ or PLY)");
+  // A control byte (a NUL, say) ends OpenMesh's number where these checks read on (fuzz_mesh_off).
+  const auto control = std::find_if(text.begin(), text.end(), [](unsigned char c) {
+    return c < 0x20 && c != '\t' && c != '\n' && c != '\r' && c != '\v' && c != '\f';
+  });
+  if (control != text.end())
+    fail(path, "a control byte (code " + std::to_string(static_cast<int>(static_cast<unsigned char>(*control))) +
+                   ") at byte " + std::to_string(control - text.begin()) + ": not an ASCII OFF");
   // OpenMesh reads the counts from the line after the keyword's: anything else on the keyword's line
   // would make it read other counts than these checks (found by fuzz_mesh_off).
   if (header.size() > 1)
@@ -176,6 +183,8 @@ void check_off(const fs::path& path, const std::string& text) {
     const auto t = tokens(content(line));
     if (t.empty()) continue;
     check_face_tokens(path, t, lines.number(), f, nv, /*extra_allowed=*/true);  // a face color may follow
+    if (std::stoull(t[0]) < 3)  // a readable count: check_face_tokens passed it
+      fail(path, at_line(lines.number()) + "face " + std::to_string(f + 1) + " has fewer than 3 corners");
     if (!std::all_of(t.begin(), t.end(), finite_number))
       fail(path, at_line(lines.number()) + "face " + std::to_string(f + 1) + " has values that are not numbers");
     ++f;
