@@ -154,6 +154,8 @@ TEST(HostileMesh, UnreadableValuesAreNamedNotReadAsZeroOrGarbage) {
   expect_read_error(tmp / "nul.off", "a control byte (code 0)");
   write_bytes(tmp / "corners.off", "OFF\n3 1 0\n" + kTriangleVertices + "2 0 1\n");
   expect_read_error(tmp / "corners.off", "line 6: face 1 has fewer than 3 corners");
+  write_bytes(tmp / "split.off", "COFF\n8\n1\n3 3 5\n");
+  expect_read_error(tmp / "split.off", "line 2: the counts line should hold three whole numbers");
   write_bytes(tmp / "binary.off", std::string("OFF BINARY\n") + std::string(12, '\0') + std::string(40, '\x7f'));
   expect_read_error(tmp / "binary.off", "binary OFF is not read");
   write_bytes(tmp / "colour.off", "COFF\n3 1 0\n0 0 0 1 0 0 1\n1 0 0 1 0 0 1\n0 1 0 1 0 0 1\n3 0 1 2 x\n");

@@ -152,12 +152,12 @@ void check_off(const fs::path& path, const std::string& text) {
   // would make it read other counts than these checks (found by fuzz_mesh_off).
   if (header.size() > 1)
     fail(path, "the OFF keyword's line holds more than the keyword; the counts go on the next line");
+  // OpenMesh reads three counts (vertices, faces, edges) wherever they are; they must be one line's.
   std::vector<std::string> counts;
-  while (counts.size() < 2 && lines.next(line)) {
-    const auto more = tokens(content(line));
-    counts.insert(counts.end(), more.begin(), more.end());
-  }
-  std::uintmax_t nv = 0, nf = 0;
+  while (counts.empty() && lines.next(line)) counts = tokens(content(line));
+  std::uintmax_t nv = 0, nf = 0, ne = 0;
+  if (counts.size() != 3 || !count_at_most(counts[2], std::numeric_limits<std::uintmax_t>::max() / 16, ne))
+    fail(path, at_line(lines.number()) + "the counts line should hold three whole numbers (vertices, faces, edges)");
   // No vertex line is shorter than "0 0 0" and no face line than "3 0 1 2".
   if (counts.size() < 2 || !count_at_most(counts[0], text.size() / 6, nv) || !count_at_most(counts[1], text.size() / 8, nf))
     fail(path, "the OFF header's vertex and face counts are unreadable or more than the file's " +
