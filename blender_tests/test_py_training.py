@@ -105,6 +105,12 @@ class Training(unittest.TestCase):
         self.assertEqual(len(model.target_faces()), TARGET.face_count * 3)
         with self.assertRaisesRegex(autodt.Error, "vertices|vertex"):
             model.transfer([TARGET.shape(0)])
+        # Both ways of transferring, and a method that is neither, refused as a usage error.
+        for method in ("vcgan", "direct"):
+            self.assertEqual([len(x) for x in model.transfer(frames, method=method)], [62 * 3] * 3)
+        self.assertIn(model.info["transfer_method"], ("vcgan", "direct"))
+        with self.assertRaisesRegex(autodt.UsageError, "method"):
+            model.transfer(frames, method="best")
 
     def test_unknown_hyperparameter_is_the_library_error(self):
         with self.assertRaisesRegex(autodt.Error, "vae.nope"):

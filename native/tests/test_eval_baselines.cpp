@@ -1,6 +1,8 @@
 // The baselines: nearest-LFD retrieval, the PCA map, the rest pose; and their command's bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include "autodt/acap/acap.h"
@@ -126,4 +128,33 @@ TEST(EvalBaselines, BadInput) {
   EXPECT_NE(missing.err.find("/nonexistent/t"), std::string::npos);
   EXPECT_FALSE(fs::exists(tmp / "out"));  // nothing half-written
   EXPECT_EQ(run_cli("baseline --help").exit_code, 0);
+}
+
+// Direct transfer as a baseline: one output per input with the target's connectivity, the fit in
+// --json, and bad input refused with one line before anything is written.
+TEST(EvalBaselines, DirectWritesTheTargetMeshAndRefusesBadInput) {
+  TempDir tmp;
+  const fs::path data = bars(tmp);
+  const std::string sets = " --source " + q(data / "source_train") + " --target " + q(data / "target_train");
+  const auto r = run_cli("baseline direct" + sets + " --input " + q(data / "source_test") + " --output " +
+                         q(tmp / "out") + " --threads 1 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"fit\""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"median_rank\""), std::string::npos) << r.out;
+  const auto target = autodt::read_mesh(data / "target_train" / "000.obj");
+  for (const char* name : {"000.obj", "001.obj", "002.obj"}) EXPECT_EQ(autodt::read_mesh(tmp / "out" / name).F, target.F);
+
+  const auto no_source = run_cli("baseline direct --target " + q(data / "target_train") + " --input " +
+                                 q(data / "source_test") + " --output " + q(tmp / "o1"));
+  EXPECT_EQ(no_source.exit_code, 2) << no_source.err;
+  EXPECT_FALSE(fs::exists(tmp / "o1"));
+  // The input must have the source's connectivity: the target's shapes are refused, naming the input.
+  const auto wrong = run_cli("baseline direct" + sets + " --input " + q(data / "target_train") + " --output " + q(tmp / "o2"));
+  EXPECT_EQ(wrong.exit_code, 1);
+  EXPECT_NE(wrong.err.find("the input must have the source's connectivity"), std::string::npos) << wrong.err;
+  EXPECT_EQ(std::count(wrong.err.begin(), wrong.err.end(), '\n'), 1) << wrong.err;
+  EXPECT_FALSE(fs::exists(tmp / "o2"));
+  const auto components = run_cli("baseline direct" + sets + " --input " + q(data / "source_test") +
+                                  " --output " + q(tmp / "o3") + " --components 2");
+  EXPECT_EQ(components.exit_code, 2);
 }

@@ -403,6 +403,10 @@ TEST(VcganCli, BadArgumentsAreUsageErrors) {
   const auto r = test::run_cli("train --list-params");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("gan.cycle_weight"), std::string::npos);
+  // An unknown --method is refused before the model is read.
+  const auto method = test::run_cli("transfer --model /nonexistent/model --input x --output y --method best");
+  EXPECT_EQ(method.exit_code, 2);
+  EXPECT_NE(method.err.find("--method must be chosen, vcgan or direct"), std::string::npos) << method.err;
   const auto missing = test::run_cli("transfer --model /nonexistent/model --input x --output y");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("/nonexistent/model"), std::string::npos) << missing.err;

@@ -18,6 +18,11 @@ namespace {
 
 int run_transfer(const Args& args) {
   const auto t0 = std::chrono::steady_clock::now();
+  TransferOptions options;
+  const std::string method = args.get_or("method", "chosen");
+  if (method == "vcgan") options.method = TransferMethod::vcgan;
+  else if (method == "direct") options.method = TransferMethod::direct;
+  else if (method != "chosen") throw UsageError("--method must be chosen, vcgan or direct, got '" + method + "'");
   const TransferModel model = TransferModel::load(args.required("model"));
   const std::vector<std::string>& inputs = args.all("input");
   if (inputs.empty()) throw UsageError("missing --input (a folder of source-topology meshes, or mesh files)");
@@ -36,11 +41,6 @@ int run_transfer(const Args& args) {
   if (set.F.rows() != model.source_faces().rows() || set.F != model.source_faces()) {
     throw Error("input " + where + " has the source's vertex count but another face list (wrong connectivity for this model)");
   }
-  TransferOptions options;
-  const std::string method = args.get_or("method", "chosen");
-  if (method == "vcgan") options.method = TransferMethod::vcgan;
-  else if (method == "direct") options.method = TransferMethod::direct;
-  else if (method != "chosen") throw UsageError("--method must be chosen, vcgan or direct, got '" + method + "'");
   const bool direct = options.method == TransferMethod::direct ||
                       (options.method == TransferMethod::chosen && model.info().direct);
   options.root_motion = !args.has("no-root-motion");

@@ -1,6 +1,7 @@
 #include "autodt/vcgan/model.h"
 
 #include <algorithm>
+#include <mutex>
 
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
@@ -27,7 +28,18 @@ struct TransferModel::Impl {
   vcgan::Generator G{nullptr};
   std::unique_ptr<AcapExtractor> extractor;          // of the source proxy
   std::unique_ptr<AcapReconstructor> reconstructor;  // of the full target mesh
-  Eigen::VectorXi direct_map;  // per target proxy vertex, its source proxy vertex (direct transfer)
+  // Per target proxy vertex, its source proxy vertex (direct transfer): made on the first direct
+  // transfer (it depends only on the rest meshes; a model that transfers through the networks never
+  // pays for it).
+  mutable std::once_flag direct_map_once;
+  mutable Eigen::VectorXi direct_map;
+  const Eigen::VectorXi& map_for_direct() const {
+    std::call_once(direct_map_once, [&] {
+      direct_map = map_rest_surfaces(proxy_shape(target_proxy, target_rest.V), target_proxy.F,
+                                     proxy_shape(source_proxy, source_rest.V), source_proxy.F);
+    });
+    return direct_map;
+  }
 };
 
 ModelInfo read_model_info(const fs::path& model_dir) {
@@ -94,9 +106,6 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   p.G->eval();
   p.extractor = std::make_unique<AcapExtractor>(proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F);
   p.reconstructor = std::make_unique<AcapReconstructor>(p.target_rest.V, p.target_rest.F);
-  // Recomputed rather than stored: it depends only on the rest meshes (the same map training measured).
-  p.direct_map = map_rest_surfaces(proxy_shape(p.target_proxy, p.target_rest.V), p.target_proxy.F,
-                                   proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F);
   return model;
 }
 
@@ -130,6 +139,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   };
   const bool direct = options.method == TransferMethod::direct ||
                       (options.method == TransferMethod::chosen && p.manifest.direct);
+  const Eigen::VectorXi* direct_map = direct ? &p.map_for_direct() : nullptr;
   std::vector<MatrixX3d> out(frames.size());
   // The frames go through in pieces, each piece's ACAP features continuing the rotation choices of
   // the piece before: the buffers of one piece are freed and reused by the next, so a long animation
@@ -148,7 +158,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
         for (int64_t k = b; k < e; ++k) {
           const Eigen::RowVector3d c = place(frames[begin + static_cast<size_t>(k)]);
           out[begin + static_cast<size_t>(k)] =
-              reconstruct_full(p.target_proxy, *p.reconstructor, pull_features(p.direct_map, features[k]), &c);
+              reconstruct_full(p.target_proxy, *p.reconstructor, pull_features(*direct_map, features[k]), &c);
         }
       });
       continue;
