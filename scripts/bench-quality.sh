@@ -19,14 +19,15 @@
 #                              partners (every pose held out once: 9 scored per direction; 6 trainings,
 #                              run after the baselines of both directions). Skipped with a message
 #                              when ../shared/data is absent.
-# Methods: rest-pose, nearest-lfd, pca, direct (baselines: `autodt baseline --help`), and when
-# `autodt train` exists: vcgan (trained with its default preset unless AUTODT_TRAIN_ARGS says
+# Methods: rest-pose, nearest-lfd, pca, direct, direct-unaligned (baselines: `autodt baseline
+# --help`; direct-unaligned is direct with --align-rounds 0, the rest meshes only normalised), and
+# when `autodt train` exists (and LEARNED is not 0): vcgan (trained with its default preset unless AUTODT_TRAIN_ARGS says
 # otherwise, transferred through the networks: `transfer --method vcgan`), autodt (the same model as
 # it transfers by default: direct or through the networks, as training chose) and vae-floor (the
 # truth itself through the trained target VAE, `autodt autoencode`: the best any mapping in latent
 # space can do).
 # Environment: PAIRS (the default pair list), SEED (generator seed, 1), THREADS (all cores),
-# CATLION_FOLDS (which of catlion's folds 0 1 2 to run and score, default all: "0" takes a third of
+# LEARNED=0 (the baselines only: minutes instead of hours), CATLION_FOLDS (which of catlion's folds 0 1 2 to run and score, default all: "0" takes a third of
 # the time and scores 3 poses per direction),
 # AUTODT_BENCH_DIR (default build/bench-quality), AUTODT_BUILD_DIR, AUTODT_TRAIN_ARGS (e.g.
 # "--preset tiny" to try the script quickly). Errors are averaged per vertex in the truth's unit cube
@@ -49,9 +50,9 @@ done
 mkdir -p "$out"
 
 has_command() { "$autodt" "$1" --help >/dev/null 2>&1; }
-methods="rest-pose nearest-lfd pca direct"
+methods="rest-pose nearest-lfd pca direct direct-unaligned"
 learned=0
-if has_command train && has_command transfer && has_command autoencode; then methods="$methods vcgan autodt vae-floor"; learned=1; fi
+if [ "${LEARNED:-1}" != 0 ] && has_command train && has_command transfer && has_command autoencode; then methods="$methods vcgan autodt vae-floor"; learned=1; fi
 
 now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
@@ -71,6 +72,9 @@ baseline() {
       "$autodt" baseline "$1" --target "$3" --input "$4" --output "$5" --threads "$threads" >>"$6" 2>&1 ;;
     pca|direct)
       "$autodt" baseline "$1" --source "$2" --target "$3" --input "$4" --output "$5" --threads "$threads" >>"$6" 2>&1 ;;
+    direct-unaligned)
+      "$autodt" baseline direct --align-rounds 0 --source "$2" --target "$3" --input "$4" --output "$5" \
+        --threads "$threads" >>"$6" 2>&1 ;;
   esac
 }
 
@@ -85,7 +89,7 @@ train_model() {
 # INPUT (vcgan and autodt transfer with MODEL, trained before; vae-floor autoencodes TRUTH with it).
 predict() {
   case "$1" in
-    rest-pose|nearest-lfd|pca|direct) baseline "$1" "$2" "$3" "$4" "$5" "$8" ;;
+    rest-pose|nearest-lfd|pca|direct|direct-unaligned) baseline "$1" "$2" "$3" "$4" "$5" "$8" ;;
     vcgan) "$autodt" transfer --model "$6" --method vcgan --input "$4" --output "$5" >>"$8" 2>&1 ;;
     autodt) "$autodt" transfer --model "$6" --input "$4" --output "$5" >>"$8" 2>&1 ;;
     vae-floor) "$autodt" autoencode --model "$6" --input "$7" --output "$5" >>"$8" 2>&1 ;;
@@ -273,5 +277,5 @@ for pair in "${pairs[@]}"; do
 done
 cat "$table"
 if [ "$walk_rows" -gt 0 ]; then echo; cat "$walk_table"; fi
-[ "$learned" = 1 ] || echo "(autodt train is not built: no vcgan or vae-floor rows)"
+[ "$learned" = 1 ] || echo "(no learned rows: LEARNED=0, or autodt train is not built)"
 echo "(seed $seed, train args '${AUTODT_TRAIN_ARGS:-}', load: $(uptime | sed 's/.*load average/load average/'))"

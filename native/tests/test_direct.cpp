@@ -63,6 +63,38 @@ TEST(SurfaceMap, AMeshMapsOntoItselfAndOntoAShuffledScaledCopy) {
   for (Eigen::Index v = 0; v < map.size(); ++v) ASSERT_EQ(map(v), order[v]) << "vertex " << v;
 }
 
+// Characters of another build, their vertices shuffled: the bar made five times as wide (its width
+// becomes the largest side, so normalised alone the rings slide along it), and the bar bent by half a
+// radian with a thicker far end (its parts lie elsewhere). Normalised alone, many vertices land on
+// the wrong ring; aligned first, they land on or beside it.
+TEST(SurfaceMap, AlignmentPairsTheVerticesOfCharactersOfAnotherBuild) {
+  const Mesh bar = test::capped_bar(12, 20, 2.0, 0.25);
+  const std::vector<int> order = random_order(static_cast<int>(bar.V.rows()), 7);
+  Mesh wide = shuffled_copy(bar, order, 1.0, Eigen::RowVector3d::Zero());
+  wide.V.col(1) *= 5.0;
+  Mesh bent = shuffled_copy(bar, order, 1.0, Eigen::RowVector3d::Zero());
+  for (Eigen::Index v = 0; v < bent.V.rows(); ++v) bent.V.block<1, 2>(v, 1) *= 1.0 + 0.3 * bent.V(v, 0) / 2.0;
+  bent.V = bend(bent.V, 0.5, 2.0);
+  // How far, on the bar, each vertex's partner lies from the vertex it came from: mean over the
+  // vertices as a share of the bar's length.
+  const auto mean_miss = [&](const Mesh& m, int rounds) {
+    SurfaceMapOptions options;
+    options.alignment_rounds = rounds;
+    const Eigen::VectorXi map = map_rest_surfaces(m.V, m.F, bar.V, bar.F, options);
+    double miss = 0;
+    for (Eigen::Index v = 0; v < map.size(); ++v) miss += (bar.V.row(map(v)) - bar.V.row(order[v])).norm();
+    return miss / static_cast<double>(map.size()) / 2.0;
+  };
+  const int rounds = SurfaceMapOptions{}.alignment_rounds;
+  // Measured: wide 0.057 -> 0 (the box step undoes it exactly), bent 0.047 -> 0.025 (a ring apart is
+  // 0.053).
+  EXPECT_GT(mean_miss(wide, 0), 0.03);
+  EXPECT_LT(mean_miss(wide, rounds), 1e-9);
+  const double bent_before = mean_miss(bent, 0), bent_after = mean_miss(bent, rounds);
+  EXPECT_LT(bent_after, 0.03);
+  EXPECT_LT(bent_after, 0.6 * bent_before);
+}
+
 TEST(SurfaceMap, RefusesBadInput) {
   const Mesh bar = test::capped_bar(6, 6, 1.0, 0.2);
   MatrixX3d nan = bar.V;
@@ -75,6 +107,7 @@ TEST(SurfaceMap, RefusesBadInput) {
   bad(0, 0) = static_cast<int>(bar.V.rows());
   EXPECT_THROW(map_rest_surfaces(bar.V, bad, bar.V, bar.F), Error);
   EXPECT_THROW(map_rest_surfaces(bar.V, bar.F, bar.V, bar.F, SurfaceMapOptions{-1}), UsageError);
+  EXPECT_THROW(map_rest_surfaces(bar.V, bar.F, bar.V, bar.F, SurfaceMapOptions{0.15, -1}), UsageError);
   Eigen::VectorXi map(2);
   map << 0, 7;
   EXPECT_THROW(pull_features(map, AcapFeatures::Zero(5, 9)), Error);

@@ -157,4 +157,21 @@ TEST(EvalBaselines, DirectWritesTheTargetMeshAndRefusesBadInput) {
   const auto components = run_cli("baseline direct" + sets + " --input " + q(data / "source_test") +
                                   " --output " + q(tmp / "o3") + " --components 2");
   EXPECT_EQ(components.exit_code, 2);
+  // --align-rounds: a whole number 0..100, and only for direct.
+  for (const char* rounds : {"-1", "101", "two"}) {
+    const auto bad = run_cli("baseline direct" + sets + " --input " + q(data / "source_test") + " --output " +
+                             q(tmp / "o4") + " --align-rounds " + rounds);
+    EXPECT_EQ(bad.exit_code, 2) << rounds << ": " << bad.err;
+    EXPECT_NE(bad.err.find("--align-rounds"), std::string::npos) << bad.err;
+    EXPECT_FALSE(fs::exists(tmp / "o4"));
+  }
+  const auto pca_rounds = run_cli("baseline pca" + sets + " --input " + q(data / "source_test") + " --output " +
+                                  q(tmp / "o5") + " --align-rounds 3");
+  EXPECT_EQ(pca_rounds.exit_code, 2) << pca_rounds.err;
+  EXPECT_NE(pca_rounds.err.find("only for the direct baseline"), std::string::npos) << pca_rounds.err;
+  // Unaligned is another map: the same command with 0 rounds runs and writes every shape.
+  const auto unaligned = run_cli("baseline direct" + sets + " --input " + q(data / "source_test") + " --output " +
+                                 q(tmp / "o6") + " --align-rounds 0");
+  EXPECT_EQ(unaligned.exit_code, 0) << unaligned.err;
+  EXPECT_TRUE(fs::exists(tmp / "o6" / "000.obj"));
 }

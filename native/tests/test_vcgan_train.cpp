@@ -170,10 +170,42 @@ TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {
   }
 }
 
+// A model of format 4 (before the aligned surface map: no direct_map.npy, no direct.align_rounds)
+// still loads and transfers directly, its map made unaligned as it was trained; one of format 5 with
+// its map file removed is refused, naming the file.
+TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
+  test::TempDir dir;
+  fs::copy(model(), dir / "m", fs::copy_options::recursive);
+  fs::remove(dir / "m" / "direct_map.npy");
+  TransferOptions direct;
+  direct.method = TransferMethod::direct;
+  try {
+    TransferModel::load(dir / "m");
+    ADD_FAILURE() << "loaded a format 5 model without direct_map.npy";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "m" / "direct_map.npy").string()), std::string::npos) << e.what();
+  }
+  std::string manifest = slurp(dir / "m" / "manifest.json");
+  for (const std::string& remove : {std::string("\"direct.align_rounds\": 12,"), std::string("\"direct_map.npy\": \"")}) {
+    const auto at = manifest.find(remove);
+    ASSERT_NE(at, std::string::npos) << remove;
+    // The checksum entry is the key, its 8 hex digits, the closing quote and a comma (or newline).
+    manifest.erase(at, remove.size() + (remove.back() == '"' ? 10 : 0));
+  }
+  const std::string version = "\"format_version\": 5";
+  ASSERT_NE(manifest.find(version), std::string::npos);
+  manifest.replace(manifest.find(version), version.size(), "\"format_version\": 4");
+  std::ofstream(dir / "m" / "manifest.json") << manifest;
+  const TransferModel old = TransferModel::load(dir / "m");
+  const auto out = old.transfer(bars_->test_source.shapes, direct);
+  ASSERT_EQ(out.size(), bars_->test_source.shapes.size());
+  for (const auto& shape : out) EXPECT_TRUE(shape.allFinite());
+}
+
 // Bytes flipped inside a weight file were accepted before (the transfers moved by 0.02-0.29): the
 // manifest's CRC-32 of every file finds them, and edits too.
 TEST_F(VcganTrain, DamagedOrEditedModelFilesAreRefusedNamingTheFile) {
-  for (const std::string file : {"G.pt", "vae_source.pt", "target_rest.obj"}) {
+  for (const std::string file : {"G.pt", "vae_source.pt", "target_rest.obj", "direct_map.npy"}) {
     test::TempDir dir;
     fs::copy(model(), dir / "m", fs::copy_options::recursive);
     std::string bytes = slurp(dir / "m" / file);

@@ -12,6 +12,7 @@
 #include "autodt/io/staged_output.h"
 #include "autodt/lfd/lfd.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/vcgan/config.h"
 #include "command.h"
 #include "progress_display.h"
 
@@ -29,6 +30,10 @@ int run_baseline(const Args& args) {
   const bool needs_source = method == "pca" || method == "direct";
   if (!needs_source && args.has("source")) throw UsageError("--source is only for the pca and direct baselines");
   if (method != "pca" && args.has("components")) throw UsageError("--components is only for the pca baseline");
+  if (method != "direct" && args.has("align-rounds")) throw UsageError("--align-rounds is only for the direct baseline");
+  SurfaceMapOptions map_options;  // training's (the fast preset's) unless given
+  map_options.alignment_rounds = static_cast<int>(
+      args.get_int("align-rounds", preset_config(Preset::fast).direct.align_rounds, 0, 100));
   const int threads = thread_count(args);
   const std::string target_path = args.required("target"), input_path = args.required("input");
   const std::string output = args.required("output");
@@ -68,7 +73,7 @@ int run_baseline(const Args& args) {
                   args.required("source") + " has " + std::to_string(source.vertex_count()) +
                   " (the input must have the source's connectivity)");
     if (method == "direct") {
-      const DirectTransfer direct(source.shapes.front(), source.F, target.shapes.front(), target.F);
+      const DirectTransfer direct(source.shapes.front(), source.F, target.shapes.front(), target.F, map_options);
       const DirectFit fit = direct_fit(direct, source.shapes, target.shapes, threads, &cancel);
       const std::vector<MatrixX3d> out = direct.transfer(input.shapes, threads, &cancel);
       for (int i = 0; i < input.size(); ++i) {
@@ -118,7 +123,8 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "       autodt baseline pca --source SET --target SET --input SET --output DIR [--components K]\n"
     "                           [--threads N] [--json]\n"
     "       autodt baseline rest-pose --target SET --input SET --output DIR [--json]\n"
-    "       autodt baseline direct --source SET --target SET --input SET --output DIR [--threads N] [--json]\n\n"
+    "       autodt baseline direct --source SET --target SET --input SET --output DIR [--align-rounds N]\n"
+    "                              [--threads N] [--json]\n\n"
     "Each writes one target-connectivity OBJ per input mesh into DIR, named like the input (with .obj),\n"
     "so that `autodt evaluate --pred DIR --truth ...` scores it. The comparisons of Fig. 20 of the paper:\n"
     "  nearest-lfd  for each input, the target set's shape with the smallest light field distance to it\n"
@@ -131,7 +137,9 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  direct       deformation transfer without learning: each target vertex takes the ACAP deformation\n"
     "               (rotation and stretch relative to the rest) of the source vertex nearest to it in\n"
     "               position and normal once both rest shapes (the sets' first shapes, in corresponding\n"
-    "               poses, sharing an up axis and a facing) are normalised. Prints its fit: each shape\n"
+    "               poses, sharing an up axis and a facing) are normalised and the target's aligned\n"
+    "               onto the source's (scaled per axis, then moved by a smooth displacement field).\n"
+    "               Prints its fit: each shape\n"
     "               of the source set transferred so, the rank of its partner by the pose\n"
     "               correspondence (autodt match) among the target shapes ordered by distance to it\n"
     "               (training goes direct when the median is below direct.max_rank of the target\n"
@@ -141,10 +149,12 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  --input SET       the shapes to transfer (a folder or one mesh)\n"
     "  --output DIR      where to write (files of the same name are replaced, others kept)\n"
     "  --components K    principal directions per set (default 0: all)\n"
+    "  --align-rounds N  rounds of alignment of the two rest meshes before the vertices are paired\n"
+    "                    (direct.align_rounds; default 12 as training's, 0: only normalised)\n"
     "  --threads N       worker threads (default: all cores)\n"
     "  --json            a JSON summary: method, output, shapes [{input, output, chosen, lfd}], and for\n"
     "                    direct the fit {median_rank, top1, target_shapes}\n",
-    {{"source"}, {"target"}, {"input"}, {"output"}, {"components"}, {"threads"}, {"json", false}},
+    {{"source"}, {"target"}, {"input"}, {"output"}, {"components"}, {"align-rounds"}, {"threads"}, {"json", false}},
     1,
     1,
     run_baseline}));

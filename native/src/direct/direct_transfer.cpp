@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <string>
+#include <utility>
 
 #include "acap/topology.h"
 #include "autodt/core/error.h"
@@ -19,10 +20,19 @@ struct DirectTransfer::Impl {
 
 DirectTransfer::DirectTransfer(const MatrixX3d& source_rest, const MatrixX3i& source_F, const MatrixX3d& target_rest,
                                const MatrixX3i& target_F, const SurfaceMapOptions& options)
+    : DirectTransfer(source_rest, source_F, target_rest, target_F,
+                     map_rest_surfaces(target_rest, target_F, source_rest, source_F, options)) {}
+
+DirectTransfer::DirectTransfer(const MatrixX3d& source_rest, const MatrixX3i& source_F, const MatrixX3d& target_rest,
+                               const MatrixX3i& target_F, Eigen::VectorXi map)
     : impl_(std::make_unique<Impl>()) {
+  if (map.size() != target_rest.rows() || (map.size() > 0 && (map.minCoeff() < 0 || map.maxCoeff() >= source_rest.rows())))
+    throw Error("direct transfer: the surface map has " + std::to_string(map.size()) + " entries for " +
+                std::to_string(target_rest.rows()) + " target vertices or names a vertex outside the source's " +
+                std::to_string(source_rest.rows()));
   impl_->source_rest = Mesh{source_rest, source_F};
   impl_->target_rest = Mesh{target_rest, target_F};
-  impl_->map = map_rest_surfaces(target_rest, target_F, source_rest, source_F, options);
+  impl_->map = std::move(map);
   impl_->extractor = std::make_unique<AcapExtractor>(source_rest, source_F);
   impl_->reconstructor = std::make_unique<AcapReconstructor>(target_rest, target_F);
 }

@@ -1,18 +1,28 @@
 #include "autodt/direct/surface_map.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <cmath>
-#include <limits>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "autodt/core/error.h"
 
 namespace autodt {
 namespace {
 
-// Rows of [position, normal_weight * unit normal] of a mesh normalised as the light field distance
-// normalises it; #V by 6.
-Eigen::MatrixXd embedding(const MatrixX3d& V, const MatrixX3i& F, double normal_weight, const char* what) {
+// The smoothing of the first round, per vertex of the mesh moved (a graph Laplacian's smoothing
+// length grows with the square root of its weight over the vertex count, so this keeps it the same
+// share of the body at any resolution), and its factor from round to round: over 12 rounds from
+// about the body's length down to a few edges. Chosen on the generated builds and quadrupeds and
+// cat <-> lion (rounds of 4, 6, 10, 12; first weights 300 to 3000 at 5-7k vertices; factors 0.4 to 0.7).
+constexpr double kFirstStiffnessPerVertex = 1.0 / 6.0;
+constexpr double kStiffnessFactor = 0.7;
+
+// Positions normalised as the light field distance normalises them; #V by 3.
+MatrixX3d normalised(const MatrixX3d& V, const MatrixX3i& F, const char* what) {
   if (V.rows() == 0) throw Error(std::string("surface map: the ") + what + " mesh has no vertices");
   if (!V.allFinite()) throw Error(std::string("surface map: the ") + what + " mesh has a coordinate that is not finite");
   if (F.size() > 0 && (F.minCoeff() < 0 || F.maxCoeff() >= V.rows()))
@@ -20,22 +30,99 @@ Eigen::MatrixXd embedding(const MatrixX3d& V, const MatrixX3i& F, double normal_
   const Eigen::RowVector3d lo = V.colwise().minCoeff(), hi = V.colwise().maxCoeff();
   const double side = (hi - lo).maxCoeff();
   if (!(side > 0)) throw Error(std::string("surface map: the ") + what + " mesh has no extent");
-  MatrixX3d normals = MatrixX3d::Zero(V.rows(), 3);
+  return (V.rowwise() - 0.5 * (lo + hi)) / side;
+}
+
+// Rows of [position, normal_weight * unit normal]; #P by 6.
+Eigen::MatrixXd embedding(const MatrixX3d& P, const MatrixX3i& F, double normal_weight) {
+  MatrixX3d normals = MatrixX3d::Zero(P.rows(), 3);
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     // The cross product's length is twice the face's area: area-weighted vertex normals.
-    const Eigen::RowVector3d n = (V.row(F(f, 1)) - V.row(F(f, 0))).cross(V.row(F(f, 2)) - V.row(F(f, 0)));
+    const Eigen::RowVector3d n = (P.row(F(f, 1)) - P.row(F(f, 0))).cross(P.row(F(f, 2)) - P.row(F(f, 0)));
     for (int k = 0; k < 3; ++k) normals.row(F(f, k)) += n;
   }
-  Eigen::MatrixXd out(V.rows(), 6);
-  const Eigen::RowVector3d centre = 0.5 * (lo + hi);
-  for (Eigen::Index v = 0; v < V.rows(); ++v) {
+  Eigen::MatrixXd out(P.rows(), 6);
+  for (Eigen::Index v = 0; v < P.rows(); ++v) {
     const double length = normals.row(v).norm();
-    out.block<1, 3>(v, 0) = (V.row(v) - centre) / side;
+    out.block<1, 3>(v, 0) = P.row(v);
     // An isolated vertex has no normal: it is matched by position alone.
     out.block<1, 3>(v, 3) = length > 0 ? Eigen::RowVector3d(normal_weight * normals.row(v) / length)
                                        : Eigen::RowVector3d::Zero();
   }
   return out;
+}
+
+// For each row of a, the index of the nearest row of b (Euclidean).
+Eigen::VectorXi nearest_rows(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  const Eigen::VectorXd b_norms = b.rowwise().squaredNorm();
+  Eigen::VectorXi nearest(a.rows());
+  // |a - b|^2 = |a|^2 + |b|^2 - 2 a.b for a block of rows of `a` at a time as one matrix product, laid
+  // out so that each row's distances are one contiguous column that stays in cache.
+  constexpr Eigen::Index kBlock = 64;
+  for (Eigen::Index begin = 0; begin < a.rows(); begin += kBlock) {
+    const Eigen::Index rows = std::min(kBlock, a.rows() - begin);
+    const Eigen::MatrixXd d = (-2.0 * b * a.middleRows(begin, rows).transpose()).colwise() + b_norms;
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      Eigen::Index best = 0;
+      d.col(r).minCoeff(&best);
+      nearest(begin + r) = static_cast<int>(best);
+    }
+  }
+  return nearest;
+}
+
+// The graph Laplacian of a triangle mesh's edges (each edge weight 1): #V by #V.
+Eigen::SparseMatrix<double> graph_laplacian(Eigen::Index vertices, const MatrixX3i& F) {
+  std::vector<std::pair<int, int>> edges;
+  edges.reserve(static_cast<size_t>(F.rows()) * 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) edges.emplace_back(std::minmax(F(f, k), F(f, (k + 1) % 3)));
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(edges.size() * 4);
+  for (const auto& [i, j] : edges) {
+    entries.emplace_back(i, j, -1.0);
+    entries.emplace_back(j, i, -1.0);
+    entries.emplace_back(i, i, 1.0);
+    entries.emplace_back(j, j, 1.0);
+  }
+  Eigen::SparseMatrix<double> L(vertices, vertices);
+  L.setFromTriplets(entries.begin(), entries.end());
+  return L;
+}
+
+// X (#X by 3, faces F) moved onto Y (faces G), both normalised: steps 1 and 2 of surface_map.h.
+MatrixX3d aligned(MatrixX3d X, const MatrixX3i& F, const MatrixX3d& Y, const MatrixX3i& G,
+                  const SurfaceMapOptions& options) {
+  if (options.alignment_rounds == 0) return X;
+  const Eigen::RowVector3d x_side = X.colwise().maxCoeff() - X.colwise().minCoeff();
+  const Eigen::RowVector3d y_side = Y.colwise().maxCoeff() - Y.colwise().minCoeff();
+  for (int c = 0; c < 3; ++c)
+    if (x_side(c) > 0) X.col(c) *= y_side(c) / x_side(c);  // a flat mesh stays flat along its flat axis
+
+  const Eigen::SparseMatrix<double> L = graph_laplacian(X.rows(), F);
+  const Eigen::MatrixXd y = embedding(Y, G, options.normal_weight);
+  double stiffness = kFirstStiffnessPerVertex * static_cast<double>(X.rows());
+  for (int round = 0; round < options.alignment_rounds; ++round, stiffness *= kStiffnessFactor) {
+    const Eigen::MatrixXd x = embedding(X, F, options.normal_weight);
+    const Eigen::VectorXi to_y = nearest_rows(x, y), to_x = nearest_rows(y, x);
+    // Each vertex's pairs, both ways: their summed displacements and their count.
+    MatrixX3d pulls = Y(to_y, Eigen::all) - X;
+    Eigen::VectorXd pairs = Eigen::VectorXd::Ones(X.rows());
+    for (Eigen::Index u = 0; u < Y.rows(); ++u) {
+      pulls.row(to_x(u)) += Y.row(u) - X.row(to_x(u));
+      pairs(to_x(u)) += 1;
+    }
+    // The displacement field D minimising sum_v pairs_v |D_v - pulls_v / pairs_v|^2 + stiffness
+    // tr(D' L D): (diag(pairs) + stiffness L) D = pulls.
+    Eigen::SparseMatrix<double> system = stiffness * L;
+    for (Eigen::Index v = 0; v < X.rows(); ++v) system.coeffRef(v, v) += pairs(v);
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(system);
+    if (solver.info() != Eigen::Success) throw Error("surface map: the alignment's smoothing could not be factored");
+    X += solver.solve(pulls);
+  }
+  return X;
 }
 
 }  // namespace
@@ -44,22 +131,10 @@ Eigen::VectorXi map_rest_surfaces(const MatrixX3d& from, const MatrixX3i& from_F
                                   const MatrixX3i& onto_F, const SurfaceMapOptions& options) {
   if (!(options.normal_weight >= 0) || !std::isfinite(options.normal_weight))
     throw UsageError("surface map: normal_weight must be a finite number >= 0");
-  const Eigen::MatrixXd a = embedding(from, from_F, options.normal_weight, "first");
-  const Eigen::MatrixXd b = embedding(onto, onto_F, options.normal_weight, "second");
-  const Eigen::VectorXd b_norms = b.rowwise().squaredNorm();
-  Eigen::VectorXi map(a.rows());
-  // |a - b|^2 = |a|^2 + |b|^2 - 2 a.b, a block of rows of `a` at a time as one matrix product.
-  constexpr Eigen::Index kBlock = 512;
-  for (Eigen::Index begin = 0; begin < a.rows(); begin += kBlock) {
-    const Eigen::Index rows = std::min(kBlock, a.rows() - begin);
-    const Eigen::MatrixXd d = (-2.0 * a.middleRows(begin, rows) * b.transpose()).rowwise() + b_norms.transpose();
-    for (Eigen::Index r = 0; r < rows; ++r) {
-      Eigen::Index best = 0;
-      d.row(r).minCoeff(&best);
-      map(begin + r) = static_cast<int>(best);
-    }
-  }
-  return map;
+  if (options.alignment_rounds < 0) throw UsageError("surface map: alignment_rounds must be >= 0");
+  const MatrixX3d b = normalised(onto, onto_F, "second");
+  const MatrixX3d a = aligned(normalised(from, from_F, "first"), from_F, b, onto_F, options);
+  return nearest_rows(embedding(a, from_F, options.normal_weight), embedding(b, onto_F, options.normal_weight));
 }
 
 AcapFeatures pull_features(const Eigen::VectorXi& map, const AcapFeatures& onto_features) {

@@ -28,15 +28,18 @@ struct TransferModel::Impl {
   vcgan::Generator G{nullptr};
   std::unique_ptr<AcapExtractor> extractor;          // of the source proxy
   std::unique_ptr<AcapReconstructor> reconstructor;  // of the full target mesh
-  // Per target proxy vertex, its source proxy vertex (direct transfer): made on the first direct
-  // transfer (it depends only on the rest meshes; a model that transfers through the networks never
-  // pays for it).
+  // Per target proxy vertex, its source proxy vertex (direct transfer): read with the model since
+  // format 5; for older models made on the first direct transfer (it depends only on the rest meshes;
+  // a model that transfers through the networks never pays for it), unaligned as they were trained.
   mutable std::once_flag direct_map_once;
   mutable Eigen::VectorXi direct_map;
   const Eigen::VectorXi& map_for_direct() const {
     std::call_once(direct_map_once, [&] {
+      if (direct_map.size() > 0) return;
+      SurfaceMapOptions options;
+      options.alignment_rounds = manifest.config.direct.align_rounds;
       direct_map = map_rest_surfaces(proxy_shape(target_proxy, target_rest.V), target_proxy.F,
-                                     proxy_shape(source_proxy, source_rest.V), source_proxy.F);
+                                     proxy_shape(source_proxy, source_rest.V), source_proxy.F, options);
     });
     return direct_map;
   }
@@ -104,6 +107,8 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   p.vae_s->eval();
   p.vae_t->eval();
   p.G->eval();
+  if (m.format_version >= 5)
+    p.direct_map = read_direct_map(model_dir, p.target_proxy.vertex_count(), p.source_proxy.vertex_count());
   p.extractor = std::make_unique<AcapExtractor>(proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F);
   p.reconstructor = std::make_unique<AcapReconstructor>(p.target_rest.V, p.target_rest.F);
   return model;

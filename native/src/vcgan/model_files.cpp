@@ -12,6 +12,7 @@
 
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
+#include "autodt/io/npy.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/proxy/proxy.h"
 
@@ -136,6 +137,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 0.0);  // before direct transfer: always through the networks
       continue;
     }
+    if (format_version < 5 && p.key == "direct.align_rounds" && !hyper.contains(p.key)) {
+      set_parameter(c, p.key, 0.0);  // before the aligned surface map
+      continue;
+    }
     const json& v = hyper.at(p.key);
     std::optional<double> value;
     if (v.is_string()) {
@@ -179,7 +184,31 @@ std::vector<std::string> rest_files(const Manifest& m) {
   for (const auto& [role, record] : {std::pair{"source", &m.source}, std::pair{"target", &m.target}})
     if (record->proxy_vertices > 0)
       for (const auto& name : proxy_file_names(role)) names.push_back(name);
+  if (m.format_version >= 5) names.push_back("direct_map.npy");
   return names;
+}
+
+void write_direct_map(const fs::path& dir, const Eigen::VectorXi& map) {
+  // float32 holds every index below 2^24 exactly: far more vertices than a proxy has.
+  const std::vector<float> entries(map.data(), map.data() + map.size());
+  write_npy(dir / "direct_map.npy", entries, {entries.size()});
+}
+
+Eigen::VectorXi read_direct_map(const fs::path& dir, int target_vertices, int source_vertices) {
+  const fs::path path = dir / "direct_map.npy";
+  const NpyArray a = read_npy(path);
+  if (a.shape.size() != 1 || static_cast<int>(a.shape[0]) != target_vertices)
+    throw Error("model file " + path.string() + " does not list one source vertex per target vertex (" +
+                std::to_string(target_vertices) + ")");
+  Eigen::VectorXi map(target_vertices);
+  for (int v = 0; v < target_vertices; ++v) {
+    const float x = a.data[static_cast<size_t>(v)];
+    if (!(x >= 0 && x < source_vertices) || x != std::floor(x))
+      throw Error("model file " + path.string() + ": entry " + std::to_string(v) + " is not a source vertex (0.." +
+                  std::to_string(source_vertices - 1) + ")");
+    map(v) = static_cast<int>(x);
+  }
+  return map;
 }
 
 std::uint32_t file_crc32(const fs::path& path) { return bytes_crc32(slurp(path)); }

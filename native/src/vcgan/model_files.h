@@ -14,6 +14,9 @@
 //                     onto it that carries decoded target features back to the full mesh
 //   vae_source.pt vae_target.pt simnet.pt (or semantic.pt) G.pt F.pt D_source.pt D_target.pt
 //   lfd.npy           the light field distances SimNet learned (not with semantic pairs)
+//   direct_map.npy    since format 5: per target (proxy) vertex its source (proxy) vertex, the surface
+//                     map of direct transfer (autodt/direct/surface_map.h, direct.align_rounds), made
+//                     once in training (its alignment takes seconds) and read by every transfer
 //
 // Every file is written to a temporary sibling and renamed; the manifest is rewritten after a stage's
 // weight files, so a folder always describes a consistent set of finished stages. Since format
@@ -30,6 +33,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "autodt/vcgan/config.h"
 
 namespace torch::nn {
@@ -43,7 +48,9 @@ namespace autodt::vcgan {
 // simnet.hubness). Version 4 adds direct transfer (direct.max_rank, direct_median_rank,
 // direct_top1, transfer_method). Versions 1 and 2 are still read, without proxies or checksums to
 // verify; versions 1 to 3 with direct.max_rank 0 (they always transferred through the networks).
-constexpr int kFormatVersion = 4;
+// Version 5 adds direct_map.npy (direct.align_rounds); versions 1 to 4 read with direct.align_rounds
+// 0, their map made on the first direct transfer as they were trained to transfer.
+constexpr int kFormatVersion = 5;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -89,8 +96,15 @@ struct Manifest {
 const std::vector<std::string>& stage_names();
 std::vector<std::string> stage_files(const Manifest& m, const std::string& stage);
 // The files of a model that belong to no stage: source_rest.obj, target_rest.obj and, since format 4
-// (checksums of proxies), the proxy files of each set trained on a proxy.
+// (checksums of proxies), the proxy files of each set trained on a proxy; since format 5
+// direct_map.npy.
 std::vector<std::string> rest_files(const Manifest& m);
+
+// dir/direct_map.npy: the map (per target proxy vertex its source proxy vertex), atomically.
+void write_direct_map(const std::filesystem::path& dir, const Eigen::VectorXi& map);
+// Reads it back; throws autodt::Error naming the file when it is missing, damaged, has not one entry
+// per target vertex or names a vertex outside 0..source_vertices-1.
+Eigen::VectorXi read_direct_map(const std::filesystem::path& dir, int target_vertices, int source_vertices);
 
 // Throws autodt::Error naming the file when it is missing, unreadable, not an autodt model, of
 // another format version, records a configuration out of range, or has a missing, mistyped or

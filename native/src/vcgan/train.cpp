@@ -4,6 +4,7 @@
 #include "autodt/vcgan/train.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 
 #include "autodt/core/error.h"
@@ -99,7 +100,8 @@ public:
   // Continues the saved model in `dir` (checked against `m`) or starts a new one with the rest meshes.
   // A resumed folder loses what a killed run left (temporaries), and a stage whose files are missing
   // or damaged (their CRC-32 differs from the manifest's) is trained again, with those after it.
-  ModelFolder(fs::path dir, Manifest m, const PreparedSet& S, const PreparedSet& T, StageReporter& reporter)
+  ModelFolder(fs::path dir, Manifest m, const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
+              StageReporter& reporter)
       : dir_(std::move(dir)), m_(std::move(m)) {
     if (fs::exists(dir_ / "manifest.json")) {
       if (const int stale = remove_stale_temporaries(dir_))
@@ -112,7 +114,7 @@ public:
       m_.lfd_min = saved.lfd_min;
       m_.lfd_max = saved.lfd_max;
       m_.files = saved.files;
-      repair(saved, S, T, reporter);
+      repair(saved, S, T, direct_map, reporter);
     } else {
       // The folder appears with its rest meshes, proxies and manifest, or not at all (a full disk, say).
       StagedDirectory staged(dir_);
@@ -120,6 +122,7 @@ public:
       write_obj(staged.file("target_rest.obj"), T.full_rest, T.full_F);
       for (const PreparedSet* set : {&S, &T})
         if (!set->proxy.is_identity()) write_proxy_files(staged.staging(), set->role, set->proxy, set->full_rest);
+      write_direct_map(staged.staging(), direct_map);
       for (const auto& name : rest_files(m_)) record_file(m_, staged.staging(), name);
       write_manifest(staged.staging(), m_);
       staged.commit();
@@ -148,7 +151,8 @@ public:
   }
 
 private:
-  void repair(const Manifest& saved, const PreparedSet& S, const PreparedSet& T, StageReporter& reporter) {
+  void repair(const Manifest& saved, const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
+              StageReporter& reporter) {
     if (saved.format_version < 3) return;  // no checksums to compare
     bool changed = false;
     const std::string rest = first_damaged_file(dir_, m_, rest_files(m_));
@@ -158,6 +162,7 @@ private:
       write_obj(dir_ / "target_rest.obj", T.full_rest, T.full_F);
       for (const PreparedSet* set : {&S, &T})
         if (!set->proxy.is_identity()) write_proxy_files(dir_, set->role, set->proxy, set->full_rest);
+      if (m_.format_version >= 5) write_direct_map(dir_, direct_map);
       for (const auto& name : rest_files(m_)) record_file(m_, dir_, name);
       changed = true;
     }
@@ -199,12 +204,28 @@ Manifest new_manifest(const TrainOptions& options, int threads, const PreparedSe
   return m;
 }
 
+// The surface map of direct transfer between the proxies' rest meshes (surface_map.h), kept in the
+// model folder: per target proxy vertex its source proxy vertex.
+Eigen::VectorXi direct_surface_map(const PreparedSet& S, const PreparedSet& T, const DirectConfig& config,
+                                   StageReporter& reporter) {
+  const auto start = std::chrono::steady_clock::now();
+  SurfaceMapOptions options;
+  options.alignment_rounds = config.align_rounds;
+  Eigen::VectorXi map = map_rest_surfaces(T.rest, T.F, S.rest, S.F, options);
+  char line[200];
+  std::snprintf(line, sizeof line, "direct transfer: the target's rest mesh aligned onto the source's (%d rounds) and "
+                "mapped in %.1f s", config.align_rounds,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  reporter.message(line);
+  return map;
+}
+
 // Whether transfer goes direct: the fit of direct transfer (autodt/direct/direct_transfer.h) measured
 // on the training shapes as the networks see them (on the proxies), at most 100 of each set, evenly
 // spread (its cost grows with the product of the counts). Nothing when direct.max_rank is 0.
 void measure_direct_fit(const ShapeSet& source, const ShapeSet& target, const PreparedSet& S, const PreparedSet& T,
-                        const DirectConfig& config, Manifest& m, int threads, StageReporter& reporter,
-                        const CancelToken* cancel) {
+                        const Eigen::VectorXi& map, const DirectConfig& config, Manifest& m, int threads,
+                        StageReporter& reporter, const CancelToken* cancel) {
   if (config.max_rank <= 0) return;
   const auto sample = [](const PreparedSet& p, const ShapeSet& set) {
     constexpr int kMost = 100;
@@ -213,7 +234,7 @@ void measure_direct_fit(const ShapeSet& source, const ShapeSet& target, const Pr
     for (int k = 0; k < count; ++k) out.push_back(proxy_shape(p.proxy, set.shapes[static_cast<size_t>(k) * n / count]));
     return out;
   };
-  const DirectTransfer direct(S.rest, S.F, T.rest, T.F);
+  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, map);
   const DirectFit fit = direct_fit(direct, sample(S, source), sample(T, target), threads, cancel);
   m.direct_median_rank = fit.median_rank;
   m.direct_top1 = fit.top1;
@@ -414,9 +435,10 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   const PreparedSet T = prepare_set("target", target, options.rest_target, config.proxy, config.augment, validation,
                                     options.seed, ctx.threads, prep);
   Manifest manifest = new_manifest(options, ctx.threads, S, T);
-  measure_direct_fit(source, target, S, T, config.direct, manifest, ctx.threads, prep, cancel);
+  const Eigen::VectorXi direct_map = direct_surface_map(S, T, config.direct, prep);
+  measure_direct_fit(source, target, S, T, direct_map, config.direct, manifest, ctx.threads, prep, cancel);
   prep.check_cancelled();
-  ModelFolder folder(model_dir, std::move(manifest), S, T, prep);
+  ModelFolder folder(model_dir, std::move(manifest), S, T, direct_map, prep);
 
   Vae vae_s = vae_stage(0, S, config.vae, folder, ctx);
   Vae vae_t = vae_stage(1, T, config.vae, folder, ctx);

@@ -34,6 +34,11 @@ public:
   // AcapExtractor and AcapReconstructor refuse.
   DirectTransfer(const MatrixX3d& source_rest, const MatrixX3i& source_F, const MatrixX3d& target_rest,
                  const MatrixX3i& target_F, const SurfaceMapOptions& options = {});
+  // The same with the map given (per target vertex its source vertex, #V_T, as map_rest_surfaces
+  // makes it): a map made once is not made again. Throws autodt::Error when the map does not have one
+  // entry per target vertex or names a vertex the source does not have.
+  DirectTransfer(const MatrixX3d& source_rest, const MatrixX3i& source_F, const MatrixX3d& target_rest,
+                 const MatrixX3i& target_F, Eigen::VectorXi map);
   ~DirectTransfer();
   DirectTransfer(DirectTransfer&&) noexcept;
   DirectTransfer& operator=(DirectTransfer&&) noexcept;

@@ -3,13 +3,22 @@
 //
 // Both rest meshes are normalised as the light field distance normalises them (bounding-box centre at
 // the origin, largest side 1), so the characters must share an up axis and a facing, as the
-// generated pairs and the real sets here do. Each vertex of the mesh mapped is then paired with the
-// vertex of the other mesh nearest to it in position and unit normal together:
+// generated pairs and the real sets here do. The mesh mapped is then aligned onto the other:
+//   1. scaled per axis onto the other's bounding box (a long-legged character's height onto a
+//      short-legged one's), then
+//   2. moved by a smooth displacement field in rounds of non-rigid ICP (as Amberg et al. 2007, with a
+//      graph-Laplacian smoothness in place of their affine stiffness): each round pairs the vertices
+//      of both meshes with their nearest of the other (both ways, so that a part of either mesh pulls
+//      the other's onto it) and moves every vertex by the pairs' displacements smoothed over the mesh,
+//      the smoothing relaxed from round to round (the whole body first, then the limbs, then detail).
+// Each vertex of the aligned mesh is paired with the vertex of the other nearest to it in position
+// and unit normal together:
 //   |p_a - p_b|^2 + normal_weight^2 |n_a - n_b|^2,
-// the normal term keeping a paw's inside off the other leg's outside and the belly off the back. The
-// map is good where the two characters have similar build (a cat and a lion); across very different
-// builds (legs half as long) it pairs the wrong parts, which is why the transfer built on it is only
-// chosen where a check without ground truth says it fits (direct_transfer.h).
+// the normal term keeping a paw's inside off the other leg's outside and the belly off the back.
+// The alignment is what lets the map pair the parts of characters of different build (legs half as
+// long, a heavier head); where the characters are not alike enough it still pairs wrong parts, which
+// is why the transfer built on it is only chosen where a check without ground truth says it fits
+// (direct_transfer.h).
 #pragma once
 
 #include <Eigen/Core>
@@ -23,12 +32,19 @@ struct SurfaceMapOptions {
   // Weight of the unit normals against the normalised positions (0: positions only). 0.15 was the
   // best of 0, 0.05, 0.1, 0.15, 0.2, 0.4 for transfer between cat-poses and lion-poses.
   double normal_weight = 0.15;
+  // Rounds of alignment (steps 1 and 2 above); 0: the normalised meshes as they are (models before
+  // format 5 were made so). 12 against 0, direct transfer's rigid mean error: cat -> lion 0.041 ->
+  // 0.030, lion -> cat 0.039 -> 0.021, the generated builds 0.0073 -> 0.0045, quadrupeds 0.0037 ->
+  // 0.0018, bars 0.0017 -> 0.0016 (scripts/bench-quality.sh, rows direct and direct-unaligned).
+  int alignment_rounds = 12;
 };
 
 // For every vertex of (from, from_F), the index of its partner vertex in (onto, onto_F): #from by 1.
-// Brute force over all pairs in blocks (#from x #onto distance evaluations; 12k x 12k takes well
-// under a second). Throws autodt::Error when either mesh has no vertices, a face refers to a vertex
-// outside its mesh, a coordinate is not finite, or a mesh has no extent.
+// Brute force over all pairs in blocks (#from x #onto distance evaluations per pairing, two pairings
+// per round of alignment; 12k x 12k with 12 rounds takes a few seconds). Throws autodt::Error when
+// either mesh has no vertices, a face refers to a vertex outside its mesh, a coordinate is not
+// finite, or a mesh has no extent; autodt::UsageError for a negative or non-finite normal weight or
+// a negative number of rounds.
 Eigen::VectorXi map_rest_surfaces(const MatrixX3d& from, const MatrixX3i& from_F, const MatrixX3d& onto,
                                   const MatrixX3i& onto_F, const SurfaceMapOptions& options = {});
 

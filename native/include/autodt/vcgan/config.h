@@ -90,6 +90,8 @@ struct DirectConfig {
   // Transfer directly (autodt/direct/direct_transfer.h) when the direct fit's median rank, as a share
   // of the target shapes, is below this; 0: always through the networks, as the paper.
   double max_rank = 0.1;
+  // Rounds of the surface map's alignment of the two rest meshes (surface_map.h); 0: none.
+  int align_rounds = 12;
 };
 
 struct TrainConfig {
