@@ -11,6 +11,55 @@
 #include "topology.h"
 
 namespace autodt {
+namespace {
+
+using Solver = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>;
+using Rhs = Eigen::Matrix<double, Eigen::Dynamic, 3>;
+
+// solver.solve(b) for three right-hand sides in one pass over the factor per triangular solve.
+// Eigen's sparse triangular solve passes over the factor once per column; at 100k vertices the
+// factor is tens of megabytes and reading it is what the solve costs, so this takes about a third of
+// the time. The same operations in the same order as Eigen's (P b, L y = ., D^-1, L' z = ., P^-1 z),
+// so the same bits.
+Rhs solve_three(const Solver& solver, const Rhs& b) {
+  const Eigen::SparseMatrix<double>& L = solver.matrixL().nestedExpression();
+  if (!L.isCompressed()) return solver.solve(b);
+  using RowMajorRhs = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  RowMajorRhs x = solver.permutationP() * b;
+  const int n = static_cast<int>(L.cols());
+  const int* column_start = L.outerIndexPtr();
+  const int* row = L.innerIndexPtr();
+  const double* value = L.valuePtr();
+  double* X = x.data();
+  for (int j = 0; j < n; ++j) {  // L y = x, L unit lower triangular by columns
+    const double x0 = X[3 * j], x1 = X[3 * j + 1], x2 = X[3 * j + 2];
+    if (x0 == 0 && x1 == 0 && x2 == 0) continue;
+    for (int p = column_start[j]; p < column_start[j + 1]; ++p) {
+      const int i = row[p];
+      if (i <= j) continue;  // the unit diagonal is implicit
+      X[3 * i] -= value[p] * x0;
+      X[3 * i + 1] -= value[p] * x1;
+      X[3 * i + 2] -= value[p] * x2;
+    }
+  }
+  x.array().colwise() /= solver.vectorD().array();
+  for (int j = n - 1; j >= 0; --j) {  // L' z = y
+    double z0 = X[3 * j], z1 = X[3 * j + 1], z2 = X[3 * j + 2];
+    for (int p = column_start[j]; p < column_start[j + 1]; ++p) {
+      const int i = row[p];
+      if (i <= j) continue;
+      z0 -= value[p] * X[3 * i];
+      z1 -= value[p] * X[3 * i + 1];
+      z2 -= value[p] * X[3 * i + 2];
+    }
+    X[3 * j] = z0;
+    X[3 * j + 1] = z1;
+    X[3 * j + 2] = z2;
+  }
+  return solver.permutationPinv() * x;
+}
+
+}  // namespace
 
 struct AcapReconstructor::Impl {
   MatrixX3d rest;
@@ -19,7 +68,7 @@ struct AcapReconstructor::Impl {
   // Each component's seed is pinned (the Laplacian is singular along each component's translation);
   // reduced[i] is vertex i's unknown, -1 for a pinned vertex.
   std::vector<int> reduced;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
+  Solver solver;
   double factorization_seconds = 0.0;
   // Where each component's centroid sits relative to the whole rest centroid.
   Eigen::RowVector3d rest_centroid;
@@ -102,7 +151,7 @@ MatrixX3d AcapReconstructor::reconstruct(const AcapFeatures& features, const Eig
   for (int i = 0; i < nv; ++i)
     if (m.reduced[i] >= 0) rhs.row(m.reduced[i]) = b.row(i);
   Eigen::Matrix<double, Eigen::Dynamic, 3> x;
-  if (rhs.rows() > 0) x = m.solver.solve(rhs);
+  if (rhs.rows() > 0) x = solve_three(m.solver, rhs);
 
   MatrixX3d P(nv, 3);
   for (int i = 0; i < nv; ++i) P.row(i) = m.reduced[i] >= 0 ? Eigen::RowVector3d(x.row(m.reduced[i])) : Eigen::RowVector3d::Zero();
