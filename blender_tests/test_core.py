@@ -15,6 +15,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(HERE), "addon"))
 
 from autodt_blender import progress_text  # noqa: E402
 from autodt_blender.core import cache, job_folder, npy, shapes, worker_process  # noqa: E402
+from autodt_blender.core.window_progress import WindowProgress  # noqa: E402
 
 
 def data(label, n, v=4, faces=(0, 1, 2, 0, 2, 3), offset=0.0):
@@ -127,6 +128,37 @@ class Progress(unittest.TestCase):
         s.apply(progress("cyclegan", 5, 10, 12.0))
         self.assertEqual(progress_text.total_left(s), (12.0, True))
         self.assertEqual(progress_text.status_bar_line(s), "AutoDT training: stage 5 of 5, 50%, 12 s left")
+
+    def test_overall_percent_counts_the_finished_stages(self):
+        s = worker_process.JobStatus()
+        self.assertEqual(progress_text.overall_percent(s), 0)
+        s.apply(progress("prepare", 1, 2, 1.0))
+        self.assertEqual(progress_text.overall_percent(s), 10)
+        s.apply(progress("vae_target", 5, 10, 1.0))
+        self.assertEqual(progress_text.overall_percent(s), 50)
+        s.apply(progress("cyclegan", 10, 10, 0.0))
+        self.assertEqual(progress_text.overall_percent(s), 100)
+
+    def test_text_bar_is_full_only_at_the_end(self):
+        self.assertEqual(progress_text.bar(0.0, 4), "\u2591" * 4)
+        self.assertEqual(progress_text.bar(0.99, 4), "\u2588" * 3 + "\u2591")
+        self.assertEqual(progress_text.bar(1.5, 4), "\u2588" * 4)
+
+    def test_window_progress_begins_once_updates_on_change_and_ends_once(self):
+        calls = []
+        p = WindowProgress(lambda low, high: calls.append(("begin", low, high)),
+                           lambda value: calls.append(("update", value)), lambda: calls.append(("end",)))
+        p.end()  # not shown: nothing to end
+        self.assertFalse(p.shown)
+        for value in (10, 10, 30, 140):
+            p.show(value)
+        self.assertEqual((p.shown, p.value), (True, 100))
+        p.end()
+        p.end()
+        self.assertIsNone(p.value)
+        p.show(-5)  # another job: begun again
+        self.assertEqual(calls, [("begin", 0, 100), ("update", 10), ("update", 30), ("update", 100), ("end",),
+                                 ("begin", 0, 100), ("update", 0)])
 
     def test_durations(self):
         self.assertEqual(progress_text.format_duration(75), "1 min 15 s")

@@ -220,16 +220,19 @@ class Cancel(unittest.TestCase):
 
 
 class Disable(unittest.TestCase):
-    def test_disabling_the_addon_stops_a_running_worker(self):
+    def test_disabling_the_addon_stops_a_running_worker_and_ends_its_progress(self):
         settings = configure()
         settings.seed, settings.hyper = 3, "vae.iterations=100000"
         self.assertEqual(bpy.ops.autodt.train(), {"FINISHED"})
         job = operators.state.job
         while job.poll().iteration == 0 and not job.finished:
             time.sleep(0.05)
+        operators.follow(job)  # what the Train operator's timer does: the window manager's progress begins
+        self.assertTrue(operators.state.window_progress.shown)
         helpers.disable_addon()
         self.assertIsNotNone(job.process.poll())
         self.assertIsNone(operators.state.job)
+        self.assertFalse(operators.state.window_progress.shown)
 
 
 helpers.run(TrainAndTransfer, Cancel, Disable)

@@ -16,6 +16,7 @@ from bpy.app.handlers import persistent
 
 from . import native, pipeline, progress_text, scene_io
 from .core import worker_process
+from .core.window_progress import WindowProgress
 from .core.shapes import InputError, parse_overrides
 
 POLL_INTERVAL_S = 0.2
@@ -23,10 +24,25 @@ POLL_INTERVAL_S = 0.2
 RECHECK_DELAY_S = 0.3
 
 
+def _on_window_manager(name):
+    """A call of the window manager's method `name` as it is when called (opening a file may replace
+    the window manager's Python object), nothing when there is none."""
+    def call(*args):
+        wm = bpy.context.window_manager
+        if wm is not None:
+            getattr(wm, name)(*args)
+    return call
+
+
 class PanelState:
-    """What is not saved with the file: the running job, and the live preview's timings."""
+    """What is not saved with the file: the running job, its progress in the window manager, and the
+    live preview's timings."""
 
     def __init__(self):
+        # Training's progress as a whole, 0-100, while a job runs (the cursor shows it in Blender 3.4).
+        self.window_progress = WindowProgress(_on_window_manager("progress_begin"),
+                                              _on_window_manager("progress_update"),
+                                              _on_window_manager("progress_end"))
         self.status_workspaces = set()  # names of the workspaces whose status bar shows training
         self.job = None          # core.worker_process.TrainJob while training
         self.job_scene = ""      # scene whose settings started it
@@ -88,10 +104,12 @@ def _clear_left_status():
 
 
 def follow(job):
-    """One look at a running job from the operator or the timer: the panel and the status bar."""
+    """One look at a running job from the operator or the timer: the panel, the status bar and the
+    window manager's progress."""
     job.poll()
     if not job.finished:
         show_status(progress_text.status_bar_line(job.status))
+        state.window_progress.show(progress_text.overall_percent(job.status))
         redraw()
 
 
@@ -169,6 +187,7 @@ def finish_job(job):
     status = job.status
     state.job = None
     show_status(None)
+    state.window_progress.end()
     scene = bpy.data.scenes.get(state.job_scene) or bpy.context.scene
     if status.state == "done":
         scene.autodt.model_dir = job.model_dir
@@ -323,8 +342,11 @@ class AUTODT_OT_train(bpy.types.Operator):
         return {"FINISHED"} if done else {"CANCELLED"}
 
     def cancel(self, context):
-        """The window dropped this operator (another file was opened): a timer follows the job instead."""
+        """The window dropped this operator (another file was opened): a timer follows the job instead.
+        The progress is ended here, in the window it was begun in; the timer's first look begins it
+        again in the window the file brought."""
         self._stop_timer(context)
+        state.window_progress.end()
         if state.job is not None and not bpy.app.timers.is_registered(poll_job):
             bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S, persistent=True)
 
@@ -488,7 +510,8 @@ _handlers = (("load_post", on_load), ("undo_post", on_undo_redo), ("redo_post", 
 
 
 def stop_job():
-    """Stops a running job and waits for its worker to end (add-on disabled, Blender quitting)."""
+    """Stops a running job and waits for its worker to end (add-on disabled, Blender quitting; touches
+    no bpy: at exit the window manager may be gone)."""
     if state.job is not None:
         state.job.cancel()
         try:
@@ -515,6 +538,7 @@ def unregister():
     for timer in (poll_job, _recheck, _clear_left_status):
         if bpy.app.timers.is_registered(timer):
             bpy.app.timers.unregister(timer)
+    state.window_progress.end()
     stop_job()
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

@@ -80,6 +80,27 @@ def percent(status):
     return int(round(100 * status.fraction))
 
 
+#: The text progress bar's filled and empty cells (block elements: every interface font has them, and
+#: both are as wide as each other).
+BAR_FILLED, BAR_EMPTY = "\u2588", "\u2591"
+
+
+def bar(fraction, cells):
+    """A progress bar of `cells` characters, the fraction of them filled (rounded down, so that it
+    is full only at the end)."""
+    filled = int(cells * min(1.0, max(0.0, fraction)))
+    return BAR_FILLED * filled + BAR_EMPTY * (cells - filled)
+
+
+def overall_percent(status):
+    """How far training is as a whole, 0-100: the finished stages and the current one's fraction,
+    each stage a fifth (the stages' lengths are not known before they run)."""
+    k = stage_number(status.stage)
+    if k == 0:
+        return 0
+    return int(100 * (k - 1 + status.fraction) / len(STAGES))
+
+
 def status_bar_line(status):
     """One short line for the status bar: "AutoDT training: stage 2 of 5, 40%, at least 1 min 05 s left"."""
     k = stage_number(status.stage)

@@ -111,30 +111,16 @@ class AutodtSettings(bpy.types.PropertyGroup):
                                            description="The panel's last message")
 
 
-def _progress(self):
-    from . import operators
-    job = operators.state.job
-    return int(100 * job.status.fraction) if job is not None else 0
-
-
-class AutodtRuntime(bpy.types.PropertyGroup):
-    """Not saved: the running job's progress, read-only (it follows the job)."""
-    progress: bpy.props.IntProperty(name="Progress", subtype="PERCENTAGE", min=0, max=100, get=_progress,
-                                    description="How far the current training stage is")
-
-
-classes = (AutodtSetSpec, AutodtSettings, AutodtRuntime)
+classes = (AutodtSetSpec, AutodtSettings)
 
 
 def register():
     for cls in classes:
         bpy.utils.register_class(cls)
     bpy.types.Scene.autodt = bpy.props.PointerProperty(type=AutodtSettings)
-    bpy.types.WindowManager.autodt = bpy.props.PointerProperty(type=AutodtRuntime)
 
 
 def unregister():
-    del bpy.types.WindowManager.autodt
     del bpy.types.Scene.autodt
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

@@ -158,7 +158,9 @@ class AUTODT_PT_sets(AutodtPanel, bpy.types.Panel):
         draw_set(self.layout, settings.target, "Target")
 
 
-PRESET_TIME = {"fast": "Fast: a few minutes", "paper": "Paper: an hour or more", "tiny": "Tiny: under a minute"}
+#: How long training takes with each preset, in two lines for the Training box.
+PRESET_TIME = {"fast": ("The Fast preset", "takes a few minutes"), "paper": ("The Paper preset", "takes an hour or more"),
+               "tiny": ("The Tiny preset", "takes under a minute")}
 
 
 class AUTODT_PT_training(AutodtPanel, bpy.types.Panel):
@@ -170,28 +172,29 @@ class AUTODT_PT_training(AutodtPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.autodt
         labelled(layout, "Preset").prop(settings, "preset", text="")
-        # Three rows whether training or not, so nothing below moves when training starts or ends.
+        # Four rows whether training or not, so nothing below moves when training starts or ends.
         job = operators.state.job
         rows = layout.box().column(align=True)
         if job is None:
             if settings.model_dir:
-                rows.label(text="Model ready", icon="CHECKMARK")
-                rows.label(text=operators.model_name(settings.model_dir), icon="BLANK1")
-                rows.label(text="for these sets", icon="BLANK1")
+                lines = ("Model ready", operators.model_name(settings.model_dir), "trained for these sets",
+                         "and options")
             else:
-                rows.label(text="Not trained yet", icon="DOT")
-                rows.label(text="for these two sets", icon="BLANK1")
-                rows.label(text=PRESET_TIME.get(settings.preset, ""), icon="BLANK1")
+                lines = ("Not trained yet", "for these two sets.") + PRESET_TIME.get(settings.preset, ("", ""))
+            for i, line in enumerate(lines):
+                rows.label(text=line, icon=("CHECKMARK" if settings.model_dir else "DOT") if i == 0 else "BLANK1")
             layout.operator("autodt.train", icon="PLAY")
         else:
             status = job.status
             k = progress_text.stage_number(status.stage)
             rows.label(text=f"Stage {k} of {len(progress_text.STAGES)}" if k else "Starting", icon="TIME")
-            title = progress_text.stage_title(status.stage) if k else "Starting"
+            rows.label(text=progress_text.stage_title(status.stage) if k else "", icon="BLANK1")
+            percent = f"{progress_text.percent(status)}%"
             if hasattr(rows, "progress"):  # Blender 4.0+
-                rows.progress(factor=status.fraction, text=f"{title} {progress_text.percent(status)}%")
-            else:  # a read-only property: the bar follows the job and is not for editing
-                rows.prop(context.window_manager.autodt, "progress", text=title, slider=True)
+                rows.progress(factor=status.fraction, text=percent)
+            else:  # 3.x has no progress widget, and a read-only slider is drawn greyed out: a bar of text
+                cells = int((_label_width(context) - _text_width(f" {percent}")) // _text_width(progress_text.BAR_FILLED))
+                rows.label(text=f"{progress_text.bar(status.fraction, max(4, cells))} {percent}", icon="BLANK1")
             seconds, exact = progress_text.total_left(status)
             rows.label(text=(f"{'About' if exact else 'At least'} {progress_text.format_duration(seconds)} left"
                              if seconds is not None else "Estimating the time left"), icon="BLANK1")
