@@ -1,9 +1,10 @@
 """The panel in a real Blender window at 1600 x 1000, default sidebar width (run under xvfb-run by
-run.sh): the sidebar tab clicked, Train through the background worker with its progress in the panel
-and the status bar, Cancel, training to the end reported in the Info log, Transfer, Ctrl-Z and
+run.sh), every button pressed as a person does (found on screen, clicked; ui_driver.press): the
+sidebar tab, Train through the background worker with its progress in the panel, the status bar and
+the window manager, Cancel, training to the end reported in the Info log, Transfer, Ctrl-Z and
 Ctrl-Shift-Z pressed as keys (the model and the message follow undo and redo), Remove Results, the
-point-cache output, the live preview while the animation plays (Space), a file reopened finding its
-model, a changed option forgetting it, a long message. Screenshots of each state go to
+point-cache output, Preview while the animation plays (Space), Bake, a file reopened finding its
+model, a changed option forgetting it, a long message and Dismiss. Screenshots of each state go to
 build/blender_tests/shots/ for a person to look at."""
 
 import os
@@ -22,6 +23,9 @@ helpers.enable_addon()
 from autodt_blender import operators, scene_io  # noqa: E402
 
 MODELS = helpers.temp_dir()
+TRAIN, CANCEL, TRANSFER = "bpy.ops.autodt.train()", "bpy.ops.autodt.cancel()", "bpy.ops.autodt.transfer()"
+REMOVE, DISMISS = "bpy.ops.autodt.remove_results()", "bpy.ops.autodt.dismiss()"
+PREVIEW = 'bpy.data.scenes["Scene"].autodt.live_preview'  # Bake is Transfer's button while it is on
 
 
 def settings():
@@ -66,15 +70,15 @@ def steps():
 
     # Train, watch the progress arrive in the panel and the status bar, cancel.
     settings().hyper = "vae.iterations=100000"  # long: this run is cancelled
-    with bpy.context.temp_override(**ui.override()):
-        # A modal operator while the job runs (INVOKE_DEFAULT as a click on the button runs it).
-        check(bpy.ops.autodt.train("INVOKE_DEFAULT") == {"RUNNING_MODAL"}, "Train did not start")
+    yield from ui.press(TRAIN)
     job = operators.state.job
-    check(job is not None, "no job after Train")
+    check(job is not None, f"no job after Train: {operators.message()}")
     while job.status.stage in ("", "prepare") and not job.finished:
         yield 0.1
     check(not job.finished, f"training ended before its second stage: {job.status.state} {job.status.error}")
     yield 1.0
+    shown = operators.state.window_progress.value
+    check(shown is not None and shown >= 20, f"the window manager's progress at stage 2 of 5: {shown}")
     screenshot("02_training.png")
     screenshot("02_training_statusbar.png", crop="statusbar")
     # Another workspace shows the same line (a poll later).
@@ -84,11 +88,9 @@ def steps():
     screenshot("02_training_animation_workspace.png", crop=None)
     ui.window().workspace = layout
     yield 0.5
-    progress = bpy.context.window_manager.autodt.bl_rna.properties["progress"]
-    check(progress.is_readonly, "the progress bar is editable")
+    x, y = yield from ui.find_button(CANCEL)
     cancel_at = time.monotonic()
-    with bpy.context.temp_override(**ui.override()):
-        bpy.ops.autodt.cancel()
+    yield from ui.click(x, y)
     exited = None
     while operators.state.job is not None:
         if exited is None and job.process.poll() is not None:
@@ -104,6 +106,7 @@ def steps():
     check(took < 8.0, f"cancel took {took:.1f} s")
     check(job.status.state == "cancelled", f"state after cancel: {job.status.state}")
     check(not os.path.exists(job.folder), "the job folder stayed")
+    check(not operators.state.window_progress.shown, "the window manager's progress stayed after Cancel")
     log = yield from ui.info_log()
     check("Training cancelled" in log, f"the cancel is not in the Info log: {log!r}")
     yield 0.3
@@ -111,12 +114,13 @@ def steps():
 
     # Train to the end: reported in the Info log, the model ready.
     settings().hyper = helpers.TRAIN_OVERRIDES
-    with bpy.context.temp_override(**ui.override()):
-        check(bpy.ops.autodt.train("INVOKE_DEFAULT") == {"RUNNING_MODAL"}, "Train did not start again")
+    yield from ui.press(TRAIN)
+    check(operators.state.job is not None, f"Train did not start again: {operators.message()}")
     while operators.state.job is not None:
         yield 0.2
     model = settings().model_dir
     check(model, f"no model after training: {operators.message()}")
+    check(not operators.state.window_progress.shown, "the window manager's progress stayed after training")
     log = yield from ui.info_log()
     check("Training finished: the model Tube to Bar is ready" in log,
           f"the end of training is not in the Info log: {log!r}")
@@ -124,10 +128,8 @@ def steps():
     screenshot("04_trained.png")
 
     # Transfer (one undo step), then Ctrl-Z and Ctrl-Shift-Z as keys.
-    with bpy.context.temp_override(**ui.override()):
-        check(bpy.ops.autodt.transfer("INVOKE_DEFAULT", True) == {"FINISHED"},
-              f"Transfer failed: {operators.message()}")
-    check(len(result_keys()) == helpers.FRAMES, "expected a result key per frame")
+    yield from ui.press(TRANSFER)
+    check(len(result_keys()) == helpers.FRAMES, f"expected a result key per frame: {operators.message()}")
     bpy.context.scene.frame_set(20)
     frame20 = list(scene_io.coordinates(result_keys()[19].data))
     yield 0.5
@@ -148,20 +150,18 @@ def steps():
     check(operators.message()[1] == f"wrote {helpers.FRAMES} shape keys to 'Bar'", f"after redo: {operators.message()}")
 
     # Remove Results: one undo step.
-    with bpy.context.temp_override(**ui.override()):
-        check(bpy.ops.autodt.remove_results("INVOKE_DEFAULT", True) == {"FINISHED"}, "Remove Results failed")
-    check(len(result_keys()) == 0, "Remove Results left keys")
+    yield from ui.press(REMOVE)
+    check(len(result_keys()) == 0, f"Remove Results left keys: {operators.message()}")
     check(len(bpy.data.objects["Bar"].data.shape_keys.key_blocks) == helpers.SHAPES, "Remove Results took own keys")
     ui.key("Z", ctrl=True)
     yield 0.5
     check(len(result_keys()) == helpers.FRAMES, "undo of Remove Results did not restore the keys")
-    with bpy.context.temp_override(**ui.override()):
-        bpy.ops.autodt.remove_results("INVOKE_DEFAULT", True)
+    yield from ui.press(REMOVE)
+    check(len(result_keys()) == 0, "Remove Results after undo left keys")
 
     # Point cache: one .pc2 file and a Mesh Cache modifier that plays the same result.
     settings().output_kind = "POINT_CACHE"
-    with bpy.context.temp_override(**ui.override()):
-        check(bpy.ops.autodt.transfer("INVOKE_DEFAULT", True) == {"FINISHED"}, f"point cache: {operators.message()}")
+    yield from ui.press(TRANSFER)
     bar = bpy.data.objects["Bar"]
     modifier = bar.modifiers.get("AutoDT Tube")
     check(modifier is not None and modifier.type == "MESH_CACHE", "no Mesh Cache modifier")
@@ -172,13 +172,13 @@ def steps():
     check(difference < 1e-4, f"the point cache at frame 20 differs from the shape key result by {difference}")
     yield 0.5
     screenshot("07_point_cache.png")
-    with bpy.context.temp_override(**ui.override()):
-        bpy.ops.autodt.remove_results("INVOKE_DEFAULT", True)
+    yield from ui.press(REMOVE)
     check(not bar.modifiers, "Remove Results left the modifier")
     settings().output_kind = "SHAPE_KEYS"
 
     # Live preview: the result follows the current frame without keys, also while playing.
-    settings().live_preview = True
+    yield from ui.press(PREVIEW)
+    check(settings().live_preview, f"Preview did not turn on: {operators.message()}")
     bpy.context.scene.frame_set(20)
     preview = bar.data.shape_keys.key_blocks.get(scene_io.PREVIEW_KEY)
     check(preview is not None, "no preview")
@@ -208,8 +208,8 @@ def steps():
     yield 0.5
     screenshot("08_preview.png")
     ui.scroll_sidebar(-20)
-    with bpy.context.temp_override(**ui.override()):
-        check(bpy.ops.autodt.transfer("INVOKE_DEFAULT", True) == {"FINISHED"}, "Bake failed")
+    yield 0.3
+    yield from ui.press(TRANSFER)  # the button reads Bake
     check(not settings().live_preview and bar.data.shape_keys.key_blocks.get(scene_io.PREVIEW_KEY) is None,
           "Bake left the preview on")
     check(len(result_keys()) == helpers.FRAMES, "Bake did not write the keys")
@@ -240,10 +240,10 @@ def steps():
 
     # The Advanced panel (closed by default) and its list of settings, opened by clicks on their headers.
     yield 0.5
-    yield from ui.toggle_panel(*ui.last_panel_header())
+    yield from ui.click(*ui.last_panel_header())
     ui.scroll_sidebar(40)  # to the end: its last child's header is the sidebar's lowest row
     yield 0.5
-    yield from ui.toggle_panel(*ui.bottom_of_sidebar())
+    yield from ui.click(*ui.bottom_of_sidebar())
     yield 0.5
     screenshot("12_advanced.png")
     ui.scroll_sidebar(40)
@@ -257,6 +257,10 @@ def steps():
                                    "character or train a model for these characters")
     yield 0.5
     screenshot("11_long_error.png")
+    yield from ui.press(DISMISS)
+    check(operators.message() == ("", ""), f"Dismiss left the message: {operators.message()}")
+    yield 0.5  # the panels slide up into the message's place
+    screenshot("13_dismissed.png")
 
 
 ui.run(steps)

@@ -1,6 +1,7 @@
 """Driving a real Blender window (under xvfb-run, with --enable-event-simulate) from a test script:
 a generator of steps run by a timer (each yields the seconds to wait), simulated key and mouse events,
-and screenshots, whole or cropped to a region, under build/blender_tests/shots.
+buttons found and pressed as a person does (press), and screenshots, whole or cropped to a region,
+under build/blender_tests/shots.
 
 Timers run outside the script, so a failure there ends Blender with os._exit(1)."""
 
@@ -41,13 +42,92 @@ def sidebar_override():
 
 
 def move(x, y):
-    window().event_simulate(type="MOUSEMOVE", value="NOTHING", x=int(x), y=int(y))
+    """Moves the pointer to (x, y). Twice: the first move out of a button only lets go of it, and the
+    button under the pointer takes the keys and clicks that follow only after another move (measured
+    on 3.4: a Ctrl+C after one move from a property button onto an operator button copied the
+    property)."""
+    for _ in range(2):
+        window().event_simulate(type="MOUSEMOVE", value="NOTHING", x=int(x), y=int(y))
 
 
 def click(x, y):
+    """Generator: moves the pointer to (x, y), coming from the viewport's middle, then presses and
+    releases the left button there. (A button the pointer has rested on for a while, or just pressed,
+    ignored a press until the pointer had left it: measured in Blender 3.4 under Xvfb.)"""
+    _, region, _ = view3d()
+    move(region.x + region.width // 2, region.y + region.height // 2)
+    yield 0.0
     move(x, y)
+    yield 0.0
     window().event_simulate(type="LEFTMOUSE", value="PRESS", x=int(x), y=int(y))
     window().event_simulate(type="LEFTMOUSE", value="RELEASE", x=int(x), y=int(y))
+    yield 0.3
+
+
+#: Where each sidebar button was last found: what Ctrl+C copies over it -> (x, y).
+_found = {}
+
+
+def _unit():
+    return int(20 * bpy.context.preferences.system.ui_scale)
+
+
+def _copied_at(x, y, is_property):
+    """Generator: what Blender copies with the pointer at (x, y) (returned; "" for nothing): Ctrl+C
+    over an operator button copies its command ("bpy.ops.autodt.train()"), Ctrl+Shift+Alt+C over a
+    property button its full path ('bpy.data.scenes["Scene"].autodt.live_preview'). A disabled button
+    copies nothing."""
+    wm = bpy.context.window_manager
+    wm.clipboard = ""
+    move(x, y)
+    for value in ("PRESS", "RELEASE"):
+        window().event_simulate(type="C", value=value, ctrl=True, shift=is_property, alt=is_property, x=x, y=y)
+    yield 0.0
+    copied = wm.clipboard
+    if copied.startswith("bpy."):
+        _found[copied] = (x, y)
+    return copied
+
+
+def find_button(copied):
+    """Generator: window coordinates of a point on the enabled sidebar button over
+    which Blender copies `copied` (see _copied_at), found with the pointer as a person would find it:
+    the pointer moved over the sidebar row by row, a copy shortcut pressed at each point. Where the
+    button was found before, its column is searched first, nearest rows first (the layout moves up and
+    down as messages come and go); otherwise every row from the top, at three points (the left and
+    right half, the icon at the row's end). A point found is looked at again a moment later: when a
+    panel changes height Blender slides the panels below to their new place over several redraws.
+    Use: x, y = yield from ui.find_button("bpy.ops.autodt.train()")."""
+    for _ in range(3):
+        x, y = yield from _search(copied)
+        yield 0.3
+        if (yield from _copied_at(x, y, not copied.startswith("bpy.ops."))) == copied:
+            return x, y
+    raise AssertionError(f"the button for {copied} keeps moving")
+
+
+def _search(copied):
+    is_property = not copied.startswith("bpy.ops.")
+    _, _, sidebar = view3d()
+    unit = _unit()
+    rows = range(sidebar.y + sidebar.height - unit // 2, sidebar.y, -(unit * 9 // 10))  # every button meets one
+    content = sidebar.width - int(1.3 * unit)  # the tabs take the region's right edge
+    columns = (sidebar.x + int(0.3 * content), sidebar.x + int(0.7 * content), sidebar.x + content - int(1.3 * unit))
+    points = [(x, y) for y in rows for x in columns]
+    if copied in _found:
+        x, last = _found[copied]
+        points = sorted(((x, y) for y in rows if abs(y - last) <= 10 * unit), key=lambda p: abs(p[1] - last)) + points
+    for x, y in points:
+        if (yield from _copied_at(x, y, is_property)) == copied:
+            return x, y
+    raise AssertionError(f"no enabled button for {copied} in the sidebar (disabled, or scrolled out of view)")
+
+
+def press(copied):
+    """Generator: finds the sidebar button for `copied` (see find_button) and clicks it."""
+    x, y = yield from find_button(copied)
+    print(f"press {copied} at ({x}, {y})", flush=True)
+    yield from click(x, y)
 
 
 def key(type, ctrl=False, shift=False, alt=False, over="viewport"):
@@ -113,23 +193,13 @@ def bottom_of_sidebar():
     return sidebar.x + sidebar.width // 2, sidebar.y + int(12 * bpy.context.preferences.system.ui_scale)
 
 
-def toggle_panel(x, y):
-    """Generator: opens or closes the panel whose header is at (x, y), a click on the header once the
-    pointer has arrived there."""
-    move(x, y)
-    yield 0.3
-    click(x, y)
-    yield 0.5
-
-
 def open_sidebar_tab():
     """Opens the sidebar and clicks its third tab (Tool, View, AutoDT) where factory settings draw it."""
     area, _, _ = view3d()
     area.spaces[0].show_region_ui = True
     yield 0.5
     _, _, sidebar = view3d()
-    click(sidebar.x + sidebar.width - 9, sidebar.y + sidebar.height - 121)
-    yield 0.5
+    yield from click(sidebar.x + sidebar.width - 9, sidebar.y + sidebar.height - 121)
 
 
 def screenshot(name, crop="sidebar"):
