@@ -89,8 +89,7 @@ def steps():
     ui.window().workspace = layout
     yield 0.5
     x, y = yield from ui.find_button(CANCEL)
-    cancel_at = time.monotonic()
-    yield from ui.click(x, y)
+    cancel_at = yield from ui.click(x, y)
     exited = None
     while operators.state.job is not None:
         if exited is None and job.process.poll() is not None:
@@ -100,10 +99,10 @@ def steps():
     exited = took if exited is None else exited  # it exited and was settled between two looks
     print(f"cancel took {took:.2f} s, the worker exited after {exited} s (load: {os.getloadavg()[0]:.1f})",
           flush=True)
-    # The worker gets CANCEL_GRACE_S to stop before it is killed; the timer polls every 0.2 s, and
-    # under Xvfb on a loaded machine a redraw of the window can hold the timers back by a second or more.
-    check(exited < 5.0, f"the worker ran {exited:.1f} s after Cancel")
-    check(took < 8.0, f"cancel took {took:.1f} s")
+    # Measured from the press: 0.45-0.75 s at a load of 4 (the worker stops within 0.3 s; the timer
+    # polls every 0.2 s). A redraw in software OpenGL on a loaded machine can hold the timers back.
+    check(exited < 3.0, f"the worker ran {exited:.1f} s after Cancel")
+    check(took < 4.0, f"cancel took {took:.1f} s")
     check(job.status.state == "cancelled", f"state after cancel: {job.status.state}")
     check(not os.path.exists(job.folder), "the job folder stayed")
     check(not operators.state.window_progress.shown, "the window manager's progress stayed after Cancel")

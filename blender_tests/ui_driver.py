@@ -51,17 +51,19 @@ def move(x, y):
 
 
 def click(x, y):
-    """Generator: moves the pointer to (x, y), coming from the viewport's middle, then presses and
-    releases the left button there. (A button the pointer has rested on for a while, or just pressed,
-    ignored a press until the pointer had left it: measured in Blender 3.4 under Xvfb.)"""
-    _, region, _ = view3d()
-    move(region.x + region.width // 2, region.y + region.height // 2)
+    """Generator: moves the pointer to (x, y), coming from the status bar, then presses and releases
+    the left button there; returns the time.monotonic() of the press. (A button the pointer has
+    rested on for a while, or just pressed, ignored a press until the pointer had left it: measured in
+    Blender 3.4 under Xvfb. The status bar, unlike the viewport, costs nothing to redraw.)"""
+    move(window().width // 2, _unit() // 2)
     yield 0.0
     move(x, y)
     yield 0.0
     window().event_simulate(type="LEFTMOUSE", value="PRESS", x=int(x), y=int(y))
     window().event_simulate(type="LEFTMOUSE", value="RELEASE", x=int(x), y=int(y))
+    pressed = time.monotonic()
     yield 0.3
+    return pressed
 
 
 #: Where each sidebar button was last found: what Ctrl+C copies over it -> (x, y).

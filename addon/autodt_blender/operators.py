@@ -68,12 +68,19 @@ def message(scene=None):
 
 
 def redraw():
+    """Redraws the panel (the 3D viewports' sidebars) and the status bar, not the viewports themselves:
+    training redraws this every poll, and a viewport's redraw in software OpenGL took a second or more
+    (it held back Cancel and every other click while training ran)."""
     wm = getattr(bpy.context, "window_manager", None)
     if wm is None:
         return
     for window in wm.windows:
         for area in window.screen.areas:
-            if area.type in ("VIEW_3D", "STATUSBAR"):
+            if area.type == "VIEW_3D":
+                for region in area.regions:
+                    if region.type == "UI":
+                        region.tag_redraw()
+            elif area.type == "STATUSBAR":
                 area.tag_redraw()
 
 
