@@ -14,7 +14,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "addon"))
 
 from autodt_blender import progress_text  # noqa: E402
-from autodt_blender.core import cache, job_folder, npy, shapes, worker_process  # noqa: E402
+from autodt_blender.core import cache, job_folder, npy, point_caches, shapes, worker_process  # noqa: E402
 from autodt_blender.core.window_progress import WindowProgress  # noqa: E402
 
 
@@ -216,6 +216,30 @@ class WorkerProcess(unittest.TestCase):
         self.assertFalse(os.path.exists(j.folder))
 
 
+class PointCaches(unittest.TestCase):
+    def test_files_follow_the_modifiers_that_play_them(self):
+        folder = tempfile.mkdtemp()
+        walk, run = os.path.join(folder, "Bar-walk-1.pc2"), os.path.join(folder, "Bar-run-2.pc2")
+        for path in (walk, run):
+            with open(path, "w") as f:
+                f.write(os.path.basename(path))
+        known = {walk, run}
+        # Remove Results took walk's modifier: its file moves aside, run's stays.
+        self.assertEqual(point_caches.reconcile(known, {run}), [walk])
+        self.assertFalse(os.path.exists(walk))
+        with open(point_caches.removed_path(walk)) as f:
+            self.assertEqual(f.read(), "Bar-walk-1.pc2")
+        # Undo brought the modifier back: so is its file.
+        self.assertEqual(point_caches.reconcile(known, {walk, run}), [])
+        self.assertTrue(os.path.isfile(walk))
+        self.assertFalse(os.path.exists(point_caches.removed_path(walk)))
+        # Both removed, the file left as saved: gone for good.
+        self.assertEqual(point_caches.reconcile(known, set()), [run, walk])
+        point_caches.purge(known, set())
+        self.assertEqual(os.listdir(os.path.join(folder, point_caches.REMOVED_FOLDER)), [])
+        self.assertEqual(sorted(os.listdir(folder)), [point_caches.REMOVED_FOLDER])
+
+
 class ModelKeys(unittest.TestCase):
     def test_key_depends_on_every_input(self):
         src, tgt = data("s", 3), data("t", 2)
@@ -242,6 +266,6 @@ if __name__ == "__main__":
     if "bpy" in sys.modules:
         sys.path.insert(0, HERE)
         import helpers
-        helpers.run(Npy, SetChecks, JobFiles, Progress, WorkerProcess, ModelKeys, Interpreter)
+        helpers.run(Npy, SetChecks, JobFiles, Progress, WorkerProcess, PointCaches, ModelKeys, Interpreter)
     else:
         unittest.main()

@@ -15,7 +15,7 @@ import bpy  # noqa: E402
 
 helpers.enable_addon()
 from autodt_blender import native, operators, pipeline, scene_io  # noqa: E402
-from autodt_blender.core import cache  # noqa: E402
+from autodt_blender.core import cache, point_caches  # noqa: E402
 
 MODELS = helpers.temp_dir()
 FRAMES = helpers.FRAMES
@@ -160,6 +160,21 @@ class TrainAndTransfer(unittest.TestCase):
         self.assertEqual(bpy.ops.autodt.remove_results(), {"FINISHED"})
         self.assertEqual(len(keys_of(bar)), count)
         self.assertEqual(operators.message()[1], f"removed {FRAMES} shape keys from 'Bar'")
+
+    def test_point_cache_file_goes_aside_with_remove_results_and_for_good_once_left_saved(self):
+        self.settings.output_kind = "POINT_CACHE"
+        self.settings.cache_dir = helpers.temp_dir()
+        self.assertEqual(bpy.ops.autodt.transfer(), {"FINISHED"})
+        bar = bpy.data.objects["Bar"]
+        path = scene_io.point_cache_path(bar, bar.modifiers["AutoDT Tube"])
+        self.assertTrue(os.path.isfile(path))
+        self.assertEqual(bpy.ops.autodt.remove_results(), {"FINISHED"})
+        self.assertFalse(os.path.exists(path))
+        self.assertTrue(os.path.isfile(point_caches.removed_path(path)))
+        self.assertIn("its point cache file went into the folder 'removed' beside it", operators.message()[1])
+        bpy.ops.wm.save_as_mainfile(filepath=os.path.join(helpers.temp_dir(), "removed.blend"))
+        bpy.ops.wm.read_homefile()  # leaving a saved file: no undo step can want it any more
+        self.assertFalse(os.path.exists(point_caches.removed_path(path)))
 
     def test_load_model(self):
         self.settings.model_dir = ""

@@ -21,6 +21,7 @@ import bpy  # noqa: E402
 helpers.open_sample_scene()
 helpers.enable_addon()
 from autodt_blender import operators, scene_io  # noqa: E402
+from autodt_blender.core import point_caches  # noqa: E402
 
 MODELS = helpers.temp_dir()
 TRAIN, CANCEL, TRANSFER = "bpy.ops.autodt.train()", "bpy.ops.autodt.cancel()", "bpy.ops.autodt.transfer()"
@@ -171,8 +172,23 @@ def steps():
     check(difference < 1e-4, f"the point cache at frame 20 differs from the shape key result by {difference}")
     yield 0.5
     screenshot("07_point_cache.png")
+    cache_file = scene_io.point_cache_path(bar, modifier)
+    removed_file = point_caches.removed_path(cache_file)
     yield from ui.press(REMOVE)
     check(not bar.modifiers, "Remove Results left the modifier")
+    check(not os.path.exists(cache_file) and os.path.isfile(removed_file),
+          f"Remove Results did not move the point cache aside: {operators.message()}")
+    # The file follows the modifier through undo and redo.
+    ui.key("Z", ctrl=True)
+    yield 0.5
+    bar = bpy.data.objects["Bar"]
+    check(bar.modifiers.get("AutoDT Tube") is not None and os.path.isfile(cache_file),
+          "undo of Remove Results did not bring back the modifier and its point cache")
+    ui.key("Z", ctrl=True, shift=True)
+    yield 0.5
+    bar = bpy.data.objects["Bar"]
+    check(not bar.modifiers and not os.path.exists(cache_file) and os.path.isfile(removed_file),
+          "redo of Remove Results left the modifier or its point cache")
     settings().output_kind = "SHAPE_KEYS"
 
     # Live preview: the result follows the current frame without keys, also while playing.

@@ -15,7 +15,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from . import native, pipeline, progress_text, scene_io
-from .core import worker_process
+from .core import point_caches, worker_process
 from .core.window_progress import WindowProgress
 from .core.shapes import InputError, parse_overrides
 
@@ -47,6 +47,7 @@ class PanelState:
         self.job = None          # core.worker_process.TrainJob while training
         self.job_scene = ""      # scene whose settings started it
         self.previewing = False  # inside the frame-change handler
+        self.point_caches = set()  # point cache files written or played in this session (absolute paths)
         self.preview_seconds = []  # (time.monotonic(), seconds) per previewed frame, the last 1000
 
 
@@ -251,6 +252,30 @@ def refresh_model(scene):
     return settings.model_dir
 
 
+def sync_point_caches():
+    """Keeps the point cache files in step with the modifiers that play them (core/point_caches.py)
+    after a transfer, Remove Results, undo, redo and opening a file. Returns the files moved away."""
+    played = scene_io.played_point_caches()
+    state.point_caches |= played
+    try:
+        return point_caches.reconcile(state.point_caches, played)
+    except OSError as error:
+        set_message("ERROR", f"cannot move a point cache file: {error}")
+        return []
+
+
+@persistent
+def on_load_pre(*_):
+    """Leaving a file saved as it is: no undo step can want the removed point caches any more (a file
+    with unsaved changes keeps them: its saved state may play them, and opening it brings them back)."""
+    if not bpy.data.is_dirty:
+        try:
+            point_caches.purge(state.point_caches, scene_io.played_point_caches())
+        except OSError:
+            pass  # they stay in their removed folder
+    state.point_caches.clear()
+
+
 @persistent
 def on_load(*_):
     for scene in bpy.data.scenes:
@@ -258,12 +283,15 @@ def on_load(*_):
             scene.autodt.message_level = scene.autodt.message_text = ""
             if scene.autodt.live_preview:
                 scene.autodt.live_preview = False
+    sync_point_caches()
     refresh_model(bpy.context.scene)
 
 
 @persistent
 def on_undo_redo(*_):
-    """After undo or redo the settings are the restored ones: find their model when it has none."""
+    """After undo or redo the settings are the restored ones: find their model when it has none; the
+    point cache files follow the restored modifiers."""
+    sync_point_caches()
     scene = bpy.context.scene
     if scene is not None and hasattr(scene, "autodt") and not scene.autodt.model_dir:
         refresh_model(scene)
@@ -425,6 +453,8 @@ class AUTODT_OT_transfer(bpy.types.Operator):
         except OSError as error:
             return fail(self, f"cannot write the point cache: {error}")
         if settings.output_kind == "POINT_CACHE":
+            state.point_caches.add(os.path.normpath(written[0]))
+            sync_point_caches()  # the file of a result it replaced goes
             text = f"wrote the point cache {os.path.basename(written[0])} and a Mesh Cache modifier on '{obj.name}'"
         else:
             text = f"wrote {len(written)} shape keys to '{obj.name}'"
@@ -450,10 +480,16 @@ class AUTODT_OT_remove_results(bpy.types.Operator):
         if settings.live_preview:
             settings.live_preview = False
         obj = scene_io.result_object(settings)
+        state.point_caches |= scene_io.played_point_caches()
         keys, modifiers = scene_io.remove_results(obj)
+        moved = sync_point_caches()
         parts = [f"{keys} shape keys"] if keys else []
         parts += [f"{modifiers} Mesh Cache modifier{'s' if modifiers > 1 else ''}"] if modifiers else []
         text = f"removed {' and '.join(parts)} from '{obj.name}'"
+        if moved:
+            text += f"; its point cache file{'s' if len(moved) > 1 else ''} went into the folder " \
+                    f"'{point_caches.REMOVED_FOLDER}' beside {'them' if len(moved) > 1 else 'it'} (undo brings " \
+                    f"{'them' if len(moved) > 1 else 'it'} back)"
         set_message("INFO", text)
         self.report({"INFO"}, text)
         return {"FINISHED"}
@@ -512,8 +548,8 @@ class AUTODT_OT_report(bpy.types.Operator):
 classes = (AUTODT_OT_train, AUTODT_OT_cancel, AUTODT_OT_load_model, AUTODT_OT_transfer, AUTODT_OT_remove_results,
            AUTODT_OT_add_override, AUTODT_OT_dismiss, AUTODT_OT_report)
 
-_handlers = (("load_post", on_load), ("undo_post", on_undo_redo), ("redo_post", on_undo_redo),
-             ("frame_change_post", on_frame_change))
+_handlers = (("load_pre", on_load_pre), ("load_post", on_load), ("undo_post", on_undo_redo),
+             ("redo_post", on_undo_redo), ("frame_change_post", on_frame_change))
 
 
 def stop_job():

@@ -2,6 +2,7 @@
 sets the scene settings name, resolve the training configuration, find or train the model for them,
 write the result (bpy, no UI)."""
 
+import hashlib
 import os
 import shutil
 import tempfile
@@ -188,7 +189,10 @@ def transfer(settings, context, model_folder_path, progress=None):
         os.makedirs(folder, exist_ok=True)
         if settings.result_mode == "COPY":
             target = scene_io.make_copy(target, context)
-        path = os.path.join(folder, f"{cache.clean_name(target.name)}-{cache.clean_name(tag)}.pc2")
+        # Named after its content too: undo can bring back a modifier that plays an earlier result,
+        # whose file must still be that result's (see core/point_caches.py).
+        digest = hashlib.sha256(b"".join(r.tobytes() for r in results)).hexdigest()[:10]
+        path = os.path.join(folder, f"{cache.clean_name(target.name)}-{cache.clean_name(tag)}-{digest}.pc2")
         scene_io.write_point_cache(target, results, frames, tag, path)
         return target, [path]
     if settings.result_mode == "COPY":

@@ -256,9 +256,20 @@ def result_names(obj):
             [m.name for m in obj.modifiers if m.type == "MESH_CACHE" and m.name.startswith(CACHE_MODIFIER_PREFIX)])
 
 
+def point_cache_path(obj, modifier):
+    return os.path.normpath(bpy.path.abspath(modifier.filepath, library=obj.library))
+
+
+def played_point_caches():
+    """The files the Mesh Cache modifiers autodt added play, as absolute paths, over all objects."""
+    return {point_cache_path(obj, m) for obj in bpy.data.objects for m in obj.modifiers
+            if m.type == "MESH_CACHE" and m.name.startswith(CACHE_MODIFIER_PREFIX)}
+
+
 def remove_results(obj):
     """Removes every shape key autodt wrote on obj (results and the preview) with its animation curves,
-    and its Mesh Cache modifiers (their .pc2 files stay on disk). Returns (keys, modifiers) removed."""
+    and its Mesh Cache modifiers (their files are the caller's: core/point_caches.py). Returns (keys,
+    modifiers) removed."""
     key_names, modifier_names = result_names(obj)
     keys = obj.data.shape_keys
     if key_names:
