@@ -171,7 +171,7 @@ class TrainAndTransfer(unittest.TestCase):
         self.assertEqual(bpy.ops.autodt.remove_results(), {"FINISHED"})
         self.assertFalse(os.path.exists(path))
         self.assertTrue(os.path.isfile(point_caches.removed_path(path)))
-        self.assertIn("its point cache file went into the folder 'removed' beside it", operators.message()[1])
+        self.assertEqual(operators.message()[1], "removed 1 Mesh Cache modifier from 'Bar'; its file moved to 'removed'")
         bpy.ops.wm.save_as_mainfile(filepath=os.path.join(helpers.temp_dir(), "removed.blend"))
         bpy.ops.wm.read_homefile()  # leaving a saved file: no undo step can want it any more
         self.assertFalse(os.path.exists(point_caches.removed_path(path)))

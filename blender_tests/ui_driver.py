@@ -92,20 +92,24 @@ def _copied_at(x, y, is_property):
 
 
 def find_button(copied):
-    """Generator: window coordinates of a point on the enabled sidebar button over
-    which Blender copies `copied` (see _copied_at), found with the pointer as a person would find it:
-    the pointer moved over the sidebar row by row, a copy shortcut pressed at each point. Where the
-    button was found before, its column is searched first, nearest rows first (the layout moves up and
-    down as messages come and go); otherwise every row from the top, at three points (the left and
-    right half, the icon at the row's end). A point found is looked at again a moment later: when a
-    panel changes height Blender slides the panels below to their new place over several redraws.
-    Use: x, y = yield from ui.find_button("bpy.ops.autodt.train()")."""
-    for _ in range(3):
-        x, y = yield from _search(copied)
+    """Generator: window coordinates of a point on the enabled sidebar button over which Blender
+    copies `copied` (see _copied_at), found with the pointer as a person would find it: the pointer
+    moved over the sidebar row by row, a copy shortcut pressed at each point. Where the button was
+    found before, its column is searched first, nearest rows first (the layout moves up and down as
+    messages come and go); otherwise every row from the top, at three points (the left and right half,
+    the icon at the row's end); not found, the sidebar is scrolled on. A point found is looked at again
+    a moment later: when a panel changes height Blender slides the panels below to their new place over
+    several redraws. Use: x, y = yield from ui.find_button("bpy.ops.autodt.train()")."""
+    for _ in range(6):
+        found = yield from _search(copied)
+        if found is None:  # below the sidebar's end, perhaps: scroll on
+            scroll_sidebar(4)
+            yield 0.3
+            continue
         yield 0.3
-        if (yield from _copied_at(x, y, not copied.startswith("bpy.ops."))) == copied:
-            return x, y
-    raise AssertionError(f"the button for {copied} keeps moving")
+        if (yield from _copied_at(*found, not copied.startswith("bpy.ops."))) == copied:
+            return found
+    raise AssertionError(f"no enabled button for {copied} in the sidebar (disabled, or it keeps moving)")
 
 
 def _search(copied):
@@ -122,7 +126,7 @@ def _search(copied):
     for x, y in points:
         if (yield from _copied_at(x, y, is_property)) == copied:
             return x, y
-    raise AssertionError(f"no enabled button for {copied} in the sidebar (disabled, or scrolled out of view)")
+    return None
 
 
 def press(copied):
