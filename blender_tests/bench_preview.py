@@ -57,7 +57,9 @@ def steps():
         yield next(run)
         fps = next(run)
         handler = operators.state.preview_seconds
-        ms = 1000 * sum(t for _, t in handler) / len(handler) if handler else 0.0
+        ms = {step: 1000 * sum(steps.get(step, 0.0) for _, _, steps in handler) / len(handler) if handler else 0.0
+              for step in ("read", "transfer", "show")}
+        ms["handler"] = 1000 * sum(t for _, t, _ in handler) / len(handler) if handler else 0.0
         results.append((preview, fps, len(handler), ms))
     ui.screenshot("bench_preview.png", crop=None)
     tube, bar = bpy.data.objects["Tube"], bpy.data.objects["Bar"]
@@ -65,11 +67,15 @@ def steps():
           f"scene at 24 fps, {PLAY_S:.0f} s of playback each, window {bpy.context.window.width}x"
           f"{bpy.context.window.height} under Xvfb")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"{'preview':<8} {'fps':>6} {'frames previewed':>17} {'ms per frame (handler)':>23} "
-          f"{'fps the handler allows':>23}")
+    print("handler: the frame-change handler (read: the animation's shape at this frame; transfer; show: the "
+          "result written into the preview key); frame: 1000 / fps; rest: the frame less the handler (Blender "
+          "evaluating and redrawing)")
+    print(f"{'preview':<8} {'fps':>5} {'frames':>6} {'handler ms':>10} {'read':>6} {'transfer':>8} {'show':>6} "
+          f"{'frame ms':>8} {'rest ms':>7}")
     for preview, fps, count, ms in results:
-        bound = f"{1000 / ms:.1f}" if ms else "-"
-        print(f"{'on' if preview else 'off':<8} {fps:6.1f} {count:17d} {ms:23.1f} {bound:>23}")
+        frame = 1000 / fps if fps else 0.0
+        print(f"{'on' if preview else 'off':<8} {fps:5.1f} {count:6d} {ms['handler']:10.1f} {ms['read']:6.1f} "
+              f"{ms['transfer']:8.1f} {ms['show']:6.1f} {frame:8.1f} {frame - ms['handler']:7.1f}")
     sys.stdout.flush()
 
 

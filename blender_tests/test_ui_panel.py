@@ -216,7 +216,7 @@ def steps():
     check(settings().live_preview, f"the preview went off: {operators.message()}")
     check(frames >= 5, f"only {frames} previewed frames in {played:.1f} s of playback (frame {first} -> "
                        f"{bpy.context.scene.frame_current})")
-    mean_ms = 1000 * sum(s for _, s in operators.state.preview_seconds) / frames
+    mean_ms = 1000 * sum(s for _, s, _ in operators.state.preview_seconds) / frames
     print(f"live preview while playing ({len(bar.data.vertices)} vertices): {frames / played:.1f} fps, "
           f"{mean_ms:.1f} ms per frame in the handler", flush=True)
     ui.scroll_sidebar(20)

@@ -48,7 +48,9 @@ class PanelState:
         self.job_scene = ""      # scene whose settings started it
         self.previewing = False  # inside the frame-change handler
         self.point_caches = set()  # point cache files written or played in this session (absolute paths)
-        self.preview_seconds = []  # (time.monotonic(), seconds) per previewed frame, the last 1000
+        # (time.monotonic(), seconds, {step: seconds} as pipeline.preview returns) per previewed frame,
+        # the last 1000.
+        self.preview_seconds = []
 
 
 state = PanelState()
@@ -305,14 +307,15 @@ def on_frame_change(scene, depsgraph=None):
         return
     state.previewing = True
     started = time.perf_counter()
+    steps = {}
     try:
-        pipeline.preview(settings, scene, depsgraph or bpy.context.evaluated_depsgraph_get())
+        steps = pipeline.preview(settings, scene, depsgraph or bpy.context.evaluated_depsgraph_get())
     except user_errors() as error:
         settings.live_preview = False
         set_message("ERROR", str(error), scene)
     finally:
         state.previewing = False
-    state.preview_seconds.append((time.monotonic(), time.perf_counter() - started))
+    state.preview_seconds.append((time.monotonic(), time.perf_counter() - started, steps))
     del state.preview_seconds[:-1000]
 
 
@@ -487,9 +490,7 @@ class AUTODT_OT_remove_results(bpy.types.Operator):
         parts += [f"{modifiers} Mesh Cache modifier{'s' if modifiers > 1 else ''}"] if modifiers else []
         text = f"removed {' and '.join(parts)} from '{obj.name}'"
         if moved:
-            text += f"; its point cache file{'s' if len(moved) > 1 else ''} went into the folder " \
-                    f"'{point_caches.REMOVED_FOLDER}' beside {'them' if len(moved) > 1 else 'it'} (undo brings " \
-                    f"{'them' if len(moved) > 1 else 'it'} back)"
+            text += f"; {'their files' if len(moved) > 1 else 'its file'} moved to '{point_caches.REMOVED_FOLDER}'"
         set_message("INFO", text)
         self.report({"INFO"}, text)
         return {"FINISHED"}

@@ -6,6 +6,7 @@ import hashlib
 import os
 import shutil
 import tempfile
+import time
 
 import bpy
 
@@ -213,17 +214,20 @@ def cache_dir(settings, context):
 
 def preview(settings, scene, depsgraph):
     """Live preview of the current frame: transfers the animation's shape at this frame and shows it on
-    the result object (no keys written). Returns the number of vertices shown, 0 when there is nothing
-    to show (no model, no shape at this frame). Raises InputError or the native error."""
+    the result object (no keys written). Returns the seconds its steps took: {"read": the animation's
+    shape, "transfer", "show": the result written into the preview key}, {} when there was nothing to
+    show at this frame. Raises InputError or the native error."""
     if not settings.model_dir:
         raise InputError("live preview needs a model: train one or load a trained model first")
     model = load_model(settings.model_dir)
     target = scene_io.result_object(settings)
     if target is None or target.type != "MESH":
         raise InputError("live preview: choose the mesh object that receives the result")
+    started = time.perf_counter()
     coords = scene_io.current_shape(settings.animation, scene, depsgraph)
     if coords is None:
-        return 0
+        return {}
+    read = time.perf_counter()
     info = model.info
     if len(coords) // 3 != info["source_vertices"] or len(target.data.vertices) != info["target_vertices"]:
         raise InputError(f"live preview: the model was trained for other meshes (source {info['source_vertices']}, "
@@ -232,5 +236,6 @@ def preview(settings, scene, depsgraph):
     # synchronisation made a frame ten times slower (16 ms on one thread, 150-180 ms on two, 530 -> 254
     # vertices, 2 loaded cores).
     (result,) = native.transfer(model, [coords], root_motion=settings.root_motion, threads=1)
+    transferred = time.perf_counter()
     scene_io.show_preview(target, result)
-    return len(result) // 3
+    return {"read": read - started, "transfer": transferred - read, "show": time.perf_counter() - transferred}
