@@ -139,7 +139,7 @@ def steps():
     screenshot("05_transferred_scrolled.png")
     ui.scroll_sidebar(-20)
     ui.key("Z", ctrl=True)
-    yield 0.5
+    yield 1.0  # the panels slide into place after the message's change
     check(len(result_keys()) == 0, f"after Ctrl-Z the Bar still has {len(result_keys())} result keys")
     check(settings().model_dir == model, f"Ctrl-Z forgot the model: '{settings().model_dir}'")
     check(operators.message()[1].startswith("Training finished"), f"message after undo: {operators.message()}")
