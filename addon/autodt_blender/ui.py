@@ -88,7 +88,7 @@ def draw_message(layout, context):
         return
     box = layout.box()
     box.alert = level == "ERROR"
-    first = wrap(text, _label_width(context, margin=110))[0]
+    first = wrap(text, _label_width(context, margin=130))[0]  # less the Dismiss button
     rest = text[len(first):].strip()
     row = box.row(align=True)
     row.label(text=first, icon="ERROR" if level == "ERROR" else "INFO")
