@@ -15,7 +15,8 @@ import bpy
 from bpy.app.handlers import persistent
 
 from . import native, pipeline, progress_text, scene_io
-from .core import worker_process
+from .core import point_caches, worker_process
+from .core.window_progress import WindowProgress
 from .core.shapes import InputError, parse_overrides
 
 POLL_INTERVAL_S = 0.2
@@ -23,15 +24,33 @@ POLL_INTERVAL_S = 0.2
 RECHECK_DELAY_S = 0.3
 
 
+def _on_window_manager(name):
+    """A call of the window manager's method `name` as it is when called (opening a file may replace
+    the window manager's Python object), nothing when there is none."""
+    def call(*args):
+        wm = bpy.context.window_manager
+        if wm is not None:
+            getattr(wm, name)(*args)
+    return call
+
+
 class PanelState:
-    """What is not saved with the file: the running job, and the live preview's timings."""
+    """What is not saved with the file: the running job, its progress in the window manager, and the
+    live preview's timings."""
 
     def __init__(self):
+        # Training's progress as a whole, 0-100, while a job runs (the cursor shows it in Blender 3.4).
+        self.window_progress = WindowProgress(_on_window_manager("progress_begin"),
+                                              _on_window_manager("progress_update"),
+                                              _on_window_manager("progress_end"))
         self.status_workspaces = set()  # names of the workspaces whose status bar shows training
         self.job = None          # core.worker_process.TrainJob while training
         self.job_scene = ""      # scene whose settings started it
         self.previewing = False  # inside the frame-change handler
-        self.preview_seconds = []  # (time.monotonic(), seconds) per previewed frame, the last 1000
+        self.point_caches = set()  # point cache files written or played in this session (absolute paths)
+        # (time.monotonic(), seconds, {step: seconds} as pipeline.preview returns) per previewed frame,
+        # the last 1000.
+        self.preview_seconds = []
 
 
 state = PanelState()
@@ -52,12 +71,19 @@ def message(scene=None):
 
 
 def redraw():
+    """Redraws the panel (the 3D viewports' sidebars) and the status bar, not the viewports themselves:
+    training redraws this every poll, and a viewport's redraw in software OpenGL took a second or more
+    (it held back Cancel and every other click while training ran)."""
     wm = getattr(bpy.context, "window_manager", None)
     if wm is None:
         return
     for window in wm.windows:
         for area in window.screen.areas:
-            if area.type in ("VIEW_3D", "STATUSBAR"):
+            if area.type == "VIEW_3D":
+                for region in area.regions:
+                    if region.type == "UI":
+                        region.tag_redraw()
+            elif area.type == "STATUSBAR":
                 area.tag_redraw()
 
 
@@ -88,10 +114,12 @@ def _clear_left_status():
 
 
 def follow(job):
-    """One look at a running job from the operator or the timer: the panel and the status bar."""
+    """One look at a running job from the operator or the timer: the panel, the status bar and the
+    window manager's progress."""
     job.poll()
     if not job.finished:
         show_status(progress_text.status_bar_line(job.status))
+        state.window_progress.show(progress_text.overall_percent(job.status))
         redraw()
 
 
@@ -169,6 +197,7 @@ def finish_job(job):
     status = job.status
     state.job = None
     show_status(None)
+    state.window_progress.end()
     scene = bpy.data.scenes.get(state.job_scene) or bpy.context.scene
     if status.state == "done":
         scene.autodt.model_dir = job.model_dir
@@ -225,6 +254,30 @@ def refresh_model(scene):
     return settings.model_dir
 
 
+def sync_point_caches():
+    """Keeps the point cache files in step with the modifiers that play them (core/point_caches.py)
+    after a transfer, Remove Results, undo, redo and opening a file. Returns the files moved away."""
+    played = scene_io.played_point_caches()
+    state.point_caches |= played
+    try:
+        return point_caches.reconcile(state.point_caches, played)
+    except OSError as error:
+        set_message("ERROR", f"cannot move a point cache file: {error}")
+        return []
+
+
+@persistent
+def on_load_pre(*_):
+    """Leaving a file saved as it is: no undo step can want the removed point caches any more (a file
+    with unsaved changes keeps them: its saved state may play them, and opening it brings them back)."""
+    if not bpy.data.is_dirty:
+        try:
+            point_caches.purge(state.point_caches, scene_io.played_point_caches())
+        except OSError:
+            pass  # they stay in their removed folder
+    state.point_caches.clear()
+
+
 @persistent
 def on_load(*_):
     for scene in bpy.data.scenes:
@@ -232,12 +285,15 @@ def on_load(*_):
             scene.autodt.message_level = scene.autodt.message_text = ""
             if scene.autodt.live_preview:
                 scene.autodt.live_preview = False
+    sync_point_caches()
     refresh_model(bpy.context.scene)
 
 
 @persistent
 def on_undo_redo(*_):
-    """After undo or redo the settings are the restored ones: find their model when it has none."""
+    """After undo or redo the settings are the restored ones: find their model when it has none; the
+    point cache files follow the restored modifiers."""
+    sync_point_caches()
     scene = bpy.context.scene
     if scene is not None and hasattr(scene, "autodt") and not scene.autodt.model_dir:
         refresh_model(scene)
@@ -251,14 +307,15 @@ def on_frame_change(scene, depsgraph=None):
         return
     state.previewing = True
     started = time.perf_counter()
+    steps = {}
     try:
-        pipeline.preview(settings, scene, depsgraph or bpy.context.evaluated_depsgraph_get())
+        steps = pipeline.preview(settings, scene, depsgraph or bpy.context.evaluated_depsgraph_get())
     except user_errors() as error:
         settings.live_preview = False
         set_message("ERROR", str(error), scene)
     finally:
         state.previewing = False
-    state.preview_seconds.append((time.monotonic(), time.perf_counter() - started))
+    state.preview_seconds.append((time.monotonic(), time.perf_counter() - started, steps))
     del state.preview_seconds[:-1000]
 
 
@@ -323,8 +380,11 @@ class AUTODT_OT_train(bpy.types.Operator):
         return {"FINISHED"} if done else {"CANCELLED"}
 
     def cancel(self, context):
-        """The window dropped this operator (another file was opened): a timer follows the job instead."""
+        """The window dropped this operator (another file was opened): a timer follows the job instead.
+        The progress is ended here, in the window it was begun in; the timer's first look begins it
+        again in the window the file brought."""
         self._stop_timer(context)
+        state.window_progress.end()
         if state.job is not None and not bpy.app.timers.is_registered(poll_job):
             bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S, persistent=True)
 
@@ -396,6 +456,8 @@ class AUTODT_OT_transfer(bpy.types.Operator):
         except OSError as error:
             return fail(self, f"cannot write the point cache: {error}")
         if settings.output_kind == "POINT_CACHE":
+            state.point_caches.add(os.path.normpath(written[0]))
+            sync_point_caches()  # the file of a result it replaced goes
             text = f"wrote the point cache {os.path.basename(written[0])} and a Mesh Cache modifier on '{obj.name}'"
         else:
             text = f"wrote {len(written)} shape keys to '{obj.name}'"
@@ -421,10 +483,14 @@ class AUTODT_OT_remove_results(bpy.types.Operator):
         if settings.live_preview:
             settings.live_preview = False
         obj = scene_io.result_object(settings)
+        state.point_caches |= scene_io.played_point_caches()
         keys, modifiers = scene_io.remove_results(obj)
+        moved = sync_point_caches()
         parts = [f"{keys} shape keys"] if keys else []
         parts += [f"{modifiers} Mesh Cache modifier{'s' if modifiers > 1 else ''}"] if modifiers else []
         text = f"removed {' and '.join(parts)} from '{obj.name}'"
+        if moved:
+            text += f"; {'their files' if len(moved) > 1 else 'its file'} moved to '{point_caches.REMOVED_FOLDER}'"
         set_message("INFO", text)
         self.report({"INFO"}, text)
         return {"FINISHED"}
@@ -483,12 +549,13 @@ class AUTODT_OT_report(bpy.types.Operator):
 classes = (AUTODT_OT_train, AUTODT_OT_cancel, AUTODT_OT_load_model, AUTODT_OT_transfer, AUTODT_OT_remove_results,
            AUTODT_OT_add_override, AUTODT_OT_dismiss, AUTODT_OT_report)
 
-_handlers = (("load_post", on_load), ("undo_post", on_undo_redo), ("redo_post", on_undo_redo),
-             ("frame_change_post", on_frame_change))
+_handlers = (("load_pre", on_load_pre), ("load_post", on_load), ("undo_post", on_undo_redo),
+             ("redo_post", on_undo_redo), ("frame_change_post", on_frame_change))
 
 
 def stop_job():
-    """Stops a running job and waits for its worker to end (add-on disabled, Blender quitting)."""
+    """Stops a running job and waits for its worker to end (add-on disabled, Blender quitting; touches
+    no bpy: at exit the window manager may be gone)."""
     if state.job is not None:
         state.job.cancel()
         try:
@@ -515,6 +582,7 @@ def unregister():
     for timer in (poll_job, _recheck, _clear_left_status):
         if bpy.app.timers.is_registered(timer):
             bpy.app.timers.unregister(timer)
+    state.window_progress.end()
     stop_job()
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)
