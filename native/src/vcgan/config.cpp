@@ -130,8 +130,8 @@ const std::vector<Entry>& table() {
       field("direct.align_rounds", &C::direct, &DirectConfig::align_rounds, 0, 100,
             "rounds of non-rigid alignment of the two rest meshes before each target vertex is paired with a source "
             "vertex for direct transfer (scaled per axis onto the source's box, then moved by a smoothed "
-            "displacement field; 0: only normalised): direct's rigid error 0.041 -> 0.030 cat -> lion, 0.039 -> "
-            "0.021 lion -> cat, 0.0073 -> 0.0045 builds, 0.0037 -> 0.0018 quadrupeds"),
+            "displacement field; 0: only normalised): direct's rigid error 0.0377 -> 0.0265 cat -> lion, 0.0349 -> "
+            "0.0209 lion -> cat, 0.0073 -> 0.0045 builds, 0.0037 -> 0.0018 quadrupeds (bench-quality)"),
       field("gan.residual", &C::gan, &CycleGanConfig::residual, 0, 1,
             "1: the generators add their input back (z + tanh(net(z))), as the authors' code; 0: plain MLP (the "
             "tanh bounds the residual to one standard deviation per dimension, too little to reach the retrieval "

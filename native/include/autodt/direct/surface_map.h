@@ -33,9 +33,10 @@ struct SurfaceMapOptions {
   // best of 0, 0.05, 0.1, 0.15, 0.2, 0.4 for transfer between cat-poses and lion-poses.
   double normal_weight = 0.15;
   // Rounds of alignment (steps 1 and 2 above); 0: the normalised meshes as they are (models before
-  // format 5 were made so). 12 against 0, direct transfer's rigid mean error: cat -> lion 0.041 ->
-  // 0.030, lion -> cat 0.039 -> 0.021, the generated builds 0.0073 -> 0.0045, quadrupeds 0.0037 ->
-  // 0.0018, bars 0.0017 -> 0.0016 (scripts/bench-quality.sh, rows direct and direct-unaligned).
+  // format 5 were made so). 12 against 0, direct transfer's rigid mean error: cat -> lion 0.0377 ->
+  // 0.0265, lion -> cat 0.0349 -> 0.0209 (3 folds), the generated builds 0.0073 -> 0.0045,
+  // quadrupeds 0.0037 -> 0.0018, bars 0.0017 -> 0.0016 (scripts/bench-quality.sh, rows direct and
+  // direct-unaligned).
   int alignment_rounds = 12;
 };
 
