@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <functional>
@@ -103,6 +104,12 @@ TEST(VcganConfig, CliRefusesOutOfRangeWithOneLine) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("'latent' must be an integer in [1, 4096], got -4"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  for (const char* rounds : {"-1", "101", "2.5"}) {
+    const auto a = test::run_cli(std::string("train --source a --target b --model m --set direct.align_rounds=") + rounds);
+    EXPECT_EQ(a.exit_code, 2) << rounds;
+    EXPECT_NE(a.err.find("'direct.align_rounds' must be an integer in [0, 100]"), std::string::npos) << a.err;
+    EXPECT_FALSE(std::filesystem::exists("m")) << rounds;
+  }
   const auto list = test::run_cli("train --list-params");
   EXPECT_EQ(list.exit_code, 0);
   EXPECT_NE(list.out.find("simnet.hubness"), std::string::npos);

@@ -160,7 +160,9 @@ std::string shortest(double v) {
 std::string allowed_text(const Parameter& p) {
   switch (p.type) {
     case ParameterType::flag: return "0 or 1";
-    case ParameterType::integer: return "an integer in [" + shortest(p.min) + ", " + shortest(p.max) + "]";
+    case ParameterType::integer:  // bounds as whole numbers: "[0, 100]", not "[0, 1e+02]"
+      return "an integer in [" + std::to_string(static_cast<long long>(p.min)) + ", " +
+             std::to_string(static_cast<long long>(p.max)) + "]";
     case ParameterType::real: return "a number in [" + shortest(p.min) + ", " + shortest(p.max) + "]";
     case ParameterType::real_or_auto: return "auto or a number in [" + shortest(p.min) + ", " + shortest(p.max) + "]";
   }
