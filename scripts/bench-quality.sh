@@ -78,11 +78,13 @@ baseline() {
   esac
 }
 
-# train_model SOURCE_TRAIN TARGET_TRAIN MODEL LOG: a fresh model (the wall time is the whole training).
+# train_model SOURCE_TRAIN TARGET_TRAIN MODEL LOG: a fresh model (the wall time is the whole training),
+# its networks trained even where transfer goes direct (the vcgan and vae-floor rows need them).
 train_model() {
   rm -rf "$3"
   # shellcheck disable=SC2086
-  "$autodt" train --source "$1" --target "$2" --model "$3" --threads "$threads" ${AUTODT_TRAIN_ARGS:-} >>"$4" 2>&1
+  "$autodt" train --source "$1" --target "$2" --model "$3" --threads "$threads" --set direct.networks=1 \
+    ${AUTODT_TRAIN_ARGS:-} >>"$4" 2>&1
 }
 
 # predict METHOD SOURCE_TRAIN TARGET_TRAIN INPUT OUTPUT MODEL TRUTH LOG: one method's predictions for

@@ -175,6 +175,7 @@ void bind_vcgan(py::module_& m) {
           d["stages_run"] = r.stages_run;
           d["stage_seconds"] = r.stage_seconds;
           d["final_losses"] = r.final_losses;
+          d["networks_left_out"] = r.networks_left_out;
           return d;
         },
         py::arg("source"), py::arg("target"), py::arg("model_dir"), py::arg("options") = py::none(),
@@ -182,7 +183,8 @@ void bind_vcgan(py::module_& m) {
         "Trains a source -> target model into model_dir (see autodt train --help). options: a dict as\n"
         "resolve_options() returns (any subset; \"preset\" picks the base). progress(event: dict) is called\n"
         "with the GIL held; an exception it raises cancels training and is re-raised. Returns\n"
-        "{stages_run, stage_seconds, final_losses}. Raises autodt.Cancelled when cancelled.");
+        "{stages_run, stage_seconds, final_losses, networks_left_out}. Raises autodt.Cancelled when\n"
+        "cancelled.");
 
   py::class_<TransferModel>(m, "TransferModel", "A trained model folder, loaded for transfer.")
       .def_static("load",

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 
@@ -153,6 +154,52 @@ TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {
   EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "m", other, {}, nullptr, true), UsageError);
 }
 
+// direct.networks 0 (the fast preset's): where transfer goes direct, as on the bars, training stops
+// after preparing the sets, the model transfers as the fully trained one does, refuses what needs
+// the networks naming the way to add them, and --resume with direct.networks 1 adds them.
+TEST_F(VcganTrain, APairThatFitsDirectTransferTrainsWithoutTheNetworksAndResumeAddsThem) {
+  test::TempDir dir;
+  TrainOptions without = tiny();
+  without.config.direct.networks = false;
+  const TrainResult r = train_model(bars_->source, bars_->target, dir / "m", without);
+  EXPECT_TRUE(r.networks_left_out);
+  EXPECT_TRUE(r.stages_run.empty());
+  EXPECT_TRUE(read_model_info(dir / "m").finished_stages.empty());
+  EXPECT_FALSE(fs::exists(dir / "m" / "vae_source.pt"));
+  const TransferModel m = TransferModel::load(dir / "m");
+  EXPECT_TRUE(m.info().direct);
+  const auto chosen = m.transfer(bars_->test_source.shapes);
+  TransferOptions direct;
+  direct.method = TransferMethod::direct;
+  const auto full = TransferModel::load(model()).transfer(bars_->test_source.shapes, direct);
+  ASSERT_EQ(chosen.size(), full.size());
+  for (size_t k = 0; k < chosen.size(); ++k) EXPECT_TRUE(chosen[k] == full[k]) << k;
+  TransferOptions vcgan;
+  vcgan.method = TransferMethod::vcgan;
+  for (const auto& attempt : {std::function<void()>([&] { m.transfer(bars_->test_source.shapes, vcgan); }),
+                              std::function<void()>([&] { m.autoencode(bars_->truth.shapes, ModelSide::target); })}) {
+    try {
+      attempt();
+      ADD_FAILURE() << "used the networks of a model trained without them";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--resume --set direct.networks=1"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find((dir / "m").string()), std::string::npos) << e.what();
+    }
+  }
+  const auto cli = test::run_cli("transfer --method vcgan --model '" + (dir / "m").string() + "' --input '" +
+                                 (bars_->dir / "bars" / "source_test").string() + "' --output '" + (dir / "o").string() + "'");
+  EXPECT_EQ(cli.exit_code, 1) << cli.err;
+  EXPECT_EQ(std::count(cli.err.begin(), cli.err.end(), '\n'), 1) << cli.err;
+  EXPECT_FALSE(fs::exists(dir / "o"));
+  // Resumed with the networks: every stage runs, and the model is the one trained with them at once.
+  const TrainResult added = train_model(bars_->source, bars_->target, dir / "m", tiny(), {}, nullptr, true);
+  EXPECT_FALSE(added.networks_left_out);
+  EXPECT_EQ(added.stages_run, (std::vector<std::string>{"vae_source", "vae_target", "simnet", "cyclegan"}));
+  const auto a = TransferModel::load(model()).transfer(bars_->test_source.shapes, vcgan);
+  const auto b = TransferModel::load(dir / "m").transfer(bars_->test_source.shapes, vcgan);
+  for (size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k]) << k;
+}
+
 TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {
   test::TempDir dir;
   fs::copy(model(), dir / "m", fs::copy_options::recursive);
@@ -170,7 +217,8 @@ TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {
   }
 }
 
-// A model of format 4 (before the aligned surface map: no direct_map.npy, no direct.align_rounds)
+// A model of format 4 (before the aligned surface map: no direct_map.npy, no direct.align_rounds, no
+// direct.networks)
 // still loads and transfers directly, its map made unaligned as it was trained; one of format 5 with
 // its map file removed is refused, naming the file.
 TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
@@ -181,18 +229,19 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
   direct.method = TransferMethod::direct;
   try {
     TransferModel::load(dir / "m");
-    ADD_FAILURE() << "loaded a format 5 model without direct_map.npy";
+    ADD_FAILURE() << "loaded a format 6 model without direct_map.npy";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find((dir / "m" / "direct_map.npy").string()), std::string::npos) << e.what();
   }
   std::string manifest = slurp(dir / "m" / "manifest.json");
-  for (const std::string& remove : {std::string("\"direct.align_rounds\": 12,"), std::string("\"direct_map.npy\": \"")}) {
+  for (const std::string& remove : {std::string("\"direct.align_rounds\": 12,"), std::string("\"direct.networks\": 1,"),
+                                    std::string("\"direct_map.npy\": \"")}) {
     const auto at = manifest.find(remove);
     ASSERT_NE(at, std::string::npos) << remove;
     // The checksum entry is the key, its 8 hex digits, the closing quote and a comma (or newline).
     manifest.erase(at, remove.size() + (remove.back() == '"' ? 10 : 0));
   }
-  const std::string version = "\"format_version\": 5";
+  const std::string version = "\"format_version\": 6";
   ASSERT_NE(manifest.find(version), std::string::npos);
   manifest.replace(manifest.find(version), version.size(), "\"format_version\": 4");
   std::ofstream(dir / "m" / "manifest.json") << manifest;

@@ -84,12 +84,18 @@ int run_train(const Args& args) {
       nlohmann::json j = {{"event", "done"},
                           {"model", model},
                           {"stages_run", r.stages_run},
+                          {"networks_left_out", r.networks_left_out},
                           {"stage_seconds", r.stage_seconds},
                           {"final_losses", r.final_losses}};
       std::cout << j.dump() << std::endl;
     } else {
       for (const auto& s : r.stages_run) std::printf("%-12s %8.1f s\n", s.c_str(), r.stage_seconds.at(s));
-      if (r.stages_run.empty()) std::printf("nothing to do: every stage of %s is finished\n", model.c_str());
+      if (r.networks_left_out) {
+        std::printf("transfer goes direct: the networks were left out (direct.networks 0; --resume --set "
+                    "direct.networks=1 adds them)\n");
+      } else if (r.stages_run.empty()) {
+        std::printf("nothing to do: every stage of %s is finished\n", model.c_str());
+      }
       std::printf("model: %s\n", model.c_str());
     }
   } catch (const Cancelled&) {

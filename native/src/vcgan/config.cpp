@@ -132,6 +132,10 @@ const std::vector<Entry>& table() {
             "vertex for direct transfer (scaled per axis onto the source's box, then moved by a smoothed "
             "displacement field; 0: only normalised): direct's rigid error 0.0377 -> 0.0265 cat -> lion, 0.0349 -> "
             "0.0209 lion -> cat, 0.0073 -> 0.0045 builds, 0.0037 -> 0.0018 quadrupeds (bench-quality)"),
+      field("direct.networks", &C::direct, &DirectConfig::networks, 0, 1,
+            "1: the networks are trained also when transfer goes direct (for transfer --method vcgan and "
+            "autoencode); 0: only when transfer goes through them, so a pair that fits direct transfer trains in "
+            "the minutes of preparing its sets (add them later with --resume --set direct.networks=1)"),
       field("gan.residual", &C::gan, &CycleGanConfig::residual, 0, 1,
             "1: the generators add their input back (z + tanh(net(z))), as the authors' code; 0: plain MLP (the "
             "tanh bounds the residual to one standard deviation per dimension, too little to reach the retrieval "
@@ -222,6 +226,7 @@ TrainConfig preset_config(Preset preset) {
     c.gan.residual = true;
     c.gan.prior_fraction = 1;
     c.direct.max_rank = 0;
+    c.direct.networks = true;
     c.match.anchors = false;
   } else if (preset == Preset::tiny) {
     c.vae.latent = 32;
@@ -239,6 +244,7 @@ TrainConfig preset_config(Preset preset) {
     c.semantic.embedding = 16;
     c.gan.iterations = 60;
     c.gan.batch = 16;
+    c.direct.networks = true;  // the tests train every stage unless they ask otherwise
   }
   return c;
 }

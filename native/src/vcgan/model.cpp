@@ -43,6 +43,13 @@ struct TransferModel::Impl {
     });
     return direct_map;
   }
+  // Throws when the model was trained without its networks (direct.networks 0), naming what needed them.
+  void require_networks(const std::string& what) const {
+    if (G) return;
+    throw Error("model " + dir.string() + " has no networks (" + what + " needs them): its transfer goes direct, so "
+                "training left them out (direct.networks 0); add them with autodt train ... --model " + dir.string() +
+                " --resume --set direct.networks=1");
+  }
 };
 
 ModelInfo read_model_info(const fs::path& model_dir) {
@@ -71,10 +78,14 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   p.dir = model_dir;
   p.manifest = read_manifest(model_dir);
   const Manifest& m = p.manifest;
-  for (const char* stage : {"vae_source", "vae_target", "cyclegan"}) {
-    if (!m.has(stage)) {
-      throw Error("model " + model_dir.string() + " has not finished stage '" + stage +
-                  "' (finish it with autodt train --resume)");
+  const bool networks = m.has("vae_source") && m.has("vae_target") && m.has("cyclegan");
+  // A model whose transfer goes direct is trained without its networks when direct.networks is 0.
+  if (!networks && !(m.direct && !m.config.direct.networks)) {
+    for (const char* stage : {"vae_source", "vae_target", "cyclegan"}) {
+      if (!m.has(stage)) {
+        throw Error("model " + model_dir.string() + " has not finished stage '" + stage +
+                    "' (finish it with autodt train --resume)");
+      }
     }
   }
   // A weight file damaged or changed since training would give other transfers without a word.
@@ -96,17 +107,19 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   };
   p.source_proxy = load_proxy("source", m.source, p.source_rest);
   p.target_proxy = load_proxy("target", m.target, p.target_rest);
-  auto mean_s = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.source_proxy.F, p.source_proxy.vertex_count()));
-  auto mean_t = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.target_proxy.F, p.target_proxy.vertex_count()));
-  p.vae_s = Vae(mean_s, latent);
-  p.vae_t = Vae(mean_t, latent);
-  p.G = Generator(latent, m.config.gan.residual);
-  load_module(p.vae_s.ptr(), model_dir / "vae_source.pt");
-  load_module(p.vae_t.ptr(), model_dir / "vae_target.pt");
-  load_module(p.G.ptr(), model_dir / "G.pt");
-  p.vae_s->eval();
-  p.vae_t->eval();
-  p.G->eval();
+  if (networks) {
+    auto mean_s = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.source_proxy.F, p.source_proxy.vertex_count()));
+    auto mean_t = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.target_proxy.F, p.target_proxy.vertex_count()));
+    p.vae_s = Vae(mean_s, latent);
+    p.vae_t = Vae(mean_t, latent);
+    p.G = Generator(latent, m.config.gan.residual);
+    load_module(p.vae_s.ptr(), model_dir / "vae_source.pt");
+    load_module(p.vae_t.ptr(), model_dir / "vae_target.pt");
+    load_module(p.G.ptr(), model_dir / "G.pt");
+    p.vae_s->eval();
+    p.vae_t->eval();
+    p.G->eval();
+  }
   if (m.format_version >= 5)
     p.direct_map = read_direct_map(model_dir, p.target_proxy.vertex_count(), p.source_proxy.vertex_count());
   p.extractor = std::make_unique<AcapExtractor>(proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F);
@@ -144,6 +157,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   };
   const bool direct = options.method == TransferMethod::direct ||
                       (options.method == TransferMethod::chosen && p.manifest.direct);
+  if (!direct) p.require_networks("transfer --method vcgan");
   const Eigen::VectorXi* direct_map = direct ? &p.map_for_direct() : nullptr;
   std::vector<MatrixX3d> out(frames.size());
   // The frames go through in pieces, each piece's ACAP features continuing the rotation choices of
@@ -191,6 +205,7 @@ std::vector<MatrixX3d> TransferModel::autoencode(const std::vector<MatrixX3d>& s
   const bool target = side == ModelSide::target;
   const Mesh& rest = target ? p.target_rest : p.source_rest;
   const SetRecord& record = target ? p.manifest.target : p.manifest.source;
+  p.require_networks("autoencode");
   Vae& vae = const_cast<Vae&>(target ? p.vae_t : p.vae_s);
   const char* name = target ? "target" : "source";
   for (size_t k = 0; k < shapes.size(); ++k) {

@@ -141,6 +141,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 0.0);  // before the aligned surface map
       continue;
     }
+    if (format_version < 6 && p.key == "direct.networks" && !hyper.contains(p.key)) {
+      set_parameter(c, p.key, 1.0);  // before: every stage was trained
+      continue;
+    }
     const json& v = hyper.at(p.key);
     std::optional<double> value;
     if (v.is_string()) {

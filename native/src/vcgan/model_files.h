@@ -49,8 +49,10 @@ namespace autodt::vcgan {
 // direct_top1, transfer_method). Versions 1 and 2 are still read, without proxies or checksums to
 // verify; versions 1 to 3 with direct.max_rank 0 (they always transferred through the networks).
 // Version 5 adds direct_map.npy (direct.align_rounds); versions 1 to 4 read with direct.align_rounds
-// 0, their map made on the first direct transfer as they were trained to transfer.
-constexpr int kFormatVersion = 5;
+// 0, their map made on the first direct transfer as they were trained to transfer. Version 6 adds
+// direct.networks (a model whose transfer goes direct may have no network stages); versions 1 to 5
+// read with direct.networks 1 (they trained every stage).
+constexpr int kFormatVersion = 6;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set

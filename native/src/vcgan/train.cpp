@@ -62,6 +62,9 @@ void check_resumable(const Manifest& saved, const Manifest& now, const fs::path&
   if (saved.seed != now.seed) fail("the seed");
   if (saved.semantic_pairs != now.semantic_pairs) fail("the semantic pairs");
   for (const auto& p : parameters()) {
+    // direct.networks chooses which stages run, not what any of them learns: a model trained without
+    // its networks gets them by resuming with direct.networks 1.
+    if (p.key == "direct.networks") continue;
     if (parameter_value(saved.config, p.key) != parameter_value(now.config, p.key)) fail("hyperparameter " + p.key);
   }
   // The same seed and thread count give the same model; another count would make one that matches
@@ -245,7 +248,10 @@ void measure_direct_fit(const ShapeSet& source, const ShapeSet& target, const Pr
                 "pose correspondence for %.0f%% of them (median rank %.1f of %d, %s direct.max_rank %.2f of them), so "
                 "transfer goes %s",
                 100 * fit.top1, fit.median_rank, fit.target_shapes, m.direct ? "below" : "not below", config.max_rank,
-                m.direct ? "direct (the networks are trained too: transfer --method vcgan)" : "through the networks");
+                !m.direct                 ? "through the networks"
+                : config.networks ? "direct (the networks are trained too, direct.networks 1: transfer --method vcgan)"
+                                  : "direct, and the networks are left out (direct.networks 0; --resume --set "
+                                    "direct.networks=1 adds them, for transfer --method vcgan)");
   reporter.message(line);
 }
 
@@ -439,6 +445,11 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   measure_direct_fit(source, target, S, T, direct_map, config.direct, manifest, ctx.threads, prep, cancel);
   prep.check_cancelled();
   ModelFolder folder(model_dir, std::move(manifest), S, T, direct_map, prep);
+  if (folder.manifest().direct && !config.direct.networks) {
+    TrainResult result = folder.result();
+    result.networks_left_out = true;
+    return result;
+  }
 
   Vae vae_s = vae_stage(0, S, config.vae, folder, ctx);
   Vae vae_t = vae_stage(1, T, config.vae, folder, ctx);

@@ -92,6 +92,10 @@ struct DirectConfig {
   double max_rank = 0.1;
   // Rounds of the surface map's alignment of the two rest meshes (surface_map.h); 0: none.
   int align_rounds = 12;
+  // Train the networks also when transfer goes direct (for transfer --method vcgan and autoencode);
+  // false: only when transfer goes through them, so a pair that fits direct transfer trains in the
+  // minutes of preparing its sets. A resumed training may change it (it chooses stages, not results).
+  bool networks = false;
 };
 
 struct TrainConfig {

@@ -33,6 +33,9 @@ struct TrainResult {
   std::vector<std::string> stages_run;      // stages this call ran (not those resumed past)
   std::map<std::string, double> stage_seconds;
   std::map<std::string, double> final_losses;
+  // Transfer goes direct and direct.networks is 0: the network stages were not trained (the model
+  // transfers; --resume with direct.networks 1 adds them).
+  bool networks_left_out = false;
 };
 
 // Trains a model of `source` -> `target` into `model_dir`. Each finished stage is saved at once (the
