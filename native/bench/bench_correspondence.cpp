@@ -161,10 +161,11 @@ int main(int argc, char** argv) {
     const Eigen::MatrixXd cs = Cs / Cs.maxCoeff(), ct = Ct / Ct.maxCoeff();
     // One configuration of the fused coupling: GW alone, every candidate alpha, the choice.
     auto fused = [&](const std::string& config, const Eigen::MatrixXd& cross, double lambda, double eps,
-                     bool product, bool linearised) {
+                     bool product, bool linearised, int starts = CorrespondenceOptions{}.starts) {
       CorrespondenceOptions o;
       o.hubness = lambda;
       o.epsilons = {eps};
+      o.starts = starts;
       CorrespondenceOptions alone = o;
       alone.alphas = {0.0};
       const Correspondence gw = correspondence_from_distances(Cs, Ct, cross, alone);
@@ -188,6 +189,14 @@ int main(int argc, char** argv) {
         print_row(name, config + ", alpha " + std::to_string(cand.alpha).substr(0, 4) + ", linearised cost as the matrix",
                   residual, truth);
       }
+      if (std::getenv("BENCH_ALL")) {
+        // Every candidate's matrix scaled to [0, 1] and averaged: no choice to get wrong.
+        Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(s.size(), t.size());
+        for (const auto& cand : c.candidates)
+          mean += (cand.distance.array() - cand.distance.minCoeff()).matrix() /
+                  (cand.distance.maxCoeff() - cand.distance.minCoeff());
+        print_row(name, config + ", every alpha averaged", mean, truth);
+      }
       print_row(name, "**" + config + ", CHOSEN (alpha " + std::to_string(c.alpha).substr(0, 4) + ")" +
                           (product ? ": autodt match**" : "**"), c.distance, truth);
     };
@@ -206,6 +215,8 @@ int main(int argc, char** argv) {
     if (std::getenv("BENCH_ALL")) {
       fused("variant: fused GW, relative views, eps 0.01", rel, 1.0, 0.01, false, false);
       fused("variant: fused GW, relative views, lambda 0", rel, 0.0, 0.02, false, false);
+      fused("variant: fused GW, relative views, 20 starts", rel, 1.0, 0.02, false, false, 20);
+      fused("variant: fused GW, relative views, linearised", rel, 1.0, 0.02, false, true);
       auto unit = [](const Eigen::MatrixXd& m) {
         const Eigen::MatrixXd h = autodt::hubness_corrected(m, 1.0);
         return Eigen::MatrixXd((h.array() - h.minCoeff()) / (h.maxCoeff() - h.minCoeff()));
