@@ -10,6 +10,7 @@
 #include "vcgan/adam.h"
 #include "vcgan/distances.h"
 #include "vcgan/mesh_conv.h"
+#include "vcgan/mesh_conv_kernels.h"
 #include "vcgan/networks.h"
 #include "vcgan/stages.h"
 
@@ -140,11 +141,9 @@ TEST(VcganMeshConv, FusedLayerGivesTheSameGradientsWhenOnlySomeAreWanted) {
   }
 }
 
-// The AVX-512 kernels (checked against the dense reference above wherever the CPU has AVX-512)
-// and the portable ones give the same values and gradients up to rounding.
-TEST(VcganMeshConv, Avx512AndPortableKernelsAgree) {
-  const bool was = use_avx512_mesh_conv(true);
-  if (!use_avx512_mesh_conv(true)) GTEST_SKIP() << "this CPU has no AVX-512";
+// The `level` kernels (checked against the dense reference above, as the CPU's best) and the
+// portable ones give the same values and gradients up to rounding, for the layer and its mirror.
+void expect_kernels_agree_with_portable(kernels::KernelLevel level) {
   torch::manual_seed(11);
   auto op = sphere_mean(3);
   MeshConv conv(op, 9, 9, true);
@@ -155,10 +154,11 @@ TEST(VcganMeshConv, Avx512AndPortableKernelsAgree) {
   }
   const torch::Tensor x0 = torch::randn({5, op->vertices, 9});
   const torch::Tensor w = torch::randn({5, op->vertices, 9});
+  const kernels::KernelLevel was = kernels::use_kernels(level);
   for (bool mirror : {false, true}) {
     std::vector<std::vector<torch::Tensor>> results;
-    for (bool avx512 : {true, false}) {
-      use_avx512_mesh_conv(avx512);
+    for (kernels::KernelLevel run : {level, kernels::KernelLevel::portable}) {
+      kernels::use_kernels(run);
       const torch::Tensor x = x0.clone().requires_grad_(true);
       const torch::Tensor y = mirror ? conv->transposed(x) : conv->forward(x);
       auto grads = torch::autograd::grad({(y * w).sum()}, {x, conv->w_point, conv->w_neighbour,
@@ -171,7 +171,12 @@ TEST(VcganMeshConv, Avx512AndPortableKernelsAgree) {
       EXPECT_LT((results[0][k] - results[1][k]).abs().max().item<float>() / scale, 1e-5) << mirror << " output " << k;
     }
   }
-  use_avx512_mesh_conv(was);
+  kernels::use_kernels(was);
+}
+
+TEST(VcganMeshConv, Avx512AndPortableKernelsAgree) {
+  if (kernels::best_kernels() < kernels::KernelLevel::avx512) GTEST_SKIP() << "this CPU has no AVX-512";
+  expect_kernels_agree_with_portable(kernels::KernelLevel::avx512);
 }
 
 TEST(VcganMeshConv, FacesOutsideTheVertexRangeAreAnError) {

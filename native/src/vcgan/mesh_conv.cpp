@@ -135,8 +135,6 @@ torch::Tensor conv_apply(const NeighbourMean& op, const torch::Tensor& x, const 
 
 }  // namespace
 
-bool use_avx512_mesh_conv(bool enabled) { return kernels::use_avx512(enabled); }
-
 NeighbourMean NeighbourMean::from_faces(const MatrixX3i& F, int64_t vertex_count) {
   std::vector<std::vector<int32_t>> nbr(static_cast<size_t>(vertex_count));
   for (Eigen::Index f = 0; f < F.rows(); ++f) {

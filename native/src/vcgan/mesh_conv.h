@@ -28,7 +28,9 @@ struct NeighbourMean {
 
 // y_i = W_point x_i + W_neighbour mean_{j in N(i)} x_j + b on [B, #V, in] -> [B, #V, out].
 // transposed() is the mirror layer of a tied decoder: [B, #V, out] -> [B, #V, in] with the
-// transposed channel matrices (y W_point + mean(y) W_neighbour) and its own bias.
+// transposed channel matrices (y W_point + mean(y) W_neighbour) and its own bias. A 9 -> 9 layer
+// (the networks' layers) runs as one fused pass each way, with the kernels of
+// vcgan/mesh_conv_kernels.h (the fastest this CPU has unless kernels::use_kernels picks others).
 class MeshConvImpl : public torch::nn::Module {
 public:
   MeshConvImpl(std::shared_ptr<const NeighbourMean> mean, int64_t in, int64_t out, bool with_transposed_bias = false);
@@ -41,10 +43,5 @@ private:
   std::shared_ptr<const NeighbourMean> mean_;
 };
 TORCH_MODULE(MeshConv);
-
-// The fused 9 -> 9 layer has AVX-512 kernels, used when the CPU has AVX-512 (the default), and
-// portable ones. Sets whether the AVX-512 ones may be used (they are only where the CPU has them)
-// and returns whether they were in use: lets the tests check one against the other.
-bool use_avx512_mesh_conv(bool enabled);
 
 }  // namespace autodt::vcgan

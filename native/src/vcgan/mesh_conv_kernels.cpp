@@ -236,21 +236,25 @@ __attribute__((target("avx512f"))) void conv_backward_rows_avx512(const int64_t*
   }
 }
 
-bool cpu_has_avx512() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f");
-}
-std::atomic<bool> avx512_kernels{cpu_has_avx512()};
-#else
-std::atomic<bool> avx512_kernels{false};
 #endif
+
+KernelLevel cpu_kernels() {
+#ifdef AUTODT_VCGAN_HAVE_AVX512
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return KernelLevel::avx512;
+#endif
+  return KernelLevel::portable;
+}
+
+const KernelLevel cpu_level = cpu_kernels();
+std::atomic<KernelLevel> level_in_use{cpu_level};
 
 }  // namespace
 
 void conv_forward(const int64_t* ptr, const int32_t* idx, const float* val, const float* xs, const float* Pt,
                   const float* Nt, const float* bias, float* ys, int64_t V, int64_t begin, int64_t end) {
 #ifdef AUTODT_VCGAN_HAVE_AVX512
-  if (avx512_kernels.load(std::memory_order_relaxed))
+  if (level_in_use.load(std::memory_order_relaxed) == KernelLevel::avx512)
     return conv_forward_rows_avx512(ptr, idx, val, xs, Pt, Nt, bias, ys, V, begin, end);
 #endif
   conv_forward_rows(ptr, idx, val, xs, Pt, Nt, bias, ys, V, begin, end);
@@ -259,7 +263,7 @@ void conv_forward(const int64_t* ptr, const int32_t* idx, const float* val, cons
 void conv_backward(const int64_t* tp, const int32_t* ti, const float* tv, const float* gs, const float* xs,
                    const float* P, const float* N, float* gxs, double* partial, int64_t V, int64_t begin, int64_t end) {
 #ifdef AUTODT_VCGAN_HAVE_AVX512
-  if (avx512_kernels.load(std::memory_order_relaxed))
+  if (level_in_use.load(std::memory_order_relaxed) == KernelLevel::avx512)
     return conv_backward_rows_avx512(tp, ti, tv, gs, xs, P, N, gxs, partial, V, begin, end);
 #endif
   conv_backward_rows(tp, ti, tv, gs, xs, P, N, gxs, partial, V, begin, end);
@@ -274,13 +278,17 @@ void csr_rows(const int64_t* ptr, const int32_t* idx, const float* val, const fl
   }
 }
 
-bool use_avx512(bool enabled) {
-#ifdef AUTODT_VCGAN_HAVE_AVX512
-  return avx512_kernels.exchange(enabled && cpu_has_avx512());
-#else
-  (void)enabled;
-  return false;
-#endif
+KernelLevel best_kernels() { return cpu_level; }
+
+KernelLevel use_kernels(KernelLevel wanted) { return level_in_use.exchange(std::min(wanted, cpu_level)); }
+
+const char* kernel_level_name(KernelLevel level) {
+  switch (level) {
+    case KernelLevel::portable: return "portable";
+    case KernelLevel::avx2: return "avx2";
+    case KernelLevel::avx512: return "avx512";
+  }
+  return "?";
 }
 
 }  // namespace autodt::vcgan::kernels

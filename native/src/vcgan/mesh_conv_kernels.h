@@ -33,8 +33,18 @@ void conv_forward(const int64_t* ptr, const int32_t* idx, const float* val, cons
 void conv_backward(const int64_t* tp, const int32_t* ti, const float* tv, const float* gs, const float* xs,
                    const float* P, const float* N, float* gxs, double* partial, int64_t V, int64_t begin, int64_t end);
 
-// Turns the AVX-512 kernels on or off (on by default where the CPU has AVX-512F); returns whether
-// they were on. Turning them on where the CPU lacks them leaves them off.
-bool use_avx512(bool enabled);
+// The kernel families of conv_forward and conv_backward, in order of preference.
+enum class KernelLevel { portable, avx2, avx512 };
+
+// The best level this CPU runs (avx512 needs AVX-512F; portable on other architectures).
+KernelLevel best_kernels();
+
+// Uses the `wanted` kernels, or the best this CPU runs where it lacks them, from the next call on
+// (the default is best_kernels()); returns the level in use before. Lets the tests check one family
+// against another and the benchmarks time each.
+KernelLevel use_kernels(KernelLevel wanted);
+
+// "portable", "avx2", "avx512".
+const char* kernel_level_name(KernelLevel level);
 
 }  // namespace autodt::vcgan::kernels
