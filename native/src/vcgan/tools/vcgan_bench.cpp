@@ -8,6 +8,13 @@
 // poses of a set recorded P times over (shape k and k + P are the same pose). Prints per repeat and
 // the mean: the mean vertex distance with both shapes scaled into a unit cube (by the original's
 // bounding box), its RMS, the same for the ACAP round trip alone (the floor), and the seconds.
+//
+//   autodt-vcgan-bench kernels MESH [--batch B] [--calls N]
+// times one fused 9 -> 9 mesh convolution on MESH's connectivity (scripts/bench-mesh-conv.sh): the
+// forward pass and the backward pass (input and weight gradients), in ms per call over N calls of
+// a [B, #V, 9] batch, with each kernel family the CPU runs, on 1 and 2 threads. Prints the fastest
+// call (the least disturbed on a shared machine) and the median.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,6 +28,8 @@
 #include "autodt/vcgan/train.h"
 #include "vcgan/allocator.h"
 #include "vcgan/features.h"
+#include "vcgan/mesh_conv.h"
+#include "vcgan/mesh_conv_kernels.h"
 #include "vcgan/stages.h"
 
 using namespace autodt;
@@ -123,13 +132,88 @@ int run_vae(int argc, char** argv) {
   return 0;
 }
 
+struct Timing {
+  double fastest_ms, median_ms;
+};
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Runs `call` (which returns the milliseconds of the part it times) `calls` times.
+template <typename F>
+Timing time_calls(int calls, F&& call) {
+  std::vector<double> ms;
+  for (int k = 0; k < calls; ++k) ms.push_back(call());
+  std::sort(ms.begin(), ms.end());
+  return {ms.front(), ms[ms.size() / 2]};
+}
+
+int run_kernels(int argc, char** argv) {
+  std::string mesh_path;
+  int batch = 32, calls = 20;
+  for (int k = 2; k < argc; ++k) {
+    const std::string a = argv[k];
+    auto next = [&] {
+      if (k + 1 >= argc) throw UsageError(a + " needs a value");
+      return std::stoi(argv[++k]);
+    };
+    if (a == "--batch") batch = next();
+    else if (a == "--calls") calls = next();
+    else if (mesh_path.empty()) mesh_path = a;
+    else throw UsageError("unexpected argument " + a);
+  }
+  if (mesh_path.empty()) throw UsageError("kernels needs a mesh");
+  if (batch < 1 || calls < 1) throw UsageError("--batch and --calls must be positive");
+  install_caching_allocator();
+  ShapeSetOptions one;
+  one.min_shapes = 1;
+  const ShapeSet set = load_shape_set(mesh_path, one);
+  auto mean_op = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(set.F, set.vertex_count()));
+  torch::manual_seed(0);
+  MeshConv conv(mean_op, kernels::kC, kernels::kC);
+  const torch::Tensor x = torch::randn({batch, set.vertex_count(), kernels::kC}).requires_grad_(true);
+  const torch::Tensor g = torch::randn_like(x);
+  const std::vector<torch::Tensor> wrt{x, conv->w_point, conv->w_neighbour, conv->bias};
+  std::printf("%s: %d vertices, batch %d, %d calls each\n", mesh_path.c_str(), set.vertex_count(), batch, calls);
+  std::printf("%-9s %7s %12s %12s %12s %12s\n", "kernels", "threads", "fwd_fastest", "fwd_median", "bwd_fastest",
+              "bwd_median");
+  const kernels::KernelLevel was = kernels::best_kernels();
+  for (int level = 0; level <= static_cast<int>(kernels::best_kernels()); ++level) {
+    kernels::use_kernels(static_cast<kernels::KernelLevel>(level));
+    for (int threads : {1, 2}) {
+      torch::set_num_threads(threads);
+      conv->forward(x);  // first touch of the output and the allocator's blocks
+      const Timing fwd = time_calls(calls, [&] {
+        const auto t0 = std::chrono::steady_clock::now();
+        conv->forward(x);
+        return ms_since(t0);
+      });
+      const Timing bwd = time_calls(calls, [&] {
+        // Each backward pass frees the graph: the forward pass runs again, off the clock.
+        const torch::Tensor y = conv->forward(x);
+        const auto t0 = std::chrono::steady_clock::now();
+        torch::autograd::grad({y}, wrt, {g});
+        return ms_since(t0);
+      });
+      std::printf("%-9s %7d %12.2f %12.2f %12.2f %12.2f\n", kernels::kernel_level_name(static_cast<kernels::KernelLevel>(level)),
+                  threads, fwd.fastest_ms, fwd.median_ms, bwd.fastest_ms, bwd.median_ms);
+      std::fflush(stdout);
+    }
+  }
+  kernels::use_kernels(was);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
     if (argc >= 3 && std::strcmp(argv[1], "vae") == 0) return run_vae(argc, argv);
+    if (argc >= 3 && std::strcmp(argv[1], "kernels") == 0) return run_kernels(argc, argv);
     std::fprintf(stderr, "usage: autodt-vcgan-bench vae SET [--split random|pose] [--period P] [--repeats R] "
-                         "[--threads N] [--preset P] [--set KEY=VALUE]...\n");
+                         "[--threads N] [--preset P] [--set KEY=VALUE]...\n"
+                         "       autodt-vcgan-bench kernels MESH [--batch B] [--calls N]\n");
     return 2;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "autodt-vcgan-bench: %s\n", e.what());
