@@ -142,7 +142,8 @@ TEST(VcganMeshConv, FusedLayerGivesTheSameGradientsWhenOnlySomeAreWanted) {
 }
 
 // The `level` kernels (checked against the dense reference above, as the CPU's best) and the
-// portable ones give the same values and gradients up to rounding, for the layer and its mirror.
+// portable ones give the same values and gradients up to rounding, for the layer and its mirror,
+// and the same neighbour mean of 9 channels.
 void expect_kernels_agree_with_portable(kernels::KernelLevel level) {
   torch::manual_seed(11);
   auto op = sphere_mean(3);
@@ -171,12 +172,21 @@ void expect_kernels_agree_with_portable(kernels::KernelLevel level) {
       EXPECT_LT((results[0][k] - results[1][k]).abs().max().item<float>() / scale, 1e-5) << mirror << " output " << k;
     }
   }
+  kernels::use_kernels(level);
+  const torch::Tensor mean = op->apply(x0);
+  kernels::use_kernels(kernels::KernelLevel::portable);
+  EXPECT_LT((mean - op->apply(x0)).abs().max().item<float>(), 1e-5);
   kernels::use_kernels(was);
 }
 
 TEST(VcganMeshConv, Avx512AndPortableKernelsAgree) {
   if (kernels::best_kernels() < kernels::KernelLevel::avx512) GTEST_SKIP() << "this CPU has no AVX-512";
   expect_kernels_agree_with_portable(kernels::KernelLevel::avx512);
+}
+
+TEST(VcganMeshConv, Avx2AndPortableKernelsAgree) {
+  if (kernels::best_kernels() < kernels::KernelLevel::avx2) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  expect_kernels_agree_with_portable(kernels::KernelLevel::avx2);
 }
 
 TEST(VcganMeshConv, FacesOutsideTheVertexRangeAreAnError) {

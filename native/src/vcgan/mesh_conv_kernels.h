@@ -1,7 +1,15 @@
 // The hand-written kernels of the mesh convolution (private to autodt_vcgan): the one-ring mean's
-// CSR gather and the fused 9 -> 9 layer, forward and backward, on raw row-major float arrays, in a
-// portable form (compiled for several x86-64 levels) and with AVX-512 intrinsics, picked at run
-// time. No libtorch here: mesh_conv.cpp wraps them in autograd functions and threads them.
+// CSR gather and the fused 9 -> 9 layer, forward and backward, on raw row-major float arrays. No
+// libtorch here: mesh_conv.cpp wraps them in autograd functions and threads them.
+//
+// Three families, picked at run time (KernelLevel): portable loops (compiled for several x86-64
+// levels, multiversion.h), AVX-512 intrinsics (a row of 9 channels in one 16-lane register), and
+// AVX2 + FMA intrinsics for the CPUs without AVX-512 (channels 0-7 of a row in one 8-lane register,
+// channel 8 beside it as a scalar). The compiler vectorises 9 channels poorly: on a Zen 3 without
+// AVX-512 the AVX2 kernels run a layer's forward and backward passes in about half the time of the
+// portable ones (scripts/bench-mesh-conv.sh). All three compute the same sums, in the same row
+// order, up to float rounding (FMA or not, the order of a row's terms), and each call's result
+// depends only on its arguments, not on the thread that runs it.
 //
 // The fused layer computes y_r = P x_r + N m_r + b, m = A x (P, N are W_point, W_neighbour, or their
 // transposes for the mirror layer), one pass over the rows each way. The backward pass uses
@@ -18,7 +26,8 @@ constexpr int kC = 9;                        // channels of the fused layer
 constexpr int kPartial = 2 * kC * kC + kC;  // one row chunk's weight gradients: grad P, grad N, grad b
 
 // Rows [begin, end) of y = A x for x, y [B, #V, C] (rows r = b * #V + i): y_r = sum_k val[k] x_{b, idx[k]}
-// over the CSR row i (ptr int64 [#V+1], idx int32, val float). C = 9 takes the unrolled kernel.
+// over the CSR row i (ptr int64 [#V+1], idx int32, val float). C = 9 takes the unrolled kernel (the
+// AVX2 one at level avx2 and above).
 void csr_rows(const int64_t* ptr, const int32_t* idx, const float* val, const float* xs, float* ys, int64_t V,
               int64_t C, int64_t begin, int64_t end);
 
@@ -33,10 +42,11 @@ void conv_forward(const int64_t* ptr, const int32_t* idx, const float* val, cons
 void conv_backward(const int64_t* tp, const int32_t* ti, const float* tv, const float* gs, const float* xs,
                    const float* P, const float* N, float* gxs, double* partial, int64_t V, int64_t begin, int64_t end);
 
-// The kernel families of conv_forward and conv_backward, in order of preference.
+// The kernel families of conv_forward and conv_backward (and of csr_rows for 9 channels), in order
+// of preference.
 enum class KernelLevel { portable, avx2, avx512 };
 
-// The best level this CPU runs (avx512 needs AVX-512F; portable on other architectures).
+// The best level this CPU runs: avx512 needs AVX-512F, avx2 AVX2 and FMA (portable elsewhere).
 KernelLevel best_kernels();
 
 // Uses the `wanted` kernels, or the best this CPU runs where it lacks them, from the next call on
