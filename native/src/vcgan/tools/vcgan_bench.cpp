@@ -2,12 +2,13 @@
 // need the private networks.
 //
 //   autodt-vcgan-bench vae SET [--split random|pose] [--period P] [--repeats R] [--threads N]
-//                      [--preset P] [--set KEY=VALUE]...
+//                      [--preset P] [--set KEY=VALUE]... [--kernels portable|avx2|avx512]
 // trains the set's VAE on half of its shapes and reconstructs the other half (Table 3 of Gao et al.
 // 2018): features -> encoder mean -> decoder -> ACAP reconstruction. --split pose holds out whole
 // poses of a set recorded P times over (shape k and k + P are the same pose). Prints per repeat and
 // the mean: the mean vertex distance with both shapes scaled into a unit cube (by the original's
 // bounding box), its RMS, the same for the ACAP round trip alone (the floor), and the seconds.
+// --kernels runs the mesh convolutions with that kernel family (default: the best the CPU has).
 //
 //   autodt-vcgan-bench kernels MESH [--batch B] [--calls N]
 // times one fused 9 -> 9 mesh convolution on MESH's connectivity (scripts/bench-mesh-conv.sh): the
@@ -47,10 +48,21 @@ Errors shape_errors(const MatrixX3d& a, const MatrixX3d& truth) {
   return {d.mean(), std::sqrt(d.squaredNorm() / static_cast<double>(d.size()))};
 }
 
+kernels::KernelLevel parse_kernel_level(const std::string& name) {
+  for (auto level : {kernels::KernelLevel::portable, kernels::KernelLevel::avx2, kernels::KernelLevel::avx512}) {
+    if (name == kernels::kernel_level_name(level)) {
+      if (level > kernels::best_kernels()) throw UsageError("this CPU does not run the " + name + " kernels");
+      return level;
+    }
+  }
+  throw UsageError("--kernels is portable, avx2 or avx512");
+}
+
 int run_vae(int argc, char** argv) {
   std::string set_path, split = "random", preset = "fast";
   int repeats = 1, threads = 2, period = 24;
   std::vector<std::string> sets;
+  kernels::KernelLevel level = kernels::best_kernels();
   for (int k = 2; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&] {
@@ -63,10 +75,12 @@ int run_vae(int argc, char** argv) {
     else if (a == "--period") period = std::stoi(next());
     else if (a == "--preset") preset = next();
     else if (a == "--set") sets.push_back(next());
+    else if (a == "--kernels") level = parse_kernel_level(next());
     else if (set_path.empty()) set_path = a;
     else throw UsageError("unexpected argument " + a);
   }
   if (split != "random" && split != "pose") throw UsageError("--split is random or pose");
+  kernels::use_kernels(level);
   TrainConfig config = preset_config(parse_preset(preset));
   for (const auto& s : sets) apply_override(config, s);
   install_caching_allocator();
@@ -78,8 +92,8 @@ int run_vae(int argc, char** argv) {
   const auto feats = ex.features(set.shapes, threads);
   auto mean_op = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(set.F, set.vertex_count()));
   const int n = set.size();
-  std::printf("%s: %d shapes, %d vertices, split %s, preset %s\n", set_path.c_str(), n, set.vertex_count(), split.c_str(),
-              preset.c_str());
+  std::printf("%s: %d shapes, %d vertices, split %s, preset %s, %s kernels\n", set_path.c_str(), n, set.vertex_count(),
+              split.c_str(), preset.c_str(), kernels::kernel_level_name(level));
   std::printf("%6s %6s %6s %10s %12s %12s %12s %12s %8s\n", "repeat", "train", "test", "iters", "mean_err", "rms_err",
               "acap_mean", "acap_rms", "seconds");
   double sum_mean = 0, sum_rms = 0, sum_floor = 0;
@@ -212,7 +226,7 @@ int main(int argc, char** argv) {
     if (argc >= 3 && std::strcmp(argv[1], "vae") == 0) return run_vae(argc, argv);
     if (argc >= 3 && std::strcmp(argv[1], "kernels") == 0) return run_kernels(argc, argv);
     std::fprintf(stderr, "usage: autodt-vcgan-bench vae SET [--split random|pose] [--period P] [--repeats R] "
-                         "[--threads N] [--preset P] [--set KEY=VALUE]...\n"
+                         "[--threads N] [--preset P] [--set KEY=VALUE]... [--kernels LEVEL]\n"
                          "       autodt-vcgan-bench kernels MESH [--batch B] [--calls N]\n");
     return 2;
   } catch (const UsageError& e) {
