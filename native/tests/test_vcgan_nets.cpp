@@ -141,8 +141,8 @@ TEST(VcganMeshConv, FusedLayerGivesTheSameGradientsWhenOnlySomeAreWanted) {
   }
 }
 
-// The `level` kernels (checked against the dense reference above, as the CPU's best) and the
-// portable ones give the same values and gradients up to rounding, for the layer and its mirror,
+// The `level` kernels (checked against the dense reference above where they are the CPU's best) and
+// the portable ones give the same values and gradients up to rounding, for the layer and its mirror,
 // and the same neighbour mean of 9 channels.
 void expect_kernels_agree_with_portable(kernels::KernelLevel level) {
   torch::manual_seed(11);

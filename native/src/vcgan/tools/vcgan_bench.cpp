@@ -192,9 +192,9 @@ int run_kernels(int argc, char** argv) {
   std::printf("%s: %d vertices, batch %d, %d calls each\n", mesh_path.c_str(), set.vertex_count(), batch, calls);
   std::printf("%-9s %7s %12s %12s %12s %12s\n", "kernels", "threads", "fwd_fastest", "fwd_median", "bwd_fastest",
               "bwd_median");
-  const kernels::KernelLevel was = kernels::best_kernels();
-  for (int level = 0; level <= static_cast<int>(kernels::best_kernels()); ++level) {
-    kernels::use_kernels(static_cast<kernels::KernelLevel>(level));
+  for (int l = 0; l <= static_cast<int>(kernels::best_kernels()); ++l) {
+    const auto level = static_cast<kernels::KernelLevel>(l);
+    kernels::use_kernels(level);
     for (int threads : {1, 2}) {
       torch::set_num_threads(threads);
       conv->forward(x);  // first touch of the output and the allocator's blocks
@@ -210,12 +210,11 @@ int run_kernels(int argc, char** argv) {
         torch::autograd::grad({y}, wrt, {g});
         return ms_since(t0);
       });
-      std::printf("%-9s %7d %12.2f %12.2f %12.2f %12.2f\n", kernels::kernel_level_name(static_cast<kernels::KernelLevel>(level)),
-                  threads, fwd.fastest_ms, fwd.median_ms, bwd.fastest_ms, bwd.median_ms);
+      std::printf("%-9s %7d %12.2f %12.2f %12.2f %12.2f\n", kernels::kernel_level_name(level), threads, fwd.fastest_ms,
+                  fwd.median_ms, bwd.fastest_ms, bwd.median_ms);
       std::fflush(stdout);
     }
   }
-  kernels::use_kernels(was);
   return 0;
 }
 
