@@ -66,6 +66,8 @@ TEST(VcganConfig, OverridesAreTypedAndChecked) {
   EXPECT_FALSE(c.simnet.hubness.has_value());
   EXPECT_EQ(format_parameter(c, "simnet.hubness"), "auto");
   EXPECT_EQ(format_parameter(c, "gan.d_lr"), "0.0003");
+  apply_override(c, "proxy.vertices=12000");
+  EXPECT_EQ(format_parameter(c, "proxy.vertices"), "12000");  // not 1.2e+04
   // Each message names the key and what it accepts.
   EXPECT_NE(usage_message([&] { apply_override(c, "latent=0"); }).find("'latent' must be an integer in [1, 4096], got 0"),
             std::string::npos);

@@ -266,7 +266,11 @@ std::optional<double> parameter_value(const TrainConfig& config, const std::stri
 
 std::string format_parameter(const TrainConfig& config, const std::string& key) {
   const std::optional<double> v = parameter_value(config, key);
-  return v ? shortest(*v) : "auto";
+  if (!v) return "auto";
+  const ParameterType type = entry(key).parameter.type;
+  // Whole numbers whole: "12000", not "1.2e+04".
+  if (type == ParameterType::integer || type == ParameterType::flag) return std::to_string(static_cast<long long>(*v));
+  return shortest(*v);
 }
 
 void set_parameter(TrainConfig& config, const std::string& key, std::optional<double> value) {

@@ -24,10 +24,12 @@ Preset parse_preset(const std::string& name);
 
 // Production-size meshes (issue 15; autodt/proxy/proxy.h): a set whose mesh has more vertices is
 // trained on a proxy of this many, the rest mesh simplified; transfer carries the result back to the
-// full mesh. 0: never (every set trained on its own mesh). 12000 keeps every set measured so far
-// (up to crane's 10k vertices) on its own mesh, where the networks still fit in memory and minutes.
+// full mesh. 0: never (every set trained on its own mesh). 8000 (the 5-8k issue 15 asked for): on
+// the 100k-vertex quadrupeds as accurate as 12000 (rigid 0.0019 both, bench-scale), and a 10k
+// character's networks train in about two thirds of the time; horse (8.4k), crane and samba (10k)
+// now train on proxies too.
 struct ProxyConfig {
-  int vertices = 12000;
+  int vertices = 8000;
 };
 
 struct AugmentConfig {
