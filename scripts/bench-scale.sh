@@ -16,15 +16,17 @@
 # Each synthetic pair has 20 test poses (seed 1); training uses SEED (default 0). The load average
 # is printed with each row: timings on a shared machine are only comparable at similar load.
 # Environment: PRESET (default fast), THREADS (default all cores), SEED, PROXY (overrides
-# proxy.vertices), KEEP=1 keeps the work folder.
+# proxy.vertices), NETWORKS=1 trains the networks even where direct transfer fits (direct.networks 1:
+# the time and memory of the whole pipeline), KEEP=1 keeps the work folder.
 set -euo pipefail
 source "$(dirname "$0")/bench-env.sh"
 work=$(mktemp -d "${TMPDIR:-/tmp}/autodt-bench-scale.XXXXXX")
 [ -n "${KEEP:-}" ] || trap 'rm -rf "$work"' EXIT
 [ -x "$bin" ] || bash "$root/scripts/build.sh" >/dev/null
 data="$build/data"
-proxy_set=()
-[ -n "${PROXY:-}" ] && proxy_set=(--set "proxy.vertices=$PROXY")
+settings=()
+[ -n "${PROXY:-}" ] && settings=(--set "proxy.vertices=$PROXY")
+[ -n "${NETWORKS:-}" ] && settings+=(--set direct.networks=1)
 
 first_n() {  # first_n SRC DST N: links the first N meshes of SRC (natural order) into DST
   mkdir -p "$2"
@@ -40,7 +42,7 @@ run_case() {  # run_case NAME SOURCE TARGET TRANSFER_INPUT [TRUTH]
   load_before=$(uptime | sed 's/.*load average: //; s/,.*//')
   echo "== $name: $(ls "$src" | wc -l) x $(vertices "$src") v -> $(ls "$tgt" | wc -l) x $(vertices "$tgt") v, preset $preset, load $load_before" >&2
   /usr/bin/time -v -o "$work/time-$name" "$bin" train --source "$src" --target "$tgt" --model "$model" \
-    --preset "$preset" --threads "$threads" --seed "$seed" "${proxy_set[@]}" --json >"$work/train-$name.jsonl"
+    --preset "$preset" --threads "$threads" --seed "$seed" "${settings[@]}" --json >"$work/train-$name.jsonl"
   "$bin" transfer --model "$model" --input "$input" --output "$out" --threads "$threads" --json >"$work/transfer-$name.json"
   local rigid=-
   if [ -n "$truth" ]; then
@@ -57,7 +59,7 @@ cpu_s = sum(float(re.search(rf"{k} time \(seconds\): (\S+)", tv).group(1)) for k
 s, g = m["source"], m["target"]
 print(f"{name:<11} {s['vertices']:>7} {g['vertices']:>7} {s.get('proxy_vertices', s['vertices']) or s['vertices']:>6} "
       f"{g.get('proxy_vertices', g['vertices']) or g['vertices']:>6} {s['shapes']:>4} {wall_s:8.0f} {cpu_s:7.0f} {rss:8.0f} "
-      f"{t['ms_per_frame']:8.1f} {rigid:>7} {load0:>5}-{load1:<5}")
+      f"{t['ms_per_frame']:8.1f} {rigid:>7} {load0:>5}-{load1:<5} {m['transfer_method']:<6} {'trained' if m['stages'] else 'left out'}")
 PY
 )")
   echo "${rows[-1]}" >&2
@@ -96,6 +98,7 @@ echo
 echo "preset $preset, threads $threads, seed $seed${PROXY:+, proxy.vertices $PROXY}; train s / cpu s: wall-clock and CPU"
 echo "(user + system) seconds of the whole train command, reading the sets included; px: proxy vertices"
 echo "(the mesh's own count when it is at most proxy.vertices); ms/frame: transfer at full resolution;"
-echo "rigid: rigid mean error against the truth; load: 1-minute load average before and after training"
-echo "case        src v   tgt v  src px tgt px  set  train s   cpu s  peak MB  ms/frame  rigid  load"
+echo "rigid: rigid mean error against the truth; load: 1-minute load average before and after training;"
+echo "transfer: the method training chose; networks: trained, or left out where direct transfer fits"
+echo "case        src v   tgt v  src px tgt px  set  train s   cpu s  peak MB  ms/frame  rigid  load        transfer networks"
 printf '%s\n' "${rows[@]}"

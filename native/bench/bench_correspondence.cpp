@@ -22,12 +22,14 @@
 #include <string>
 
 #include "autodt/acap/acap.h"
+#include "autodt/direct/direct_match.h"
 #include "autodt/direct/direct_transfer.h"
 #include "autodt/eval/evaluate.h"
 #include "autodt/lfd/lfd.h"
 #include "autodt/match/correspondence.h"
 #include "autodt/match/gromov_wasserstein.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/vcgan/config.h"
 
 namespace fs = std::filesystem;
 using namespace autodt;
@@ -161,22 +163,31 @@ int main(int argc, char** argv) {
     const Eigen::MatrixXd cs = Cs / Cs.maxCoeff(), ct = Ct / Ct.maxCoeff();
     // One configuration of the fused coupling: GW alone, every candidate alpha, the choice.
     auto fused = [&](const std::string& config, const Eigen::MatrixXd& cross, double lambda, double eps,
-                     bool product, bool linearised, int starts = CorrespondenceOptions{}.starts) {
+                     bool linearised, int starts = CorrespondenceOptions{}.starts,
+                     double tolerance = CorrespondenceOptions{}.tolerance) {
       CorrespondenceOptions o;
       o.hubness = lambda;
+      o.tolerance = tolerance;
       o.epsilons = {eps};
       o.starts = starts;
       CorrespondenceOptions alone = o;
       alone.alphas = {0.0};
       const Correspondence gw = correspondence_from_distances(Cs, Ct, cross, alone);
       const Correspondence c = correspondence_from_distances(Cs, Ct, cross, o);
-      char note[64];
+      char note[96];
       std::snprintf(note, sizeof note, "distortion %.5f", gw.candidates[0].score);
       print_row(name, config + ", alpha 0 (GW alone)", gw.distance, truth, note);
       const Eigen::MatrixXd h = autodt::hubness_corrected(cross, lambda);
       const Eigen::MatrixXd unit = (h.array() - h.minCoeff()) / (h.maxCoeff() - h.minCoeff());
       for (const auto& cand : c.candidates) {
-        std::snprintf(note, sizeof note, "distortion %.5f", cand.score);
+        // Round trip through the coupling: a's partner's own best source, its within-set distance to a.
+        double cycle = 0;
+        for (int a = 0; a < s.size(); ++a) {
+          Eigen::Index back;
+          cand.distance.col(cand.partner[a]).minCoeff(&back);
+          cycle += cs(a, back);
+        }
+        std::snprintf(note, sizeof note, "distortion %.5f cycle %.4f", cand.score, cycle / s.size());
         print_row(name, config + ", alpha " + std::to_string(cand.alpha).substr(0, 4), cand.distance, truth, note);
         if (!linearised) continue;
         // The linearised cost itself as the matrix: i's distance profile against j's under the
@@ -197,36 +208,46 @@ int main(int argc, char** argv) {
                   (cand.distance.maxCoeff() - cand.distance.minCoeff());
         print_row(name, config + ", every alpha averaged", mean, truth);
       }
-      print_row(name, "**" + config + ", CHOSEN (alpha " + std::to_string(c.alpha).substr(0, 4) + ")" +
-                          (product ? ": autodt match**" : "**"), c.distance, truth);
+      print_row(name, "**" + config + ", CHOSEN (alpha " + std::to_string(c.alpha).substr(0, 4) + ")**", c.distance,
+                truth);
     };
-    fused("fused GW, relative views", rel, 1.0, 0.02, true, false);
+    fused("fused GW, relative views", rel, 1.0, 0.02, false);
     // Direct transfer (autodt/direct): each source shape carried onto the target through the surface
     // map of the rest meshes, its rigid error against every target shape.
     const DirectTransfer direct(s.shapes[0], s.F, t.shapes[0], t.F);
-    Eigen::MatrixXd carried(s.size(), t.size());
-    for (int i = 0; i < s.size(); ++i) {
-      const MatrixX3d shape = direct.transfer({s.shapes[i]}, threads).front();
-      for (int j = 0; j < t.size(); ++j) carried(i, j) = eval::shape_error(shape, t.shapes[j]).error_rigid;
-    }
+    const Eigen::MatrixXd carried = direct_transfer_errors(direct, s.shapes, t.shapes, threads);
     print_row(name, "direct transfer (rigid error to each target shape)", carried, truth);
-    fused("fused GW, direct transfer", carried, 0.0, 0.02, false, false);
+    fused("fused GW, direct transfer", carried, 0.0, 0.02, false);
+    fused("fused GW, relative views + direct transfer", summed_cross_terms(rel, 1.0, carried, 0.0), 0.0, 0.02,
+          false);
+    // What autodt match and training use: the relative views, and where direct transfer fits, the sum.
+    const DirectCorrespondence product =
+        correspond_with_direct(direct, s.shapes, t.shapes, DirectConfig{}.max_rank, threads);
+    char fit[160];
+    std::snprintf(fit, sizeof fit, "direct fit: median rank %.1f of %d, so %s", product.fit.median_rank,
+                  product.fit.target_shapes, product.direct_term ? "relative views + direct transfer" : "relative views");
+    print_row(name,
+              "**autodt match (alpha " + std::to_string(product.correspondence.alpha).substr(0, 4) + ")**",
+              product.correspondence.distance, truth, fit);
     // The variants measured while choosing the method (the record of what did not help).
     if (std::getenv("BENCH_ALL")) {
-      fused("variant: fused GW, relative views, eps 0.01", rel, 1.0, 0.01, false, false);
-      fused("variant: fused GW, relative views, lambda 0", rel, 0.0, 0.02, false, false);
-      fused("variant: fused GW, relative views, 20 starts", rel, 1.0, 0.02, false, false, 20);
-      fused("variant: fused GW, relative views, linearised", rel, 1.0, 0.02, false, true);
+      fused("variant: fused GW, relative views, eps 0.01", rel, 1.0, 0.01, false);
+      fused("variant: fused GW, relative views, lambda 0", rel, 0.0, 0.02, false);
+      fused("variant: fused GW, relative views, 20 starts", rel, 1.0, 0.02, false, 20);
+      fused("variant: fused GW, relative views, linearised", rel, 1.0, 0.02, true);
       auto unit = [](const Eigen::MatrixXd& m) {
         const Eigen::MatrixXd h = autodt::hubness_corrected(m, 1.0);
         return Eigen::MatrixXd((h.array() - h.minCoeff()) / (h.maxCoeff() - h.minCoeff()));
       };
-      fused("variant: fused GW, LFD + relative views", unit(lfd) + unit(rel), 1.0, 0.02, false, false);
+      fused("variant: fused GW, LFD + relative views", unit(lfd) + unit(rel), 1.0, 0.02, false);
+      fused("variant: fused GW, direct transfer, tolerance 0.1", carried, 0.0, 0.02, false, 5, 0.1);
+      fused("variant: fused GW, relative views, tolerance 0.1", rel, 1.0, 0.02, false, 5, 0.1);
+      fused("variant: fused GW, direct transfer, lambda 1", carried, 1.0, 0.02, false);
       for (double lambda : {1.0, 0.0})
         for (double eps : {0.02, 0.01, 0.005}) {
           char config[96];
           std::snprintf(config, sizeof config, "variant: fused GW, LFD lambda %.0f, eps %.3f", lambda, eps);
-          fused(config, lfd, lambda, eps, false, lambda == 1.0 && eps == 0.02);
+          fused(config, lfd, lambda, eps, lambda == 1.0 && eps == 0.02);
         }
     }
     return 0;

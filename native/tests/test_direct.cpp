@@ -9,6 +9,7 @@
 
 #include "acap_fixtures.h"
 #include "autodt/core/error.h"
+#include "autodt/direct/direct_match.h"
 #include "autodt/direct/direct_transfer.h"
 #include "autodt/direct/surface_map.h"
 
@@ -161,4 +162,34 @@ TEST(DirectFit, PartnersRankFirstWhenTheMapIsRightAndByChanceWhenNot) {
   EXPECT_THROW(direct_fit(direct, source, target, {0, 1}, 1), Error);                   // one partner per source shape
   EXPECT_THROW(direct_fit(direct, source, target, {0, 1, 2, 3, 4, 6}, 1), Error);       // out of range
   EXPECT_THROW(direct_fit(direct, source, {target[0]}, std::vector<int>(6, 0), 1), Error);  // one target shape
+}
+
+TEST(DirectCorrespondence, TheDirectTermJoinsWhereTheMapFitsAndFindsThePartners) {
+  const Mesh bar = test::capped_bar(10, 20, 2.0, 0.25);
+  const Mesh copy = shuffled_copy(bar, random_order(static_cast<int>(bar.V.rows()), 5), 0.8, Eigen::RowVector3d::Zero());
+  const DirectTransfer direct(bar.V, bar.F, copy.V, copy.F);
+  std::vector<MatrixX3d> source, target;
+  for (double angle : {0.3, 0.9, 1.5, 2.1, 2.7, 3.3}) source.push_back(bend(bar.V, angle, 2.0));
+  // The target holds the same bends in reverse order: the partner of source a is target 5 - a.
+  for (auto it = source.rbegin(); it != source.rend(); ++it) target.push_back(direct.transfer({*it}, 1).front());
+  const Eigen::MatrixXd errors = direct_transfer_errors(direct, source, target, 1);
+  ASSERT_EQ(errors.rows(), 6);
+  ASSERT_EQ(errors.cols(), 6);
+  for (int a = 0; a < 6; ++a) {
+    Eigen::Index nearest;
+    errors.row(a).minCoeff(&nearest);
+    EXPECT_EQ(nearest, 5 - a);
+  }
+  const DirectCorrespondence joined = correspond_with_direct(direct, source, target, 0.1, 1);
+  EXPECT_TRUE(joined.direct_term);
+  EXPECT_EQ(joined.fit.target_shapes, 6);
+  EXPECT_LT(joined.fit.rank_share(), 0.1);
+  EXPECT_EQ(joined.correspondence.partner, (std::vector<int>{5, 4, 3, 2, 1, 0}));
+  const DirectCorrespondence alone = correspond_with_direct(direct, source, target, 0.0, 1);
+  EXPECT_FALSE(alone.direct_term);
+  EXPECT_EQ(alone.fit.median_rank, joined.fit.median_rank);  // the fit is measured the same either way
+  EXPECT_THROW(correspond_with_direct(direct, source, target, 1.5, 1), UsageError);
+  EXPECT_THROW(direct_transfer_errors(direct, source, {test::capped_bar(6, 6, 1.0, 0.2).V}, 1),
+               Error);                                  // not the target's vertex count
+  EXPECT_THROW(direct_fit(errors, {0, 1}), Error);  // one partner per source shape
 }

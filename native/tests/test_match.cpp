@@ -218,6 +218,22 @@ TEST(Correspondence, RelativeViewsCompareChangesFromEachRest) {
   EXPECT_THROW(autodt::relative_view_distances({}, rest_a, b, rest_a), autodt::UsageError);
 }
 
+TEST(Correspondence, SummedCrossTermsPutEachSignalOnOneFooting) {
+  // Two signals in units a thousand times apart: each is scaled to [0, 1] before the sum, so neither
+  // drowns the other; the first is double-centred (lambda 1), the second taken as it is.
+  const Eigen::Matrix2d a = (Eigen::Matrix2d() << 0, 2, 2, 0).finished();
+  const Eigen::Matrix2d b = (Eigen::Matrix2d() << 0, 3000, 1000, 2000).finished();
+  const Eigen::MatrixXd sum = autodt::summed_cross_terms(a, 1.0, b, 0.0);
+  const Eigen::Matrix2d centred_a = (Eigen::Matrix2d() << 0, 1, 1, 0).finished();  // hubness changes nothing here
+  const Eigen::Matrix2d scaled_b = (Eigen::Matrix2d() << 0, 1, 1.0 / 3, 2.0 / 3).finished();
+  EXPECT_LT((sum - (centred_a + scaled_b)).norm(), 1e-12) << sum;
+  EXPECT_THROW(autodt::summed_cross_terms(a, 1.0, Eigen::MatrixXd::Zero(2, 3), 0.0), autodt::UsageError);
+  EXPECT_THROW(autodt::summed_cross_terms(a, 1.5, b, 0.0), autodt::UsageError);
+  Eigen::MatrixXd nan = b;
+  nan(0, 1) = NAN;
+  EXPECT_THROW(autodt::summed_cross_terms(a, 1.0, nan, 0.0), autodt::UsageError);
+}
+
 TEST(MatchCli, WritesTheMatrixAndPartnersAndRefusesBadInput) {
   TempDir tmp;
   autodt::synth::PairOptions po;
@@ -243,6 +259,20 @@ TEST(MatchCli, WritesTheMatrixAndPartnersAndRefusesBadInput) {
   EXPECT_EQ(j["partners"][0]["source"], "000.obj");
   EXPECT_TRUE(j.contains("alpha"));
   EXPECT_TRUE(j.contains("candidates"));
+  // The direct fit decides whether its term joins: any fit is below a threshold of 1, none below 0.
+  const double share = j["direct_fit"]["median_rank"].get<double>() / 6;
+  EXPECT_EQ(j["direct_term"].get<bool>(), share < 0.1) << j.dump();
+  for (const char* threshold : {"1", "0"}) {
+    const auto r2 = run_cli("match " + q(s) + " " + q(t) + " --output " + q(tmp / "m.csv") +
+                            " --json --threads 2 --direct-max-rank " + threshold);
+    ASSERT_EQ(r2.exit_code, 0) << r2.err;
+    const bool joined = std::string(threshold) == "1";
+    EXPECT_EQ(nlohmann::json::parse(r2.out)["direct_term"].get<bool>(), joined) << threshold;
+    EXPECT_NE(r2.err.find(joined ? "join the cross term" : "relative views stay alone"), std::string::npos) << r2.err;
+  }
+  const auto bad_rank = run_cli("match " + q(s) + " " + q(t) + " --output " + q(tmp / "x.csv") + " --direct-max-rank 2");
+  EXPECT_EQ(bad_rank.exit_code, 2) << bad_rank.err;
+  EXPECT_NE(bad_rank.err.find("--direct-max-rank"), std::string::npos) << bad_rank.err;
 
   const auto missing = run_cli("match " + q(tmp / "nowhere") + " " + q(t) + " --output " + q(tmp / "x.csv"));
   EXPECT_EQ(missing.exit_code, 1);

@@ -80,6 +80,8 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
                           "val_rel_error", "seconds", "fingerprint", "transfer_method", "direct_median_rank", "direct_top1"}) {
     EXPECT_NE(manifest.find(key), std::string::npos) << key;
   }
+  // The bars fit direct transfer, so the anchors' correspondence (match.anchors) had its term.
+  EXPECT_NE(manifest.find("\"match_direct\": true"), std::string::npos) << manifest;
   const TransferModel a = TransferModel::load(model());
   // A copy of the folder elsewhere is the same model.
   test::TempDir copy;
@@ -229,19 +231,19 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
   direct.method = TransferMethod::direct;
   try {
     TransferModel::load(dir / "m");
-    ADD_FAILURE() << "loaded a format 6 model without direct_map.npy";
+    ADD_FAILURE() << "loaded a format 7 model without direct_map.npy";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find((dir / "m" / "direct_map.npy").string()), std::string::npos) << e.what();
   }
   std::string manifest = slurp(dir / "m" / "manifest.json");
   for (const std::string& remove : {std::string("\"direct.align_rounds\": 12,"), std::string("\"direct.networks\": 1,"),
-                                    std::string("\"direct_map.npy\": \"")}) {
+                                    std::string("\"match.direct\": 1,"), std::string("\"direct_map.npy\": \"")}) {
     const auto at = manifest.find(remove);
     ASSERT_NE(at, std::string::npos) << remove;
     // The checksum entry is the key, its 8 hex digits, the closing quote and a comma (or newline).
     manifest.erase(at, remove.size() + (remove.back() == '"' ? 10 : 0));
   }
-  const std::string version = "\"format_version\": 6";
+  const std::string version = "\"format_version\": 7";
   ASSERT_NE(manifest.find(version), std::string::npos);
   manifest.replace(manifest.find(version), version.size(), "\"format_version\": 4");
   std::ofstream(dir / "m" / "manifest.json") << manifest;

@@ -8,9 +8,11 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
+#include "autodt/direct/direct_match.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/match/correspondence.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/vcgan/config.h"
 #include "command.h"
 #include "autodt/lfd/lfd.h"
 #include "matrix_csv.h"
@@ -26,10 +28,21 @@ int run_match(const Args& args) {
   const ShapeSet t = load_shape_set(args.positional[1]);
   const int rest_s = resolve_rest_index(s, args.get_or("rest-source", "0"));
   const int rest_t = resolve_rest_index(t, args.get_or("rest-target", "0"));
+  const double max_rank = args.get_double("direct-max-rank", DirectConfig{}.max_rank);
+  if (!(max_rank >= 0 && max_rank <= 1)) throw UsageError("--direct-max-rank must lie in [0, 1]");
+  if (t.size() < 2) throw UsageError("match: the target set " + args.positional[1] + " needs at least 2 shapes");
   ProgressDisplay display(false, isatty(STDERR_FILENO) != 0, false);
-  const Correspondence c =
-      correspond_shapes(s.shapes, s.shapes[rest_s], s.F, t.shapes, t.shapes[rest_t], t.F, threads, display.callback());
+  const DirectTransfer direct(s.shapes[rest_s], s.F, t.shapes[rest_t], t.F);
+  const DirectCorrespondence dc =
+      correspond_with_direct(direct, s.shapes, t.shapes, max_rank, threads, display.callback());
   display.finish();
+  const Correspondence& c = dc.correspondence;
+  std::fprintf(stderr,
+               "match: direct transfer comes out nearest to the relative views' partner for %.0f%% of the source "
+               "shapes (median rank %.1f of %d): %s\n",
+               100 * dc.fit.top1, dc.fit.median_rank, dc.fit.target_shapes,
+               dc.direct_term ? "its rigid errors join the cross term"
+                              : "the relative views stay alone (direct transfer does not fit this pair)");
 
   write_file_atomically(output, matrix_csv(s.names, t.names, [&](std::size_t i, std::size_t j) {
                           char number[32];
@@ -44,8 +57,13 @@ int run_match(const Args& args) {
       candidates.push_back({{"alpha", k.alpha}, {"epsilon", k.epsilon}, {"gw_term", k.gw_term},
                             {"linear_term", k.linear_term}, {"score", k.score}});
     }
-    const nlohmann::json j = {{"alpha", c.alpha}, {"epsilon", c.epsilon}, {"hubness", CorrespondenceOptions{}.hubness},
-                              {"partners", partners}, {"candidates", candidates}};
+    const nlohmann::json j = {{"alpha", c.alpha},
+                              {"epsilon", c.epsilon},
+                              {"hubness", CorrespondenceOptions{}.hubness},
+                              {"direct_term", dc.direct_term},
+                              {"direct_fit", {{"median_rank", dc.fit.median_rank}, {"top1", dc.fit.top1}}},
+                              {"partners", partners},
+                              {"candidates", candidates}};
     std::cout << j.dump(2) << "\n";
   }
   return 0;
@@ -57,21 +75,33 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "match",
     "which target shape answers which source shape: the pose correspondence training uses (CSV)",
     "usage: autodt match SOURCE_SET TARGET_SET --output M.csv [--json] [--rest-source FILE|INDEX]\n"
-    "                    [--rest-target FILE|INDEX] [--threads N]\n\n"
+    "                    [--rest-target FILE|INDEX] [--direct-max-rank R] [--threads N]\n\n"
     "Pairs the poses of two characters that share nothing (no correspondences, landmarks or paired\n"
     "shapes): a fused Gromov-Wasserstein coupling of the two sets' own pose distances (ACAP features,\n"
     "each set against its rest shape) and a cross-character term, how each shape's light field\n"
     "views changed from its own rest shape, compared at the same cameras (double-centred), the\n"
-    "weight of that term chosen for this pair by an unsupervised criterion. Writes the matrix in\n"
+    "weight of that term chosen for this pair by an unsupervised criterion. Where direct transfer\n"
+    "fits the pair (the rest meshes mapped onto each other, each source shape carried across comes\n"
+    "out nearest to its partner: see autodt baseline direct), the rigid errors of those transfers\n"
+    "against the target shapes join the cross term and the coupling is solved again. Writes the matrix in\n"
     "lfd-matrix's CSV format: a header row with an empty first cell and the target's file names,\n"
     "then one row per source file: its name, then its distances to the target shapes (lower is more\n"
     "alike; a source shape's partner is its row's minimum). Both sets should face the same way.\n\n"
     "  --output M.csv      the file to write (replaced atomically)\n"
     "  --json              print each source shape's chosen partner, the chosen weight (alpha) and\n"
-    "                      entropic epsilon, and every candidate tried, as one JSON object\n"
+    "                      entropic epsilon, the direct fit, whether its term joined, and every\n"
+    "                      candidate tried, as one JSON object\n"
+    "  --direct-max-rank R the direct fit's median rank, as a share of the target shapes, below\n"
+    "                      which the direct term joins (default: training's direct.max_rank 0.1;\n"
+    "                      0: relative views alone)\n"
     "  --rest-source, --rest-target   each set's rest shape (index or file name; default the first)\n"
     "  --threads N         worker threads (default: all cores)\n",
-    {{"output", true}, {"json", false}, {"rest-source", true}, {"rest-target", true}, {"threads", true}},
+    {{"output", true},
+     {"json", false},
+     {"rest-source", true},
+     {"rest-target", true},
+     {"direct-max-rank", true},
+     {"threads", true}},
     2,
     2,
     run_match}));

@@ -81,41 +81,57 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-DirectFit direct_fit(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
-                     const std::vector<MatrixX3d>& target_shapes, const std::vector<int>& partners, int threads,
-                     const CancelToken* cancel) {
-  if (source_shapes.empty()) throw Error("direct fit: no source shapes");
-  if (target_shapes.size() < 2) throw Error("direct fit: it needs at least 2 target shapes");
-  if (partners.size() != source_shapes.size())
-    throw Error("direct fit: " + std::to_string(partners.size()) + " partners for " + std::to_string(source_shapes.size()) +
-                " source shapes");
-  const int m = static_cast<int>(target_shapes.size());
-  for (int p : partners)
-    if (p < 0 || p >= m) throw Error("direct fit: partner " + std::to_string(p) + " is not one of the target shapes");
+Eigen::MatrixXd direct_transfer_errors(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
+                                       const std::vector<MatrixX3d>& target_shapes, int threads,
+                                       const CancelToken* cancel) {
+  if (source_shapes.empty()) throw Error("direct transfer errors: no source shapes");
+  if (target_shapes.empty()) throw Error("direct transfer errors: no target shapes");
   const auto vt = transfer.map().size();
   for (size_t k = 0; k < target_shapes.size(); ++k)
     if (target_shapes[k].rows() != vt)
-      throw Error("direct fit: target shape " + std::to_string(k) + " has " + std::to_string(target_shapes[k].rows()) +
-                  " vertices, the target rest " + std::to_string(vt));
+      throw Error("direct transfer errors: target shape " + std::to_string(k) + " has " +
+                  std::to_string(target_shapes[k].rows()) + " vertices, the target rest " + std::to_string(vt));
   std::vector<MatrixX3d> targets;
   for (const MatrixX3d& t : target_shapes) targets.push_back(spread_rows(t));
-  std::vector<double> ranks(source_shapes.size());
+  Eigen::MatrixXd errors(source_shapes.size(), target_shapes.size());
   acap_detail::parallel_for(
       static_cast<int>(source_shapes.size()), threads,
       [&](int a) {
         // The example shapes are not an animation: each is taken against the rest alone.
         const MatrixX3d shape = spread_rows(transfer.transfer({source_shapes[a]}, 1).front());
-        std::vector<double> errors(targets.size());
-        for (int b = 0; b < m; ++b) errors[b] = eval::shape_error(shape, targets[b]).error_rigid;
-        ranks[a] = static_cast<double>(
-            std::count_if(errors.begin(), errors.end(), [&](double e) { return e < errors[partners[a]]; }));
+        for (size_t b = 0; b < targets.size(); ++b) errors(a, b) = eval::shape_error(shape, targets[b]).error_rigid;
       },
       {}, {}, cancel);
+  return errors;
+}
+
+DirectFit direct_fit(const Eigen::MatrixXd& errors, const std::vector<int>& partners) {
+  if (errors.rows() == 0) throw Error("direct fit: no source shapes");
+  if (errors.cols() < 2) throw Error("direct fit: it needs at least 2 target shapes");
+  if (partners.size() != static_cast<size_t>(errors.rows()))
+    throw Error("direct fit: " + std::to_string(partners.size()) + " partners for " + std::to_string(errors.rows()) +
+                " source shapes");
+  for (int p : partners)
+    if (p < 0 || p >= errors.cols())
+      throw Error("direct fit: partner " + std::to_string(p) + " is not one of the target shapes");
+  std::vector<double> ranks(partners.size());
+  for (Eigen::Index a = 0; a < errors.rows(); ++a)
+    ranks[a] = static_cast<double>((errors.row(a).array() < errors(a, partners[a])).count());
   DirectFit fit;
   fit.median_rank = median(ranks);
   fit.top1 = static_cast<double>(std::count(ranks.begin(), ranks.end(), 0.0)) / static_cast<double>(ranks.size());
-  fit.target_shapes = m;
+  fit.target_shapes = static_cast<int>(errors.cols());
   return fit;
+}
+
+DirectFit direct_fit(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
+                     const std::vector<MatrixX3d>& target_shapes, const std::vector<int>& partners, int threads,
+                     const CancelToken* cancel) {
+  if (partners.size() != source_shapes.size())
+    throw Error("direct fit: " + std::to_string(partners.size()) + " partners for " + std::to_string(source_shapes.size()) +
+                " source shapes");
+  if (target_shapes.size() < 2) throw Error("direct fit: it needs at least 2 target shapes");
+  return direct_fit(direct_transfer_errors(transfer, source_shapes, target_shapes, threads, cancel), partners);
 }
 
 DirectFit direct_fit(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,

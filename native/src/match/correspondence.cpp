@@ -36,6 +36,7 @@ void check_candidates(const CorrespondenceOptions& o) {
     if (!(e > 0) || !std::isfinite(e)) throw UsageError("correspondence: epsilon must be > 0");
   if (!(o.hubness >= 0 && o.hubness <= 1)) throw UsageError("correspondence: hubness lambda lies outside [0, 1]");
   if (o.starts < 1) throw UsageError("correspondence: starts must be at least 1");
+  if (!(o.tolerance >= 0 && o.tolerance <= 1)) throw UsageError("correspondence: tolerance lies outside [0, 1]");
 }
 
 void check_features(const std::vector<AcapFeatures>& features) {
@@ -94,6 +95,16 @@ Eigen::MatrixXd hubness_corrected(const Eigen::MatrixXd& d, double lambda) {
                        Eigen::MatrixXd::Constant(d.rows(), d.cols(), d.mean()));
 }
 
+Eigen::MatrixXd summed_cross_terms(const Eigen::MatrixXd& a, double lambda_a, const Eigen::MatrixXd& b, double lambda_b) {
+  if (a.size() == 0 || a.rows() != b.rows() || a.cols() != b.cols())
+    throw UsageError("cross terms: " + std::to_string(a.rows()) + " by " + std::to_string(a.cols()) + " and " +
+                     std::to_string(b.rows()) + " by " + std::to_string(b.cols()) + " cannot be summed");
+  if (!a.allFinite() || !b.allFinite()) throw UsageError("cross terms: non-finite entries");
+  for (double lambda : {lambda_a, lambda_b})
+    if (!(lambda >= 0 && lambda <= 1)) throw UsageError("cross terms: hubness lambda lies outside [0, 1]");
+  return unit_range(hubness_corrected(a, lambda_a)) + unit_range(hubness_corrected(b, lambda_b));
+}
+
 Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Eigen::MatrixXd& Ct,
                                              const Eigen::MatrixXd& cross_distances, const CorrespondenceOptions& o) {
   check_candidates(o);
@@ -128,9 +139,8 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
     }
   }
   // Unsupervised choice: the candidate whose partner map keeps the within-set distances best; among
-  // those within kTolerance of the best, the largest alpha (the distortion of a finite sample is
+  // those within the tolerance of the best, the largest alpha (the distortion of a finite sample is
   // noisy, and where structure is indifferent the cross term is what breaks its symmetries).
-  constexpr double kTolerance = 0.05;
   double best_score = INFINITY;
   for (auto& c : out.candidates) {
     double sum = 0;
@@ -143,7 +153,7 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
   bool found = false;
   for (std::size_t k = 0; k < out.candidates.size(); ++k) {
     const auto& c = out.candidates[k];
-    if (c.score > best_score * (1 + kTolerance)) continue;
+    if (c.score > best_score * (1 + o.tolerance)) continue;
     const auto& o = out.candidates[chosen];
     if (!found || c.alpha > o.alpha || (c.alpha == o.alpha && c.score < o.score)) chosen = k, found = true;
   }

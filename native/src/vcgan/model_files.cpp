@@ -145,6 +145,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 1.0);  // before: every stage was trained
       continue;
     }
+    if (format_version < 7 && p.key == "match.direct" && !hyper.contains(p.key)) {
+      set_parameter(c, p.key, 0.0);  // before: the relative views alone
+      continue;
+    }
     const json& v = hyper.at(p.key);
     std::optional<double> value;
     if (v.is_string()) {
@@ -276,7 +280,7 @@ void write_manifest(const fs::path& dir, const Manifest& m_in) {
                   {"preset", preset_name(m.config.preset)}, {"seed", m.seed},
                   {"threads", m.threads},     {"hyper", config_json(m.config)},
                   {"semantic_pairs", pairs},  {"source", set_json(m.source)},
-                  {"target", set_json(m.target)}, {"hubness", m.hubness}, {"match_alpha", m.match_alpha},
+                  {"target", set_json(m.target)}, {"hubness", m.hubness}, {"match_alpha", m.match_alpha}, {"match_direct", m.match_direct},
                   {"direct_median_rank", m.direct_median_rank}, {"direct_top1", m.direct_top1},
                   {"transfer_method", m.direct ? "direct" : "vcgan"}, {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
@@ -325,6 +329,7 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
     m.target = set_from(j.at("target"), "target");
     m.hubness = j.value("hubness", 0.0);  // absent before it existed: no correction
     m.match_alpha = j.value("match_alpha", -1.0);
+    m.match_direct = j.value("match_direct", false);
     m.direct_median_rank = j.value("direct_median_rank", -1.0);
     m.direct_top1 = j.value("direct_top1", -1.0);
     const std::string method = j.value("transfer_method", "vcgan");

@@ -51,8 +51,10 @@ namespace autodt::vcgan {
 // Version 5 adds direct_map.npy (direct.align_rounds); versions 1 to 4 read with direct.align_rounds
 // 0, their map made on the first direct transfer as they were trained to transfer. Version 6 adds
 // direct.networks (a model whose transfer goes direct may have no network stages); versions 1 to 5
-// read with direct.networks 1 (they trained every stage).
-constexpr int kFormatVersion = 6;
+// read with direct.networks 1 (they trained every stage). Version 7 adds match.direct and
+// match_direct (whether the anchors' correspondence had direct transfer's term); versions 1 to 6 read
+// with match.direct 0 (relative views alone).
+constexpr int kFormatVersion = 7;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -80,6 +82,7 @@ struct Manifest {
   double hubness = 0;               // lambda of the hubness correction SimNet's distances had
   double lfd_min = 0, lfd_max = 0;  // range of those corrected distances (SimNet scaling)
   double match_alpha = -1;          // the correspondence's chosen weight (match.anchors); -1: not used
+  bool match_direct = false;        // whether its cross term had direct transfer's (match.direct)
   // The direct transfer's fit (autodt/direct/direct_transfer.h), measured on the training shapes when
   // direct.max_rank > 0 (-1: not measured), and whether transfer goes direct (its rank share below
   // direct.max_rank).

@@ -9,6 +9,7 @@
 
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
+#include "autodt/direct/direct_match.h"
 #include "autodt/direct/direct_transfer.h"
 #include "autodt/io/npy.h"
 #include "autodt/io/staged_output.h"
@@ -313,6 +314,17 @@ torch::Tensor read_training_lfd(const fs::path& file, int64_t ns, int64_t nt) {
   return torch::from_blob(const_cast<float*>(a.data.data()), {ns, nt}, torch::kFloat).clone();
 }
 
+// The rigid errors of each training shape's direct transfer (its features rebuilt on the set's mesh)
+// against every target training shape: the direct term of the anchors' correspondence.
+Eigen::MatrixXd training_direct_errors(const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
+                                       const StageContext& ctx) {
+  const auto shapes = [&](const PreparedSet& p) {
+    return AcapReconstructor(p.rest, p.F).reconstruct(p.features, ctx.threads, {}, ctx.cancel);
+  };
+  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, direct_map);
+  return direct_transfer_errors(direct, shapes(S), shapes(T), ctx.threads, ctx.cancel);
+}
+
 // What the CycleGAN stage needs of the similarity stage.
 struct SimilarityModel {
   SimNet simnet{nullptr};
@@ -330,8 +342,8 @@ struct SimilarityModel {
 // semantic variant on given pairs; trained or loaded, then frozen.
 SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const PreparedSet& T,
                             const VaeImpl::Encoded& enc_s, const VaeImpl::Encoded& enc_t,
-                            const std::vector<std::pair<int, int>>& pairs, const TrainConfig& config,
-                            ModelFolder& folder, const StageContext& ctx) {
+                            const std::vector<std::pair<int, int>>& pairs, const Eigen::VectorXi& direct_map,
+                            const TrainConfig& config, ModelFolder& folder, const StageContext& ctx) {
   const SimNetConfig& sc = config.simnet;
   const bool semantic = !pairs.empty();
   ctx.seed_stage(2);
@@ -370,12 +382,18 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
       r = train_simnet(sim.simnet, enc_s.mean, enc_t.mean, t.scaled, t.raw_scaled, t.raw_per_unit, sc, rep);
       sim.distances = t.corrected;
       if (match) {
-        // The anchors' matrix, kept as match.npy (source rows by target columns) for --resume.
-        const Correspondence c = correspond(S.features, T.features, relative);
+        // The anchors' matrix, kept as match.npy (source rows by target columns) for --resume. Where
+        // transfer goes direct, the direct transfers' rigid errors join its cross term.
+        m.match_direct = m.direct && config.match.direct;
+        const Correspondence c =
+            m.match_direct ? correspond_with_direct_term(S.features, T.features, relative,
+                                                         training_direct_errors(S, T, direct_map, ctx))
+                           : correspond(S.features, T.features, relative);
         m.match_alpha = c.alpha;
         values["match_alpha"] = c.alpha;
         rep.message("pose correspondence for the retrieval anchors: alpha " + std::to_string(c.alpha).substr(0, 4) +
-                    " (chosen by the distortion of the within-set distances)");
+                    " (chosen by the distortion of the within-set distances), cross term: relative views" +
+                    (m.match_direct ? " and direct transfer" : ""));
         const Eigen::Matrix<float, -1, -1, Eigen::RowMajor> f = c.distance.cast<float>();
         write_npy(folder.output("match.npy"), std::vector<float>(f.data(), f.data() + f.size()),
                   {static_cast<std::size_t>(f.rows()), static_cast<std::size_t>(f.cols())});
@@ -454,7 +472,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   Vae vae_s = vae_stage(0, S, config.vae, folder, ctx);
   Vae vae_t = vae_stage(1, T, config.vae, folder, ctx);
   const auto enc_s = encode_all(vae_s, S.x), enc_t = encode_all(vae_t, T.x);
-  const SimilarityModel sim = similarity_stage(vae_s, vae_t, S, T, enc_s, enc_t, pairs, config, folder, ctx);
+  const SimilarityModel sim = similarity_stage(vae_s, vae_t, S, T, enc_s, enc_t, pairs, direct_map, config, folder, ctx);
   cyclegan_stage(vae_s, vae_t, S, T, enc_s, enc_t, sim, config.gan, config.vae.latent, folder, ctx);
   return folder.result();
 }

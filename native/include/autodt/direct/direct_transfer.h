@@ -79,6 +79,19 @@ struct DirectFit {
   double rank_share() const { return target_shapes > 0 ? median_rank / target_shapes : 1.0; }
 };
 
+// The rigid error (autodt/eval/evaluate.h) of each source shape's direct transfer against each target
+// shape: #S by #T. Shapes of more than 2,000 vertices are compared on 2,000 rows spread evenly over
+// them (the errors estimate the whole shape's at a fraction of the cost). source_shapes: #V_S by 3
+// each; target_shapes: #V_T by 3 each. threads 0: all cores. Throws autodt::Error for an empty set or
+// a shape of the wrong vertex count.
+Eigen::MatrixXd direct_transfer_errors(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
+                                       const std::vector<MatrixX3d>& target_shapes, int threads = 0,
+                                       const CancelToken* cancel = nullptr);
+
+// The fit from those errors (#S by at least 2) and per source shape its partner's column. Throws
+// autodt::Error for too few rows or columns or a partner out of range.
+DirectFit direct_fit(const Eigen::MatrixXd& errors, const std::vector<int>& partners);
+
 // source_shapes: #V_S by 3 each; target_shapes: at least 2 of #V_T by 3; partners: per source shape
 // the index of its partner among target_shapes. threads 0: all cores. Throws autodt::Error for no
 // source shapes, fewer than two target shapes, a partner out of range, or a shape of the wrong

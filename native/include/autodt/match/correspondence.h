@@ -53,6 +53,12 @@ Eigen::MatrixXd hubness_corrected(const Eigen::MatrixXd& d, double lambda);
 Eigen::MatrixXd relative_view_distances(const std::vector<LfdDescriptor>& source, const LfdDescriptor& source_rest,
                                         const std::vector<LfdDescriptor>& target, const LfdDescriptor& target_rest);
 
+// Two cross-character signals on one footing (each #S by #T, lower is more alike): each corrected
+// for hubness with its own lambda and scaled to [0, 1], then summed. The sum is a cross term for
+// correspondence_from_distances with hubness 0. Throws autodt::UsageError when the sizes differ, a
+// matrix is empty or not finite, or a lambda lies outside [0, 1].
+Eigen::MatrixXd summed_cross_terms(const Eigen::MatrixXd& a, double lambda_a, const Eigen::MatrixXd& b, double lambda_b);
+
 struct CorrespondenceOptions {
   PoseDistance within = PoseDistance::kAcapFeatures;
   // The cross term: the given cross distances corrected with this lambda (in [0, 1]), then scaled
@@ -63,13 +69,15 @@ struct CorrespondenceOptions {
   // solved and the one whose partner map distorts the within-set distances least is chosen,
   //   score = mean over source pairs (a, b) of (Cs(a, b) - Ct(partner(a), partner(b)))^2
   // (each matrix scaled to max 1), which needs no ground truth; among the candidates within 5% of
-  // the least score, the largest alpha (a sample's distortion is noisy, and where structure is
-  // indifferent the cross term is what breaks its symmetries; the 5% was set on the benchmark pairs).
+  // the least score (`tolerance`), the largest alpha (a sample's distortion is noisy, and where
+  // structure is indifferent the cross term is what breaks its symmetries; the 5% was set on the
+  // benchmark pairs).
   // alpha 0 is no candidate by default: structure alone cannot tell a pose from its mirror image,
   // and at epsilon 0.02 its entropic solution is a blur (scripts/bench-correspondence.sh). One value
   // each fixes them.
   std::vector<double> alphas = {0.02, 0.05, 0.1, 0.2, 0.35, 0.5};
   std::vector<double> epsilons = {0.02};
+  double tolerance = 0.05;  // in [0, 1]
   int starts = 5;  // per candidate (best by the fused objective)
   std::uint64_t seed = 1;
 };

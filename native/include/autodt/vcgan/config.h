@@ -85,6 +85,9 @@ struct CycleGanConfig {
 // two sets' ACAP pose distances and their relative light field views, its weight chosen per pair.
 struct MatchConfig {
   bool anchors = true;  // the retrieval anchors come from it instead of the hubness-corrected LFD
+  // Where direct transfer fits the pair, its rigid errors join the correspondence's cross term
+  // (autodt/direct/direct_match.h), as in `autodt match`.
+  bool direct = true;
 };
 
 // Every hyperparameter of training. The member initialisers are the fast preset.

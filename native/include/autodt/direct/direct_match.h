@@ -1,0 +1,51 @@
+// The pose correspondence of two sets (autodt/match/correspondence.h) with direct transfer's
+// evidence added where direct transfer fits the pair: what `autodt match` writes and the retrieval
+// anchors use.
+//
+// The relative light field views are the only cross-character term that owes nothing to the surface
+// map, so they come first: their correspondence is what direct_fit measures the map against. Where
+// the fit holds (its median rank, as a share of the target shapes, below max_rank), each source
+// shape's direct transfer, compared with every target shape by rigid error, is a second view of the
+// same question from the meshes' geometry, and the correspondence is solved again with the sum of
+// both (summed_cross_terms: relative views double-centred, the rigid errors as they are). On the
+// benchmark pairs (scripts/bench-correspondence.sh) the sum found matches nearer the true pose, by
+// mean joint angle, than either term alone. Where the fit fails the rigid errors are those of
+// transfers that make no pose of the target's, and the relative views stay alone.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "autodt/core/cancel.h"
+#include "autodt/direct/direct_transfer.h"
+#include "autodt/match/correspondence.h"
+#include "autodt/mesh/mesh.h"
+
+namespace autodt {
+
+struct DirectCorrespondence {
+  Correspondence correspondence;  // the one to use
+  DirectFit fit;                  // direct transfer against the relative views' correspondence
+  bool direct_term = false;       // whether `correspondence` has the direct term (the fit held)
+};
+
+// source_shapes  #S shapes of the transfer's source rest's vertex count; target_shapes  #T (>= 2) of
+// the target's. Each set is taken against the transfer's rest shapes. max_rank in [0, 1]: 0 never
+// adds the direct term. threads 0: all cores; progress gets the light field descriptors' stages;
+// cancel is polled between shapes. Throws what correspond_shapes and direct_fit throw, and
+// autodt::UsageError for max_rank out of range.
+DirectCorrespondence correspond_with_direct(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
+                                            const std::vector<MatrixX3d>& target_shapes, double max_rank,
+                                            int threads = 0, const ProgressCallback& progress = {},
+                                            const CancelToken* cancel = nullptr,
+                                            const CorrespondenceOptions& options = {});
+
+// The correspondence with the direct term from its pieces: each set's ACAP features, the relative
+// view distances (#S by #T, corrected with options.hubness) and the direct transfers' rigid errors
+// (direct_transfer_errors, #S by #T, taken as they are).
+Correspondence correspond_with_direct_term(const std::vector<AcapFeatures>& source,
+                                           const std::vector<AcapFeatures>& target,
+                                           const Eigen::MatrixXd& relative_views, const Eigen::MatrixXd& direct_errors,
+                                           const CorrespondenceOptions& options = {});
+
+}  // namespace autodt
