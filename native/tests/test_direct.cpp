@@ -142,14 +142,26 @@ TEST(DirectTransfer, CarriesABendOntoAShuffledScaledCopyExactly) {
   EXPECT_THROW(direct.transfer({test::capped_bar(6, 6, 1.0, 0.2).V}), Error);  // not the source's vertex count
 }
 
-TEST(DirectFit, PartnersRankFirstWhenTheMapIsRightAndByChanceWhenNot) {
-  const Mesh bar = test::capped_bar(10, 20, 2.0, 0.25);
-  const Mesh copy = shuffled_copy(bar, random_order(static_cast<int>(bar.V.rows()), 3), 1.3, Eigen::RowVector3d::Zero());
-  const DirectTransfer direct(bar.V, bar.F, copy.V, copy.F);
+// A bar and a shuffled, scaled copy of it: six bends of the bar as the source set, the same bends
+// carried onto the copy in reverse order as the target set, so the partner of source a is target 5 - a.
+struct ReversedBends {
+  Mesh bar, copy;
+  DirectTransfer direct;
   std::vector<MatrixX3d> source, target;
-  for (double angle : {0.3, 0.9, 1.5, 2.1, 2.7, 3.3}) source.push_back(bend(bar.V, angle, 2.0));
-  // The target holds the same bends in reverse order: the partner of source a is target 5 - a.
-  for (auto it = source.rbegin(); it != source.rend(); ++it) target.push_back(direct.transfer({*it}, 1).front());
+
+  ReversedBends(unsigned seed, double scale)
+      : bar(test::capped_bar(10, 20, 2.0, 0.25)),
+        copy(shuffled_copy(bar, random_order(static_cast<int>(bar.V.rows()), seed), scale, Eigen::RowVector3d::Zero())),
+        direct(bar.V, bar.F, copy.V, copy.F) {
+    for (double angle : {0.3, 0.9, 1.5, 2.1, 2.7, 3.3}) source.push_back(bend(bar.V, angle, 2.0));
+    for (auto it = source.rbegin(); it != source.rend(); ++it) target.push_back(direct.transfer({*it}, 1).front());
+  }
+};
+
+TEST(DirectFit, PartnersRankFirstWhenTheMapIsRightAndByChanceWhenNot) {
+  const ReversedBends pair(3, 1.3);
+  const DirectTransfer& direct = pair.direct;
+  const std::vector<MatrixX3d>&source = pair.source, &target = pair.target;
   std::vector<int> right = {5, 4, 3, 2, 1, 0}, wrong = {0, 1, 2, 3, 4, 5};
   const DirectFit fit = direct_fit(direct, source, target, right, 1);
   EXPECT_EQ(fit.median_rank, 0);
@@ -165,13 +177,9 @@ TEST(DirectFit, PartnersRankFirstWhenTheMapIsRightAndByChanceWhenNot) {
 }
 
 TEST(DirectCorrespondence, TheDirectTermJoinsWhereTheMapFitsAndFindsThePartners) {
-  const Mesh bar = test::capped_bar(10, 20, 2.0, 0.25);
-  const Mesh copy = shuffled_copy(bar, random_order(static_cast<int>(bar.V.rows()), 5), 0.8, Eigen::RowVector3d::Zero());
-  const DirectTransfer direct(bar.V, bar.F, copy.V, copy.F);
-  std::vector<MatrixX3d> source, target;
-  for (double angle : {0.3, 0.9, 1.5, 2.1, 2.7, 3.3}) source.push_back(bend(bar.V, angle, 2.0));
-  // The target holds the same bends in reverse order: the partner of source a is target 5 - a.
-  for (auto it = source.rbegin(); it != source.rend(); ++it) target.push_back(direct.transfer({*it}, 1).front());
+  const ReversedBends pair(5, 0.8);
+  const DirectTransfer& direct = pair.direct;
+  const std::vector<MatrixX3d>&source = pair.source, &target = pair.target;
   const Eigen::MatrixXd errors = direct_transfer_errors(direct, source, target, 1);
   ASSERT_EQ(errors.rows(), 6);
   ASSERT_EQ(errors.cols(), 6);
