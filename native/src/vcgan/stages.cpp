@@ -143,9 +143,18 @@ SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor&
   auto rel_error = [&](const torch::Tensor& idx) {
     if (idx.numel() == 0) return -1.0;
     torch::NoGradGuard guard;
-    const torch::Tensor target = flat_d.index_select(0, idx);
-    const torch::Tensor err = (predict(idx) - target).abs();
-    return (relative_to.defined() ? err * unit / relative_to.reshape({-1}).index_select(0, idx) : err).mean().item<double>();
+    // In chunks of pairs: all of a 500 x 500 set's pairs at once held SimNet's activations for 225,000
+    // pairs (gigabytes, kept by the caching allocator for the rest of training).
+    constexpr int64_t kPairs = 16384;
+    double sum = 0;
+    for (int64_t b = 0; b < idx.numel(); b += kPairs) {
+      const torch::Tensor part = idx.slice(0, b, std::min(b + kPairs, idx.numel()));
+      const torch::Tensor err = (predict(part) - flat_d.index_select(0, part)).abs();
+      sum += (relative_to.defined() ? err * unit / relative_to.reshape({-1}).index_select(0, part) : err)
+                 .sum()
+                 .item<double>();
+    }
+    return sum / static_cast<double>(idx.numel());
   };
   for (long it = 1; it <= total; ++it) {
     const bool first = it <= it1;

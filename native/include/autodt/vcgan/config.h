@@ -25,9 +25,9 @@ Preset parse_preset(const std::string& name);
 // Production-size meshes (issue 15; autodt/proxy/proxy.h): a set whose mesh has more vertices is
 // trained on a proxy of this many, the rest mesh simplified; transfer carries the result back to the
 // full mesh. 0: never (every set trained on its own mesh). 8000 (the 5-8k issue 15 asked for): on
-// the 100k-vertex quadrupeds as accurate as 12000 (rigid 0.0019 both, bench-scale), and a 10k
-// character's networks train in about two thirds of the time; horse (8.4k), crane and samba (10k)
-// now train on proxies too.
+// the 100k-vertex quadrupeds as accurate as 12000 (rigid 0.0019 both, bench-scale); crane -> samba
+// (10k, 50 shapes each, through the networks) trains in 277 s instead of 724 on its own meshes.
+// horse (8.4k), crane and samba (10k) train on proxies too.
 struct ProxyConfig {
   int vertices = 8000;
 };
