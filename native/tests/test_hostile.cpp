@@ -352,7 +352,7 @@ TEST(HostileCli, EveryWritingCommandFailsCleanlyOnAFullDisk) {
 // set is read.
 TEST(HostileConfig, OutOfRangeOverridesAreUsageErrorsNamingTheKey) {
   for (const std::string kv : {"latent=0", "latent=-4", "latent=2.5", "gan.batch=0", "vae.batch=0",
-                               "vae.iterations=-5", "simnet.validation=1.5"}) {
+                               "vae.iterations=-5", "simnet.validation=1.5", "match.direct=2", "match.direct=0.5"}) {
     const auto r = test::run_cli("train --source /no/such/set --target /no/such/set --model /no/model --set " + kv);
     EXPECT_EQ(r.exit_code, 2) << kv << ": " << r.err;
     EXPECT_NE(r.err.find(kv.substr(0, kv.find('='))), std::string::npos) << r.err;

@@ -273,6 +273,7 @@ TEST(MatchCli, WritesTheMatrixAndPartnersAndRefusesBadInput) {
   const auto bad_rank = run_cli("match " + q(s) + " " + q(t) + " --output " + q(tmp / "x.csv") + " --direct-max-rank 2");
   EXPECT_EQ(bad_rank.exit_code, 2) << bad_rank.err;
   EXPECT_NE(bad_rank.err.find("--direct-max-rank"), std::string::npos) << bad_rank.err;
+  EXPECT_FALSE(fs::exists(tmp / "x.csv"));
 
   const auto missing = run_cli("match " + q(tmp / "nowhere") + " " + q(t) + " --output " + q(tmp / "x.csv"));
   EXPECT_EQ(missing.exit_code, 1);

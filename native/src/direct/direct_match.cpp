@@ -1,7 +1,6 @@
 #include "autodt/direct/direct_match.h"
 
 #include "autodt/core/error.h"
-#include "autodt/lfd/lfd.h"
 
 namespace autodt {
 
@@ -21,20 +20,15 @@ DirectCorrespondence correspond_with_direct(const DirectTransfer& transfer, cons
   if (!(max_rank >= 0 && max_rank <= 1)) throw UsageError("pose correspondence: max_rank lies outside [0, 1]");
   const Mesh& s = transfer.source_rest();
   const Mesh& t = transfer.target_rest();
-  const auto ds = lfd_descriptors(source_shapes, s.F, threads, progress, cancel);
-  const auto dt = lfd_descriptors(target_shapes, t.F, threads, progress, cancel);
-  const auto rest_ds = lfd_descriptors({s.V}, s.F, 1, {}, cancel).front();
-  const auto rest_dt = lfd_descriptors({t.V}, t.F, 1, {}, cancel).front();
-  const auto fs = AcapExtractor(s.V, s.F).features(source_shapes, threads, {}, cancel);
-  const auto ft = AcapExtractor(t.V, t.F).features(target_shapes, threads, {}, cancel);
-  const Eigen::MatrixXd relative = relative_view_distances(ds, rest_ds, dt, rest_dt);
+  const PoseSignals p = pose_signals(source_shapes, s.V, s.F, target_shapes, t.V, t.F, threads, progress, cancel);
 
   DirectCorrespondence out;
-  out.correspondence = correspond(fs, ft, relative, options);
+  out.correspondence = correspond(p.source, p.target, p.relative_views, options);
   const Eigen::MatrixXd errors = direct_transfer_errors(transfer, source_shapes, target_shapes, threads, cancel);
   out.fit = direct_fit(errors, out.correspondence.partner);
   out.direct_term = out.fit.rank_share() < max_rank;
-  if (out.direct_term) out.correspondence = correspond_with_direct_term(fs, ft, relative, errors, options);
+  if (out.direct_term)
+    out.correspondence = correspond_with_direct_term(p.source, p.target, p.relative_views, errors, options);
   return out;
 }
 

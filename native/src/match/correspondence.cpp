@@ -171,18 +171,27 @@ Correspondence correspond(const std::vector<AcapFeatures>& source, const std::ve
                                        pose_distance_matrix(target, options.within), cross, options);
 }
 
+PoseSignals pose_signals(const std::vector<MatrixX3d>& source, const MatrixX3d& source_rest, const MatrixX3i& source_F,
+                         const std::vector<MatrixX3d>& target, const MatrixX3d& target_rest, const MatrixX3i& target_F,
+                         int threads, const ProgressCallback& progress, const CancelToken* cancel) {
+  const auto ds = lfd_descriptors(source, source_F, threads, progress, cancel);
+  const auto dt = lfd_descriptors(target, target_F, threads, progress, cancel);
+  const auto rest_ds = lfd_descriptors({source_rest}, source_F, 1, {}, cancel).front();
+  const auto rest_dt = lfd_descriptors({target_rest}, target_F, 1, {}, cancel).front();
+  PoseSignals out;
+  out.source = AcapExtractor(source_rest, source_F).features(source, threads, {}, cancel);
+  out.target = AcapExtractor(target_rest, target_F).features(target, threads, {}, cancel);
+  out.relative_views = relative_view_distances(ds, rest_ds, dt, rest_dt);
+  return out;
+}
+
 Correspondence correspond_shapes(const std::vector<MatrixX3d>& source, const MatrixX3d& source_rest,
                                  const MatrixX3i& source_F, const std::vector<MatrixX3d>& target,
                                  const MatrixX3d& target_rest, const MatrixX3i& target_F, int threads,
                                  const ProgressCallback& progress, const CancelToken* cancel,
                                  const CorrespondenceOptions& options) {
-  const auto ds = lfd_descriptors(source, source_F, threads, progress, cancel);
-  const auto dt = lfd_descriptors(target, target_F, threads, progress, cancel);
-  const auto rest_ds = lfd_descriptors({source_rest}, source_F, 1, {}, cancel).front();
-  const auto rest_dt = lfd_descriptors({target_rest}, target_F, 1, {}, cancel).front();
-  const auto fs = AcapExtractor(source_rest, source_F).features(source, threads, {}, cancel);
-  const auto ft = AcapExtractor(target_rest, target_F).features(target, threads, {}, cancel);
-  return correspond(fs, ft, relative_view_distances(ds, rest_ds, dt, rest_dt), options);
+  const PoseSignals p = pose_signals(source, source_rest, source_F, target, target_rest, target_F, threads, progress, cancel);
+  return correspond(p.source, p.target, p.relative_views, options);
 }
 
 }  // namespace autodt

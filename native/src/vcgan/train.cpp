@@ -278,23 +278,27 @@ Vae vae_stage(int k, const PreparedSet& P, const VaeConfig& config, ModelFolder&
   return vae;
 }
 
+// The training shapes themselves (on the set's mesh), the blends of augmentation rebuilt from their
+// features.
+std::vector<MatrixX3d> training_shapes(const PreparedSet& p, const StageContext& ctx) {
+  return AcapReconstructor(p.rest, p.F).reconstruct(p.features, ctx.threads, {}, ctx.cancel);
+}
+
 // The shapes whose light field distances SimNet learns: the VAE's reconstructions of the set's shapes
-// (simnet.decoded), or the shapes themselves, the blends of augmentation rebuilt from their features.
+// (simnet.decoded), or the training shapes themselves.
 std::vector<MatrixX3d> similarity_shapes(Vae& vae, const PreparedSet& p, const torch::Tensor& z, bool decoded,
                                          const StageContext& ctx) {
+  if (!decoded) return training_shapes(p, ctx);
   const AcapReconstructor rec(p.rest, p.F);
-  if (!decoded) return rec.reconstruct(p.features, ctx.threads, {}, ctx.cancel);
   return rec.reconstruct(unscale_features(decode_all(vae, z), p.record), ctx.threads, {}, ctx.cancel);
 }
 
-// The raw light field distances of the training shapes [#S, #T], kept in the model folder as lfd.npy
-// for the CycleGAN's retrieval anchors (and for a person to inspect). With `relative`, also their
-// relative view distances (autodt/match/correspondence.h), each set against its rest shape.
-torch::Tensor training_lfd(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const PreparedSet& T, const torch::Tensor& zs,
-                           const torch::Tensor& zt, bool decoded, const fs::path& file, const StageContext& ctx,
+// The raw light field distances of the similarity shapes [#S, #T], kept in the model folder as
+// lfd.npy for the CycleGAN's retrieval anchors (and for a person to inspect). With `relative`, also
+// their relative view distances (autodt/match/correspondence.h), each set against its rest shape.
+torch::Tensor training_lfd(const std::vector<MatrixX3d>& shapes_s, const std::vector<MatrixX3d>& shapes_t,
+                           const PreparedSet& S, const PreparedSet& T, const fs::path& file, const StageContext& ctx,
                            Eigen::MatrixXd* relative) {
-  const auto shapes_s = similarity_shapes(vae_s, S, zs, decoded, ctx);
-  const auto shapes_t = similarity_shapes(vae_t, T, zt, decoded, ctx);
   const auto lfd_s = lfd_descriptors(shapes_s, S.F, ctx.threads, ctx.progress, ctx.cancel);
   const auto lfd_t = lfd_descriptors(shapes_t, T.F, ctx.threads, ctx.progress, ctx.cancel);
   const auto dist = lfd_distance_matrix(lfd_s, lfd_t, ctx.threads, ctx.cancel);
@@ -314,15 +318,13 @@ torch::Tensor read_training_lfd(const fs::path& file, int64_t ns, int64_t nt) {
   return torch::from_blob(const_cast<float*>(a.data.data()), {ns, nt}, torch::kFloat).clone();
 }
 
-// The rigid errors of each training shape's direct transfer (its features rebuilt on the set's mesh)
-// against every target training shape: the direct term of the anchors' correspondence.
+// The rigid errors of each source training shape's direct transfer against every target training
+// shape (training_shapes of each set): the direct term of the anchors' correspondence.
 Eigen::MatrixXd training_direct_errors(const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
+                                       const std::vector<MatrixX3d>& shapes_s, const std::vector<MatrixX3d>& shapes_t,
                                        const StageContext& ctx) {
-  const auto shapes = [&](const PreparedSet& p) {
-    return AcapReconstructor(p.rest, p.F).reconstruct(p.features, ctx.threads, {}, ctx.cancel);
-  };
   const DirectTransfer direct(S.rest, S.F, T.rest, T.F, direct_map);
-  return direct_transfer_errors(direct, shapes(S), shapes(T), ctx.threads, ctx.cancel);
+  return direct_transfer_errors(direct, shapes_s, shapes_t, ctx.threads, ctx.cancel);
 }
 
 // What the CycleGAN stage needs of the similarity stage.
@@ -369,8 +371,10 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
       rep.message("light field distances of " + std::to_string(S.x.size(0)) + " x " + std::to_string(T.x.size(0)) +
                   (sc.decoded ? " decoded shapes" : " shapes"));
       Eigen::MatrixXd relative;
-      const torch::Tensor lfd = training_lfd(vae_s, vae_t, S, T, enc_s.mean, enc_t.mean, sc.decoded, folder.output("lfd.npy"),
-                                             ctx, match ? &relative : nullptr);
+      const auto shapes_s = similarity_shapes(vae_s, S, enc_s.mean, sc.decoded, ctx);
+      const auto shapes_t = similarity_shapes(vae_t, T, enc_t.mean, sc.decoded, ctx);
+      const torch::Tensor lfd =
+          training_lfd(shapes_s, shapes_t, S, T, folder.output("lfd.npy"), ctx, match ? &relative : nullptr);
       m.hubness = hubness_lambda(lfd, enc_s.mean, enc_t.mean, sc.hubness);
       rep.message("hubness correction of the light field distances: lambda " + std::to_string(m.hubness).substr(0, 4) +
                   (sc.hubness ? "" : " (chosen by round-trip retrieval)"));
@@ -385,10 +389,16 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
         // The anchors' matrix, kept as match.npy (source rows by target columns) for --resume. Where
         // transfer goes direct, the direct transfers' rigid errors join its cross term.
         m.match_direct = m.direct && config.match.direct;
-        const Correspondence c =
-            m.match_direct ? correspond_with_direct_term(S.features, T.features, relative,
-                                                         training_direct_errors(S, T, direct_map, ctx))
-                           : correspond(S.features, T.features, relative);
+        Correspondence c;
+        if (m.match_direct) {
+          // The similarity shapes are the training shapes unless SimNet saw their VAE reconstructions.
+          const Eigen::MatrixXd errors =
+              sc.decoded ? training_direct_errors(S, T, direct_map, training_shapes(S, ctx), training_shapes(T, ctx), ctx)
+                         : training_direct_errors(S, T, direct_map, shapes_s, shapes_t, ctx);
+          c = correspond_with_direct_term(S.features, T.features, relative, errors);
+        } else {
+          c = correspond(S.features, T.features, relative);
+        }
         m.match_alpha = c.alpha;
         values["match_alpha"] = c.alpha;
         rep.message("pose correspondence for the retrieval anchors: alpha " + std::to_string(c.alpha).substr(0, 4) +

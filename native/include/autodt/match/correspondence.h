@@ -118,6 +118,17 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
 Correspondence correspond(const std::vector<AcapFeatures>& source, const std::vector<AcapFeatures>& target,
                           const Eigen::MatrixXd& cross, const CorrespondenceOptions& options = {});
 
+// What the correspondence of two sets of shapes compares, computed once: each set's ACAP features
+// against its rest shape and the relative view distances of their light field descriptors. Arguments
+// and throws as correspond_shapes.
+struct PoseSignals {
+  std::vector<AcapFeatures> source, target;
+  Eigen::MatrixXd relative_views;  // #S by #T
+};
+PoseSignals pose_signals(const std::vector<MatrixX3d>& source, const MatrixX3d& source_rest, const MatrixX3i& source_F,
+                         const std::vector<MatrixX3d>& target, const MatrixX3d& target_rest, const MatrixX3i& target_F,
+                         int threads = 0, const ProgressCallback& progress = {}, const CancelToken* cancel = nullptr);
+
 // The same from the shapes themselves: each set's ACAP features against its rest shape (the shapes
 // taken in order, as a set), light field descriptors and relative_view_distances, then correspond.
 // source  #S shapes of #V_S by 3 with faces source_F and rest source_rest; target likewise. threads
