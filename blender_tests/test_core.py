@@ -14,7 +14,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "addon"))
 
 from autodt_blender import progress_text  # noqa: E402
-from autodt_blender.core import cache, job_folder, npy, point_caches, shapes, worker_process  # noqa: E402
+from autodt_blender.core import cache, job_folder, method_choice, npy, point_caches, shapes, worker_process  # noqa: E402
 from autodt_blender.core.window_progress import WindowProgress  # noqa: E402
 
 
@@ -105,9 +105,9 @@ class Progress(unittest.TestCase):
         s = worker_process.JobStatus()
         s.apply(progress("vae_source", 25, 100, 75.0, {"reconstruction": 0.5}))
         self.assertAlmostEqual(s.fraction, 0.25)
-        self.assertEqual(progress_text.stage_line(s), "Stage 2 of 5: Source poses")
+        self.assertEqual(progress_text.stage_line(s), "Stage 2 of 6: Source poses")
         # The later stages have not been timed: the total is a lower bound.
-        self.assertEqual(progress_text.summary(s), "Stage 2 of 5: Source poses (25/100), "
+        self.assertEqual(progress_text.summary(s), "Stage 2 of 6: Source poses (25/100), "
                                                    "at least 1 min 15 s left")
         self.assertEqual(progress_text.losses_text(s), "reconstruction 0.5")
         s.apply({"event": "error", "message": "boom"})
@@ -127,7 +127,8 @@ class Progress(unittest.TestCase):
         self.assertEqual(progress_text.stage_number(s.stage), 4)
         s.apply(progress("cyclegan", 5, 10, 12.0))
         self.assertEqual(progress_text.total_left(s), (12.0, True))
-        self.assertEqual(progress_text.status_bar_line(s), "AutoDT training: stage 5 of 5, 50%, 12 s left")
+        # The choice after it takes seconds: nothing is added for it.
+        self.assertEqual(progress_text.status_bar_line(s), "AutoDT training: stage 5 of 6, 50%, 12 s left")
 
     def test_overall_percent_counts_the_finished_stages(self):
         s = worker_process.JobStatus()
@@ -137,6 +138,8 @@ class Progress(unittest.TestCase):
         s.apply(progress("vae_target", 5, 10, 1.0))
         self.assertEqual(progress_text.overall_percent(s), 50)
         s.apply(progress("cyclegan", 10, 10, 0.0))
+        self.assertEqual(progress_text.overall_percent(s), 100)
+        s.apply(progress("choice", 1, 4, 0.0))
         self.assertEqual(progress_text.overall_percent(s), 100)
 
     def test_text_bar_is_full_only_at_the_end(self):
@@ -164,6 +167,21 @@ class Progress(unittest.TestCase):
         self.assertEqual(progress_text.format_duration(75), "1 min 15 s")
         self.assertEqual(progress_text.format_duration(7300), "2 h 01 min")
         self.assertEqual(progress_text.format_duration(-1), "?")
+
+
+class MethodChoice(unittest.TestCase):
+    def test_the_candidates_in_order_of_error_with_the_chosen_one_marked(self):
+        info = {"transfer_method": "vcgan", "validation_pairs": 5,
+                "candidate_errors": {"direct": 0.0314, "retrieval": 0.0137, "vcgan": 0.0108}}
+        self.assertEqual(method_choice.choice_lines(info),
+                         ["Transfer: Networks (least error)", "Error on 5 held-out poses (lower is better):",
+                          "Networks 0.0108  (chosen)", "Nearest example 0.0137", "Direct 0.0314"])
+
+    def test_a_model_without_the_choice_says_how_its_method_was_decided(self):
+        self.assertEqual(method_choice.choice_lines({"transfer_method": "direct", "candidate_errors": {}}),
+                         ["Transfer: Direct (its examples fit direct transfer)"])
+        self.assertEqual(method_choice.choice_lines({"transfer_method": "vcgan"}),
+                         ["Transfer: Networks (the direct fit did not hold)"])
 
 
 class WorkerProcess(unittest.TestCase):

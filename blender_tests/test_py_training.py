@@ -87,12 +87,21 @@ class Training(unittest.TestCase):
             autodt.train(SOURCE, TARGET, tempfile.mkdtemp(), ["tiny"])
 
     def test_trained_every_stage_with_progress(self):
-        self.assertEqual(self.result["stages_run"], ["vae_source", "vae_target", "simnet", "cyclegan"])
+        every = ["vae_source", "vae_target", "simnet", "cyclegan", "choice"]
+        self.assertEqual(self.result["stages_run"], every)
         stages = {e["stage"] for e in self.events}
-        self.assertTrue({"vae_source", "vae_target", "simnet", "cyclegan"} <= stages, stages)
+        self.assertTrue(set(every) <= stages, stages)
         info = autodt.read_model_info(self.model)
         self.assertEqual((info["source_vertices"], info["target_vertices"]), (66, 62))
-        self.assertEqual(info["finished_stages"], ["vae_source", "vae_target", "simnet", "cyclegan"])
+        self.assertEqual(info["finished_stages"], every)
+        # The choice by error: 2 of the 8 source shapes held out with their partners, each candidate's
+        # error on them, the least chosen.
+        self.assertEqual(info["validation_pairs"], 2)
+        errors = info["candidate_errors"]
+        self.assertEqual(set(errors), {"vcgan", "direct", "retrieval"})
+        self.assertEqual(info["transfer_method"], min(errors, key=errors.get))
+        self.assertEqual(self.result["transfer_method"], info["transfer_method"])
+        self.assertEqual(self.result["candidate_errors"], errors)
 
     def test_transfer(self):
         model = autodt.TransferModel.load(self.model)
@@ -106,9 +115,9 @@ class Training(unittest.TestCase):
         with self.assertRaisesRegex(autodt.Error, "vertices|vertex"):
             model.transfer([TARGET.shape(0)])
         # Both ways of transferring, and a method that is neither, refused as a usage error.
-        for method in ("vcgan", "direct"):
+        for method in ("vcgan", "direct", "retrieval"):
             self.assertEqual([len(x) for x in model.transfer(frames, method=method)], [62 * 3] * 3)
-        self.assertIn(model.info["transfer_method"], ("vcgan", "direct"))
+        self.assertIn(model.info["transfer_method"], ("vcgan", "direct", "retrieval"))
         with self.assertRaisesRegex(autodt.UsageError, "method"):
             model.transfer(frames, method="best")
 
@@ -132,7 +141,7 @@ class Training(unittest.TestCase):
             autodt.TransferModel.load(folder)
         # Resuming runs only the stages left.
         result = autodt.train(SOURCE, TARGET, folder, QUICK, resume=True)
-        self.assertEqual(result["stages_run"], ["vae_target", "simnet", "cyclegan"])
+        self.assertEqual(result["stages_run"], ["vae_target", "simnet", "cyclegan", "choice"])
 
 
 if __name__ == "__main__":

@@ -79,7 +79,7 @@ def steps():
     check(not job.finished, f"training ended before its second stage: {job.status.state} {job.status.error}")
     yield 1.0
     shown = operators.state.window_progress.value
-    check(shown is not None and shown >= 20, f"the window manager's progress at stage 2 of 5: {shown}")
+    check(shown is not None and shown >= 20, f"the window manager's progress at stage 2 of 6: {shown}")
     screenshot("02_training.png")
     screenshot("02_training_statusbar.png", crop="statusbar")
     # Another workspace shows the same line (a poll later).

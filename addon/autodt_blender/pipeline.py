@@ -15,6 +15,7 @@ from .core import cache, job_folder, worker_process
 from .core.shapes import InputError, check_against_model, check_set, parse_overrides
 
 _models = {}  # model folder -> (modification time, TransferModel)
+_infos = {}  # manifest path -> (modification time, model info dict or None)
 _python = []  # the worker's interpreter, found once ("" when there is none)
 
 
@@ -152,6 +153,25 @@ def load_model(folder):
     model = native.load_model(folder)
     _models[folder] = (stamp, model)
     return model
+
+
+def model_info(folder):
+    """What the model in folder says of itself (autodt.read_model_info: the chosen method, each
+    candidate's error), read again only when its manifest changes; None when there is no model."""
+    path = os.path.join(os.path.abspath(bpy.path.abspath(folder)), "manifest.json")
+    try:
+        stamp = os.path.getmtime(path)
+    except OSError:
+        return None
+    cached = _infos.get(path)
+    if cached and cached[0] == stamp:
+        return cached[1]
+    try:
+        info = native.load().read_model_info(os.path.dirname(path))
+    except (native.NativeUnavailable, *native.errors()):
+        info = None
+    _infos[path] = (stamp, info)
+    return info
 
 
 def try_load_model(folder):

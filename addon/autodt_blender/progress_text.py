@@ -1,5 +1,5 @@
 """How a training job's progress reads to a person (the panel, the status bar, the batch script's
-lines): the five stages in plain words, durations, the total time left. Needs no bpy."""
+lines): the six stages in plain words, durations, the total time left. Needs no bpy."""
 
 #: Training's stages in the order they run, as the worker names them, with a title in plain words.
 #: Light field rendering ("lfd") is the first part of the similarity stage.
@@ -9,10 +9,13 @@ STAGES = (
     ("vae_target", "Target poses"),
     ("simnet", "Silhouettes"),
     ("cyclegan", "Pose mapping"),
+    ("choice", "Choosing the method"),
 )
 _ALIASES = {"lfd": "simnet"}
 #: Stages whose length is like an earlier one's, used to estimate them before they start.
 _LIKE = {"vae_target": "vae_source"}
+#: Stages of seconds (a handful of transfers), counted as no time in the estimates and the percentage.
+_SHORT = {"choice"}
 
 
 def stage_key(stage):
@@ -45,7 +48,7 @@ def format_duration(seconds):
 
 
 def stage_line(status):
-    """"Stage 2 of 5: Learning the source poses" (or "Starting")."""
+    """"Stage 2 of 6: Learning the source poses" (or "Starting")."""
     k = stage_number(status.stage)
     if k == 0:
         return "Starting"
@@ -62,6 +65,8 @@ def total_left(status):
     seconds, exact = status.eta_s, True
     for name, _ in STAGES[k:]:
         like = _LIKE.get(name)
+        if name in _SHORT:
+            continue
         if like in status.stage_seconds:
             seconds += status.stage_seconds[like]
         else:
@@ -94,15 +99,16 @@ def bar(fraction, cells):
 
 def overall_percent(status):
     """How far training is as a whole, 0-100: the finished stages and the current one's fraction,
-    each stage a fifth (the stages' lengths are not known before they run)."""
+    each long stage an equal share (the stages' lengths are not known before they run)."""
     k = stage_number(status.stage)
     if k == 0:
         return 0
-    return int(100 * (k - 1 + status.fraction) / len(STAGES))
+    long_stages = len(STAGES) - len(_SHORT)
+    return min(100, int(100 * (k - 1 + status.fraction) / long_stages))
 
 
 def status_bar_line(status):
-    """One short line for the status bar: "AutoDT training: stage 2 of 5, 40%, at least 1 min 05 s left"."""
+    """One short line for the status bar: "AutoDT training: stage 2 of 6, 40%, at least 1 min 05 s left"."""
     k = stage_number(status.stage)
     text = "AutoDT training"
     if k:

@@ -9,7 +9,8 @@ import os
 import blf
 import bpy
 
-from . import native, operators, preferences, progress_text, scene_io
+from . import native, operators, pipeline, preferences, progress_text, scene_io
+from .core import method_choice
 
 
 def _scale():
@@ -225,6 +226,12 @@ class AUTODT_PT_training_details(AutodtPanel, bpy.types.Panel):
                 wrapped(layout, context, note, icon="INFO")
         elif settings.model_dir:
             wrapped(layout, context, f"Model folder: {settings.model_dir}")
+            info = pipeline.model_info(settings.model_dir)
+            if info is not None:
+                lines = method_choice.choice_lines(info)
+                layout.label(text=lines[0], icon="CHECKMARK")
+                for line in lines[1:]:
+                    layout.label(text=line, icon="BLANK1")
         else:
             wrapped(layout, context, "Training's stages, losses and notes show here while it runs.", active=False)
 

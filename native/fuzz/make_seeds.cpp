@@ -162,7 +162,10 @@ int main(int argc, char** argv) {
   manifest.match_alpha = 0.2;
   manifest.direct_median_rank = 0.5;
   manifest.direct_top1 = 0.6;
-  manifest.direct = true;
+  manifest.direct_fits = true;
+  manifest.transfer_method = "vcgan";
+  manifest.validation_pairs = {{"3.obj", "1.obj"}, {"4.obj", "2.obj"}};
+  manifest.candidate_errors = {{"direct", 0.03}, {"retrieval", 0.02}, {"vcgan", 0.01}};
   manifest.finished = vcgan::stage_names();
   manifest.stages["vae_source"] = {1.5, {{"val_recon", 0.01}}};
   for (const auto& name : vcgan::rest_files(manifest)) manifest.files[name] = 0x12345678u;

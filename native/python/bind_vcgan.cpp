@@ -19,7 +19,11 @@ py::dict info_to_dict(const ModelInfo& info) {
   d["source_vertices"] = info.source_vertices;
   d["target_vertices"] = info.target_vertices;
   d["finished_stages"] = info.finished_stages;
-  d["transfer_method"] = info.direct ? "direct" : "vcgan";
+  d["transfer_method"] = transfer_method_name(info.transfer_method);
+  d["candidate_errors"] = info.candidate_errors;
+  d["validation_pairs"] = info.validation_pairs;
+  d["direct_fits"] = info.direct_fits;
+  d["has_networks"] = info.has_networks;
   d["direct_median_rank"] = info.direct_median_rank;
   d["direct_top1"] = info.direct_top1;
   return d;
@@ -158,7 +162,8 @@ void bind_vcgan(py::module_& m) {
         [](const py::object& dir) { return info_to_dict(read_model_info(to_path(dir, "model_dir"))); },
         py::arg("model_dir"),
         "What a model folder holds, without loading weights (also for a cancelled or running training):\n"
-        "{format_version, source_vertices, target_vertices, finished_stages}.");
+        "{format_version, source_vertices, target_vertices, finished_stages, transfer_method, candidate_errors,\n"
+        "validation_pairs, direct_fits, has_networks, direct_median_rank, direct_top1}.");
 
   m.def("train",
         [](const py::object& source_object, const py::object& target_object, const py::object& model_dir_object,
@@ -176,6 +181,9 @@ void bind_vcgan(py::module_& m) {
           d["stage_seconds"] = r.stage_seconds;
           d["final_losses"] = r.final_losses;
           d["networks_left_out"] = r.networks_left_out;
+          d["transfer_method"] = r.transfer_method;
+          d["candidate_errors"] = r.candidate_errors;
+          d["validation_pairs"] = r.validation_pairs;
           return d;
         },
         py::arg("source"), py::arg("target"), py::arg("model_dir"), py::arg("options") = py::none(),
@@ -183,7 +191,8 @@ void bind_vcgan(py::module_& m) {
         "Trains a source -> target model into model_dir (see autodt train --help). options: a dict as\n"
         "resolve_options() returns (any subset; \"preset\" picks the base). progress(event: dict) is called\n"
         "with the GIL held; an exception it raises cancels training and is re-raised. Returns\n"
-        "{stages_run, stage_seconds, final_losses, networks_left_out}. Raises autodt.Cancelled when\n"
+        "{stages_run, stage_seconds, final_losses, networks_left_out, transfer_method, candidate_errors,\n"
+        "validation_pairs}. Raises autodt.Cancelled when\n"
         "cancelled.");
 
   py::class_<TransferModel>(m, "TransferModel", "A trained model folder, loaded for transfer.")
@@ -205,9 +214,11 @@ void bind_vcgan(py::module_& m) {
              const std::vector<MatrixX3d> input = to_vertex_list(frames, "frames");
              TransferOptions o;
              const std::string m = to_string(method, "method");
-             if (m == "vcgan") o.method = TransferMethod::vcgan;
-             else if (m == "direct") o.method = TransferMethod::direct;
-             else if (m != "chosen") throw UsageError("method: expected 'chosen', 'vcgan' or 'direct', got '" + m + "'");
+             try {
+               o.method = parse_transfer_method(m);
+             } catch (const UsageError&) {
+               throw UsageError("method: expected 'chosen', 'vcgan', 'direct' or 'retrieval', got '" + m + "'");
+             }
              o.root_motion = to_bool(root_motion, "root_motion");
              o.threads = static_cast<int>(to_integer(threads, "threads", 0, kMaxThreads));
              NativeCall call(py::none(), nullptr);
@@ -219,7 +230,7 @@ void bind_vcgan(py::module_& m) {
            py::arg("frames"), py::arg("root_motion") = true, py::arg("threads") = 0, py::arg("method") = "chosen",
            "Transfers animation frames (buffers of the source's #V*3 coordinates, in time order) to the\n"
            "target: one array('f') of the target's #V*3 coordinates per frame. method: 'chosen' (as\n"
-           "training chose, info['transfer_method']), 'vcgan' (through the networks) or 'direct'.");
+           "training chose, info['transfer_method']), 'vcgan' (through the networks), 'direct' or 'retrieval'.");
 }
 
 }  // namespace autodt::python

@@ -74,10 +74,12 @@ test::TempDir* VcganTrain::model_ = nullptr;
 TrainResult* VcganTrain::result_ = nullptr;
 
 TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfers) {
-  ASSERT_EQ(result_->stages_run, (std::vector<std::string>{"vae_source", "vae_target", "simnet", "cyclegan"}));
+  ASSERT_EQ(result_->stages_run,
+            (std::vector<std::string>{"vae_source", "vae_target", "simnet", "cyclegan", "choice"}));
   const std::string manifest = slurp(model() / "manifest.json");
   for (const char* key : {"format_version", "feature_lo", "feature_hi", "vae.kl_weight", "gan.cycle_weight",
-                          "val_rel_error", "seconds", "fingerprint", "transfer_method", "direct_median_rank", "direct_top1"}) {
+                          "val_rel_error", "seconds", "fingerprint", "transfer_method", "direct_median_rank", "direct_top1",
+                          "direct_fits", "validation_pairs", "candidate_errors", "retrieval.npy"}) {
     EXPECT_NE(manifest.find(key), std::string::npos) << key;
   }
   // The bars fit direct transfer, so the anchors' correspondence (match.anchors) had its term.
@@ -97,33 +99,47 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
 
 // The answer a transfer must beat: doing nothing (the target's rest shape for every input), scored
 // like the transfers, after the least-squares rigid alignment (the paper's Table 4 protocol); through
-// the networks and directly. On the bars the direct fit holds (the tube and the bar lie along one
-// axis and bend alike), so training chooses direct.
-TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineThroughTheNetworksAndDirectly) {
+// the networks, directly and by retrieval. The choice by error measured each candidate on the 30
+// shapes' held-out pairs (a share of 0.15: 5 pairs) and transfer uses the least, bit for bit.
+TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndTheChoiceTakesTheCandidateOfLeastError) {
   const TransferModel m = TransferModel::load(model());
-  EXPECT_TRUE(m.info().direct);
+  // On the bars the direct fit holds (the tube and the bar lie along one axis and bend alike).
+  EXPECT_TRUE(m.info().direct_fits);
   EXPECT_GE(m.info().direct_median_rank, 0);
   EXPECT_LT(m.info().direct_median_rank, 0.1 * bars_->target.size());
+  EXPECT_EQ(m.info().validation_pairs, 5);
+  EXPECT_EQ(result_->validation_pairs, 5);
+  const auto& candidates = m.info().candidate_errors;
+  ASSERT_EQ(candidates.size(), 3u);
+  std::string least;
+  for (const auto& [name, error] : candidates) {
+    EXPECT_GT(error, 0) << name;
+    if (least.empty() || error < candidates.at(least)) least = name;
+  }
+  EXPECT_EQ(transfer_method_name(m.info().transfer_method), least);
+  EXPECT_EQ(result_->transfer_method, least);
   double rest = 0;
   for (size_t k = 0; k < bars_->truth.shapes.size(); ++k)
     rest += eval::shape_error(bars_->target.shapes[0], bars_->truth.shapes[k]).error_rigid / bars_->truth.shapes.size();
   std::map<std::string, double> errors;
-  for (const auto& [name, method] : {std::pair{"vcgan", TransferMethod::vcgan}, std::pair{"direct", TransferMethod::direct}}) {
+  for (const auto method : {TransferMethod::vcgan, TransferMethod::direct, TransferMethod::retrieval}) {
     TransferOptions o;
     o.method = method;
     const auto out = m.transfer(bars_->test_source.shapes, o);
     ASSERT_EQ(out.size(), bars_->truth.shapes.size());
-    double& transfer = errors[name];
+    double& transfer = errors[transfer_method_name(method)];
     for (size_t k = 0; k < out.size(); ++k)
       transfer += eval::shape_error(out[k], bars_->truth.shapes[k]).error_rigid / out.size();
-    EXPECT_LT(transfer, 0.5 * rest) << name << ": rigid mean error " << transfer << ", rest-pose baseline " << rest;
+    EXPECT_LT(transfer, 0.5 * rest) << transfer_method_name(method) << ": rigid mean error " << transfer
+                                    << ", rest-pose baseline " << rest;
   }
-  // The chosen method is direct, bit for bit.
+  // Retrieval only makes poses of the target set; the other two make new ones.
+  EXPECT_LT(errors["direct"], errors["retrieval"]);
+  // The chosen method, bit for bit.
   const auto chosen = m.transfer(bars_->test_source.shapes);
-  TransferOptions direct;
-  direct.method = TransferMethod::direct;
-  EXPECT_TRUE(chosen.front() == m.transfer(bars_->test_source.shapes, direct).front());
-  EXPECT_LT(errors["direct"], errors["vcgan"]);
+  TransferOptions same;
+  same.method = m.info().transfer_method;
+  EXPECT_TRUE(chosen.front() == m.transfer(bars_->test_source.shapes, same).front());
 }
 
 TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {
@@ -145,7 +161,7 @@ TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {
   // Without --resume the folder is refused; with it training continues after the VAEs.
   EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "m", tiny()), UsageError);
   const TrainResult r = train_model(bars_->source, bars_->target, dir / "m", tiny(), {}, nullptr, true);
-  EXPECT_EQ(r.stages_run, (std::vector<std::string>{"simnet", "cyclegan"}));
+  EXPECT_EQ(r.stages_run, (std::vector<std::string>{"simnet", "cyclegan", "choice"}));
   // Same seed and threads: the same model as the uninterrupted run, bit for bit.
   const auto a = TransferModel::load(model()).transfer(bars_->test_source.shapes);
   const auto b = TransferModel::load(dir / "m").transfer(bars_->test_source.shapes);
@@ -156,26 +172,34 @@ TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {
   EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "m", other, {}, nullptr, true), UsageError);
 }
 
-// direct.networks 0 (the fast preset's): where transfer goes direct, as on the bars, training stops
-// after preparing the sets, the model transfers as the fully trained one does, refuses what needs
-// the networks naming the way to add them, and --resume with direct.networks 1 adds them.
+// direct.networks 0: where direct transfer fits, as on the bars, training stops after preparing the
+// sets and the choice weighs direct transfer and retrieval alone; the model transfers directly as the
+// fully trained one does, refuses what needs the networks naming the way to add them, and --resume
+// with direct.networks 1 adds them and makes the choice again with them.
 TEST_F(VcganTrain, APairThatFitsDirectTransferTrainsWithoutTheNetworksAndResumeAddsThem) {
   test::TempDir dir;
   TrainOptions without = tiny();
   without.config.direct.networks = false;
   const TrainResult r = train_model(bars_->source, bars_->target, dir / "m", without);
   EXPECT_TRUE(r.networks_left_out);
-  EXPECT_TRUE(r.stages_run.empty());
-  EXPECT_TRUE(read_model_info(dir / "m").finished_stages.empty());
+  EXPECT_EQ(r.stages_run, (std::vector<std::string>{"choice"}));
+  EXPECT_EQ(read_model_info(dir / "m").finished_stages, (std::vector<std::string>{"choice"}));
   EXPECT_FALSE(fs::exists(dir / "m" / "vae_source.pt"));
   const TransferModel m = TransferModel::load(dir / "m");
-  EXPECT_TRUE(m.info().direct);
-  const auto chosen = m.transfer(bars_->test_source.shapes);
+  EXPECT_TRUE(m.info().direct_fits);
+  EXPECT_FALSE(m.info().has_networks);
+  EXPECT_EQ(m.info().candidate_errors.size(), 2u);
+  EXPECT_EQ(m.info().candidate_errors.count("vcgan"), 0u);
+  // The same held-out pairs as the full training, so the same figures for the same candidates.
+  const ModelInfo full_info = read_model_info(model());
+  EXPECT_EQ(m.info().candidate_errors.at("direct"), full_info.candidate_errors.at("direct"));
+  EXPECT_EQ(m.info().candidate_errors.at("retrieval"), full_info.candidate_errors.at("retrieval"));
   TransferOptions direct;
   direct.method = TransferMethod::direct;
+  const auto ours = m.transfer(bars_->test_source.shapes, direct);
   const auto full = TransferModel::load(model()).transfer(bars_->test_source.shapes, direct);
-  ASSERT_EQ(chosen.size(), full.size());
-  for (size_t k = 0; k < chosen.size(); ++k) EXPECT_TRUE(chosen[k] == full[k]) << k;
+  ASSERT_EQ(ours.size(), full.size());
+  for (size_t k = 0; k < ours.size(); ++k) EXPECT_TRUE(ours[k] == full[k]) << k;
   TransferOptions vcgan;
   vcgan.method = TransferMethod::vcgan;
   for (const auto& attempt : {std::function<void()>([&] { m.transfer(bars_->test_source.shapes, vcgan); }),
@@ -193,10 +217,12 @@ TEST_F(VcganTrain, APairThatFitsDirectTransferTrainsWithoutTheNetworksAndResumeA
   EXPECT_EQ(cli.exit_code, 1) << cli.err;
   EXPECT_EQ(std::count(cli.err.begin(), cli.err.end(), '\n'), 1) << cli.err;
   EXPECT_FALSE(fs::exists(dir / "o"));
-  // Resumed with the networks: every stage runs, and the model is the one trained with them at once.
+  // Resumed with the networks: every stage runs, the choice again with them, and the model is the one
+  // trained with them at once.
   const TrainResult added = train_model(bars_->source, bars_->target, dir / "m", tiny(), {}, nullptr, true);
   EXPECT_FALSE(added.networks_left_out);
-  EXPECT_EQ(added.stages_run, (std::vector<std::string>{"vae_source", "vae_target", "simnet", "cyclegan"}));
+  EXPECT_EQ(added.stages_run, (std::vector<std::string>{"vae_source", "vae_target", "simnet", "cyclegan", "choice"}));
+  EXPECT_EQ(read_model_info(dir / "m").candidate_errors, full_info.candidate_errors);
   const auto a = TransferModel::load(model()).transfer(bars_->test_source.shapes, vcgan);
   const auto b = TransferModel::load(dir / "m").transfer(bars_->test_source.shapes, vcgan);
   for (size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k]) << k;
@@ -231,7 +257,7 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
   direct.method = TransferMethod::direct;
   try {
     TransferModel::load(dir / "m");
-    ADD_FAILURE() << "loaded a format 7 model without direct_map.npy";
+    ADD_FAILURE() << "loaded a format 8 model without direct_map.npy";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find((dir / "m" / "direct_map.npy").string()), std::string::npos) << e.what();
   }
@@ -243,9 +269,17 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
     // The checksum entry is the key, its 8 hex digits, the closing quote and a comma (or newline).
     manifest.erase(at, remove.size() + (remove.back() == '"' ? 10 : 0));
   }
-  const std::string version = "\"format_version\": 7";
+  const std::string version = "\"format_version\": 8";
   ASSERT_NE(manifest.find(version), std::string::npos);
   manifest.replace(manifest.find(version), version.size(), "\"format_version\": 4");
+  // Format 4 knew only these two methods (and no choice stage).
+  const std::string method = "\"transfer_method\": \"";
+  const auto m_at = manifest.find(method);
+  ASSERT_NE(m_at, std::string::npos);
+  manifest.replace(m_at + method.size(), manifest.find('"', m_at + method.size()) - m_at - method.size(), "direct");
+  const std::string choice = ",\n    \"choice\"";
+  ASSERT_NE(manifest.find(choice), std::string::npos);
+  manifest.erase(manifest.find(choice), choice.size());
   std::ofstream(dir / "m" / "manifest.json") << manifest;
   const TransferModel old = TransferModel::load(dir / "m");
   const auto out = old.transfer(bars_->test_source.shapes, direct);
@@ -256,7 +290,7 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
 // Bytes flipped inside a weight file were accepted before (the transfers moved by 0.02-0.29): the
 // manifest's CRC-32 of every file finds them, and edits too.
 TEST_F(VcganTrain, DamagedOrEditedModelFilesAreRefusedNamingTheFile) {
-  for (const std::string file : {"G.pt", "vae_source.pt", "target_rest.obj", "direct_map.npy"}) {
+  for (const std::string file : {"G.pt", "vae_source.pt", "target_rest.obj", "direct_map.npy", "retrieval.npy"}) {
     test::TempDir dir;
     fs::copy(model(), dir / "m", fs::copy_options::recursive);
     std::string bytes = slurp(dir / "m" / file);
@@ -346,7 +380,7 @@ TEST_F(VcganTrain, ResumeTrainsADamagedStageAgainAndRemovesStaleTemporaries) {
     if (!e.message.empty()) messages.push_back(e.message);
   };
   const TrainResult r = train_model(bars_->source, bars_->target, dir / "m", tiny(), log, nullptr, true);
-  EXPECT_EQ(r.stages_run, (std::vector<std::string>{"simnet", "cyclegan"}));
+  EXPECT_EQ(r.stages_run, (std::vector<std::string>{"simnet", "cyclegan", "choice"}));
   EXPECT_EQ(temporaries_in(dir / "m"), 0);
   bool named = false;
   for (const auto& m : messages) named = named || m.find("simnet.pt is missing or damaged") != std::string::npos;
@@ -379,11 +413,13 @@ TEST_F(VcganTrain, AFullDiskIsAnErrorNamingTheFileAndLeavesNothingHalfWritten) {
   }
   EXPECT_FALSE(fs::exists(dir / "m"));
   EXPECT_EQ(temporaries_in(dir.path()), 0);
-  // While saving the first VAE (room for the rest meshes and the manifest, not for its weights):
+  // While saving the first VAE (room for the rest meshes, the retrieval table and the manifest, not
+  // for its weights):
   // libtorch's writer aborted the process before and left *.pt.tmp-* files.
   const auto size = [&](const char* name) { return fs::file_size(model() / name); };
-  const unsigned long room = std::max({size("source_rest.obj"), size("target_rest.obj"), size("manifest.json")}) + 1;
-  if (room >= size("vae_source.pt")) GTEST_SKIP() << "the tiny VAE's weights are smaller than the rest meshes";
+  const unsigned long room =
+      std::max({size("source_rest.obj"), size("target_rest.obj"), size("retrieval.npy"), size("manifest.json")}) + 1;
+  if (room >= size("vae_source.pt")) GTEST_SKIP() << "the tiny VAE's weights are smaller than the rest files";
   {
     test::FileSizeLimit limit(room);
     try {
@@ -396,7 +432,7 @@ TEST_F(VcganTrain, AFullDiskIsAnErrorNamingTheFileAndLeavesNothingHalfWritten) {
   EXPECT_EQ(temporaries_in(dir.path()), 0);
   EXPECT_TRUE(read_model_info(dir / "m").finished_stages.empty());
   const TrainResult r = train_model(bars_->source, bars_->target, dir / "m", tiny(), {}, nullptr, true);
-  EXPECT_EQ(r.stages_run.size(), 4u);
+  EXPECT_EQ(r.stages_run.size(), 5u);
   const auto a = TransferModel::load(model()).transfer(bars_->test_source.shapes);
   const auto b = TransferModel::load(dir / "m").transfer(bars_->test_source.shapes);
   for (size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k]) << k;
@@ -489,7 +525,7 @@ TEST(VcganCli, BadArgumentsAreUsageErrors) {
   // An unknown --method is refused before the model is read.
   const auto method = test::run_cli("transfer --model /nonexistent/model --input x --output y --method best");
   EXPECT_EQ(method.exit_code, 2);
-  EXPECT_NE(method.err.find("--method must be chosen, vcgan or direct"), std::string::npos) << method.err;
+  EXPECT_NE(method.err.find("--method must be chosen, vcgan, direct or retrieval"), std::string::npos) << method.err;
   const auto missing = test::run_cli("transfer --model /nonexistent/model --input x --output y");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("/nonexistent/model"), std::string::npos) << missing.err;

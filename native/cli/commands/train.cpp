@@ -85,18 +85,28 @@ int run_train(const Args& args) {
                           {"model", model},
                           {"stages_run", r.stages_run},
                           {"networks_left_out", r.networks_left_out},
+                          {"transfer_method", r.transfer_method},
+                          {"candidate_errors", r.candidate_errors},
+                          {"validation_pairs", r.validation_pairs},
                           {"stage_seconds", r.stage_seconds},
                           {"final_losses", r.final_losses}};
       std::cout << j.dump() << std::endl;
     } else {
       for (const auto& s : r.stages_run) std::printf("%-12s %8.1f s\n", s.c_str(), r.stage_seconds.at(s));
+      if (!r.candidate_errors.empty()) {
+        std::printf("\nchoice by error on %d held-out pairs (mean rigid error against their partners):\n",
+                    r.validation_pairs);
+        for (const auto& [name, error] : r.candidate_errors)
+          std::printf("  %-10s %.5f%s\n", name.c_str(), error, name == r.transfer_method ? "  <- chosen" : "");
+      }
       if (r.networks_left_out) {
-        std::printf("transfer goes direct: the networks were left out (direct.networks 0; --resume --set "
+        std::printf("the networks were left out (direct transfer fits, direct.networks 0; --resume --set "
                     "direct.networks=1 adds them)\n");
-      } else if (r.stages_run.empty()) {
+      }
+      if (r.stages_run.empty()) {
         std::printf("nothing to do: every stage of %s is finished\n", model.c_str());
       }
-      std::printf("model: %s\n", model.c_str());
+      std::printf("model: %s (transfer goes %s)\n", model.c_str(), r.transfer_method.c_str());
     }
   } catch (const Cancelled&) {
     display.finish();

@@ -19,10 +19,12 @@ namespace {
 int run_transfer(const Args& args) {
   const auto t0 = std::chrono::steady_clock::now();
   TransferOptions options;
-  const std::string method = args.get_or("method", "chosen");
-  if (method == "vcgan") options.method = TransferMethod::vcgan;
-  else if (method == "direct") options.method = TransferMethod::direct;
-  else if (method != "chosen") throw UsageError("--method must be chosen, vcgan or direct, got '" + method + "'");
+  const std::string method_name = args.get_or("method", "chosen");
+  try {
+    options.method = parse_transfer_method(method_name);
+  } catch (const UsageError&) {
+    throw UsageError("--method must be chosen, vcgan, direct or retrieval, got '" + method_name + "'");
+  }
   const TransferModel model = TransferModel::load(args.required("model"));
   const std::vector<std::string>& inputs = args.all("input");
   if (inputs.empty()) throw UsageError("missing --input (a folder of source-topology meshes, or mesh files)");
@@ -41,8 +43,7 @@ int run_transfer(const Args& args) {
   if (set.F.rows() != model.source_faces().rows() || set.F != model.source_faces()) {
     throw Error("input " + where + " has the source's vertex count but another face list (wrong connectivity for this model)");
   }
-  const bool direct = options.method == TransferMethod::direct ||
-                      (options.method == TransferMethod::chosen && model.info().direct);
+  const TransferMethod method = options.method == TransferMethod::chosen ? model.info().transfer_method : options.method;
   options.root_motion = !args.has("no-root-motion");
   options.threads = thread_count(args);
   const auto t1 = std::chrono::steady_clock::now();
@@ -61,11 +62,14 @@ int run_transfer(const Args& args) {
   const double ms_per_frame = 1000.0 * transfer_s / static_cast<double>(out.size());
   if (args.has("json")) {
     nlohmann::json j = {{"frames", out.size()},       {"output", args.required("output")}, {"files", written},
-                        {"ms_per_frame", ms_per_frame}, {"seconds", total_s}, {"method", direct ? "direct" : "vcgan"}};
+                        {"ms_per_frame", ms_per_frame}, {"seconds", total_s}, {"method", transfer_method_name(method)}};
     std::cout << j.dump() << "\n";
   } else {
+    const char* how = method == TransferMethod::direct ? "directly"
+                      : method == TransferMethod::retrieval ? "by retrieval"
+                                                            : "through the networks";
     std::printf("transferred %zu shape(s) to %s %s (%.1f ms per shape, %.2f s in all)\n", out.size(),
-                args.required("output").c_str(), direct ? "directly" : "through the networks", ms_per_frame, total_s);
+                args.required("output").c_str(), how, ms_per_frame, total_s);
   }
   return 0;
 }
@@ -86,9 +90,11 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  --no-root-motion   place every output at the target rest centroid (default: the output's\n"
     "                     centroid follows the input's path relative to the source rest, scaled by\n"
     "                     the ratio of the rest shapes' bounding-box diagonals)\n"
-    "  --method M         chosen (default: as training chose, see the manifest's transfer_method),\n"
-    "                     vcgan (through the networks) or direct (each target vertex takes the\n"
+    "  --method M         chosen (default: the method of least error on training's held-out pairs,\n"
+    "                     the manifest's transfer_method; autodt info lists each one's error),\n"
+    "                     vcgan (through the networks), direct (each target vertex takes the\n"
     "                     deformation of the source vertex its rest lies on; autodt baseline --help)\n"
+    "                     or retrieval (the target shape paired with the nearest training source shape)\n"
     "  --threads N        worker threads (default: all cores)\n"
     "  --json             one JSON object: frames, output, files, ms_per_frame, seconds, method\n",
     {{"model"}, {"input", true, true}, {"output"}, {"no-root-motion", false}, {"method"}, {"threads"}, {"json", false}},

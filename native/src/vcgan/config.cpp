@@ -72,7 +72,8 @@ const std::vector<Entry>& table() {
             "alpha2: weight of the squared L2 norm of the VAE weights (eq. 3)"),
       field("vae.validation", &C::vae, &VaeConfig::validation, 0, 0.9,
             "fraction of each set's shapes held out to measure reconstruction of unseen shapes (early stopping); "
-            "they are still used by the later stages"),
+            "they are still used by the later stages; only with choice.validation 0 (otherwise its held-out pairs "
+            "are the early-stopping set)"),
       field("vae.check_every", &C::vae, &VaeConfig::check_every, 1, 10000000, "iterations between reconstruction checks"),
       field("vae.patience", &C::vae, &VaeConfig::patience, 0, 1000000,
             "checks without 0.5% improvement before the VAE stops early (0: never)"),
@@ -137,9 +138,15 @@ const std::vector<Entry>& table() {
             "displacement field; 0: only normalised): direct's rigid error 0.0377 -> 0.0265 cat -> lion, 0.0349 -> "
             "0.0209 lion -> cat, 0.0073 -> 0.0045 builds, 0.0037 -> 0.0018 quadrupeds (bench-quality)"),
       field("direct.networks", &C::direct, &DirectConfig::networks, 0, 1,
-            "1: the networks are trained also when transfer goes direct (for transfer --method vcgan and "
-            "autoencode); 0: only when transfer goes through them, so a pair that fits direct transfer trains in "
-            "the minutes of preparing its sets (add them later with --resume --set direct.networks=1)"),
+            "1: the networks are trained also where direct transfer fits the pair, and the choice by error weighs "
+            "them (horse -> elephant: networks 0.0108 against direct 0.0314); 0: only where it does not fit, so such "
+            "a pair trains in the minutes of preparing its sets (add them later with --resume --set "
+            "direct.networks=1)"),
+      field("choice.validation", &C::choice, &ChoiceConfig::validation, 0, 0.5,
+            "share of the source shapes held out, each with its partner by the pose correspondence, from every "
+            "fitted stage; transfer uses the candidate (direct, vcgan, retrieval) whose results for them lie nearest "
+            "their partners (rigid error; at least 2 pairs, 3 shapes of each set left to fit on); the held-out "
+            "shapes are the VAEs' early-stopping set; 0: no choice by error, direct.max_rank decides (the paper)"),
       field("gan.residual", &C::gan, &CycleGanConfig::residual, 0, 1,
             "1: the generators add their input back (z + tanh(net(z))), as the authors' code; 0: plain MLP (the "
             "tanh bounds the residual to one standard deviation per dimension, too little to reach the retrieval "
@@ -230,7 +237,7 @@ TrainConfig preset_config(Preset preset) {
     c.gan.residual = true;
     c.gan.prior_fraction = 1;
     c.direct.max_rank = 0;
-    c.direct.networks = true;
+    c.choice.validation = 0;
     c.match.anchors = false;
     c.match.direct = false;
   } else if (preset == Preset::tiny) {
@@ -249,7 +256,6 @@ TrainConfig preset_config(Preset preset) {
     c.semantic.embedding = 16;
     c.gan.iterations = 60;
     c.gan.batch = 16;
-    c.direct.networks = true;  // the tests train every stage unless they ask otherwise
   }
   return c;
 }

@@ -12,6 +12,7 @@
 #include "vcgan/features.h"
 #include "vcgan/model_files.h"
 #include "vcgan/networks.h"
+#include "vcgan/transfer_methods.h"
 
 namespace fs = std::filesystem;
 
@@ -26,6 +27,10 @@ struct TransferModel::Impl {
   Proxy source_proxy, target_proxy;
   vcgan::Vae vae_s{nullptr}, vae_t{nullptr};
   vcgan::Generator G{nullptr};
+  vcgan::RetrievalTable retrieval;  // empty for a model without one
+  std::unique_ptr<vcgan::FeatureTransfer> networks, retrieve;  // when the model has them
+  mutable std::unique_ptr<vcgan::DirectFeatureTransfer> direct;  // made with its map, once
+  mutable std::once_flag direct_once;
   std::unique_ptr<AcapExtractor> extractor;          // of the source proxy
   std::unique_ptr<AcapReconstructor> reconstructor;  // of the full target mesh
   // Per target proxy vertex, its source proxy vertex (direct transfer): read with the model since
@@ -43,6 +48,24 @@ struct TransferModel::Impl {
     });
     return direct_map;
   }
+  // The method's feature transfer; throws naming what the model lacks.
+  const vcgan::FeatureTransfer& method(TransferMethod m) const {
+    if (m == TransferMethod::chosen) m = info.transfer_method;
+    switch (m) {
+      case TransferMethod::direct: {
+        std::call_once(direct_once, [&] { direct = std::make_unique<vcgan::DirectFeatureTransfer>(map_for_direct()); });
+        return *direct;
+      }
+      case TransferMethod::retrieval:
+        if (!retrieve)
+          throw Error("model " + dir.string() + " has no retrieval table (trained before model format 8, or with "
+                      "direct.max_rank and choice.validation 0): transfer --method retrieval needs one");
+        return *retrieve;
+      default:
+        require_networks("transfer --method vcgan");
+        return *networks;
+    }
+  }
   // Throws when the model was trained without its networks (direct.networks 0), naming what needed them.
   void require_networks(const std::string& what) const {
     if (G) return;
@@ -52,6 +75,22 @@ struct TransferModel::Impl {
   }
 };
 
+const char* transfer_method_name(TransferMethod method) {
+  switch (method) {
+    case TransferMethod::chosen: return "chosen";
+    case TransferMethod::vcgan: return "vcgan";
+    case TransferMethod::direct: return "direct";
+    case TransferMethod::retrieval: return "retrieval";
+  }
+  return "chosen";
+}
+
+TransferMethod parse_transfer_method(const std::string& name) {
+  for (TransferMethod m : {TransferMethod::chosen, TransferMethod::vcgan, TransferMethod::direct, TransferMethod::retrieval})
+    if (name == transfer_method_name(m)) return m;
+  throw UsageError("unknown transfer method '" + name + "' (choose chosen, vcgan, direct or retrieval)");
+}
+
 ModelInfo read_model_info(const fs::path& model_dir) {
   const vcgan::Manifest m = vcgan::read_manifest(model_dir);
   ModelInfo info;
@@ -59,7 +98,11 @@ ModelInfo read_model_info(const fs::path& model_dir) {
   info.source_vertices = m.source.vertices;
   info.target_vertices = m.target.vertices;
   info.finished_stages = m.finished;
-  info.direct = m.direct;
+  info.transfer_method = parse_transfer_method(m.transfer_method);
+  info.candidate_errors = m.candidate_errors;
+  info.validation_pairs = static_cast<int>(m.validation_pairs.size());
+  info.direct_fits = m.direct_fits;
+  info.has_networks = m.has("vae_source") && m.has("vae_target") && m.has("cyclegan");
   info.direct_median_rank = m.direct_median_rank;
   info.direct_top1 = m.direct_top1;
   return info;
@@ -79,8 +122,8 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   p.manifest = read_manifest(model_dir);
   const Manifest& m = p.manifest;
   const bool networks = m.has("vae_source") && m.has("vae_target") && m.has("cyclegan");
-  // A model whose transfer goes direct is trained without its networks when direct.networks is 0.
-  if (!networks && !(m.direct && !m.config.direct.networks)) {
+  // A model that direct transfer fits is trained without its networks when direct.networks is 0.
+  if (!networks && !(m.direct_fits && !m.config.direct.networks)) {
     for (const char* stage : {"vae_source", "vae_target", "cyclegan"}) {
       if (!m.has(stage)) {
         throw Error("model " + model_dir.string() + " has not finished stage '" + stage +
@@ -119,6 +162,11 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
     p.vae_s->eval();
     p.vae_t->eval();
     p.G->eval();
+    p.networks = std::make_unique<NetworkFeatureTransfer>(p.vae_s, p.G, p.vae_t, m.source, m.target);
+  }
+  if (m.format_version >= 8) {
+    p.retrieval = read_retrieval_table(model_dir, p.source_proxy.vertex_count(), p.target_proxy.vertex_count());
+    if (!p.retrieval.source.empty()) p.retrieve = std::make_unique<RetrievalFeatureTransfer>(p.retrieval);
   }
   if (m.format_version >= 5)
     p.direct_map = read_direct_map(model_dir, p.target_proxy.vertex_count(), p.source_proxy.vertex_count());
@@ -145,20 +193,12 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   if (frames.empty()) return {};
   const int threads = resolve_thread_count(options.threads);
   torch::set_num_threads(threads);
-  torch::NoGradGuard guard;
-  Vae& vae_s = const_cast<Vae&>(p.vae_s);
-  Vae& vae_t = const_cast<Vae&>(p.vae_t);
-  Generator& G = const_cast<Generator&>(p.G);
+  const FeatureTransfer& method = p.method(options.method);
   const Eigen::RowVector3d c_s0 = centroid(p.source_rest.V), c_t0 = centroid(p.target_rest.V);
   const double ratio = rest_size(p.target_rest.V) / rest_size(p.source_rest.V);
-  const int64_t vt = p.target_proxy.vertex_count();
   const auto place = [&](const MatrixX3d& frame) -> Eigen::RowVector3d {
     return options.root_motion ? Eigen::RowVector3d(c_t0 + ratio * (centroid(frame) - c_s0)) : c_t0;
   };
-  const bool direct = options.method == TransferMethod::direct ||
-                      (options.method == TransferMethod::chosen && p.manifest.direct);
-  if (!direct) p.require_networks("transfer --method vcgan");
-  const Eigen::VectorXi* direct_map = direct ? &p.map_for_direct() : nullptr;
   std::vector<MatrixX3d> out(frames.size());
   // The frames go through in pieces, each piece's ACAP features continuing the rotation choices of
   // the piece before: the buffers of one piece are freed and reused by the next, so a long animation
@@ -172,26 +212,12 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
     for (size_t k = begin; k < end; ++k) piece.push_back(proxy_shape(p.source_proxy, frames[k]));
     std::vector<AcapFeatures> features = p.extractor->features(piece, threads, {}, nullptr, begin > 0 ? &last : nullptr);
     last = features.back();
-    if (direct) {
-      at::parallel_for(0, static_cast<int64_t>(end - begin), 1, [&](int64_t b, int64_t e) {
-        for (int64_t k = b; k < e; ++k) {
-          const Eigen::RowVector3d c = place(frames[begin + static_cast<size_t>(k)]);
-          out[begin + static_cast<size_t>(k)] =
-              reconstruct_full(p.target_proxy, *p.reconstructor, pull_features(*direct_map, features[k]), &c);
-        }
-      });
-      continue;
-    }
-    const torch::Tensor zs = vae_s->encode_mean(scale_features(features, p.manifest.source));
+    const std::vector<AcapFeatures> mapped = method.map(features);
     features.clear();
-    const torch::Tensor decoded = vae_t->decode(G->forward(zs)).contiguous();
-    const float* x = decoded.data_ptr<float>();
     at::parallel_for(0, static_cast<int64_t>(end - begin), 1, [&](int64_t b, int64_t e) {
-      AcapFeatures f;
       for (int64_t k = b; k < e; ++k) {
         const Eigen::RowVector3d c = place(frames[begin + static_cast<size_t>(k)]);
-        unscale_shape(x + k * vt * 9, vt, p.manifest.target, f);
-        out[begin + static_cast<size_t>(k)] = reconstruct_full(p.target_proxy, *p.reconstructor, f, &c);
+        out[begin + static_cast<size_t>(k)] = reconstruct_full(p.target_proxy, *p.reconstructor, mapped[static_cast<size_t>(k)], &c);
       }
     });
   }

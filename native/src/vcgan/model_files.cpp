@@ -149,6 +149,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 0.0);  // before: the relative views alone
       continue;
     }
+    if (format_version < 8 && p.key == "choice.validation" && !hyper.contains(p.key)) {
+      set_parameter(c, p.key, 0.0);  // before: the direct fit chose
+      continue;
+    }
     const json& v = hyper.at(p.key);
     std::optional<double> value;
     if (v.is_string()) {
@@ -171,7 +175,7 @@ bool Manifest::has(const std::string& stage) const {
 }
 
 const std::vector<std::string>& stage_names() {
-  static const std::vector<std::string> names = {"vae_source", "vae_target", "simnet", "cyclegan"};
+  static const std::vector<std::string> names = {"vae_source", "vae_target", "simnet", "cyclegan", "choice"};
   return names;
 }
 
@@ -183,6 +187,7 @@ std::vector<std::string> stage_files(const Manifest& m, const std::string& stage
     return {"simnet.pt", "lfd.npy"};
   }
   if (stage == "cyclegan") return {"G.pt", "F.pt", "D_source.pt", "D_target.pt"};
+  if (stage == "choice") return {};
   throw Error("unknown training stage '" + stage + "'");
 }
 
@@ -193,6 +198,7 @@ std::vector<std::string> rest_files(const Manifest& m) {
     if (record->proxy_vertices > 0)
       for (const auto& name : proxy_file_names(role)) names.push_back(name);
   if (m.format_version >= 5) names.push_back("direct_map.npy");
+  if (m.format_version >= 8) names.push_back("retrieval.npy");
   return names;
 }
 
@@ -217,6 +223,38 @@ Eigen::VectorXi read_direct_map(const fs::path& dir, int target_vertices, int so
     map(v) = static_cast<int>(x);
   }
   return map;
+}
+
+void write_retrieval_table(const fs::path& dir, const RetrievalTable& table) {
+  std::vector<float> entries;
+  std::size_t width = 0;
+  for (std::size_t k = 0; k < table.source.size(); ++k) {
+    width = static_cast<std::size_t>(table.source[k].size() + table.target[k].size());
+    entries.insert(entries.end(), table.source[k].data(), table.source[k].data() + table.source[k].size());
+    entries.insert(entries.end(), table.target[k].data(), table.target[k].data() + table.target[k].size());
+  }
+  write_npy(dir / "retrieval.npy", entries, {table.source.size(), width});
+}
+
+RetrievalTable read_retrieval_table(const fs::path& dir, int source_vertices, int target_vertices) {
+  const fs::path path = dir / "retrieval.npy";
+  const NpyArray a = read_npy(path);
+  const std::size_t vs = static_cast<std::size_t>(source_vertices) * 9, vt = static_cast<std::size_t>(target_vertices) * 9;
+  if (a.shape.size() == 2 && a.shape[0] == 0) return {};  // trained without a pose correspondence
+  if (a.shape.size() != 2 || a.shape[1] != vs + vt)
+    throw Error("model file " + path.string() + " does not hold rows of " + std::to_string(source_vertices) + " + " +
+                std::to_string(target_vertices) + " vertices' features");
+  RetrievalTable table;
+  for (std::size_t k = 0; k < a.shape[0]; ++k) {
+    const float* row = a.data.data() + k * (vs + vt);
+    AcapFeatures s(source_vertices, 9), t(target_vertices, 9);
+    std::copy(row, row + vs, s.data());
+    std::copy(row + vs, row + vs + vt, t.data());
+    if (!s.allFinite() || !t.allFinite()) throw Error("model file " + path.string() + " holds non-finite features");
+    table.source.push_back(std::move(s));
+    table.target.push_back(std::move(t));
+  }
+  return table;
 }
 
 std::uint32_t file_crc32(const fs::path& path) { return bytes_crc32(slurp(path)); }
@@ -276,13 +314,16 @@ void write_manifest(const fs::path& dir, const Manifest& m_in) {
   for (const auto& [name, r] : m.stages) stages[name] = {{"seconds", r.seconds}, {"values", r.values}};
   json pairs = json::array();
   for (const auto& [a, b] : m.semantic_pairs) pairs.push_back({a, b});
+  json validation = json::array();
+  for (const auto& [a, b] : m.validation_pairs) validation.push_back({a, b});
   const json j = {{"format", "autodt-vcgan"}, {"format_version", m.format_version},
                   {"preset", preset_name(m.config.preset)}, {"seed", m.seed},
                   {"threads", m.threads},     {"hyper", config_json(m.config)},
                   {"semantic_pairs", pairs},  {"source", set_json(m.source)},
                   {"target", set_json(m.target)}, {"hubness", m.hubness}, {"match_alpha", m.match_alpha}, {"match_direct", m.match_direct},
                   {"direct_median_rank", m.direct_median_rank}, {"direct_top1", m.direct_top1},
-                  {"transfer_method", m.direct ? "direct" : "vcgan"}, {"lfd_min", m.lfd_min},
+                  {"direct_fits", m.direct_fits}, {"transfer_method", m.transfer_method},
+                  {"validation_pairs", validation}, {"candidate_errors", m.candidate_errors}, {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
                   {"stages", stages},         {"files", files}};
   write_file_atomically(dir / "manifest.json", j.dump(2) + "\n");
@@ -332,9 +373,18 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
     m.match_direct = j.value("match_direct", false);
     m.direct_median_rank = j.value("direct_median_rank", -1.0);
     m.direct_top1 = j.value("direct_top1", -1.0);
-    const std::string method = j.value("transfer_method", "vcgan");
-    if (method != "vcgan" && method != "direct") throw Impossible{"transfer_method '" + method + "' is neither vcgan nor direct"};
-    m.direct = method == "direct";
+    m.transfer_method = j.value("transfer_method", "vcgan");
+    if (m.transfer_method != "vcgan" && m.transfer_method != "direct" && (m.format_version < 8 || m.transfer_method != "retrieval"))
+      throw Impossible{"transfer_method '" + m.transfer_method + "' is not vcgan, direct or retrieval"};
+    // Before format 8 the fit alone chose: direct where it fit.
+    m.direct_fits = m.format_version >= 8 ? j.at("direct_fits").get<bool>() : m.transfer_method == "direct";
+    if (m.format_version >= 8) {
+      for (const auto& p : j.at("validation_pairs")) m.validation_pairs.push_back({p.at(0).get<std::string>(), p.at(1).get<std::string>()});
+      m.candidate_errors = j.at("candidate_errors").get<std::map<std::string, double>>();
+      for (const auto& [name, error] : m.candidate_errors)
+        if ((name != "vcgan" && name != "direct" && name != "retrieval") || !std::isfinite(error) || error < 0)
+          throw Impossible{"candidate_errors holds '" + name + "' of error " + std::to_string(error)};
+    }
     if (!std::isfinite(m.direct_median_rank) || !std::isfinite(m.direct_top1) || m.direct_top1 > 1)
       throw Impossible{"direct_median_rank / direct_top1 are not finite or direct_top1 exceeds 1"};
     m.lfd_min = j.at("lfd_min").get<double>();

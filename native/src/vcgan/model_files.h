@@ -35,6 +35,7 @@
 
 #include <Eigen/Core>
 
+#include "autodt/acap/acap.h"
 #include "autodt/vcgan/config.h"
 
 namespace torch::nn {
@@ -53,8 +54,11 @@ namespace autodt::vcgan {
 // direct.networks (a model whose transfer goes direct may have no network stages); versions 1 to 5
 // read with direct.networks 1 (they trained every stage). Version 7 adds match.direct and
 // match_direct (whether the anchors' correspondence had direct transfer's term); versions 1 to 6 read
-// with match.direct 0 (relative views alone).
-constexpr int kFormatVersion = 7;
+// with match.direct 0 (relative views alone). Version 8 adds the choice by measured error
+// (choice.validation, the "choice" stage, validation_pairs, candidate_errors, direct_fits apart from
+// transfer_method, which may now be "retrieval" too, and retrieval.npy); versions 1 to 7 read with
+// choice.validation 0, direct_fits as their transfer_method said.
+constexpr int kFormatVersion = 8;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -84,11 +88,19 @@ struct Manifest {
   double match_alpha = -1;          // the correspondence's chosen weight (match.anchors); -1: not used
   bool match_direct = false;        // whether its cross term had direct transfer's (match.direct)
   // The direct transfer's fit (autodt/direct/direct_transfer.h), measured on the training shapes when
-  // direct.max_rank > 0 (-1: not measured), and whether transfer goes direct (its rank share below
-  // direct.max_rank).
+  // direct.max_rank > 0 (-1: not measured), and whether it fits (its rank share below
+  // direct.max_rank): then the anchors' correspondence may take its term (match.direct) and
+  // direct.networks 0 leaves the networks out.
   double direct_median_rank = -1, direct_top1 = -1;
-  bool direct = false;
-  std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan
+  bool direct_fits = false;
+  // What transfer uses unless told otherwise: "vcgan", "direct" or "retrieval". By the choice stage
+  // where choice.validation > 0; before it (and without it) "direct" where direct fits, else "vcgan".
+  std::string transfer_method = "vcgan";
+  // The choice by error: the held-out pairs (source file name, target file name; the pose
+  // correspondence's) and each candidate's mean rigid error on them (candidate name -> error).
+  std::vector<std::pair<std::string, std::string>> validation_pairs;
+  std::map<std::string, double> candidate_errors;
+  std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan, choice
   std::map<std::string, StageRecord> stages;
   std::map<std::string, std::uint32_t> files;  // file name in the folder -> CRC-32 of its bytes
 
@@ -96,13 +108,13 @@ struct Manifest {
 };
 
 // The stages in training order, and the files each writes into the model folder (simnet: simnet.pt
-// and lfd.npy, with match.anchors also match.npy; or semantic.pt with semantic pairs). The rest
-// meshes belong to no stage.
+// and lfd.npy, with match.anchors also match.npy; or semantic.pt with semantic pairs; choice: none,
+// its figures are the manifest's). The rest meshes belong to no stage.
 const std::vector<std::string>& stage_names();
 std::vector<std::string> stage_files(const Manifest& m, const std::string& stage);
 // The files of a model that belong to no stage: source_rest.obj, target_rest.obj and, since format 4
 // (checksums of proxies), the proxy files of each set trained on a proxy; since format 5
-// direct_map.npy.
+// direct_map.npy; since format 8 retrieval.npy.
 std::vector<std::string> rest_files(const Manifest& m);
 
 // dir/direct_map.npy: the map (per target proxy vertex its source proxy vertex), atomically.
@@ -110,6 +122,18 @@ void write_direct_map(const std::filesystem::path& dir, const Eigen::VectorXi& m
 // Reads it back; throws autodt::Error naming the file when it is missing, damaged, has not one entry
 // per target vertex or names a vertex outside 0..source_vertices-1.
 Eigen::VectorXi read_direct_map(const std::filesystem::path& dir, int target_vertices, int source_vertices);
+
+// Retrieval by the pose correspondence (transfer --method retrieval): per source shape training
+// fitted on (at most 100, the held-out pairs excluded), its ACAP features on the source proxy and
+// those of its partner among the target shapes fitted on. Kept as dir/retrieval.npy since format 8:
+// float32 [K, (#V_S + #V_T) * 9], each row the source features then the target's.
+struct RetrievalTable {
+  std::vector<AcapFeatures> source, target;  // K each, #V_S by 9 and #V_T by 9
+};
+void write_retrieval_table(const std::filesystem::path& dir, const RetrievalTable& table);
+// Empty for a model trained without the pose correspondence (direct.max_rank and choice.validation 0).
+// Throws autodt::Error naming the file when it is missing, damaged or not of these vertex counts.
+RetrievalTable read_retrieval_table(const std::filesystem::path& dir, int source_vertices, int target_vertices);
 
 // Throws autodt::Error naming the file when it is missing, unreadable, not an autodt model, of
 // another format version, records a configuration out of range, or has a missing, mistyped or

@@ -11,8 +11,7 @@
 namespace autodt::vcgan {
 
 PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const ProxyConfig& proxy,
-                        const AugmentConfig& augment, double validation, unsigned long seed, int threads,
-                        StageReporter& reporter) {
+                        int threads, StageReporter& reporter) {
   if (set.size() < 2) throw Error("the " + role + " set has " + std::to_string(set.size()) + " shape(s); training needs at least 2");
   if (rest_index < 0 || rest_index >= set.size()) {
     throw UsageError("rest shape index " + std::to_string(rest_index) + " is outside the " + role + " set (0.." +
@@ -50,17 +49,28 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   p.features = extractor.features(p.proxy.is_identity() ? set.shapes : proxy_shape_set(p.proxy, set).shapes, threads);
   fit_scaling(p.features, p.record);
 
-  // Held-out shapes for the VAE's early stopping, then blends of the remaining ones.
-  const int n = set.size();
+  return p;
+}
+
+void seed_set_draws(const std::string& role, unsigned long seed) {
   torch::manual_seed(seed * 7919 + (role == "source" ? 11 : 13));
-  int n_val = static_cast<int>(std::floor(validation * n));
+}
+
+std::vector<int64_t> random_held_out(const PreparedSet& p, double share) {
+  const int n = p.record.shapes;
+  int n_val = static_cast<int>(std::floor(share * n));
   if (n - n_val < 2) n_val = 0;
   const torch::Tensor perm = torch::randperm(n);
   std::vector<int64_t> val(perm.data_ptr<int64_t>(), perm.data_ptr<int64_t>() + n_val);
-  std::vector<int64_t> train(perm.data_ptr<int64_t>() + n_val, perm.data_ptr<int64_t>() + n);
   std::sort(val.begin(), val.end());
-  std::sort(train.begin(), train.end());
+  return val;
+}
 
+void hold_out(PreparedSet& p, const std::vector<int64_t>& held, const AugmentConfig& augment, StageReporter& reporter) {
+  const int n = p.record.shapes;
+  std::vector<int64_t> train;
+  for (int64_t i = 0; i < n; ++i)
+    if (!std::binary_search(held.begin(), held.end(), i)) train.push_back(i);
   const int min_shapes = augment.min_shapes;
   if (n < min_shapes && train.size() >= 2) {
     const torch::Tensor xs = scale_features(p.features, p.record);
@@ -82,14 +92,13 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
       }
     }
     p.record.augmented = added;
-    reporter.message("the " + role + " set has " + std::to_string(n) + " shapes (< " + std::to_string(min_shapes) +
+    reporter.message("the " + p.role + " set has " + std::to_string(n) + " shapes (< " + std::to_string(min_shapes) +
                      "): added " + std::to_string(added) +
                      " blends of shapes with their nearest neighbour in feature space");
   }
   p.x = scale_features(p.features, p.record);
   p.train_idx = torch::tensor(train, torch::kLong);
-  p.val_idx = torch::tensor(val, torch::kLong);
-  return p;
+  p.val_idx = torch::tensor(held, torch::kLong);
 }
 
 }  // namespace autodt::vcgan

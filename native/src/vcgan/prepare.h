@@ -31,18 +31,29 @@ struct PreparedSet {
   SetRecord record;
   std::vector<AcapFeatures> features;  // the given shapes, then the blends
   torch::Tensor x;                     // all of them scaled, [N, #V, 9]
-  torch::Tensor train_idx, val_idx;    // rows of x for VAE training / validation
+  torch::Tensor train_idx, val_idx;    // rows of x for VAE training / validation (held out)
 };
 
 // Prepares `set` with shape `rest_index` as the rest: its proxy (proxy.vertices; the reporter says when
-// there is one), the ACAP features of every shape carried to it, their scaling, a held-out
-// `validation` share of the given shapes (drawn with a generator seeded from `seed` and the role),
-// then, when the set has fewer than augment.min_shapes shapes, blends of each remaining shape with
-// its nearest neighbour in feature space. Throws autodt::Error for a set of fewer than 2 shapes,
-// autodt::UsageError for a rest index outside the set, make_proxy's errors (a mesh the simplifier
-// cannot hold); autodt::Cancelled through the reporter.
+// there is one), the ACAP features of every shape carried to it and their scaling; no shape held out
+// yet (hold_out). Throws autodt::Error for a set of fewer than 2 shapes, autodt::UsageError for a rest
+// index outside the set, make_proxy's errors (a mesh the simplifier cannot hold); autodt::Cancelled
+// through the reporter.
 PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const ProxyConfig& proxy,
-                        const AugmentConfig& augment, double validation, unsigned long seed, int threads,
-                        StageReporter& reporter);
+                        int threads, StageReporter& reporter);
+
+// Seeds libtorch's generator for the held-out draw and the blends of one set (`role` "source" or
+// "target"), so that both come out the same in a resumed run.
+void seed_set_draws(const std::string& role, unsigned long seed);
+
+// A `share` of the given shapes drawn at random (after seed_set_draws), none when fewer than 2 would
+// be left: the VAE's early-stopping set of vae.validation. Sorted.
+std::vector<int64_t> random_held_out(const PreparedSet& p, double share);
+
+// Holds the given shapes `held` (rows of p.features, sorted, distinct) out of the VAE's training (they
+// become its validation rows), then, when the set has fewer than augment.min_shapes shapes, adds blends
+// of each remaining shape with its nearest neighbour in feature space (our addition), drawn with
+// libtorch's generator as it stands; sets p.x, p.train_idx, p.val_idx and the record's augmentation.
+void hold_out(PreparedSet& p, const std::vector<int64_t>& held, const AugmentConfig& augment, StageReporter& reporter);
 
 }  // namespace autodt::vcgan

@@ -11,10 +11,12 @@
 #include "autodt/core/threads.h"
 #include "autodt/direct/direct_match.h"
 #include "autodt/direct/direct_transfer.h"
+#include "autodt/eval/evaluate.h"
 #include "autodt/io/npy.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/lfd/lfd.h"
 #include "autodt/match/correspondence.h"
+#include "autodt/vcgan/model.h"
 #include "vcgan/allocator.h"
 #include "vcgan/distances.h"
 #include "vcgan/features.h"
@@ -79,8 +81,9 @@ void check_resumable(const Manifest& saved, const Manifest& now, const fs::path&
 
 // The stages that need `stage` (retraining it invalidates them).
 std::vector<std::string> dependents(const std::string& stage) {
-  if (stage == "vae_source" || stage == "vae_target") return {"simnet", "cyclegan"};
-  if (stage == "simnet") return {"cyclegan"};
+  if (stage == "vae_source" || stage == "vae_target") return {"simnet", "cyclegan", "choice"};
+  if (stage == "simnet") return {"cyclegan", "choice"};
+  if (stage == "cyclegan") return {"choice"};
   return {};
 }
 
@@ -105,7 +108,7 @@ public:
   // A resumed folder loses what a killed run left (temporaries), and a stage whose files are missing
   // or damaged (their CRC-32 differs from the manifest's) is trained again, with those after it.
   ModelFolder(fs::path dir, Manifest m, const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
-              StageReporter& reporter)
+              const RetrievalTable& retrieval, StageReporter& reporter)
       : dir_(std::move(dir)), m_(std::move(m)) {
     if (fs::exists(dir_ / "manifest.json")) {
       if (const int stale = remove_stale_temporaries(dir_))
@@ -118,7 +121,9 @@ public:
       m_.lfd_min = saved.lfd_min;
       m_.lfd_max = saved.lfd_max;
       m_.files = saved.files;
-      repair(saved, S, T, direct_map, reporter);
+      m_.transfer_method = saved.transfer_method;
+      m_.candidate_errors = saved.candidate_errors;
+      repair(saved, S, T, direct_map, retrieval, reporter);
     } else {
       // The folder appears with its rest meshes, proxies and manifest, or not at all (a full disk, say).
       StagedDirectory staged(dir_);
@@ -127,6 +132,7 @@ public:
       for (const PreparedSet* set : {&S, &T})
         if (!set->proxy.is_identity()) write_proxy_files(staged.staging(), set->role, set->proxy, set->full_rest);
       write_direct_map(staged.staging(), direct_map);
+      write_retrieval_table(staged.staging(), retrieval);
       for (const auto& name : rest_files(m_)) record_file(m_, staged.staging(), name);
       write_manifest(staged.staging(), m_);
       staged.commit();
@@ -154,9 +160,16 @@ public:
     for (const auto& [k, v] : values) result_.final_losses[stage + "." + k] = v;
   }
 
+  // Forgets a finished stage that has no files (the choice, to be made again with other candidates).
+  void forget(const std::string& stage) {
+    m_.finished.erase(std::remove(m_.finished.begin(), m_.finished.end(), stage), m_.finished.end());
+    m_.stages.erase(stage);
+  }
+  const fs::path& dir() const { return dir_; }
+
 private:
   void repair(const Manifest& saved, const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
-              StageReporter& reporter) {
+              const RetrievalTable& retrieval, StageReporter& reporter) {
     if (saved.format_version < 3) return;  // no checksums to compare
     bool changed = false;
     const std::string rest = first_damaged_file(dir_, m_, rest_files(m_));
@@ -167,6 +180,7 @@ private:
       for (const PreparedSet* set : {&S, &T})
         if (!set->proxy.is_identity()) write_proxy_files(dir_, set->role, set->proxy, set->full_rest);
       if (m_.format_version >= 5) write_direct_map(dir_, direct_map);
+      if (m_.format_version >= 8) write_retrieval_table(dir_, retrieval);
       for (const auto& name : rest_files(m_)) record_file(m_, dir_, name);
       changed = true;
     }
@@ -224,36 +238,116 @@ Eigen::VectorXi direct_surface_map(const PreparedSet& S, const PreparedSet& T, c
   return map;
 }
 
-// Whether transfer goes direct: the fit of direct transfer (autodt/direct/direct_transfer.h) measured
-// on the training shapes as the networks see them (on the proxies), at most 100 of each set, evenly
-// spread (its cost grows with the product of the counts). Nothing when direct.max_rank is 0.
-void measure_direct_fit(const ShapeSet& source, const ShapeSet& target, const PreparedSet& S, const PreparedSet& T,
-                        const Eigen::VectorXi& map, const DirectConfig& config, Manifest& m, int threads,
-                        StageReporter& reporter, const CancelToken* cancel) {
-  if (config.max_rank <= 0) return;
-  const auto sample = [](const PreparedSet& p, const ShapeSet& set) {
+// The pose correspondence of the given shapes, at most 100 of each set evenly spread (its cost grows
+// with the product of the counts), on the proxies: relative light field views and each set's own
+// structure, a signal that owes nothing to the surface map or the networks, so that the direct fit and
+// the held-out pairs of the choice are judged by it.
+struct SetPairing {
+  std::vector<int> source_rows, target_rows;            // the shapes sampled, as rows of their sets
+  std::vector<MatrixX3d> source_shapes, target_shapes;  // those shapes on the proxies
+  Correspondence correspondence;                        // sample by sample
+};
+
+SetPairing pair_sets(const ShapeSet& source, const ShapeSet& target, const PreparedSet& S, const PreparedSet& T,
+                     const StageContext& ctx, StageReporter& reporter) {
+  SetPairing out;
+  const auto sample = [](const PreparedSet& p, const ShapeSet& set, std::vector<int>& rows, std::vector<MatrixX3d>& shapes) {
     constexpr int kMost = 100;
     const int n = set.size(), count = std::min(n, kMost);
-    std::vector<MatrixX3d> out;
-    for (int k = 0; k < count; ++k) out.push_back(proxy_shape(p.proxy, set.shapes[static_cast<size_t>(k) * n / count]));
-    return out;
+    for (int k = 0; k < count; ++k) {
+      rows.push_back(static_cast<int>(static_cast<size_t>(k) * n / count));
+      shapes.push_back(proxy_shape(p.proxy, set.shapes[static_cast<size_t>(rows.back())]));
+    }
   };
+  sample(S, source, out.source_rows, out.source_shapes);
+  sample(T, target, out.target_rows, out.target_shapes);
+  reporter.message("pose correspondence of " + std::to_string(out.source_rows.size()) + " x " +
+                   std::to_string(out.target_rows.size()) + " shapes (relative light field views and each set's "
+                   "structure)");
+  out.correspondence = correspond_shapes(out.source_shapes, S.rest, S.F, out.target_shapes, T.rest, T.F, ctx.threads,
+                                         ctx.progress, ctx.cancel);
+  return out;
+}
+
+// Whether direct transfer fits the pair (autodt/direct/direct_transfer.h), measured on the sampled
+// shapes against their partners. Nothing when direct.max_rank is 0.
+void measure_direct_fit(const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& map, const SetPairing& pairing,
+                        const TrainConfig& config, Manifest& m, const StageContext& ctx, StageReporter& reporter) {
+  if (config.direct.max_rank <= 0) return;
   const DirectTransfer direct(S.rest, S.F, T.rest, T.F, map);
-  const DirectFit fit = direct_fit(direct, sample(S, source), sample(T, target), threads, cancel);
+  const DirectFit fit = direct_fit(direct, pairing.source_shapes, pairing.target_shapes, pairing.correspondence.partner,
+                                   ctx.threads, ctx.cancel);
   m.direct_median_rank = fit.median_rank;
   m.direct_top1 = fit.top1;
-  m.direct = fit.rank_share() < config.max_rank;
-  char line[400];
+  m.direct_fits = fit.rank_share() < config.direct.max_rank;
+  m.transfer_method = m.direct_fits ? "direct" : "vcgan";
+  const bool choice = config.choice.validation > 0;
+  char line[500];
   std::snprintf(line, sizeof line,
                 "direct transfer: each source shape carried onto the target comes out nearest to its partner by the "
-                "pose correspondence for %.0f%% of them (median rank %.1f of %d, %s direct.max_rank %.2f of them), so "
-                "transfer goes %s",
-                100 * fit.top1, fit.median_rank, fit.target_shapes, m.direct ? "below" : "not below", config.max_rank,
-                !m.direct                 ? "through the networks"
-                : config.networks ? "direct (the networks are trained too, direct.networks 1: transfer --method vcgan)"
-                                  : "direct, and the networks are left out (direct.networks 0; --resume --set "
-                                    "direct.networks=1 adds them, for transfer --method vcgan)");
+                "pose correspondence for %.0f%% of them (median rank %.1f of %d, %s direct.max_rank %.2f of them): %s",
+                100 * fit.top1, fit.median_rank, fit.target_shapes, m.direct_fits ? "below" : "not below",
+                config.direct.max_rank,
+                !m.direct_fits             ? (choice ? "the networks are trained, and the choice by error weighs them"
+                                                     : "transfer goes through the networks")
+                : config.direct.networks ? (choice ? "the networks are trained too, and the choice by error weighs both"
+                                                   : "transfer goes direct (the networks are trained too: transfer --method vcgan)")
+                                         : "the networks are left out (direct.networks 0; --resume --set "
+                                           "direct.networks=1 adds them)");
   reporter.message(line);
+}
+
+// The pairs held out for the choice by error: a choice.validation share of the sampled source shapes
+// (at least 2), drawn at random, each with its partner by the pose correspondence; each set keeps at
+// least 3 shapes to fit on. Rows of the sets, sorted; empty when the sets are too small.
+struct HeldOutPairs {
+  std::vector<std::pair<int, int>> pairs;   // (source row, target row)
+  std::vector<int64_t> source, target;      // distinct rows, sorted
+};
+
+HeldOutPairs held_out_pairs(const SetPairing& pairing, double share, int source_shapes, int target_shapes,
+                            unsigned long seed) {
+  HeldOutPairs out;
+  const int n = static_cast<int>(pairing.source_rows.size());
+  const int want = std::max(2, static_cast<int>(std::lround(share * n)));
+  if (share <= 0 || source_shapes - want < 3) return out;
+  seed_set_draws("source", seed);
+  const torch::Tensor order = torch::randperm(n);
+  for (int64_t r = 0; r < n && static_cast<int>(out.pairs.size()) < want; ++r) {
+    const int k = static_cast<int>(order[r].item<int64_t>());
+    const int s = pairing.source_rows[static_cast<size_t>(k)];
+    const int t = pairing.target_rows[static_cast<size_t>(pairing.correspondence.partner[static_cast<size_t>(k)])];
+    const bool new_target = std::find(out.target.begin(), out.target.end(), t) == out.target.end();
+    if (new_target && target_shapes - static_cast<int>(out.target.size()) - 1 < 3) continue;
+    out.pairs.push_back({s, t});
+    out.source.push_back(s);
+    if (new_target) out.target.push_back(t);
+  }
+  if (out.pairs.size() < 2) return {};
+  std::sort(out.source.begin(), out.source.end());
+  std::sort(out.target.begin(), out.target.end());
+  return out;
+}
+
+// The retrieval candidate's table: each sampled source shape that is fitted on, with its nearest
+// fitted target shape by the correspondence.
+RetrievalTable retrieval_table(const PreparedSet& S, const PreparedSet& T, const SetPairing& pairing,
+                               const HeldOutPairs& held) {
+  const auto is_held = [](const std::vector<int64_t>& rows, int row) {
+    return std::binary_search(rows.begin(), rows.end(), static_cast<int64_t>(row));
+  };
+  RetrievalTable table;
+  const Eigen::MatrixXd& d = pairing.correspondence.distance;
+  for (size_t a = 0; a < pairing.source_rows.size(); ++a) {
+    if (is_held(held.source, pairing.source_rows[a])) continue;
+    int best = -1;
+    for (size_t b = 0; b < pairing.target_rows.size(); ++b)
+      if (!is_held(held.target, pairing.target_rows[b]) && (best < 0 || d(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) < d(static_cast<Eigen::Index>(a), best)))
+        best = static_cast<int>(b);
+    table.source.push_back(S.features[static_cast<size_t>(pairing.source_rows[a])]);
+    table.target.push_back(T.features[static_cast<size_t>(pairing.target_rows[static_cast<size_t>(best)])]);
+  }
+  return table;
 }
 
 // Stage 1 (k = 0 source, 1 target): one VAE, trained or loaded.
@@ -327,6 +421,13 @@ Eigen::MatrixXd training_direct_errors(const PreparedSet& S, const PreparedSet& 
   return direct_transfer_errors(direct, shapes_s, shapes_t, ctx.threads, ctx.cancel);
 }
 
+// The rows of a prepared set that SimNet and the CycleGAN fit on: all of them (the paper's way), or
+// with the choice by error all but the held-out pairs, which the VAEs left out too.
+torch::Tensor fitted_rows(const PreparedSet& p, const TrainConfig& config) {
+  if (config.choice.validation > 0 && p.val_idx.numel() > 0) return p.train_idx;
+  return torch::arange(p.x.size(0), torch::kLong);
+}
+
 // What the CycleGAN stage needs of the similarity stage.
 struct SimilarityModel {
   SimNet simnet{nullptr};
@@ -383,12 +484,16 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
       m.lfd_min = t.min;
       m.lfd_max = t.max;
       values["lfd_seconds"] = rep.elapsed();
-      r = train_simnet(sim.simnet, enc_s.mean, enc_t.mean, t.scaled, t.raw_scaled, t.raw_per_unit, sc, rep);
+      // Only the pairs of shapes fitted on: the held-out pairs of the choice stay out of every stage.
+      const torch::Tensor rs = fitted_rows(S, config), rt = fitted_rows(T, config);
+      const auto pick = [&](const torch::Tensor& d) { return d.index_select(0, rs).index_select(1, rt); };
+      r = train_simnet(sim.simnet, enc_s.mean.index_select(0, rs), enc_t.mean.index_select(0, rt), pick(t.scaled),
+                       pick(t.raw_scaled), t.raw_per_unit, sc, rep);
       sim.distances = t.corrected;
       if (match) {
         // The anchors' matrix, kept as match.npy (source rows by target columns) for --resume. Where
         // transfer goes direct, the direct transfers' rigid errors join its cross term.
-        m.match_direct = m.direct && config.match.direct;
+        m.match_direct = m.direct_fits && config.match.direct;
         Correspondence c;
         if (m.match_direct) {
           // The similarity shapes are the training shapes unless SimNet saw their VAE reconstructions.
@@ -424,20 +529,24 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
 
 // Stage 3: the latent CycleGAN, when not finished.
 void cyclegan_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const PreparedSet& T, const VaeImpl::Encoded& enc_s,
-                    const VaeImpl::Encoded& enc_t, const SimilarityModel& sim, const CycleGanConfig& config, int latent,
+                    const VaeImpl::Encoded& enc_t, const SimilarityModel& sim, const TrainConfig& train_config,
                     ModelFolder& folder, const StageContext& ctx) {
   if (folder.finished("cyclegan")) return;
+  const CycleGanConfig& config = train_config.gan;
   ctx.seed_stage(3);
   StageReporter rep("cyclegan", ctx.progress, ctx.cancel);
-  Generator G(latent, config.residual), F(latent, config.residual);
-  G->set_statistics(enc_s.mean, enc_t.mean);
-  F->set_statistics(enc_t.mean, enc_s.mean);
+  Generator G(train_config.vae.latent, config.residual), F(train_config.vae.latent, config.residual);
+  const torch::Tensor rs = fitted_rows(S, train_config), rt = fitted_rows(T, train_config);
+  const torch::Tensor mean_s = enc_s.mean.index_select(0, rs), mean_t = enc_t.mean.index_select(0, rt);
+  G->set_statistics(mean_s, mean_t);
+  F->set_statistics(mean_t, mean_s);
   Discriminator Ds(S.mean), Dt(T.mean);
-  GanDomain ds{vae_s, enc_s.mean, enc_s.logvar, decode_all(vae_s, enc_s.mean), {}};
-  GanDomain dt{vae_t, enc_t.mean, enc_t.logvar, decode_all(vae_t, enc_t.mean), {}};
+  GanDomain ds{vae_s, mean_s, enc_s.logvar.index_select(0, rs), decode_all(vae_s, mean_s), {}};
+  GanDomain dt{vae_t, mean_t, enc_t.logvar.index_select(0, rt), decode_all(vae_t, mean_t), {}};
   if (sim.distances.defined()) {
-    ds.anchor = retrieval_anchors(sim.distances, enc_t.mean, config.anchor_k);
-    dt.anchor = retrieval_anchors(sim.distances.t(), enc_s.mean, config.anchor_k);
+    const torch::Tensor d = sim.distances.index_select(0, rs).index_select(1, rt);
+    ds.anchor = retrieval_anchors(d, mean_t, config.anchor_k);
+    dt.anchor = retrieval_anchors(d.t(), mean_s, config.anchor_k);
   }
   const auto losses = train_cyclegan(G, F, Ds, Dt, ds, dt, std::cref(sim), config, rep);
   save_module(G.ptr(), folder.output("G.pt"));
@@ -445,6 +554,58 @@ void cyclegan_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const Prepared
   save_module(Ds.ptr(), folder.output("D_source.pt"));
   save_module(Dt.ptr(), folder.output("D_target.pt"));
   folder.finish("cyclegan", rep.elapsed(), losses);
+}
+
+
+// The choice by measured error: each candidate the model has (direct transfer, retrieval, the networks
+// when trained) transfers the held-out source shapes one by one, at full resolution as a user's
+// frames are, through TransferModel, so that what is measured is what transfer does; the mean rigid
+// error (autodt/eval/evaluate.h) of its results against their partners chooses transfer's method.
+// A choice made without the networks is made again once they are trained (direct.networks 1 later).
+void choice_stage(const ShapeSet& source, const ShapeSet& target, const HeldOutPairs& held, ModelFolder& folder,
+                  const StageContext& ctx) {
+  if (held.pairs.empty()) return;
+  Manifest& m = folder.manifest();
+  const bool networks = m.has("cyclegan");
+  if (folder.finished("choice")) {
+    if (m.candidate_errors.count("vcgan") == (networks ? 1u : 0u)) return;
+    folder.forget("choice");
+  }
+  StageReporter rep("choice", ctx.progress, ctx.cancel);
+  const TransferModel model = TransferModel::load(folder.dir());
+  std::vector<std::pair<std::string, TransferMethod>> candidates = {{"direct", TransferMethod::direct},
+                                                                    {"retrieval", TransferMethod::retrieval}};
+  if (networks) candidates.push_back({"vcgan", TransferMethod::vcgan});
+  std::map<std::string, double> values;
+  std::string best;
+  const int total = static_cast<int>(candidates.size() * held.pairs.size());
+  int done = 0;
+  for (const auto& [name, method] : candidates) {
+    TransferOptions options;
+    options.method = method;
+    options.threads = ctx.threads;
+    double sum = 0;
+    for (const auto& [s, t] : held.pairs) {
+      rep.check_cancelled();
+      const MatrixX3d out = model.transfer({source.shapes[static_cast<size_t>(s)]}, options).front();
+      sum += eval::shape_error(out, target.shapes[static_cast<size_t>(t)]).error_rigid;
+      rep.step(++done, total, {});
+    }
+    values[name] = sum / static_cast<double>(held.pairs.size());
+    if (best.empty() || values[name] < values[best]) best = name;
+  }
+  std::string table;
+  for (const auto& [name, error] : values) {
+    char cell[64];
+    std::snprintf(cell, sizeof cell, "%s%s %.4f", table.empty() ? "" : ", ", name.c_str(), error);
+    table += cell;
+  }
+  rep.message("choice by error on " + std::to_string(held.pairs.size()) + " held-out pairs (mean rigid error against " +
+              "each source shape's partner): " + table + "; transfer uses " + best);
+  m.candidate_errors = values;
+  m.transfer_method = best;
+  values["pairs"] = static_cast<double>(held.pairs.size());
+  folder.finish("choice", rep.elapsed(), values);
 }
 
 }  // namespace
@@ -463,28 +624,53 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   ModelFolder::check_usable(model_dir, resume);
 
   StageReporter prep("prepare", progress, cancel);
-  const double validation = config.vae.validation;
-  const PreparedSet S = prepare_set("source", source, options.rest_source, config.proxy, config.augment, validation,
-                                    options.seed, ctx.threads, prep);
-  const PreparedSet T = prepare_set("target", target, options.rest_target, config.proxy, config.augment, validation,
-                                    options.seed, ctx.threads, prep);
+  PreparedSet S = prepare_set("source", source, options.rest_source, config.proxy, ctx.threads, prep);
+  PreparedSet T = prepare_set("target", target, options.rest_target, config.proxy, ctx.threads, prep);
   Manifest manifest = new_manifest(options, ctx.threads, S, T);
   const Eigen::VectorXi direct_map = direct_surface_map(S, T, config.direct, prep);
-  measure_direct_fit(source, target, S, T, direct_map, config.direct, manifest, ctx.threads, prep, cancel);
-  prep.check_cancelled();
-  ModelFolder folder(model_dir, std::move(manifest), S, T, direct_map, prep);
-  if (folder.manifest().direct && !config.direct.networks) {
-    TrainResult result = folder.result();
-    result.networks_left_out = true;
-    return result;
+  const bool choice = config.choice.validation > 0;
+  SetPairing pairing;
+  if (choice || config.direct.max_rank > 0) pairing = pair_sets(source, target, S, T, ctx, prep);
+  measure_direct_fit(S, T, direct_map, pairing, config, manifest, ctx, prep);
+  const HeldOutPairs held =
+      choice ? held_out_pairs(pairing, config.choice.validation, source.size(), target.size(), options.seed) : HeldOutPairs{};
+  if (!held.pairs.empty()) {
+    hold_out(S, held.source, config.augment, prep);  // its blends continue held_out_pairs' draws
+    seed_set_draws("target", options.seed);
+    hold_out(T, held.target, config.augment, prep);
+    for (const auto& [a, b] : held.pairs) manifest.validation_pairs.push_back({source.names[static_cast<size_t>(a)], target.names[static_cast<size_t>(b)]});
+    prep.message("held out for the choice by error: " + std::to_string(held.pairs.size()) +
+                 " source shapes and their partners by the pose correspondence (" + std::to_string(held.target.size()) +
+                 " target shapes), from every stage");
+  } else {
+    if (choice) {
+      prep.message("the sets are too small to hold out pairs for the choice by error (" + std::to_string(source.size()) +
+                   " and " + std::to_string(target.size()) + " shapes; at least 5 source shapes are needed): transfer "
+                   "goes " + manifest.transfer_method + " as the direct fit says");
+    }
+    for (PreparedSet* p : {&S, &T}) {
+      seed_set_draws(p->role, options.seed);
+      hold_out(*p, random_held_out(*p, config.vae.validation), config.augment, prep);
+    }
   }
-
-  Vae vae_s = vae_stage(0, S, config.vae, folder, ctx);
-  Vae vae_t = vae_stage(1, T, config.vae, folder, ctx);
-  const auto enc_s = encode_all(vae_s, S.x), enc_t = encode_all(vae_t, T.x);
-  const SimilarityModel sim = similarity_stage(vae_s, vae_t, S, T, enc_s, enc_t, pairs, direct_map, config, folder, ctx);
-  cyclegan_stage(vae_s, vae_t, S, T, enc_s, enc_t, sim, config.gan, config.vae.latent, folder, ctx);
-  return folder.result();
+  const RetrievalTable retrieval = pairing.source_rows.empty() ? RetrievalTable{} : retrieval_table(S, T, pairing, held);
+  prep.check_cancelled();
+  ModelFolder folder(model_dir, std::move(manifest), S, T, direct_map, retrieval, prep);
+  const bool networks = !(folder.manifest().direct_fits && !config.direct.networks);
+  if (networks) {
+    Vae vae_s = vae_stage(0, S, config.vae, folder, ctx);
+    Vae vae_t = vae_stage(1, T, config.vae, folder, ctx);
+    const auto enc_s = encode_all(vae_s, S.x), enc_t = encode_all(vae_t, T.x);
+    const SimilarityModel sim = similarity_stage(vae_s, vae_t, S, T, enc_s, enc_t, pairs, direct_map, config, folder, ctx);
+    cyclegan_stage(vae_s, vae_t, S, T, enc_s, enc_t, sim, config, folder, ctx);
+  }
+  choice_stage(source, target, held, folder, ctx);
+  TrainResult result = folder.result();
+  result.networks_left_out = !networks;
+  result.transfer_method = folder.manifest().transfer_method;
+  result.candidate_errors = folder.manifest().candidate_errors;
+  result.validation_pairs = static_cast<int>(folder.manifest().validation_pairs.size());
+  return result;
 }
 
 }  // namespace autodt

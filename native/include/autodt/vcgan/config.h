@@ -43,7 +43,7 @@ struct VaeConfig {
   double lr = 2e-4;
   double kl_weight = 0.01;
   double l2_weight = 0.01;
-  double validation = 0.1;  // share of each set held out for early stopping
+  double validation = 0.1;  // share of each set held out for early stopping (choice.validation 0 only)
   int check_every = 25;
   int patience = 4;  // 0: never stop early
 };
@@ -97,10 +97,22 @@ struct DirectConfig {
   double max_rank = 0.1;
   // Rounds of the surface map's alignment of the two rest meshes (surface_map.h); 0: none.
   int align_rounds = 12;
-  // Train the networks also when transfer goes direct (for transfer --method vcgan and autoencode);
-  // false: only when transfer goes through them, so a pair that fits direct transfer trains in the
-  // minutes of preparing its sets. A resumed training may change it (it chooses stages, not results).
-  bool networks = false;
+  // Train the networks also when direct transfer fits the pair; false: only where it does not, so
+  // such a pair trains in the minutes of preparing its sets (the choice by error then weighs direct
+  // transfer and retrieval alone). A resumed training may change it (it chooses stages, not results).
+  bool networks = true;
+};
+
+// The choice of the transfer method by its measured error (issue 21): a share of the source shapes,
+// each with its partner by the pose correspondence (relative light field views and the sets' own
+// structure, a signal that owes nothing to any candidate), is held out of every fitted stage; each
+// candidate (direct transfer, the networks, retrieval) transfers those source shapes and the one whose
+// results lie nearest their partners (rigid error) is what transfer uses. No ground truth is read.
+struct ChoiceConfig {
+  // The share held out (at least 2 pairs, leaving at least 3 shapes of each set to fit on); 0: no
+  // choice by error, transfer goes as the direct fit says (direct.max_rank), as before (the paper).
+  // With a share, the held-out shapes are also the VAEs' early-stopping set (vae.validation unused).
+  double validation = 0.15;
 };
 
 struct TrainConfig {
@@ -113,6 +125,7 @@ struct TrainConfig {
   CycleGanConfig gan;
   MatchConfig match;
   DirectConfig direct;
+  ChoiceConfig choice;
 };
 
 // The values of a preset.

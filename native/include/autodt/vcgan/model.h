@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -10,11 +11,19 @@
 
 namespace autodt {
 
-// How a model transfers: as training chose it (manifest's transfer_method), or one way regardless.
-//   vcgan   through the networks: the source VAE's code, G, the target VAE's decoder
-//   direct  each target vertex takes the deformation of the source vertex its rest lies on
-//           (autodt/direct/direct_transfer.h), on the proxies the networks see
-enum class TransferMethod { chosen, vcgan, direct };
+// How a model transfers: as training chose it (manifest's transfer_method: by the measured error of
+// each on held-out pairs, see config.h's ChoiceConfig), or one way regardless.
+//   vcgan      through the networks: the source VAE's code, G, the target VAE's decoder
+//   direct     each target vertex takes the deformation of the source vertex its rest lies on
+//              (autodt/direct/direct_transfer.h), on the proxies the networks see
+//   retrieval  the target shape paired by the pose correspondence with the training source shape
+//              nearest the frame (only poses the target set holds)
+enum class TransferMethod { chosen, vcgan, direct, retrieval };
+
+// "chosen", "vcgan", "direct", "retrieval"; parse_transfer_method throws autodt::UsageError for
+// another name.
+const char* transfer_method_name(TransferMethod method);
+TransferMethod parse_transfer_method(const std::string& name);
 
 struct TransferOptions {
   // Output centroids follow the input's centroid path relative to the source rest, scaled by the
@@ -32,11 +41,17 @@ struct ModelInfo {
   int source_vertices = 0;
   int target_vertices = 0;
   std::vector<std::string> finished_stages;
-  // The transfer training chose: direct when the direct fit's median rank (measured on the training
-  // shapes, autodt/direct/direct_transfer.h; -1 when not measured) was below direct.max_rank of the
-  // target shapes.
-  bool direct = false;
+  // The transfer training chose (never chosen): by the choice stage, the candidate of least error on
+  // the held-out pairs (candidate_errors: name -> mean rigid error, over validation_pairs pairs; empty
+  // without the choice); before it or without it, direct where direct transfer fits, else vcgan.
+  TransferMethod transfer_method = TransferMethod::vcgan;
+  std::map<std::string, double> candidate_errors;
+  int validation_pairs = 0;
+  // The direct fit (autodt/direct/direct_transfer.h): its median rank and top-1 share on the training
+  // shapes (-1 when not measured) and whether the median rank was below direct.max_rank of them.
+  bool direct_fits = false;
   double direct_median_rank = -1, direct_top1 = -1;
+  bool has_networks = false;   // the network stages are finished (vcgan, autoencode)
 };
 
 // Reads what a model folder holds without loading its weights: works on a folder whose training was
@@ -63,7 +78,8 @@ public:
 
   // Transfers the frames of one animation (each #V_S by 3, the source's connectivity, in time order)
   // to the target: returns one #V_T by 3 array per frame. Throws autodt::Error when a frame's vertex
-  // count differs from the source rest's.
+  // count differs from the source rest's, or the method needs what the model lacks (networks left
+  // out, no retrieval table in a model trained before format 8 or without the correspondence).
   std::vector<MatrixX3d> transfer(const std::vector<MatrixX3d>& frames, const TransferOptions& options = {}) const;
 
   // What one side's VAE keeps of shapes of that character (each #V by 3, that side's connectivity):

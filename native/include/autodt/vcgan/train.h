@@ -33,9 +33,14 @@ struct TrainResult {
   std::vector<std::string> stages_run;      // stages this call ran (not those resumed past)
   std::map<std::string, double> stage_seconds;
   std::map<std::string, double> final_losses;
-  // Transfer goes direct and direct.networks is 0: the network stages were not trained (the model
+  // Direct transfer fits and direct.networks is 0: the network stages were not trained (the model
   // transfers; --resume with direct.networks 1 adds them).
   bool networks_left_out = false;
+  // What transfer uses by default ("vcgan", "direct" or "retrieval"), and the choice by error behind
+  // it (choice.validation): each candidate's mean rigid error on the held-out pairs; empty without.
+  std::string transfer_method;
+  std::map<std::string, double> candidate_errors;
+  int validation_pairs = 0;
 };
 
 // Trains a model of `source` -> `target` into `model_dir`. Each finished stage is saved at once (the

@@ -1,0 +1,25 @@
+"""How training chose the transfer method, in plain words for the panel's details and the batch
+script's log: each candidate's measured error on the held-out pairs, the chosen one marked. Reads the
+model info dict of autodt.read_model_info; needs no bpy."""
+
+#: The candidates as a person reads them.
+TITLES = {"vcgan": "Networks", "direct": "Direct", "retrieval": "Nearest example"}
+
+
+def title(method):
+    return TITLES.get(method, method)
+
+
+def choice_lines(info):
+    """["Transfer: Networks (least error)", "Error on 5 held-out poses:", "Networks 0.0108 (chosen)", ...]
+    or, for a model trained without the choice, one line saying how the method was decided."""
+    method = info.get("transfer_method", "vcgan")
+    errors = info.get("candidate_errors") or {}
+    if not errors:
+        how = "its examples fit direct transfer" if method == "direct" else "the direct fit did not hold"
+        return [f"Transfer: {title(method)} ({how})"]
+    lines = [f"Transfer: {title(method)} (least error)",
+             f"Error on {info.get('validation_pairs', 0)} held-out poses (lower is better):"]
+    for name, error in sorted(errors.items(), key=lambda item: item[1]):
+        lines.append(f"{title(name)} {error:.4f}" + ("  (chosen)" if name == method else ""))
+    return lines

@@ -1,0 +1,64 @@
+// The ways a trained model carries a source frame to the target, as peers: each turns the ACAP
+// features of a piece of frames (on the source proxy, relative to its rest) into the target's (on
+// the target proxy), and TransferModel rebuilds the target's positions from them the same way for all.
+// Training measures each on held-out pairs and records the one with the least error (issue 21;
+// train.cpp's choice stage); transfer --method picks any the model holds. Adding a method is a class
+// here, a name in TransferMethod and a row in the choice stage's candidates. Private to autodt_vcgan.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "autodt/acap/acap.h"
+#include "vcgan/model_files.h"
+#include "vcgan/networks.h"
+
+namespace autodt::vcgan {
+
+class FeatureTransfer {
+public:
+  virtual ~FeatureTransfer() = default;
+  // source: #V_S by 9 each; returns #V_T by 9 each, one per frame.
+  virtual std::vector<AcapFeatures> map(const std::vector<AcapFeatures>& source) const = 0;
+};
+
+// Direct transfer (autodt/direct/direct_transfer.h): each target vertex takes the features of the
+// source vertex its rest lies on. map: per target proxy vertex its source proxy vertex.
+class DirectFeatureTransfer : public FeatureTransfer {
+public:
+  explicit DirectFeatureTransfer(const Eigen::VectorXi& map) : map_(map) {}
+  std::vector<AcapFeatures> map(const std::vector<AcapFeatures>& source) const override;
+
+private:
+  const Eigen::VectorXi& map_;
+};
+
+// The networks (Gao et al. 2018): the source VAE's code of the scaled features, G, the target VAE's
+// decoder, unscaled.
+class NetworkFeatureTransfer : public FeatureTransfer {
+public:
+  NetworkFeatureTransfer(Vae vae_s, Generator G, Vae vae_t, const SetRecord& source, const SetRecord& target)
+      : vae_s_(std::move(vae_s)), G_(std::move(G)), vae_t_(std::move(vae_t)), source_(source), target_(target) {}
+  std::vector<AcapFeatures> map(const std::vector<AcapFeatures>& source) const override;
+
+private:
+  Vae vae_s_;
+  Generator G_;
+  Vae vae_t_;
+  const SetRecord &source_, &target_;
+};
+
+// Retrieval by the pose correspondence: the training source shape nearest the frame (root mean square
+// difference of all 9 feature channels over the vertices, as the correspondence's within-set distance)
+// gives its partner target shape's features. Makes only poses the target set holds.
+class RetrievalFeatureTransfer : public FeatureTransfer {
+public:
+  explicit RetrievalFeatureTransfer(const RetrievalTable& table) : table_(table) {}
+  std::vector<AcapFeatures> map(const std::vector<AcapFeatures>& source) const override;
+
+private:
+  const RetrievalTable& table_;
+};
+
+}  // namespace autodt::vcgan
