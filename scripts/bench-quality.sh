@@ -4,6 +4,9 @@
 #   pair | method | mean error | rigid mean error | wall s
 # and, for the pairs with a walk cycle, a second one: each method on the walk, its error and jitter
 #   pair | method | frames | walk rigid error | jitter | source jitter | ratio | truth jitter
+# and, per trained model, what training's choice by error measured (issue 21; no truth read) beside
+# the truth's figures of the same candidates
+#   pair | candidate | held-out error | truth rigid error | chosen
 # (jitter: mean second difference of vertex positions over frames, over the rest's bounding-box
 # diagonal; ratio = result / source: 1 is as smooth as the source), plus one contact sheet per pair.
 #
@@ -20,10 +23,13 @@
 #                              run after the baselines of both directions). Skipped with a message
 #                              when ../shared/data is absent.
 # Methods: rest-pose, nearest-lfd, pca, direct, direct-unaligned (baselines: `autodt baseline
-# --help`; direct-unaligned is direct with --align-rounds 0, the rest meshes only normalised), and
+# --help`; direct-unaligned is direct with --align-rounds 0, the rest meshes only normalised),
+# best-retrieval (per test pose the target training shape of least rigid error against the truth: it
+# reads the truth, a bound on any retrieval), and
 # when `autodt train` exists (and LEARNED is not 0): vcgan (trained with its default preset unless AUTODT_TRAIN_ARGS says
-# otherwise, transferred through the networks: `transfer --method vcgan`), autodt (the same model as
-# it transfers by default: direct or through the networks, as training chose) and vae-floor (the
+# otherwise, transferred through the networks: `transfer --method vcgan`), retrieval (the same
+# model's retrieval by the pose correspondence), autodt (the same model as it transfers by default:
+# the candidate training chose by its error on held-out pairs) and vae-floor (the
 # truth itself through the trained target VAE, `autodt autoencode`: the best any mapping in latent
 # space can do).
 # Environment: PAIRS (the default pair list), SEED (generator seed, 1), THREADS (all cores),
@@ -50,9 +56,9 @@ done
 mkdir -p "$out"
 
 has_command() { "$autodt" "$1" --help >/dev/null 2>&1; }
-methods="rest-pose nearest-lfd pca direct direct-unaligned"
+methods="rest-pose nearest-lfd pca direct direct-unaligned best-retrieval"
 learned=0
-if [ "${LEARNED:-1}" != 0 ] && has_command train && has_command transfer && has_command autoencode; then methods="$methods vcgan autodt vae-floor"; learned=1; fi
+if [ "${LEARNED:-1}" != 0 ] && has_command train && has_command transfer && has_command autoencode; then methods="$methods vcgan retrieval autodt vae-floor"; learned=1; fi
 
 now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
@@ -64,6 +70,10 @@ printf '%-11s | %-12s | %6s | %16s | %9s | %13s | %6s | %12s\n' pair method fram
   "source jitter" ratio "truth jitter" >"$walk_table"
 printf '%s\n' "------------|--------------|--------|------------------|-----------|---------------|--------|-------------" >>"$walk_table"
 walk_rows=0
+choice_table="$out/choice-table.txt"
+printf '%-11s | %-10s | %14s | %17s | %s\n' pair candidate "held-out error" "truth rigid error" chosen >"$choice_table"
+printf '%s\n' "------------|------------|----------------|-------------------|-------" >>"$choice_table"
+declare -A truth_rigid  # "pair method" -> the table's rigid mean error
 
 # baseline METHOD SOURCE_TRAIN TARGET_TRAIN INPUT OUTPUT LOG: one baseline's predictions for INPUT.
 baseline() {
@@ -76,6 +86,43 @@ baseline() {
       "$autodt" baseline direct --align-rounds 0 --source "$2" --target "$3" --input "$4" --output "$5" \
         --threads "$threads" >>"$6" 2>&1 ;;
   esac
+}
+
+# best_retrieval TARGET_TRAIN INPUT OUTPUT TRUTH: per input, the target training shape nearest its truth
+# (rigid error), as the prediction.
+best_retrieval() {
+  mkdir -p "$3"
+  local scores
+  scores=$(mktemp)
+  local t
+  for t in "$1"/*; do
+    local trial
+    trial=$(mktemp -d)
+    local f
+    for f in "$2"/*; do ln -s "$(readlink -f "$t")" "$trial/$(basename "${f%.*}").obj"; done
+    "$autodt" evaluate --pred "$trial" --truth "$4" --json |
+      python3 -c 'import json, sys; [print(s["name"], s["error_rigid"], sys.argv[1]) for s in json.load(sys.stdin)["per_shape"]]' "$t" >>"$scores"
+    rm -rf "$trial"
+  done
+  sort -k1,1 -k2,2g "$scores" | awk '!seen[$1]++ { print $1, $3 }' | while read -r name best; do
+    ln -s "$(readlink -f "$best")" "$3/${name%.*}.obj"
+  done
+  rm -f "$scores"
+}
+
+# choice_rows PAIR MODEL [LABEL]: what the model's choice measured, beside the truth's rows of PAIR for
+# the same methods (LABEL, default PAIR, names the row: a fold's model).
+choice_rows() {
+  python3 - "${3:-$1}" "$2/manifest.json" "${truth_rigid["$1 vcgan"]:--}" "${truth_rigid["$1 direct"]:--}" \
+    "${truth_rigid["$1 retrieval"]:--}" >>"$choice_table" <<'PY'
+import json, sys
+pair, manifest, truth = sys.argv[1], json.load(open(sys.argv[2])), dict(zip(("vcgan", "direct", "retrieval"), sys.argv[3:]))
+for name, error in sorted(manifest.get("candidate_errors", {}).items(), key=lambda kv: kv[1]):
+    chosen = "<-" if name == manifest["transfer_method"] else ""
+    print(f"{pair:<11} | {name:<10} | {error:14.5f} | {truth.get(name, '-'):>17} | {chosen}")
+if not manifest.get("candidate_errors"):
+    print(f"{pair:<11} | (no choice: {manifest['transfer_method']}, by the direct fit)")
+PY
 }
 
 # train_model SOURCE_TRAIN TARGET_TRAIN MODEL LOG: a fresh model (the wall time is the whole training),
@@ -92,7 +139,8 @@ train_model() {
 predict() {
   case "$1" in
     rest-pose|nearest-lfd|pca|direct|direct-unaligned) baseline "$1" "$2" "$3" "$4" "$5" "$8" ;;
-    vcgan) "$autodt" transfer --model "$6" --method vcgan --input "$4" --output "$5" >>"$8" 2>&1 ;;
+    best-retrieval) best_retrieval "$3" "$4" "$5" "$7" 2>>"$8" ;;
+    vcgan|retrieval) "$autodt" transfer --model "$6" --method "$1" --input "$4" --output "$5" >>"$8" 2>&1 ;;
     autodt) "$autodt" transfer --model "$6" --input "$4" --output "$5" >>"$8" 2>&1 ;;
     vae-floor) "$autodt" autoencode --model "$6" --input "$7" --output "$5" >>"$8" 2>&1 ;;
   esac
@@ -115,6 +163,7 @@ score() {
   read -r mean rigid < <("$autodt" evaluate --pred "$3" --truth "$4" | awk '/^mean of/ { print $4, $5 }')
   printf '%-11s | %-12s | %10.5f | %16.5f | %8s\n' "$1" "$2" "$mean" "$rigid" "$5" >>"$table"
   last_rigid=$rigid
+  truth_rigid["$1 $2"]=$(printf '%.5f' "$rigid")
 }
 failed() {  # failed PAIR METHOD LOG
   echo "bench-quality: $1 $2 failed (see $3)" >&2
@@ -151,7 +200,7 @@ synthetic_pair() {  # synthetic_pair NAME
     local pred="$out/$pair/$method" log="$out/$pair/$method.log" start
     rm -rf "$pred" "$pred-walk"
     : >"$log"
-    case "$method" in vcgan|autodt|vae-floor) [ "$trained" = 1 ] || continue ;; esac
+    case "$method" in vcgan|retrieval|autodt|vae-floor) [ "$trained" = 1 ] || continue ;; esac
     start=$(now)
     predict "$method" "$data/source_train" "$data/target_train" "$data/source_test" "$pred" "$model" \
       "$data/target_truth" "$log" || { failed "$pair" "$method" "$log"; continue; }
@@ -164,6 +213,7 @@ synthetic_pair() {  # synthetic_pair NAME
         echo "bench-quality: $pair $method on the walk failed (see $log)" >&2
     fi
   done
+  [ "$trained" = 1 ] && choice_rows "$pair" "$model"
   "$autodt" render "${rows[@]}" "${labels[@]}" --columns 6 --cell 160 --output "$out/$pair/sheet.png" >/dev/null
   echo "bench-quality: contact sheet $out/$pair/sheet.png" >&2
 }
@@ -250,7 +300,7 @@ catlion() {
   catlion_folds cat-lion "$data/cat-poses" "$data/lion-poses"
   catlion_folds lion-cat "$data/lion-poses" "$data/cat-poses"
   for method in $methods; do
-    case "$method" in vcgan|autodt|vae-floor) continue ;; esac
+    case "$method" in vcgan|retrieval|autodt|vae-floor) continue ;; esac
     catlion_method "cat->lion" cat-lion "$method" || true
     catlion_method "lion->cat" lion-cat "$method" || true
   done
@@ -258,7 +308,8 @@ catlion() {
     for direction in "cat->lion cat-lion" "lion->cat lion-cat"; do
       read -r name folder <<<"$direction"
       catlion_method "$name" "$folder" training || continue
-      for method in vcgan autodt vae-floor; do catlion_method "$name" "$folder" "$method" || true; done
+      for method in vcgan retrieval autodt vae-floor; do catlion_method "$name" "$folder" "$method" || true; done
+      for f in $catlion_selected; do choice_rows "$name" "$out/$folder/fold$f/model" "$name:$f"; done
     done
   fi
   catlion_sheet "cat->lion" cat-lion
@@ -279,5 +330,6 @@ for pair in "${pairs[@]}"; do
 done
 cat "$table"
 if [ "$walk_rows" -gt 0 ]; then echo; cat "$walk_table"; fi
+if [ "$(wc -l <"$choice_table")" -gt 2 ]; then echo; cat "$choice_table"; fi
 [ "$learned" = 1 ] || echo "(no learned rows: LEARNED=0, or autodt train is not built)"
 echo "(seed $seed, train args '${AUTODT_TRAIN_ARGS:-}', load: $(uptime | sed 's/.*load average/load average/'))"

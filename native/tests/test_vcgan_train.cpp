@@ -10,6 +10,7 @@
 
 #include "autodt/core/error.h"
 #include "autodt/eval/evaluate.h"
+#include "autodt/io/npy.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/synth/synthetic.h"
 #include "autodt/vcgan/model.h"
@@ -109,6 +110,8 @@ TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndTheChoiceTakesTheCandidate
   EXPECT_LT(m.info().direct_median_rank, 0.1 * bars_->target.size());
   EXPECT_EQ(m.info().validation_pairs, 5);
   EXPECT_EQ(result_->validation_pairs, 5);
+  // Retrieval draws on the 25 source shapes fitted on, never on the held-out ones.
+  EXPECT_EQ(read_npy(model() / "retrieval.npy").shape.front(), 25u);
   const auto& candidates = m.info().candidate_errors;
   ASSERT_EQ(candidates.size(), 3u);
   std::string least;
@@ -285,6 +288,21 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
   const auto out = old.transfer(bars_->test_source.shapes, direct);
   ASSERT_EQ(out.size(), bars_->test_source.shapes.size());
   for (const auto& shape : out) EXPECT_TRUE(shape.allFinite());
+  // Retrieval came with format 8: asked of an older model, one line saying what is missing.
+  TransferOptions retrieval;
+  retrieval.method = TransferMethod::retrieval;
+  try {
+    old.transfer(bars_->test_source.shapes, retrieval);
+    ADD_FAILURE() << "retrieved with a model of format 4";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("has no retrieval table"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find((dir / "m").string()), std::string::npos) << e.what();
+  }
+  const auto cli = test::run_cli("transfer --method retrieval --model '" + (dir / "m").string() + "' --input '" +
+                                 (bars_->dir / "bars" / "source_test").string() + "' --output '" + (dir / "o").string() + "'");
+  EXPECT_EQ(cli.exit_code, 1) << cli.err;
+  EXPECT_EQ(std::count(cli.err.begin(), cli.err.end(), '\n'), 1) << cli.err;
+  EXPECT_FALSE(fs::exists(dir / "o"));
 }
 
 // Bytes flipped inside a weight file were accepted before (the transfers moved by 0.02-0.29): the

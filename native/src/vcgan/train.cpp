@@ -421,10 +421,11 @@ Eigen::MatrixXd training_direct_errors(const PreparedSet& S, const PreparedSet& 
   return direct_transfer_errors(direct, shapes_s, shapes_t, ctx.threads, ctx.cancel);
 }
 
-// The rows of a prepared set that SimNet and the CycleGAN fit on: all of them (the paper's way), or
-// with the choice by error all but the held-out pairs, which the VAEs left out too.
-torch::Tensor fitted_rows(const PreparedSet& p, const TrainConfig& config) {
-  if (config.choice.validation > 0 && p.val_idx.numel() > 0) return p.train_idx;
+// The rows of a prepared set that SimNet and the CycleGAN fit on: all of them (the paper's way), or,
+// where pairs were held out for the choice by error (the manifest lists them), all but those, which
+// the VAEs left out too.
+torch::Tensor fitted_rows(const PreparedSet& p, const Manifest& m) {
+  if (!m.validation_pairs.empty()) return p.train_idx;
   return torch::arange(p.x.size(0), torch::kLong);
 }
 
@@ -485,7 +486,7 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
       m.lfd_max = t.max;
       values["lfd_seconds"] = rep.elapsed();
       // Only the pairs of shapes fitted on: the held-out pairs of the choice stay out of every stage.
-      const torch::Tensor rs = fitted_rows(S, config), rt = fitted_rows(T, config);
+      const torch::Tensor rs = fitted_rows(S, m), rt = fitted_rows(T, m);
       const auto pick = [&](const torch::Tensor& d) { return d.index_select(0, rs).index_select(1, rt); };
       r = train_simnet(sim.simnet, enc_s.mean.index_select(0, rs), enc_t.mean.index_select(0, rt), pick(t.scaled),
                        pick(t.raw_scaled), t.raw_per_unit, sc, rep);
@@ -536,7 +537,7 @@ void cyclegan_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const Prepared
   ctx.seed_stage(3);
   StageReporter rep("cyclegan", ctx.progress, ctx.cancel);
   Generator G(train_config.vae.latent, config.residual), F(train_config.vae.latent, config.residual);
-  const torch::Tensor rs = fitted_rows(S, train_config), rt = fitted_rows(T, train_config);
+  const torch::Tensor rs = fitted_rows(S, folder.manifest()), rt = fitted_rows(T, folder.manifest());
   const torch::Tensor mean_s = enc_s.mean.index_select(0, rs), mean_t = enc_t.mean.index_select(0, rt);
   G->set_statistics(mean_s, mean_t);
   F->set_statistics(mean_t, mean_s);
