@@ -11,6 +11,7 @@ packages=(
   pybind11-dev python3-dev
   libgtest-dev
   blender xvfb xauth
+  python3-numpy
 )
 
 missing=()
