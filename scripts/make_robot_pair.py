@@ -40,7 +40,7 @@ import os
 import sys
 
 import bpy
-from mathutils import Matrix
+from mathutils import Matrix, Vector
 
 SCRIPT_VERSION = 1
 FRAMES = 50
@@ -61,7 +61,7 @@ class Robot:
 
     def __init__(self, name, path):
         import numpy  # the glTF importer needs it; numpy 1.24 dropped the alias it uses
-        if not hasattr(numpy, "bool"):
+        if "bool" not in numpy.__dict__:
             numpy.bool = bool
         before = set(bpy.data.objects)
         bpy.ops.import_scene.gltf(filepath=path, merge_vertices=True)
@@ -79,6 +79,9 @@ class Robot:
                 self.actions.setdefault(self.arm.animation_data.action.name.rsplit("_", 1)[0],
                                         self.arm.animation_data.action)
         self.arm.animation_data_clear()
+        for action in self.actions.values():  # the importer keys the armature object's own (constant)
+            for fc in [fc for fc in action.fcurves if not fc.data_path.startswith("pose.bones")]:
+                action.fcurves.remove(fc)  # transform too: it would pin the rig where the file had it
         meshes = {o.name: o for o in new if o.type == "MESH"}
         parts = [meshes.get(n) for n in CHARACTERS[name]]
         if None in parts:
@@ -294,8 +297,8 @@ def make_scene(robots, path, frames):
     scene.render.fps = 30
     scene.frame_start, scene.frame_end = p["scene_frames"]
     # Side by side: Xbot at the origin, Ybot 1.5 m to its left (+X) (world coordinates, Z up).
-    x.arm.location -= (x.hips.x, x.hips.y, 0.0)
-    y.arm.location -= (y.hips.x - 1.5, y.hips.y, 0.0)
+    x.arm.location -= Vector((x.hips.x, x.hips.y, 0.0))
+    y.arm.location -= Vector((y.hips.x - 1.5, y.hips.y, 0.0))
     bpy.context.view_layer.update()
     for robot in (x, y):
         robot.bind = {bn.name: robot.arm.matrix_world @ bn.matrix_local for bn in robot.arm.data.bones}
