@@ -19,6 +19,11 @@
 #                              partners (every pose held out once: 9 scored per direction; 6 trainings,
 #                              run after the baselines of both directions). Skipped with a message
 #                              when ../shared/data is absent.
+#   robots                     (not in the default list) Xbot <-> Ybot, the rigged robots of many parts
+#                              from ../shared/data/rigged posed by one skeleton motion
+#                              (scripts/make_robot_pair.py, into build/data/robots; needs Blender),
+#                              both ways: rows xbot-ybot and ybot-xbot, 16 held-out poses each.
+#                              Skipped with a message when the data or Blender is absent.
 # Methods: rest-pose, nearest-lfd, pca, direct, direct-unaligned (baselines: `autodt baseline
 # --help`; direct-unaligned is direct with --align-rounds 0, the rest meshes only normalised), and
 # when `autodt train` exists (and LEARNED is not 0): vcgan (trained with its default preset unless AUTODT_TRAIN_ARGS says
@@ -43,8 +48,8 @@ threads="${THREADS:-$(nproc)}"
 pairs=("$@")
 if [ ${#pairs[@]} -eq 0 ]; then read -r -a pairs <<<"${PAIRS:-bars quadrupeds builds catlion}"; fi
 for pair in "${pairs[@]}"; do
-  case "$pair" in bars|quadrupeds|builds|catlion) ;;
-    *) echo "bench-quality: unknown pair '$pair' (bars, quadrupeds, builds, catlion)" >&2; exit 2 ;;
+  case "$pair" in bars|quadrupeds|builds|catlion|robots) ;;
+    *) echo "bench-quality: unknown pair '$pair' (bars, quadrupeds, builds, catlion, robots)" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"
@@ -141,6 +146,14 @@ synthetic_pair() {  # synthetic_pair NAME
     echo "bench-quality: generating $pair (seed $seed)" >&2
     "$autodt" generate "$pair" --output "$data" --seed "$seed" >/dev/null
   fi
+  pair_with_truth "$pair" "$data"
+}
+
+# pair_with_truth NAME DATA: every method on a pair folder laid out as `autodt generate` writes it
+# (source_train, target_train, source_test, target_truth, optionally source_walk, target_walk_truth).
+pair_with_truth() {
+  local pair=$1 data=$2
+  mkdir -p "$out/$pair"
   local walk=0
   [ -d "$data/source_walk" ] && walk=1
   local rows=("$data/source_test" "$data/target_truth")
@@ -265,8 +278,32 @@ catlion() {
   catlion_sheet "lion->cat" lion-cat
 }
 
+# The robots both ways: build/data/robots made by scripts/make_robot_pair.py (kept while up to date),
+# the reverse direction the same folders with the roles swapped.
+robots() {
+  local data="$build/data/robots" reverse="$out/ybot-xbot/data"
+  "${BLENDER:-blender}" --background --factory-startup --python-exit-code 1 --python "$root/scripts/make_robot_pair.py" \
+    -- --data "$root/../shared/data/rigged" --output "$data" 2>&1 | grep '^make_robot_pair' >&2 || {
+    echo "bench-quality: making the robots pair failed" >&2; return 1; }
+  rm -rf "$reverse"
+  mkdir -p "$reverse"
+  ln -s "$data/target_train" "$reverse/source_train"
+  ln -s "$data/source_train" "$reverse/target_train"
+  ln -s "$data/target_truth" "$reverse/source_test"
+  ln -s "$data/source_test" "$reverse/target_truth"
+  pair_with_truth xbot-ybot "$data"
+  pair_with_truth ybot-xbot "$reverse"
+}
+
 for pair in "${pairs[@]}"; do
   case "$pair" in
+    robots)
+      if [ ! -f "$root/../shared/data/rigged/Xbot.glb" ]; then
+        echo "bench-quality: skipping robots: needs ../shared/data/rigged (Xbot.glb, Ybot.glb)" >&2
+        continue
+      fi
+      command -v "${BLENDER:-blender}" >/dev/null || { echo "bench-quality: skipping robots: needs Blender" >&2; continue; }
+      robots || true ;;
     catlion)
       if [ ! -f "$root/../shared/data/unpack.sh" ]; then
         echo "bench-quality: skipping catlion: needs ../shared/data (cat-poses, lion-poses)" >&2

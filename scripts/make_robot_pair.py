@@ -337,6 +337,9 @@ def make_scene(robots, path, frames):
     bpy.context.view_layer.update()
     truth_robot.bind = {bn.name: truth_arm.matrix_world @ bn.matrix_local for bn in truth_arm.data.bones}
     action = bpy.data.actions.new("Ybot truth dance")
+    meshes = (x.mesh, y.mesh, truth)
+    for o in meshes:  # only the rigs need evaluating while the dance is keyed
+        o.hide_viewport = True
     for f in range(p["scene_frames"][0], p["scene_frames"][1] + 1):
         truth_robot.drive(x.play(a, f), x)
         for pb in truth_arm.pose.bones:
@@ -350,6 +353,8 @@ def make_scene(robots, path, frames):
                 pb.keyframe_insert("location", frame=f)
         truth_arm.animation_data.action = None  # drive() must not see the action while keying
     truth_arm.animation_data.action = action
+    for o in meshes:
+        o.hide_viewport = False
     truth.hide_set(True)
     truth.hide_render = True
     truth_arm.hide_set(True)

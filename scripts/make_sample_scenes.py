@@ -1,7 +1,7 @@
 """Builds the sample scenes in sample_scenes/ procedurally (nothing is downloaded or committed):
 
     blender --background --factory-startup --python scripts/make_sample_scenes.py \
-        [-- [--output DIR] [--poses N] [--detail N] [--force]]
+        [-- [--output DIR] [--poses N] [--detail N] [--force] [--robots]]
 
 sample_scenes/tube_to_bar.blend
     "Tube"  the source character: a round tube tapering towards its tip, on a 4-bone chain ("Tube
@@ -14,6 +14,11 @@ Example poses are moments of the same kind of crawl at random phases and strengt
 drawn for each character), plus a little noise: examples of how a character moves. The taper and the
 one-sided arching keep a pose apart from its reverse and its mirror, which look alike to the light
 field distance that links the two characters.
+sample_scenes/robots.blend (with --robots, only when ../shared/data/rigged is present)
+    "Xbot"  a jointed robot of 97 parts dancing (frames 1-334) with 50 example poses as shape keys;
+    "Ybot"  the robot's other build (176 parts) with 50 poses of another dance as shape keys; and
+            "Ybot truth" (hidden), the answer: Ybot driven by Xbot's dance. Made by
+            scripts/make_robot_pair.py (see there); --poses sets the number of example poses.
 The two share no vertices, no correspondence and no paired poses: what VC-GAN is for. Deterministic;
 a scene that exists and was made by this script's version is kept unless --force.
 --detail N (default 1) makes both meshes N times finer along and around (about N^2 times the
@@ -181,6 +186,12 @@ def main(argv):
         print("make_sample_scenes: --poses and --detail need a whole number of at least 1", file=sys.stderr)
         return 2
     os.makedirs(output, exist_ok=True)
+    if "--robots" in args:
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import make_robot_pair
+        return make_robot_pair.main(["--", "--scene", os.path.join(output, "robots.blend")]
+                                    + (["--frames", str(poses)] if "--poses" in args else [])
+                                    + (["--force"] if force else []))
     path = os.path.join(output, "tube_to_bar.blend" if detail == 1 else f"tube_to_bar_x{detail}.blend")
     if not force and os.path.exists(path) and _version(path) in ([SCRIPT_VERSION, poses, detail],
                                                                  [SCRIPT_VERSION, poses] if detail == 1 else None):
