@@ -421,6 +421,12 @@ def main(argv):
     if not all(os.path.isfile(os.path.join(data, f"{n}.glb")) for n in CHARACTERS):
         log(f"skipped: needs {os.path.join(data, 'Xbot.glb')} and Ybot.glb (the shared data folder is absent)")
         return 0
+    try:
+        import numpy  # noqa: F401
+    except ImportError:
+        print("make_robot_pair: Blender's glTF importer needs numpy: install python3-numpy "
+              "(bash scripts/install-deps.sh)", file=sys.stderr)
+        return 1
     todo_pair = output is not None and (force or not _pair_is_current(output, frames, tests))
     todo_scene = scene is not None and (force or not _scene_is_current(scene, frames))
     if output is not None and not todo_pair:
