@@ -127,7 +127,7 @@ class RobotPair(unittest.TestCase):
         for name in self.sets["source_test"]:
             s = centre(self.sets["source_test"][name][0])
             t = centre(self.sets["target_truth"][name][0])
-            for k in (0, 1):
+            for k in (0, 2):  # the horizontal axes (Y is up)
                 self.assertAlmostEqual(t[k] - target_rest[k], 0.957 * (s[k] - source_rest[k]), delta=0.1)
 
     def test_kept_when_up_to_date(self):
@@ -176,7 +176,8 @@ class RobotScene(unittest.TestCase):
 
     def test_truth_is_the_pairs(self):
         # The pair's first test pose is frame 268 of the dance; the scene's truth stands 3 m along +X
-        # of the pair's frame (Xbot at the origin, Ybot at 1.5, the truth at 3).
+        # of the pair's frame (Xbot at the origin, Ybot at 1.5, the truth at 3), and the scene is Z up
+        # where the OBJ files are Y up.
         truth = self.scene_io.read_set(self.spec("ANIMATION", "Ybot truth", (268, 268)), "truth", bpy.context)
         m = bpy.data.objects["Ybot truth"].matrix_world
         expected, _ = read_obj(os.path.join(pair(), "target_truth", "000.obj"))
@@ -184,7 +185,7 @@ class RobotScene(unittest.TestCase):
         worst = 0.0
         for i, e in enumerate(expected):
             w = m @ Vector(co[3 * i:3 * i + 3])
-            worst = max(worst, abs(w.x - 3.0 - e[0]), abs(w.y - e[1]), abs(w.z - e[2]))
+            worst = max(worst, abs(w.x - 3.0 - e[0]), abs(w.z - e[1]), abs(-w.y - e[2]))
         self.assertLess(worst, 1e-4)
 
 

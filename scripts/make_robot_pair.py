@@ -12,7 +12,8 @@ same-named bone of Ybot (both have a T bind pose and Mixamo bone names); the hip
 the ratio of the hip heights. Ybot posed so is the truth of the Xbot pose, and the other way round.
 
 --output DIR (default build/data/robots) writes OBJ folders, one connectivity each, coordinates in the
-world frame with each character's bind hips above the origin (Z up, facing -Y):
+world frame with each character's bind hips above the origin, Y up (as OBJ and glTF have it; Blender's
+OBJ importer turns them back to Z up), the robots facing +Z:
     source_train/   000.obj Xbot's rest (bind pose), then --frames (50) poses of Xbot's dance A
                     ("dance", frames 1-267: its first 80 %)
     target_train/   000.obj Ybot's rest, then --frames poses of Ybot driven by dance B ("dance1")
@@ -42,7 +43,7 @@ import sys
 import bpy
 from mathutils import Matrix, Vector
 
-SCRIPT_VERSION = 1
+SCRIPT_VERSION = 2
 FRAMES = 50
 TESTS = 16
 TRAIN_FRACTION = 0.8  # of dance A: the source training poses come from its start, the tests from the rest
@@ -50,6 +51,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CHARACTERS = {"Xbot": ("Beta_Surface", "Beta_Joints"), "Ybot": ("Alpha_Surface", "Alpha_Joints")}
 DANCE_A, DANCE_B = "dance", "dance1"  # Xbot's actions are these plus "_XBOT"
 HIPS = "mixamorig:Hips"
+#: Blender's Z-up world to the OBJ files' Y up: (x, y, z) -> (x, z, -y); the robots then face +Z.
+Y_UP = Matrix(((1, 0, 0, 0), (0, 0, 1, 0), (0, -1, 0, 0), (0, 0, 0, 1)))
 
 
 def log(message):
@@ -100,8 +103,8 @@ class Robot:
         bpy.context.view_layer.update()
         self.bind = {b.name: self.arm.matrix_world @ b.matrix_local for b in self.arm.data.bones}
         self.hips = self.bind[HIPS].translation.copy()
-        # The world frame of the OBJ files: bind hips above the origin.
-        self.offset = Matrix.Translation((-self.hips.x, -self.hips.y, 0.0))
+        # The frame of the OBJ files: bind hips above the origin, Y up (as glTF and OBJ have it).
+        self.offset = Y_UP @ Matrix.Translation((-self.hips.x, -self.hips.y, 0.0))
 
     def play(self, action, frame):
         """Poses the armature by one of its own actions at a frame; returns each bone's world matrix."""
