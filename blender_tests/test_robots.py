@@ -1,5 +1,5 @@
 """scripts/make_robot_pair.py on the rigged robots of ../shared/data/rigged (skipped with a message when
-that folder is absent): a small pair (2 training poses a side, 2 test poses) has one vertex count and
+that folder is absent): a small pair (2 training poses a side, 2 test poses each way) has one vertex count and
 one connectivity per set, characters of many parts, and poses (inputs and truth) that differ from the
 rest; run again it is kept as up to date. The robots sample scene (make_sample_scenes.py --robots, 2
 example poses) holds the sets the add-on reads: Xbot's shape keys and dance, Ybot's shape keys, and the
@@ -79,7 +79,8 @@ class RobotPair(unittest.TestCase):
     def setUpClass(cls):
         cls.out = pair()
         cls.sets = {}
-        for folder in ("source_train", "target_train", "source_test", "target_truth"):
+        for folder in ("source_train", "target_train", "source_test", "target_truth", "target_test",
+                       "source_truth"):
             names = sorted(os.listdir(os.path.join(cls.out, folder)))
             cls.sets[folder] = {n: read_obj(os.path.join(cls.out, folder, n)) for n in names}
 
@@ -88,15 +89,18 @@ class RobotPair(unittest.TestCase):
         self.assertEqual(sorted(self.sets["target_train"]), ["000.obj", "001.obj", "002.obj"])
         self.assertEqual(sorted(self.sets["source_test"]), ["000.obj", "001.obj"])
         self.assertEqual(sorted(self.sets["target_truth"]), ["000.obj", "001.obj"])
+        self.assertEqual(sorted(self.sets["target_test"]), ["000.obj", "001.obj"])
+        self.assertEqual(sorted(self.sets["source_truth"]), ["000.obj", "001.obj"])
         # Xbot: Beta_Surface 14294 + Beta_Joints 10514; Ybot: Alpha_Surface 21090 + Alpha_Joints 10514
         # (after merge_vertices).
-        for folder, count in (("source_train", 24808), ("source_test", 24808), ("target_train", 31604),
-                              ("target_truth", 31604)):
+        for folder, count in (("source_train", 24808), ("source_test", 24808), ("source_truth", 24808),
+                              ("target_train", 31604), ("target_truth", 31604), ("target_test", 31604)):
             for name, (verts, faces) in self.sets[folder].items():
                 self.assertEqual(len(verts), count, f"{folder}/{name}")
 
     def test_one_connectivity_per_character(self):
-        for character in (("source_train", "source_test"), ("target_train", "target_truth")):
+        for character in (("source_train", "source_test", "source_truth"),
+                          ("target_train", "target_truth", "target_test")):
             meshes = [m for folder in character for m in self.sets[folder].values()]
             for verts, faces in meshes[1:]:
                 self.assertEqual(faces, meshes[0][1])
@@ -109,7 +113,8 @@ class RobotPair(unittest.TestCase):
 
     def test_poses_differ_from_rest(self):
         for folder, rest in (("source_train", "source_train"), ("source_test", "source_train"),
-                             ("target_train", "target_train"), ("target_truth", "target_train")):
+                             ("source_truth", "source_train"), ("target_train", "target_train"),
+                             ("target_truth", "target_train"), ("target_test", "target_train")):
             rest_verts = self.sets[rest]["000.obj"][0]
             for name, (verts, _) in self.sets[folder].items():
                 if folder == rest and name == "000.obj":
@@ -127,6 +132,10 @@ class RobotPair(unittest.TestCase):
         for name in self.sets["source_test"]:
             s = centre(self.sets["source_test"][name][0])
             t = centre(self.sets["target_truth"][name][0])
+            for k in (0, 2):  # the horizontal axes (Y is up)
+                self.assertAlmostEqual(t[k] - target_rest[k], 0.957 * (s[k] - source_rest[k]), delta=0.1)
+            s = centre(self.sets["source_truth"][name][0])
+            t = centre(self.sets["target_test"][name][0])
             for k in (0, 2):  # the horizontal axes (Y is up)
                 self.assertAlmostEqual(t[k] - target_rest[k], 0.957 * (s[k] - source_rest[k]), delta=0.1)
 

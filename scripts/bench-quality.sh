@@ -22,7 +22,8 @@
 #   robots                     (not in the default list) Xbot <-> Ybot, the rigged robots of many parts
 #                              from ../shared/data/rigged posed by one skeleton motion
 #                              (scripts/make_robot_pair.py, into build/data/robots; needs Blender),
-#                              both ways: rows xbot-ybot and ybot-xbot, 16 held-out poses each.
+#                              both ways: rows xbot-ybot and ybot-xbot, 16 held-out poses each (from
+#                              the end of the source's dance; the target set holds another dance).
 #                              Skipped with a message when the data or Blender is absent.
 # Methods: rest-pose, nearest-lfd, pca, direct, direct-unaligned (baselines: `autodt baseline
 # --help`; direct-unaligned is direct with --align-rounds 0, the rest meshes only normalised), and
@@ -279,7 +280,7 @@ catlion() {
 }
 
 # The robots both ways: build/data/robots made by scripts/make_robot_pair.py (kept while up to date),
-# the reverse direction the same folders with the roles swapped.
+# the reverse direction the training folders with the roles swapped and its own test poses.
 robots() {
   local data="$build/data/robots" reverse="$out/ybot-xbot/data"
   "${BLENDER:-blender}" --background --factory-startup --python-exit-code 1 --python "$root/scripts/make_robot_pair.py" \
@@ -289,8 +290,8 @@ robots() {
   mkdir -p "$reverse"
   ln -s "$data/target_train" "$reverse/source_train"
   ln -s "$data/source_train" "$reverse/target_train"
-  ln -s "$data/target_truth" "$reverse/source_test"
-  ln -s "$data/source_test" "$reverse/target_truth"
+  ln -s "$data/target_test" "$reverse/source_test"
+  ln -s "$data/source_truth" "$reverse/target_truth"
   pair_with_truth xbot-ybot "$data"
   pair_with_truth ybot-xbot "$reverse"
 }

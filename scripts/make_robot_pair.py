@@ -16,13 +16,16 @@ world frame with each character's bind hips above the origin, Y up (as OBJ and g
 OBJ importer turns them back to Z up), the robots facing +Z:
     source_train/   000.obj Xbot's rest (bind pose), then --frames (50) poses of Xbot's dance A
                     ("dance", frames 1-267: its first 80 %)
-    target_train/   000.obj Ybot's rest, then --frames poses of Ybot driven by dance B ("dance1")
-                    (other frames of another dance: the two sets are unpaired)
+    target_train/   000.obj Ybot's rest, then --frames poses of Ybot driven by dance B ("dance1",
+                    frames 1-248: its first 80 %) (another dance: the two sets are unpaired)
     source_test/    --tests (16) Xbot poses from dance A's held-out end (frames 268-334)
     target_truth/   Ybot posed by the same joint rotations, under the same names
+    target_test/    the reverse direction (Ybot -> Xbot): --tests Ybot poses from dance B's held-out
+                    end (frames 249-311)
+    source_truth/   Xbot posed by the same joint rotations, under the same names
     robots.json     what was made: frames, vertex and face counts, parts, script version
-The reverse direction (Ybot -> Xbot) needs no other files: train with --source target_train
---target source_train, transfer target_truth and score against source_test (same names).
+Each direction's test poses come from the held-out end of its source's dance: the source set has
+seen that dance's other moves, the target set only another dance.
 --scene FILE.blend writes the robots sample scene:
     "Xbot"  the source: the joined Xbot mesh on its armature ("Xbot Rig") dancing dance A (frames
             1-334 of the scene), with its --frames example poses (the training poses above) as shape
@@ -43,10 +46,10 @@ import sys
 import bpy
 from mathutils import Matrix, Vector
 
-SCRIPT_VERSION = 2
+SCRIPT_VERSION = 3
 FRAMES = 50
 TESTS = 16
-TRAIN_FRACTION = 0.8  # of dance A: the source training poses come from its start, the tests from the rest
+TRAIN_FRACTION = 0.8  # of each dance: the training poses come from its start, the tests from the rest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CHARACTERS = {"Xbot": ("Beta_Surface", "Beta_Joints"), "Ybot": ("Alpha_Surface", "Alpha_Joints")}
 DANCE_A, DANCE_B = "dance", "dance1"  # Xbot's actions are these plus "_XBOT"
@@ -234,10 +237,11 @@ def plan(x, frames, tests):
     a, b = x.actions[DANCE_A], x.actions[DANCE_B]
     end_a = int(math.floor(a.frame_range[1]))
     end_b = int(math.floor(b.frame_range[1]))
-    split = int(end_a * TRAIN_FRACTION)
+    split_a, split_b = int(end_a * TRAIN_FRACTION), int(end_b * TRAIN_FRACTION)
     return {"dance_a": a.name, "dance_b": b.name,
-            "source_train": spread(1, split, frames), "target_train": spread(1, end_b, frames),
-            "test": spread(split + 1, end_a, tests), "scene_frames": [1, end_a]}
+            "source_train": spread(1, split_a, frames), "target_train": spread(1, split_b, frames),
+            "test": spread(split_a + 1, end_a, tests), "reverse_test": spread(split_b + 1, end_b, tests),
+            "scene_frames": [1, end_a]}
 
 
 def load(data):
@@ -258,7 +262,7 @@ def make_pair(robots, output, frames, tests):
     if os.path.exists(tmp):
         import shutil
         shutil.rmtree(tmp)
-    for folder in ("source_train", "target_train", "source_test", "target_truth"):
+    for folder in ("source_train", "target_train", "source_test", "target_truth", "target_test", "source_truth"):
         os.makedirs(os.path.join(tmp, folder))
     tx, ty = x.triangles(), y.triangles()
     x.rest()
@@ -276,6 +280,11 @@ def make_pair(robots, output, frames, tests):
         y.drive(world, x)
         write_obj(os.path.join(tmp, "source_test", f"{i:03d}.obj"), x.coordinates(), tx)
         write_obj(os.path.join(tmp, "target_truth", f"{i:03d}.obj"), y.coordinates(), ty)
+    for i, f in enumerate(p["reverse_test"]):
+        world = x.play(b, f)
+        y.drive(world, x)
+        write_obj(os.path.join(tmp, "target_test", f"{i:03d}.obj"), y.coordinates(), ty)
+        write_obj(os.path.join(tmp, "source_truth", f"{i:03d}.obj"), x.coordinates(), tx)
     info = {"generator": "scripts/make_robot_pair.py", "version": SCRIPT_VERSION, "frames": frames, "tests": tests,
             "rest": "000.obj", "poses": p}
     for role, r, tris in (("source", x, tx), ("target", y, ty)):
@@ -440,7 +449,7 @@ def main(argv):
         info = make_pair(load(data), output, frames, tests)
         log(f"wrote {output}: {frames + 1} Xbot shapes ({info['source']['vertices']} vertices, "
             f"{info['source']['parts']} parts), {frames + 1} Ybot shapes ({info['target']['vertices']} vertices, "
-            f"{info['target']['parts']} parts), {tests} test poses with truth")
+            f"{info['target']['parts']} parts), {tests} test poses with truth each way")
     if todo_scene:
         make_scene(load(data), scene, frames)
         log(f"wrote {scene}")
