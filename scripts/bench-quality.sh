@@ -7,10 +7,10 @@
 # (jitter: mean second difference of vertex positions over frames, over the rest's bounding-box
 # diagonal; ratio = result / source: 1 is as smooth as the source), plus one contact sheet per pair.
 #
-#   bash scripts/bench-quality.sh [PAIR...]     (default: bars quadrupeds builds catlion)
+#   bash scripts/bench-quality.sh [PAIR...]     (default: bars quadrupeds builds parts catlion)
 #
 # Pairs:
-#   bars, quadrupeds, builds   `autodt generate PAIR` (cached: regenerated when missing, older than
+#   bars, quadrupeds, builds, parts   `autodt generate PAIR` (cached: regenerated when missing, older than
 #                              the autodt binary or of another seed)
 #   catlion                    cat-poses <-> lion-poses from ../shared/data, corresponding by index
 #                              (the lion's poses were made from the cat's), both directions; 3 folds:
@@ -41,10 +41,10 @@ seed="${SEED:-1}"
 threads="${THREADS:-$(nproc)}"
 [ -x "$autodt" ] || { echo "bench-quality: $autodt not built (run scripts/build.sh)" >&2; exit 1; }
 pairs=("$@")
-if [ ${#pairs[@]} -eq 0 ]; then read -r -a pairs <<<"${PAIRS:-bars quadrupeds builds catlion}"; fi
+if [ ${#pairs[@]} -eq 0 ]; then read -r -a pairs <<<"${PAIRS:-bars quadrupeds builds parts catlion}"; fi
 for pair in "${pairs[@]}"; do
-  case "$pair" in bars|quadrupeds|builds|catlion) ;;
-    *) echo "bench-quality: unknown pair '$pair' (bars, quadrupeds, builds, catlion)" >&2; exit 2 ;;
+  case "$pair" in bars|quadrupeds|builds|parts|catlion) ;;
+    *) echo "bench-quality: unknown pair '$pair' (bars, quadrupeds, builds, parts, catlion)" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"

@@ -29,6 +29,7 @@ function(autodt_add_test name)
 endfunction()
 
 autodt_add_test(test_mesh test_mesh.cpp)
+autodt_add_test(test_part_ties test_part_ties.cpp)
 autodt_add_test(test_cli_core test_cli_core.cpp)
 autodt_add_test(test_render test_render.cpp)
 autodt_add_test(test_render_raster test_render_raster.cpp)

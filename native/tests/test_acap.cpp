@@ -206,13 +206,95 @@ TEST(Acap, SeveralComponentsKeepTheirPlaces) {
   two.V << a.V, a.V.rowwise() + Eigen::RowVector3d(4, 0, 0);
   two.F.resize(2 * a.F.rows(), 3);
   two.F << a.F, a.F.array() + static_cast<int>(n);
-  const AcapExtractor extractor(two.V, two.F);
-  const AcapReconstructor reconstructor(two.V, two.F);
+  // Without ties (an empty list) each sphere is scaled about its own centre and keeps its rest offset.
+  autodt::AcapOptions untied;
+  untied.ties = autodt::TieEdges();
+  autodt::AcapReconstructorOptions untied_reconstruction;
+  untied_reconstruction.ties = autodt::TieEdges();
+  const AcapExtractor extractor(two.V, two.F, untied);
+  const AcapReconstructor reconstructor(two.V, two.F, untied_reconstruction);
   const MatrixX3d scaled = two.V * 1.5;
   const MatrixX3d rebuilt = reconstructor.reconstruct(extractor.features(scaled));
-  // Each sphere is scaled about its own centre; the pieces keep their rest offsets.
   EXPECT_NEAR((rebuilt.topRows(n).colwise().mean() - two.V.topRows(n).colwise().mean()).norm(), 0.0, 1e-9);
   EXPECT_NEAR(bbox_diagonal(rebuilt.topRows(n)), 1.5 * bbox_diagonal(a.V), 1e-9);
+  // With the default ties (the spheres are apart: tied to the nearest surface) the whole is scaled.
+  const AcapExtractor tied(two.V, two.F);
+  EXPECT_GT(tied.ties().rows(), 0);
+  const MatrixX3d whole = AcapReconstructor(two.V, two.F).reconstruct(tied.features(scaled));
+  EXPECT_LT(max_error(whole, scaled, scaled), 1e-9);
+}
+
+// Two spheres that overlap a little and a small one floating in front of the first, as one mesh.
+autodt::Mesh three_parts() {
+  const auto big = autodt::test::icosphere(3), small = autodt::test::icosphere(2);
+  autodt::Mesh m;
+  const Eigen::Index n = big.V.rows(), s = small.V.rows();
+  m.V.resize(2 * n + s, 3);
+  m.V << big.V, big.V.rowwise() + Eigen::RowVector3d(1.9, 0, 0), (0.2 * small.V).rowwise() + Eigen::RowVector3d(0, 0, 1.5);
+  m.F.resize(2 * big.F.rows() + small.F.rows(), 3);
+  m.F << big.F, big.F.array() + static_cast<int>(n), small.F.array() + static_cast<int>(2 * n);
+  return m;
+}
+
+TEST(Acap, TiedPartsMoveAsOneBody) {
+  const autodt::Mesh m = three_parts();
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, -1, 0.5).normalized()).toRotationMatrix();
+  const MatrixX3d moved = transform(m.V, R, Eigen::RowVector3d(2, -1, 3));
+  // Tied (the default), a rigid motion of the whole is rebuilt exactly.
+  const AcapExtractor tied(m.V, m.F);
+  const MatrixX3d rebuilt = AcapReconstructor(m.V, m.F).reconstruct(tied.features(moved));
+  EXPECT_LT(max_error(rebuilt, moved, m.V), 1e-9);
+  // Each part alone turns about its own centre, its centre left where the rest shape had it.
+  autodt::AcapOptions untied;
+  untied.ties = autodt::TieEdges();
+  autodt::AcapReconstructorOptions untied_reconstruction;
+  untied_reconstruction.ties = autodt::TieEdges();
+  const MatrixX3d drifted =
+      AcapReconstructor(m.V, m.F, untied_reconstruction).reconstruct(AcapExtractor(m.V, m.F, untied).features(moved));
+  EXPECT_GT(max_error(drifted, moved, m.V), 0.1);
+}
+
+TEST(Acap, TiedPartsBendTogether) {
+  // A bend of the whole (a smooth, non-rigid deformation) rebuilt with ties keeps the parts where
+  // the bend put them; without ties the pieces stay at their rest offsets.
+  const autodt::Mesh m = three_parts();
+  MatrixX3d bent = m.V;
+  for (Eigen::Index i = 0; i < bent.rows(); ++i) {
+    const double a = 0.35 * m.V(i, 0);
+    bent(i, 0) = std::cos(a) * m.V(i, 0) - std::sin(a) * m.V(i, 2);
+    bent(i, 2) = std::sin(a) * m.V(i, 0) + std::cos(a) * m.V(i, 2);
+  }
+  const MatrixX3d tied = AcapReconstructor(m.V, m.F).reconstruct(AcapExtractor(m.V, m.F).features(bent));
+  autodt::AcapOptions untied;
+  untied.ties = autodt::TieEdges();
+  autodt::AcapReconstructorOptions untied_reconstruction;
+  untied_reconstruction.ties = autodt::TieEdges();
+  const MatrixX3d alone =
+      AcapReconstructor(m.V, m.F, untied_reconstruction).reconstruct(AcapExtractor(m.V, m.F, untied).features(bent));
+  EXPECT_LT(max_error(tied, bent, m.V), 0.5 * max_error(alone, bent, m.V));
+  EXPECT_LT(max_error(tied, bent, m.V), 0.02);
+}
+
+TEST(Acap, OnePartMeshIsUnchangedByTies) {
+  // No ties to find: the same numbers as with ties turned off.
+  const auto mesh = autodt::test::icosphere(3);
+  const MatrixX3d bent = autodt::test::twist(mesh.V, 1.3, 1.0);
+  autodt::AcapOptions untied;
+  untied.ties = autodt::TieEdges();
+  autodt::AcapReconstructorOptions untied_reconstruction;
+  untied_reconstruction.ties = autodt::TieEdges();
+  const AcapFeatures a = AcapExtractor(mesh.V, mesh.F).features(bent);
+  const AcapFeatures b = AcapExtractor(mesh.V, mesh.F, untied).features(bent);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(AcapReconstructor(mesh.V, mesh.F).reconstruct(a), AcapReconstructor(mesh.V, mesh.F, untied_reconstruction).reconstruct(a));
+}
+
+TEST(Acap, RefusesTiesOutsideTheMesh) {
+  const auto mesh = autodt::test::icosphere(1);
+  autodt::AcapOptions options;
+  options.ties = autodt::TieEdges(1, 2);
+  *options.ties << 0, static_cast<int>(mesh.V.rows());
+  EXPECT_THROW(AcapExtractor(mesh.V, mesh.F, options), autodt::Error);
 }
 
 TEST(Acap, RoundTripOfASmoothDeformationIsClose) {

@@ -8,6 +8,7 @@
 
 #include "autodt/core/error.h"
 #include "autodt/mesh/mesh_report.h"
+#include "autodt/mesh/part_ties.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/synth/synthetic.h"
 #include "test_data.h"
@@ -179,6 +180,29 @@ TEST(EvalSynth, QuadrupedsAreSingleClosedSurfacesOfDifferentSizes) {
   EXPECT_EQ(autodt::synth::pose_character(again.target, again.test[1]), posed);
   EXPECT_TRUE(pair.test[0].label == "walk" || pair.test[0].label == "gallop");
   EXPECT_EQ(pair.test[0].params.count("phase"), 1u);
+}
+
+TEST(EvalSynth, PartsPairIsTheQuadrupedsInEightTiedPieces) {
+  const auto pair = autodt::synth::make_parts_pair(small(2));
+  const auto plain = autodt::synth::make_quadrupeds_pair(small(2));
+  for (const auto* c : {&pair.source, &pair.target}) {
+    SCOPED_TRACE(c->name);
+    const auto r = autodt::mesh_report(c->rest.V, c->rest.F);
+    EXPECT_EQ(r.components, 8);
+    EXPECT_EQ(r.boundary_edges, 0);
+    EXPECT_EQ(r.nonmanifold_edges, 0);
+    EXPECT_EQ(r.degenerate_faces, 0);
+    for (Eigen::Index v = 0; v < c->weights.rows(); ++v) ASSERT_NEAR(c->weights.row(v).sum(), 1.0, 1e-12);
+    // Every piece touches the body or another piece within the default reach.
+    const auto ties = autodt::part_ties(c->rest.V, c->rest.F);
+    EXPECT_EQ(ties.parts, 8);
+    EXPECT_TRUE(ties.all_within_reach()) << autodt::describe_parts(ties);
+  }
+  // The body is the quadrupeds' own mesh, first, and moves as theirs does.
+  const Eigen::Index body = plain.source.rest.V.rows();
+  EXPECT_EQ(pair.source.rest.V.topRows(body), plain.source.rest.V);
+  EXPECT_EQ(autodt::synth::pose_character(pair.source, pair.test[1]).topRows(body),
+            autodt::synth::pose_character(plain.source, pair.test[1]));
 }
 
 TEST(EvalSynth, BuildsAreClosedCharactersOfVeryDifferentBuildOnOnePoseSpace) {

@@ -40,13 +40,16 @@ int run_evaluate(const Args& args) {
     nlohmann::json j = nlohmann::json::object();
     if (e) {
       nlohmann::json per_shape = nlohmann::json::array();
-      for (const auto& s : e->per_shape)
+      for (const auto& s : e->per_shape) {
         per_shape.push_back({{"name", s.name}, {"error", s.error}, {"error_rigid", s.error_rigid}});
+        if (!s.part_error_rigid.empty()) per_shape.back()["part_error_rigid"] = s.part_error_rigid;
+      }
       j = {{"shapes", e->per_shape.size()},
            {"mean_error", e->mean_error},
            {"mean_error_rigid", e->mean_error_rigid},
            {"per_shape", per_shape},
            {"unmatched_predictions", e->unmatched_predictions}};
+      if (!e->part_mean_error_rigid.empty()) j["part_mean_error_rigid"] = e->part_mean_error_rigid;
     }
     if (jitter) {
       j["jitter"] = {{"frames", jitter->frames},
@@ -63,6 +66,12 @@ int run_evaluate(const Args& args) {
     for (const auto& s : e->per_shape) std::printf("%-24s %12.6f %12.6f\n", s.name.c_str(), s.error, s.error_rigid);
     std::printf("%-24s %12.6f %12.6f\n", ("mean of " + std::to_string(e->per_shape.size())).c_str(), e->mean_error,
                 e->mean_error_rigid);
+    if (!e->part_mean_error_rigid.empty()) {
+      // Below the table (scripts find its "mean of" line by how it starts).
+      std::printf("rigid error per part (of %zu):", e->part_mean_error_rigid.size());
+      for (double x : e->part_mean_error_rigid) std::printf(" %.6f", x);
+      std::printf("\n");
+    }
     if (!e->unmatched_predictions.empty())
       std::printf("note: %zu prediction files have no truth and were ignored (first: %s)\n",
                   e->unmatched_predictions.size(), e->unmatched_predictions.front().c_str());
@@ -89,7 +98,10 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "cube (1 / largest side of the truth's bounding box, per shape), then the mean vertex distance is\n"
     "measured (a) after moving the prediction's centroid onto the truth's ('error') and (b) after the\n"
     "least-squares rigid motion of the prediction (Kabsch) ('rigid error'). Prints each shape and the\n"
-    "means. Predictions without a truth are ignored (and listed).\n\n"
+    "means. Predictions without a truth are ignored (and listed). A truth of several parts (connected\n"
+    "components: eyes, boots) also gets each part's mean rigid error, its vertices after the whole's\n"
+    "rigid motion ('rigid error per part'; --json: part_mean_error_rigid, per shape part_error_rigid),\n"
+    "where a part drifting from the others shows.\n\n"
     "With --sequence, --pred is the transfer of the animation SOURCE_DIR (its frames in natural order\n"
     "of the file names, each predicted under the same name), and the jitter of both is reported: the\n"
     "mean over interior frames and vertices of |x[t-1] - 2 x[t] + x[t+1]|, divided by the bounding-box\n"

@@ -46,7 +46,7 @@ int run_generate(const Args& args) {
 
 AUTODT_REGISTER_COMMAND((CommandSpec{
     "generate",
-    "a synthetic character pair with ground truth (bars, quadrupeds, builds)",
+    "a synthetic character pair with ground truth (bars, quadrupeds, builds, parts)",
     "usage: autodt generate PAIR --output DIR [--seed N] [--train N] [--test N] [--walk N]\n"
     "                       [--density X] [--json]\n\n"
     "PAIR is one of\n"
@@ -56,12 +56,15 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  builds      the same skeleton and poses on characters of very different build: a lanky\n"
     "              long-legged, long-necked animal (about 5k vertices) and a heavy one on short thick\n"
     "              legs with a big head, a trunk and a short tail (about 7k vertices)\n"
+    "  parts       the quadrupeds made of 8 parts each: the body, two eyes set into the head, a hoof\n"
+    "              around each foot and a collar around the neck, separate closed surfaces skinned to\n"
+    "              the one skeleton (for characters of several parts: autodt info counts them)\n"
     "The two characters share a skeleton and a pose space but not their meshes. Writes into DIR:\n"
     "  source_train/  target_train/   training poses, drawn independently for each side (000.obj is\n"
     "                                 the rest pose of each)\n"
     "  source_test/   target_truth/   test poses: the target posed with exactly each source pose's joint\n"
     "                                 angles (the answer a transfer should give)\n"
-    "  source_walk/   target_walk_truth/  (quadrupeds, builds) one smooth walk cycle of --walk frames,\n"
+    "  source_walk/   target_walk_truth/  (all but bars) one smooth walk cycle of --walk frames,\n"
     "                                 on both characters (for measuring jitter: autodt evaluate --sequence)\n"
     "  synthetic.json                 generator version, seed, skeletons and every pose's parameters\n"
     "DIR is replaced whole (only when empty or an earlier output of this command). Deterministic: the\n"

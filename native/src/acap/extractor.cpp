@@ -110,6 +110,7 @@ struct AcapExtractor::Impl {
   MatrixX3d rest;
   MatrixX3i F;
   AcapOptions options;
+  TieEdges ties;
   Topology topo;
   std::vector<Matrix3d> rest_inverse;  // A_i^-1, A_i = sum c e e^T + n n^T per vertex
   MatrixX3d rest_normal;               // the normal edges n_i
@@ -145,7 +146,8 @@ AcapExtractor::AcapExtractor(const MatrixX3d& rest, const MatrixX3i& F, const Ac
   m.rest = rest;
   m.F = F;
   m.options = options;
-  m.topo = acap_detail::build_topology(rest, F);
+  m.ties = acap_detail::resolve_ties(rest, F, options.ties, options.tie_options);
+  m.topo = acap_detail::build_topology(rest, F, &m.ties);
   if (!(options.normal_edge_scale > 0.0) || !std::isfinite(options.normal_edge_scale))
     throw UsageError("ACAP normal_edge_scale must be a positive number");
   m.rest_normal = acap_detail::scaled_normals(m.topo, rest, F, options.normal_edge_scale);
@@ -193,6 +195,7 @@ AcapExtractor& AcapExtractor::operator=(AcapExtractor&&) noexcept = default;
 int AcapExtractor::vertex_count() const { return impl_->topo.vertex_count; }
 const MatrixX3d& AcapExtractor::rest() const { return impl_->rest; }
 const MatrixX3i& AcapExtractor::faces() const { return impl_->F; }
+const TieEdges& AcapExtractor::ties() const { return impl_->ties; }
 
 void AcapExtractor::Impl::factor_gram() {
   const int nv = topo.vertex_count;

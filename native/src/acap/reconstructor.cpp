@@ -64,8 +64,10 @@ Rhs solve_three(const Solver& solver, const Rhs& b) {
 struct AcapReconstructor::Impl {
   MatrixX3d rest;
   MatrixX3i F;
+  TieEdges ties;
   acap_detail::Topology topo;
-  // Each component's seed is pinned (the Laplacian is singular along each component's translation);
+  // Each component's seed is pinned (the Laplacian is singular along each component's translation;
+  // with ties a mesh of several parts is one component);
   // reduced[i] is vertex i's unknown, -1 for a pinned vertex.
   std::vector<int> reduced;
   Solver solver;
@@ -76,12 +78,13 @@ struct AcapReconstructor::Impl {
   std::vector<int> component_size;
 };
 
-AcapReconstructor::AcapReconstructor(const MatrixX3d& rest, const MatrixX3i& F, const AcapReconstructorOptions&)
+AcapReconstructor::AcapReconstructor(const MatrixX3d& rest, const MatrixX3i& F, const AcapReconstructorOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.rest = rest;
   m.F = F;
-  m.topo = acap_detail::build_topology(rest, F);
+  m.ties = acap_detail::resolve_ties(rest, F, options.ties, options.tie_options);
+  m.topo = acap_detail::build_topology(rest, F, &m.ties);
   const int nv = m.topo.vertex_count;
   const int nc = static_cast<int>(m.topo.seed.size());
   m.reduced.assign(nv, 0);
@@ -127,6 +130,7 @@ double AcapReconstructor::factorization_seconds() const { return impl_->factoriz
 int AcapReconstructor::vertex_count() const { return impl_->topo.vertex_count; }
 const MatrixX3d& AcapReconstructor::rest() const { return impl_->rest; }
 const MatrixX3i& AcapReconstructor::faces() const { return impl_->F; }
+const TieEdges& AcapReconstructor::ties() const { return impl_->ties; }
 
 MatrixX3d AcapReconstructor::reconstruct(const AcapFeatures& features, const Eigen::RowVector3d* centroid) const {
   const Impl& m = *impl_;

@@ -73,8 +73,9 @@ void parallel_for(int n, int threads, const std::function<void(int)>& fn, const 
   if (error) std::rethrow_exception(error);
 }
 
-Topology build_topology(const MatrixX3d& rest, const MatrixX3i& F) {
+Topology build_topology(const MatrixX3d& rest, const MatrixX3i& F, const TieEdges* ties) {
   autodt::check_rest_shape(rest, F);
+  if (ties) check_ties(*ties, static_cast<int>(rest.rows()), "the ACAP rest shape's part ties");
   Topology topo;
   const int nv = static_cast<int>(rest.rows());
   topo.vertex_count = nv;
@@ -101,13 +102,15 @@ Topology build_topology(const MatrixX3d& rest, const MatrixX3i& F) {
     else
       merged.emplace_back(key, value);
   }
-  const int ne = static_cast<int>(merged.size());
+  const int real = static_cast<int>(merged.size());
+  const int ne = real + (ties ? static_cast<int>(ties->rows()) : 0);
+  topo.real_edges = real;
   topo.edges.edges.resize(ne, 2);
   topo.edges.weights.resize(ne);
   std::vector<int> parent(nv);
   std::iota(parent.begin(), parent.end(), 0);
   std::vector<int> count(nv + 1, 0);
-  for (int e = 0; e < ne; ++e) {
+  for (int e = 0; e < real; ++e) {
     const int i = static_cast<int>(merged[e].first / nv), j = static_cast<int>(merged[e].first % nv);
     topo.edges.edges(e, 0) = i;
     topo.edges.edges(e, 1) = j;
@@ -115,6 +118,40 @@ Topology build_topology(const MatrixX3d& rest, const MatrixX3i& F) {
     ++count[i + 1];
     ++count[j + 1];
     parent[find_root(parent, i)] = find_root(parent, j);
+  }
+  if (ne > real) {
+    // Per vertex the sum of its real edges' weights and lengths, for the ties' weights.
+    std::vector<double> weight_sum(nv, 0.0), length_sum(nv, 0.0);
+    for (int e = 0; e < real; ++e) {
+      const int i = topo.edges.edges(e, 0), j = topo.edges.edges(e, 1);
+      const double length = (rest.row(i) - rest.row(j)).norm();
+      for (int v : {i, j}) {
+        weight_sum[v] += topo.edges.weights(e);
+        length_sum[v] += length;
+      }
+    }
+    for (int e = real; e < ne; ++e) {
+      const int i = (*ties)(e - real, 0), j = (*ties)(e - real, 1);
+      const double degrees = count[i + 1] + count[j + 1];
+      if (degrees == 0) {  // two vertices without faces: nothing to compare with
+        topo.edges.edges(e, 0) = i;
+        topo.edges.edges(e, 1) = j;
+        topo.edges.weights(e) = 1.0;
+        continue;
+      }
+      const double weight = (weight_sum[i] + weight_sum[j]) / degrees;
+      const double mean_length = (length_sum[i] + length_sum[j]) / degrees;
+      const double length = (rest.row(i) - rest.row(j)).norm();
+      topo.edges.edges(e, 0) = i;
+      topo.edges.edges(e, 1) = j;
+      topo.edges.weights(e) = length > mean_length ? weight * (mean_length / length) * (mean_length / length) : weight;
+    }
+    for (int e = real; e < ne; ++e) {
+      const int i = topo.edges.edges(e, 0), j = topo.edges.edges(e, 1);
+      ++count[i + 1];
+      ++count[j + 1];
+      parent[find_root(parent, i)] = find_root(parent, j);
+    }
   }
   topo.ring_begin.assign(nv + 1, 0);
   for (int i = 0; i < nv; ++i) topo.ring_begin[i + 1] = topo.ring_begin[i] + count[i + 1];
@@ -141,6 +178,13 @@ Topology build_topology(const MatrixX3d& rest, const MatrixX3i& F) {
   return topo;
 }
 
+TieEdges resolve_ties(const MatrixX3d& rest, const MatrixX3i& F, const std::optional<TieEdges>& given,
+                      const PartTieOptions& options) {
+  if (given) return *given;
+  autodt::check_rest_shape(rest, F);
+  return part_ties(rest, F, options, "the ACAP rest shape").edges;
+}
+
 MatrixX3d scaled_normals(const Topology& topo, const MatrixX3d& V, const MatrixX3i& F, double scale) {
   MatrixX3d N = MatrixX3d::Zero(V.rows(), 3);
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
@@ -152,15 +196,18 @@ MatrixX3d scaled_normals(const Topology& topo, const MatrixX3d& V, const MatrixX
   }
   for (int i = 0; i < topo.vertex_count; ++i) {
     const double norm = N.row(i).norm();
-    const int degree = topo.degree(i);
-    if (norm == 0.0 || degree == 0) {
+    double length = 0.0;
+    int real = 0;
+    for (int k = topo.ring_begin[i]; k < topo.ring_begin[i + 1]; ++k) {
+      if (topo.ring_edge[k] >= topo.real_edges) continue;
+      length += (V.row(i) - V.row(topo.neighbour[k])).norm();
+      ++real;
+    }
+    if (norm == 0.0 || real == 0) {
       N.row(i).setZero();
       continue;
     }
-    double length = 0.0;
-    for (int k = topo.ring_begin[i]; k < topo.ring_begin[i + 1]; ++k)
-      length += (V.row(i) - V.row(topo.neighbour[k])).norm();
-    N.row(i) *= scale * length / degree / norm;
+    N.row(i) *= scale * length / real / norm;
   }
   return N;
 }

@@ -1,4 +1,5 @@
 #include "autodt/eval/evaluate.h"
+#include "autodt/mesh/part_ties.h"
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
@@ -52,7 +53,8 @@ MatrixX3d rigid_align(const MatrixX3d& moving, const MatrixX3d& fixed) {
   return (m * R.transpose()).rowwise() + cf;
 }
 
-ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, const std::string& name) {
+ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, const std::string& name,
+                       const Eigen::VectorXi* parts) {
   const std::string what = name.empty() ? std::string("prediction") : "prediction " + name;
   if (prediction.rows() != truth.rows())
     throw Error(what + " has " + std::to_string(prediction.rows()) + " vertices, its truth has " +
@@ -63,7 +65,16 @@ ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, cons
   ShapeError e;
   e.name = name;
   e.error = mean_distance(centred, t);
-  e.error_rigid = mean_distance(rigid_align(p, t), t);
+  const MatrixX3d aligned = rigid_align(p, t);
+  e.error_rigid = mean_distance(aligned, t);
+  if (parts && parts->size() == t.rows() && parts->maxCoeff() > 0) {
+    std::vector<double> sum(static_cast<std::size_t>(parts->maxCoeff()) + 1, 0.0), count(sum.size(), 0.0);
+    for (Eigen::Index v = 0; v < t.rows(); ++v) {
+      sum[(*parts)(v)] += (aligned.row(v) - t.row(v)).norm();
+      count[(*parts)(v)] += 1;
+    }
+    for (std::size_t k = 0; k < sum.size(); ++k) e.part_error_rigid.push_back(sum[k] / count[k]);
+  }
   return e;
 }
 
@@ -88,13 +99,19 @@ Evaluation evaluate_folders(const fs::path& prediction_folder, const fs::path& t
     if (p.V.rows() != t.V.rows())
       throw Error("prediction " + pred.at(stem).string() + " has " + std::to_string(p.V.rows()) + " vertices, truth " +
                   truth.at(stem).string() + " has " + std::to_string(t.V.rows()));
-    ShapeError e = shape_error(p.V, t.V, truth.at(stem).filename().string());
+    const Eigen::VectorXi parts = mesh_parts(t.F, static_cast<int>(t.V.rows()));
+    ShapeError e = shape_error(p.V, t.V, truth.at(stem).filename().string(), &parts);
     out.mean_error += e.error;
     out.mean_error_rigid += e.error_rigid;
+    if (out.part_mean_error_rigid.empty()) out.part_mean_error_rigid.assign(e.part_error_rigid.size(), 0.0);
+    if (e.part_error_rigid.size() != out.part_mean_error_rigid.size())
+      throw Error("truth " + truth.at(stem).string() + " has another part structure than the truth before it");
+    for (std::size_t k = 0; k < e.part_error_rigid.size(); ++k) out.part_mean_error_rigid[k] += e.part_error_rigid[k];
     out.per_shape.push_back(std::move(e));
   }
   out.mean_error /= static_cast<double>(names.size());
   out.mean_error_rigid /= static_cast<double>(names.size());
+  for (double& x : out.part_mean_error_rigid) x /= static_cast<double>(names.size());
   return out;
 }
 

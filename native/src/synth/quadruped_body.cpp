@@ -90,6 +90,53 @@ void build(const Proportions& p, Skeleton& s, std::vector<Part>& parts) {
   }
 }
 
+// Appends `piece` to `mesh` (its own vertices and faces: a separate part).
+void append(Mesh& mesh, const Mesh& piece) {
+  const Eigen::Index nv = mesh.V.rows(), nf = mesh.F.rows();
+  mesh.V.conservativeResize(nv + piece.V.rows(), 3);
+  mesh.V.bottomRows(piece.V.rows()) = piece.V;
+  mesh.F.conservativeResize(nf + piece.F.rows(), 3);
+  mesh.F.bottomRows(piece.F.rows()) = piece.F.array() + static_cast<int>(nv);
+}
+
+// The pieces of Proportions::separate_parts on skeleton s, each polygonised at spacing h or finer
+// (at least a few cells across its thinnest part, so a small eye is still a sphere).
+void add_separate_parts(const Proportions& p, const Skeleton& s, double h, Mesh& mesh) {
+  // Eyes: on the head cone (neck_top -> snout) a third of the way, facing out and a little up.
+  const Eigen::Vector3d head_a = s.head[Head], head_b = s.tail[Head];
+  const double t = 0.35, r = p.head_radius + t * (p.snout_radius - p.head_radius);
+  const Eigen::Vector3d axis_point = head_a + t * (head_b - head_a);
+  const double eye_radius = 0.4 * r;
+  for (const double side : {-1.0, 1.0}) {
+    const Eigen::Vector3d centre = axis_point + 0.95 * r * Eigen::Vector3d(0, 0.45, side).normalized();
+    const ImplicitFunction eye = [centre, eye_radius](const Eigen::Vector3d& x) { return (x - centre).norm() - eye_radius; };
+    const Eigen::Vector3d margin = Eigen::Vector3d::Constant(1.5 * eye_radius);
+    append(mesh, polygonise(eye, centre - margin, centre + margin, std::min(h, eye_radius / 4), p.name + " eye"));
+  }
+  // Hooves: a round cone around the end of each lower leg, a little wider than the foot.
+  for (int leg = 0; leg < 4; ++leg) {
+    const Eigen::Vector3d foot = s.tail[FLLower + 2 * leg];
+    const Cone hoof{foot + Eigen::Vector3d(0, 1.6 * p.foot_radius, 0), foot - Eigen::Vector3d(0, 0.2 * p.foot_radius, 0),
+                    1.2 * p.foot_radius, 1.3 * p.foot_radius};
+    const ImplicitFunction f = [hoof](const Eigen::Vector3d& x) { return hoof.value(x); };
+    const Eigen::Vector3d margin = Eigen::Vector3d::Constant(2 * p.foot_radius);
+    append(mesh, polygonise(f, hoof.b - margin, hoof.a + margin, std::min(h, p.foot_radius / 3), p.name + " hoof"));
+  }
+  // Collar: a torus around the neck a quarter of the way up, its inside just clear of the neck.
+  const Eigen::Vector3d neck_a = s.head[Neck], neck_b = s.tail[Neck];
+  const Eigen::Vector3d axis = (neck_b - neck_a).normalized();
+  const double neck_r = 0.75 * p.front_radius + 0.25 * (p.neck_radius - 0.75 * p.front_radius);
+  const Eigen::Vector3d centre = neck_a + 0.25 * (neck_b - neck_a);
+  const double minor = 0.25 * neck_r, major = 1.15 * neck_r + minor;
+  const ImplicitFunction collar = [=](const Eigen::Vector3d& x) {
+    const Eigen::Vector3d q = x - centre;
+    const double along = q.dot(axis), radial = (q - along * axis).norm();
+    return std::hypot(radial - major, along) - minor;
+  };
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(major + 2 * minor);
+  append(mesh, polygonise(collar, centre - margin, centre + margin, std::min(h, minor / 2.5), p.name + " collar"));
+}
+
 }  // namespace
 
 Character make_quadruped(const Proportions& p, double density) {
@@ -116,6 +163,7 @@ Character make_quadruped(const Proportions& p, double density) {
   if (c.rest.V.rows() < 3000 * density || c.rest.V.rows() > 10000 * density)
     throw Error("the " + p.name + " came out with " + std::to_string(c.rest.V.rows()) + " vertices, outside " +
                 std::to_string(static_cast<long>(3000 * density)) + ".." + std::to_string(static_cast<long>(10000 * density)));
+  if (p.separate_parts) add_separate_parts(p, c.skeleton, h, c.rest);
 
   // Weights: Gaussian in the excess of the radius-relative distance to a bone (its nearest cone) over
   // the vertex's nearest bone.

@@ -28,12 +28,18 @@ struct Proportions {
   // A trunk hanging from the snout (two round cones, the lower curling back towards the legs),
   // bound to the head bone; none when trunk_length is 0.
   double trunk_length = 0, trunk_radius = 0, trunk_tip_radius = 0;
+  // Separate pieces besides the body, as a production character has them: two eyes set into the head
+  // (spheres that poke out of it), a hoof around each foot (a shell enclosing the foot's end) and a
+  // collar around the neck's base (a torus just clear of it): 8 parts in all. Each piece is its own
+  // closed surface, skinned by the same rule as the body, so every pose still has its truth.
+  bool separate_parts = false;
 };
 
 // The character: one closed manifold surface of 3k-10k vertices times `density` (the smooth union of
 // the cones, polygonised by surface nets at a spacing calibrated to target_vertices), skinned to the skeleton
 // (each vertex weighted to the bones whose cones it lies nearest to, in units of the cone's local
-// radius, so that a thin leg does not claim the belly of a thick torso above it). Throws
+// radius, so that a thin leg does not claim the belly of a thick torso above it); with
+// separate_parts the pieces' vertices and faces follow the body's, piece by piece. Throws
 // autodt::Error when the vertex count falls outside that range or no closed surface comes out.
 Character make_quadruped(const Proportions& proportions, double density);
 

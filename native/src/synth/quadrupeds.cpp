@@ -1,4 +1,5 @@
-// The "quadrupeds" pair: a slender long-legged animal and a stout short-legged one on one skeleton.
+// The "quadrupeds" pair: a slender long-legged animal and a stout short-legged one on one skeleton;
+// the "parts" pair: the same two with eyes, hooves and a collar as separate pieces.
 #include "quadruped_body.h"
 
 namespace autodt::synth {
@@ -21,6 +22,14 @@ const detail::Proportions kStout{"stout short-legged quadruped",
 
 SyntheticPair make_quadrupeds_pair(const PairOptions& options) {
   return detail::make_gait_pair("quadrupeds", kSlender, kStout, options);
+}
+
+SyntheticPair make_parts_pair(const PairOptions& options) {
+  detail::Proportions source = kSlender, target = kStout;
+  source.name += " of 8 parts";
+  target.name += " of 8 parts";
+  source.separate_parts = target.separate_parts = true;
+  return detail::make_gait_pair("parts", source, target, options);
 }
 
 }  // namespace autodt::synth

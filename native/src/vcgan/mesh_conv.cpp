@@ -135,7 +135,7 @@ torch::Tensor conv_apply(const NeighbourMean& op, const torch::Tensor& x, const 
 
 }  // namespace
 
-NeighbourMean NeighbourMean::from_faces(const MatrixX3i& F, int64_t vertex_count) {
+NeighbourMean NeighbourMean::from_faces(const MatrixX3i& F, int64_t vertex_count, const TieEdges& ties) {
   std::vector<std::vector<int32_t>> nbr(static_cast<size_t>(vertex_count));
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     for (int k = 0; k < 3; ++k) {
@@ -148,6 +148,11 @@ NeighbourMean NeighbourMean::from_faces(const MatrixX3i& F, int64_t vertex_count
       nbr[a].push_back(b);
       nbr[b].push_back(a);
     }
+  }
+  check_ties(ties, static_cast<int>(vertex_count), "mesh convolution");
+  for (Eigen::Index t = 0; t < ties.rows(); ++t) {
+    nbr[ties(t, 0)].push_back(ties(t, 1));
+    nbr[ties(t, 1)].push_back(ties(t, 0));
   }
   NeighbourMean m;
   m.vertices = vertex_count;

@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include "autodt/mesh/mesh.h"
+#include "autodt/mesh/part_ties.h"
 
 namespace autodt::vcgan {
 
@@ -17,8 +18,10 @@ struct NeighbourMean {
   torch::Tensor t_ptr, t_idx, t_val;  // A^T
   int64_t vertices = 0;
 
-  // F  #F by 3 faces over `vertex_count` vertices. Throws autodt::Error on an index out of range.
-  static NeighbourMean from_faces(const MatrixX3i& F, int64_t vertex_count);
+  // F  #F by 3 faces over `vertex_count` vertices; ties (#T by 2, autodt/mesh/part_ties.h) join the
+  // neighbourhoods of a mesh of several parts like edges, so a convolution sees across where parts
+  // meet. Throws autodt::Error on an index out of range.
+  static NeighbourMean from_faces(const MatrixX3i& F, int64_t vertex_count, const TieEdges& ties = {});
 
   // y[b, i, :] = sum_j A(i, j) x[b, j, :] for x float32 [B, #V, C] (or [#V, C]); differentiable
   // (the backward pass applies A^T). Rows are split over torch's intra-op threads; every output

@@ -17,6 +17,22 @@ namespace fs = std::filesystem;
 
 namespace autodt {
 
+namespace {
+
+AcapOptions acap_options(const TieEdges& ties) {
+  AcapOptions options;
+  options.ties = ties;
+  return options;
+}
+
+AcapReconstructorOptions reconstructor_options(const TieEdges& ties) {
+  AcapReconstructorOptions options;
+  options.ties = ties;
+  return options;
+}
+
+}  // namespace
+
 struct TransferModel::Impl {
   fs::path dir;
   vcgan::Manifest manifest;
@@ -24,6 +40,9 @@ struct TransferModel::Impl {
   Mesh source_rest, target_rest;  // full resolution
   // The proxies the networks work on (identity proxies for a model trained without them).
   Proxy source_proxy, target_proxy;
+  // The ties between parts the model was trained with (model_files.h; none before format 9): of the
+  // full rest meshes and of the proxies.
+  TieEdges source_ties, target_ties, source_proxy_ties, target_proxy_ties;
   vcgan::Vae vae_s{nullptr}, vae_t{nullptr};
   vcgan::Generator G{nullptr};
   std::unique_ptr<AcapExtractor> extractor;          // of the source proxy
@@ -107,9 +126,19 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   };
   p.source_proxy = load_proxy("source", m.source, p.source_rest);
   p.target_proxy = load_proxy("target", m.target, p.target_rest);
+  if (m.format_version >= 9) {
+    const auto load_ties = [&](const std::string& role, const Proxy& proxy, TieEdges& full, TieEdges& on_proxy) {
+      full = read_ties(model_dir / (role + "_ties.npy"), proxy.full_vertices);
+      on_proxy = proxy.is_identity() ? full : read_ties(model_dir / (role + "_proxy_ties.npy"), proxy.vertex_count());
+    };
+    load_ties("source", p.source_proxy, p.source_ties, p.source_proxy_ties);
+    load_ties("target", p.target_proxy, p.target_ties, p.target_proxy_ties);
+  }
   if (networks) {
-    auto mean_s = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.source_proxy.F, p.source_proxy.vertex_count()));
-    auto mean_t = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.target_proxy.F, p.target_proxy.vertex_count()));
+    auto mean_s = std::make_shared<NeighbourMean>(
+        NeighbourMean::from_faces(p.source_proxy.F, p.source_proxy.vertex_count(), p.source_proxy_ties));
+    auto mean_t = std::make_shared<NeighbourMean>(
+        NeighbourMean::from_faces(p.target_proxy.F, p.target_proxy.vertex_count(), p.target_proxy_ties));
     p.vae_s = Vae(mean_s, latent);
     p.vae_t = Vae(mean_t, latent);
     p.G = Generator(latent, m.config.gan.residual);
@@ -122,8 +151,10 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   }
   if (m.format_version >= 5)
     p.direct_map = read_direct_map(model_dir, p.target_proxy.vertex_count(), p.source_proxy.vertex_count());
-  p.extractor = std::make_unique<AcapExtractor>(proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F);
-  p.reconstructor = std::make_unique<AcapReconstructor>(p.target_rest.V, p.target_rest.F);
+  p.extractor = std::make_unique<AcapExtractor>(proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F,
+                                                acap_options(p.source_proxy_ties));
+  p.reconstructor = std::make_unique<AcapReconstructor>(p.target_rest.V, p.target_rest.F,
+                                                        reconstructor_options(p.target_ties));
   return model;
 }
 
@@ -222,13 +253,13 @@ std::vector<MatrixX3d> TransferModel::autoencode(const std::vector<MatrixX3d>& s
   std::unique_ptr<AcapExtractor> own_extractor;
   const AcapExtractor* extractor = p.extractor.get();
   if (target) {
-    own_extractor = std::make_unique<AcapExtractor>(rest.V, rest.F);
+    own_extractor = std::make_unique<AcapExtractor>(rest.V, rest.F, acap_options(p.target_ties));
     extractor = own_extractor.get();
   }
   std::unique_ptr<AcapReconstructor> own_reconstructor;
   const AcapReconstructor* reconstructor = p.reconstructor.get();
   if (!target) {
-    own_reconstructor = std::make_unique<AcapReconstructor>(rest.V, rest.F);
+    own_reconstructor = std::make_unique<AcapReconstructor>(rest.V, rest.F, reconstructor_options(p.source_ties));
     reconstructor = own_reconstructor.get();
   }
   const int64_t v = rest.V.rows();

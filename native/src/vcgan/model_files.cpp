@@ -193,6 +193,11 @@ std::vector<std::string> rest_files(const Manifest& m) {
     if (record->proxy_vertices > 0)
       for (const auto& name : proxy_file_names(role)) names.push_back(name);
   if (m.format_version >= 5) names.push_back("direct_map.npy");
+  if (m.format_version >= 9)
+    for (const auto& [role, record] : {std::pair{"source", &m.source}, std::pair{"target", &m.target}}) {
+      names.push_back(std::string(role) + "_ties.npy");
+      if (record->proxy_vertices > 0) names.push_back(std::string(role) + "_proxy_ties.npy");
+    }
   return names;
 }
 

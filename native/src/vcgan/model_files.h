@@ -14,6 +14,10 @@
 //                     onto it that carries decoded target features back to the full mesh
 //   vae_source.pt vae_target.pt simnet.pt (or semantic.pt) G.pt F.pt D_source.pt D_target.pt
 //   lfd.npy           the light field distances SimNet learned (not with semantic pairs)
+//   source_ties.npy target_ties.npy   since format 9: the ties between the parts of each full rest
+//                     mesh (autodt/mesh/part_ties.h; empty for a mesh of one part), and with a proxy
+//                     source_proxy_ties.npy / target_proxy_ties.npy, those of the proxy's rest: what
+//                     the ACAP stages and mesh convolutions of every transfer use, as in training
 //   direct_map.npy    since format 5: per target (proxy) vertex its source (proxy) vertex, the surface
 //                     map of direct transfer (autodt/direct/surface_map.h, direct.align_rounds), made
 //                     once in training (its alignment takes seconds) and read by every transfer
@@ -53,8 +57,9 @@ namespace autodt::vcgan {
 // direct.networks (a model whose transfer goes direct may have no network stages); versions 1 to 5
 // read with direct.networks 1 (they trained every stage). Version 7 adds match.direct and
 // match_direct (whether the anchors' correspondence had direct transfer's term); versions 1 to 6 read
-// with match.direct 0 (relative views alone).
-constexpr int kFormatVersion = 7;
+// with match.direct 0 (relative views alone). Version 9 (8: issue 21) adds the ties files; versions
+// 1 to 8 read without ties (every part of a mesh on its own, as they were trained).
+constexpr int kFormatVersion = 9;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -102,7 +107,7 @@ const std::vector<std::string>& stage_names();
 std::vector<std::string> stage_files(const Manifest& m, const std::string& stage);
 // The files of a model that belong to no stage: source_rest.obj, target_rest.obj and, since format 4
 // (checksums of proxies), the proxy files of each set trained on a proxy; since format 5
-// direct_map.npy.
+// direct_map.npy; since format 9 the ties files.
 std::vector<std::string> rest_files(const Manifest& m);
 
 // dir/direct_map.npy: the map (per target proxy vertex its source proxy vertex), atomically.

@@ -18,14 +18,17 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
     throw UsageError("rest shape index " + std::to_string(rest_index) + " is outside the " + role + " set (0.." +
                      std::to_string(set.size() - 1) + ")");
   }
-  check_rest_shape(set.shapes[rest_index], set.F,
-                   "the " + role + " set's rest shape " +
-                       (rest_index < static_cast<int>(set.paths.size()) ? set.paths[rest_index].string()
-                                                                         : (set.names.empty() ? std::to_string(rest_index) : set.names[rest_index])));
+  const std::string rest_what =
+      "the " + role + " set's rest shape " +
+      (rest_index < static_cast<int>(set.paths.size()) ? set.paths[rest_index].string()
+                                                        : (set.names.empty() ? std::to_string(rest_index) : set.names[rest_index]));
+  check_rest_shape(set.shapes[rest_index], set.F, rest_what);
   PreparedSet p;
   p.role = role;
   p.full_rest = rounded_rest(set.shapes[rest_index]);
   p.full_F = set.F;
+  p.full_ties = part_ties(p.full_rest, set.F, {}, rest_what);
+  if (p.full_ties.parts > 1) reporter.message("the " + role + " set's mesh has " + describe_parts(p.full_ties));
   const auto start = std::chrono::steady_clock::now();
   p.proxy = make_proxy(p.full_rest, set.F, {proxy.vertices});
   if (!p.proxy.is_identity()) {
@@ -37,7 +40,8 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   }
   p.rest = proxy_shape(p.proxy, p.full_rest);
   p.F = p.proxy.F;
-  p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.F, p.proxy.vertex_count()));
+  p.ties = p.proxy.is_identity() ? p.full_ties.edges : part_ties(p.rest, p.F, {}, rest_what + " (its proxy)").edges;
+  p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.F, p.proxy.vertex_count(), p.ties));
   p.record.rest_name = set.names.empty() ? std::to_string(rest_index) : set.names[rest_index];
   p.record.rest_index = rest_index;
   p.record.vertices = set.vertex_count();
@@ -46,7 +50,9 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   p.record.fingerprint = fingerprint(set);
   reporter.message("computing ACAP features of the " + role + " set (" + std::to_string(set.size()) + " shapes, " +
                    std::to_string(p.proxy.vertex_count()) + (p.proxy.is_identity() ? " vertices)" : "-vertex proxy)"));
-  const AcapExtractor extractor(p.rest, p.F);
+  AcapOptions acap;
+  acap.ties = p.ties;
+  const AcapExtractor extractor(p.rest, p.F, acap);
   p.features = extractor.features(p.proxy.is_identity() ? set.shapes : proxy_shape_set(p.proxy, set).shapes, threads);
   fit_scaling(p.features, p.record);
 
@@ -90,6 +96,11 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   p.train_idx = torch::tensor(train, torch::kLong);
   p.val_idx = torch::tensor(val, torch::kLong);
   return p;
+}
+
+void write_tie_files(const std::filesystem::path& dir, const PreparedSet& p) {
+  write_ties(dir / (p.role + "_ties.npy"), p.full_ties.edges);
+  if (!p.proxy.is_identity()) write_ties(dir / (p.role + "_proxy_ties.npy"), p.ties);
 }
 
 }  // namespace autodt::vcgan

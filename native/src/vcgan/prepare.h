@@ -6,11 +6,13 @@
 
 #include <torch/torch.h>
 
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "autodt/acap/acap.h"
+#include "autodt/mesh/part_ties.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/proxy/proxy.h"
 #include "autodt/vcgan/config.h"
@@ -27,6 +29,11 @@ struct PreparedSet {
   Proxy proxy;          // of full_rest: what the networks see
   MatrixX3d rest;       // the proxy's rest shape (full_rest itself without a proxy)
   MatrixX3i F;          // the proxy's faces
+  // The parts of full_rest and their ties (autodt/mesh/part_ties.h, default options), and the ties of
+  // the proxy's rest (computed on it; full_ties.edges without a proxy). Every ACAP stage of training
+  // uses these: given explicitly, or computed again from the same rest with the same options.
+  PartTies full_ties;
+  TieEdges ties;
   std::shared_ptr<const NeighbourMean> mean;
   SetRecord record;
   std::vector<AcapFeatures> features;  // the given shapes, then the blends
@@ -38,11 +45,17 @@ struct PreparedSet {
 // there is one), the ACAP features of every shape carried to it, their scaling, a held-out
 // `validation` share of the given shapes (drawn with a generator seeded from `seed` and the role),
 // then, when the set has fewer than augment.min_shapes shapes, blends of each remaining shape with
-// its nearest neighbour in feature space. Throws autodt::Error for a set of fewer than 2 shapes,
+// its nearest neighbour in feature space. The reporter says how many parts a mesh of several has and
+// how they are tied. Throws autodt::Error for a set of fewer than 2 shapes, a rest shape that
+// check_rest_shape or part_ties refuse (naming its file: a vertex of no face, a degenerate part),
 // autodt::UsageError for a rest index outside the set, make_proxy's errors (a mesh the simplifier
 // cannot hold); autodt::Cancelled through the reporter.
 PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const ProxyConfig& proxy,
                         const AugmentConfig& augment, double validation, unsigned long seed, int threads,
                         StageReporter& reporter);
+
+// The ties files of a prepared set in a model folder: ROLE_ties.npy (of the full mesh) and, with a
+// proxy, ROLE_proxy_ties.npy (autodt/mesh/part_ties.h write_ties); see model_files.h.
+void write_tie_files(const std::filesystem::path& dir, const PreparedSet& p);
 
 }  // namespace autodt::vcgan

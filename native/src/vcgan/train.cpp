@@ -124,8 +124,10 @@ public:
       StagedDirectory staged(dir_);
       write_obj(staged.file("source_rest.obj"), S.full_rest, S.full_F);
       write_obj(staged.file("target_rest.obj"), T.full_rest, T.full_F);
-      for (const PreparedSet* set : {&S, &T})
+      for (const PreparedSet* set : {&S, &T}) {
         if (!set->proxy.is_identity()) write_proxy_files(staged.staging(), set->role, set->proxy, set->full_rest);
+        write_tie_files(staged.staging(), *set);
+      }
       write_direct_map(staged.staging(), direct_map);
       for (const auto& name : rest_files(m_)) record_file(m_, staged.staging(), name);
       write_manifest(staged.staging(), m_);
@@ -164,8 +166,10 @@ private:
       reporter.message(rest + " is missing or damaged: written again from the set");
       write_obj(dir_ / "source_rest.obj", S.full_rest, S.full_F);
       write_obj(dir_ / "target_rest.obj", T.full_rest, T.full_F);
-      for (const PreparedSet* set : {&S, &T})
+      for (const PreparedSet* set : {&S, &T}) {
         if (!set->proxy.is_identity()) write_proxy_files(dir_, set->role, set->proxy, set->full_rest);
+        if (m_.format_version >= 9) write_tie_files(dir_, *set);
+      }
       if (m_.format_version >= 5) write_direct_map(dir_, direct_map);
       for (const auto& name : rest_files(m_)) record_file(m_, dir_, name);
       changed = true;

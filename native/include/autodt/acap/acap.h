@@ -20,10 +20,12 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "autodt/core/cancel.h"
 #include "autodt/mesh/mesh.h"
+#include "autodt/mesh/part_ties.h"
 
 namespace autodt {
 
@@ -85,6 +87,13 @@ struct AcapOptions {
   // Upper bound on local sweeps after the breadth-first propagation (each sweep changes a vertex's
   // rotation representative wherever that lowers the consistency energy; they stop when none does).
   int max_refinement_sweeps = 100;
+  // Ties between the rest shape's parts (autodt/mesh/part_ties.h), edges of the one-rings like the
+  // mesh's own (weights: acap_detail::Topology), so that a mesh of several parts is one graph: one
+  // seed, consistent rotations across parts, and a fit that sees how parts move relative to each
+  // other. Unset: part_ties(rest, F, tie_options), which has none for a mesh of one part (whose
+  // features are then exactly those without ties). An empty list: every part on its own.
+  std::optional<TieEdges> ties;
+  PartTieOptions tie_options;
 };
 
 // Computes features of deformed shapes relative to one rest shape. Factors what depends only on
@@ -97,7 +106,8 @@ struct AcapOptions {
 class AcapExtractor {
 public:
   // rest  #V by 3, F  #F by 3 (the set's connectivity). Throws autodt::Error when check_rest_shape
-  // refuses rest (faces outside it, non-finite or degenerate).
+  // refuses rest (faces outside it, non-finite or degenerate), part_ties refuses it (a vertex of no
+  // face, a degenerate part) or a given tie is not a pair of its vertices.
   AcapExtractor(const MatrixX3d& rest, const MatrixX3i& F, const AcapOptions& options = {});
   ~AcapExtractor();
   AcapExtractor(AcapExtractor&&) noexcept;
@@ -122,30 +132,40 @@ public:
   int vertex_count() const;
   const MatrixX3d& rest() const;
   const MatrixX3i& faces() const;
+  // The ties in use (AcapOptions::ties, or those computed), #T by 2.
+  const TieEdges& ties() const;
 
 private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
-struct AcapReconstructorOptions {};
+struct AcapReconstructorOptions {
+  // As AcapOptions::ties: also edges of the Laplacian, so that one pin fixes the whole character and
+  // each part's placement follows from the features of its neighbours. Use the same ties as the
+  // features' extractor.
+  std::optional<TieEdges> ties;
+  PartTieOptions tie_options;
+};
 
 // Rebuilds positions from features by the sparse least-squares solve of shared/specs/acap.md §7:
 //   min over p' of sum over edges c_ij |(p'_i - p'_j) - (T_i + T_j)/2 (p_i - p_j)|^2,  T = exp(K) S,
-// with the rest shape's weighted Laplacian (one vertex pinned per connected component) factored once
-// in the constructor (sparse LDLT); each reconstruction is then one back-substitution.
+// with the rest shape's weighted Laplacian (its edges and part ties; one vertex pinned per connected
+// component of that graph) factored once in the constructor (sparse LDLT); each reconstruction is then
+// one back-substitution.
 class AcapReconstructor {
 public:
-  // rest  #V by 3, F  #F by 3. Throws autodt::Error when F refers to vertices outside rest, rest has
-  // non-finite coordinates or the factorisation fails.
+  // rest  #V by 3, F  #F by 3. Throws autodt::Error when check_rest_shape or part_ties refuse rest,
+  // a given tie is not a pair of its vertices, or the factorisation fails.
   AcapReconstructor(const MatrixX3d& rest, const MatrixX3i& F, const AcapReconstructorOptions& options = {});
   ~AcapReconstructor();
   AcapReconstructor(AcapReconstructor&&) noexcept;
   AcapReconstructor& operator=(AcapReconstructor&&) noexcept;
 
   // features  #V by 9. Returns #V by 3 positions whose centroid (mean of vertices) is `centroid`,
-  // or the rest shape's centroid when centroid is null. A mesh of several connected components keeps
-  // each component's rest centroid relative to the whole (the features do not say where pieces sit).
+  // or the rest shape's centroid when centroid is null. A graph of several connected components (a
+  // mesh of several parts without ties) keeps each component's rest centroid relative to the whole
+  // (the features do not say where such pieces sit).
   // Throws autodt::Error on a wrong row count or non-finite features.
   MatrixX3d reconstruct(const AcapFeatures& features, const Eigen::RowVector3d* centroid = nullptr) const;
 
@@ -159,6 +179,8 @@ public:
   int vertex_count() const;
   const MatrixX3d& rest() const;
   const MatrixX3i& faces() const;
+  // The ties in use, #T by 2.
+  const TieEdges& ties() const;
 
 private:
   struct Impl;

@@ -16,12 +16,17 @@ struct ShapeError {
   std::string name;           // the file name both share
   double error = 0;           // mean vertex distance after moving the prediction's centroid onto the truth's
   double error_rigid = 0;     // mean vertex distance after the least-squares rigid motion of the prediction (Kabsch; it minimises squared distances, so it can exceed `error` on the mean distance)
+  // For a truth of several parts (autodt/mesh/part_ties.h mesh_parts): per part, the mean distance
+  // of its vertices after the whole's rigid motion (a part drifting from the others shows here);
+  // empty for one part.
+  std::vector<double> part_error_rigid;
 };
 
 struct Evaluation {
   std::vector<ShapeError> per_shape;  // in natural order of the names
   double mean_error = 0;
   double mean_error_rigid = 0;
+  std::vector<double> part_mean_error_rigid;  // per part, the mean over shapes (empty for one part)
   std::vector<std::string> unmatched_predictions;  // prediction files with no truth (ignored)
 };
 
@@ -33,9 +38,11 @@ double unit_cube_scale(const MatrixX3d& truth);
 // in the least-squares sense (Kabsch), applied: returns the moved points. Both #V by 3.
 MatrixX3d rigid_align(const MatrixX3d& moving, const MatrixX3d& fixed);
 
-// Errors of one prediction (#V by 3) against its truth (#V by 3, same vertex order).
-// Throws autodt::Error when the vertex counts differ.
-ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, const std::string& name = {});
+// Errors of one prediction (#V by 3) against its truth (#V by 3, same vertex order); with `parts`
+// (#V part labels 0..count-1, count > 1) also each part's. Throws autodt::Error when the vertex
+// counts differ.
+ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, const std::string& name = {},
+                       const Eigen::VectorXi* parts = nullptr);
 
 // Scores every mesh of `truth_folder` against the prediction of the same file name (without the
 // extension, so 001.ply is compared with 001.obj) in `prediction_folder`. Throws autodt::Error naming

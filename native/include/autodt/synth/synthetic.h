@@ -56,7 +56,7 @@ struct PairOptions {
   std::uint64_t seed = 1;
   int train = 60;  // shapes per training set (the first is the rest pose)
   int test = 20;   // test source poses (and their ground-truth targets)
-  int walk = 48;   // frames of the walk cycle, for the pairs that have one (quadrupeds, builds); 0: none
+  int walk = 48;   // frames of the walk cycle, for the pairs that have one (all but bars); 0: none
   // Vertex count of both characters relative to the default (about proportional to it): the
   // quadrupeds reach about 100k vertices each between 16 and 22. The poses and the skeletons do not
   // depend on it, so a pair at another density has the same truth, only sampled more finely.
@@ -68,7 +68,7 @@ struct PairOptions {
 // walk: one smooth walk cycle applied to both (source_walk, target_walk_truth), to measure whether a
 // transferred animation jitters; empty for the bars.
 struct SyntheticPair {
-  std::string name;  // "bars", "quadrupeds" or "builds"
+  std::string name;  // "bars", "quadrupeds", "builds" or "parts"
   std::uint64_t seed = 0;
   double density = 1.0;
   Character source;
@@ -111,7 +111,12 @@ SyntheticPair make_quadrupeds_pair(const PairOptions& options);
 // half as much), as far apart in build as a giraffe and an elephant.
 SyntheticPair make_builds_pair(const PairOptions& options);
 
-// make_bars_pair, make_quadrupeds_pair or make_builds_pair by name; throws autodt::UsageError for
+// "parts": the quadrupeds pair with separate pieces (issue 22): each character is its body plus two
+// eyes set into the head, a hoof around each foot and a collar around the neck, 8 closed surfaces
+// in one mesh, every piece skinned to the skeleton by the body's rule; the same poses and streams.
+SyntheticPair make_parts_pair(const PairOptions& options);
+
+// make_bars_pair, make_quadrupeds_pair, make_builds_pair or make_parts_pair by name; throws autodt::UsageError for
 // another name, for train < 2, test < 1, walk < 0 or a density outside [0.1, 100].
 SyntheticPair make_pair(const std::string& name, const PairOptions& options);
 
