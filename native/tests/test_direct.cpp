@@ -96,6 +96,26 @@ TEST(SurfaceMap, AlignmentPairsTheVerticesOfCharactersOfAnotherBuild) {
   EXPECT_LT(bent_after, 0.6 * bent_before);
 }
 
+TEST(SurfaceMap, PartsGoWithParts) {
+  // A bar with a drum around its middle (two parts, the drum's caps crossing the bar), mapped onto
+  // the same at another resolution, the other's drum coarser: many of the drum's vertices find the
+  // other's bar nearest, yet every part goes whole onto its counterpart.
+  auto with_ring = [](int around, int rings, int ring_around) {
+    const Mesh bar = test::capped_bar(around, rings, 4.0, 0.5);
+    const Mesh ring = test::capped_bar(ring_around, 4, 0.3, 0.5);
+    Mesh m;
+    m.V.resize(bar.V.rows() + ring.V.rows(), 3);
+    m.V << bar.V, (ring.V * 1.1).rowwise() + Eigen::RowVector3d(1.8, 0, 0);
+    m.F.resize(bar.F.rows() + ring.F.rows(), 3);
+    m.F << bar.F, ring.F.array() + static_cast<int>(bar.V.rows());
+    return std::pair{m, static_cast<int>(bar.V.rows())};
+  };
+  const auto [from, from_bar] = with_ring(16, 30, 16);
+  const auto [onto, onto_bar] = with_ring(12, 24, 10);
+  const Eigen::VectorXi map = map_rest_surfaces(from.V, from.F, onto.V, onto.F);
+  for (Eigen::Index v = 0; v < map.size(); ++v) EXPECT_EQ(v < from_bar, map(v) < onto_bar) << v;
+}
+
 TEST(SurfaceMap, RefusesBadInput) {
   const Mesh bar = test::capped_bar(6, 6, 1.0, 0.2);
   MatrixX3d nan = bar.V;

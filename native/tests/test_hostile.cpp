@@ -214,6 +214,39 @@ TEST(HostileAcap, DegenerateRestShapesAreRefusedWithAClearMessage) {
   EXPECT_NE(r.err.find("degenerate"), std::string::npos) << r.err;
 }
 
+// A part that cannot be tied to the others (issue 22): a vertex of no face, a part of zero area.
+// Training refuses the set in one line naming the rest file, and writes nothing.
+TEST(HostileParts, PartsThatCannotBeTiedAreRefusedNamingTheFile) {
+  const Mesh m = test::icosphere(1);
+  const int n = static_cast<int>(m.V.rows());
+  Mesh loose = m;
+  loose.V.conservativeResize(n + 1, 3);
+  loose.V.row(n) << 3, 0, 0;
+  Mesh flat = m;
+  flat.V.conservativeResize(n + 3, 3);
+  flat.V.bottomRows(3) << 3, 0, 0, 4, 0, 0, 5, 0, 0;
+  flat.F.conservativeResize(flat.F.rows() + 1, 3);
+  flat.F.bottomRows(1) << n, n + 1, n + 2;
+  for (const auto& [mesh, what] : {std::pair{loose, std::string("belongs to no face")}, std::pair{flat, std::string("is degenerate")}}) {
+    test::TempDir tmp;
+    for (const char* set : {"source", "target"}) {
+      fs::create_directories(tmp / set);
+      for (int k = 0; k < 3; ++k) {
+        Mesh shape = mesh;
+        shape.V.topRows(n) *= 1.0 + 0.1 * k;
+        test::write_fixture(tmp / set / (std::to_string(k) + ".obj"), shape);
+      }
+    }
+    const auto r = test::run_cli("train --preset tiny --source '" + (tmp / "source").string() + "' --target '" +
+                                 (tmp / "target").string() + "' --model '" + (tmp / "model").string() + "'");
+    EXPECT_EQ(r.exit_code, 1) << r.out;
+    EXPECT_NE(r.err.find((tmp / "source" / "0.obj").string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(tmp / "model"));
+  }
+}
+
 // --- Crashes: unchecked indices.
 
 TEST(HostileMeshReport, FaceIndicesOutsideTheVerticesAreErrors) {

@@ -133,18 +133,16 @@ Topology build_topology(const MatrixX3d& rest, const MatrixX3i& F, const TieEdge
     for (int e = real; e < ne; ++e) {
       const int i = (*ties)(e - real, 0), j = (*ties)(e - real, 1);
       const double degrees = count[i + 1] + count[j + 1];
-      if (degrees == 0) {  // two vertices without faces: nothing to compare with
-        topo.edges.edges(e, 0) = i;
-        topo.edges.edges(e, 1) = j;
-        topo.edges.weights(e) = 1.0;
-        continue;
+      double weight = 1.0;  // between two vertices of no face there is nothing to compare with
+      if (degrees > 0) {
+        weight = (weight_sum[i] + weight_sum[j]) / degrees;
+        const double mean_length = (length_sum[i] + length_sum[j]) / degrees;
+        const double length = (rest.row(i) - rest.row(j)).norm();
+        if (length > mean_length) weight *= (mean_length / length) * (mean_length / length);
       }
-      const double weight = (weight_sum[i] + weight_sum[j]) / degrees;
-      const double mean_length = (length_sum[i] + length_sum[j]) / degrees;
-      const double length = (rest.row(i) - rest.row(j)).norm();
       topo.edges.edges(e, 0) = i;
       topo.edges.edges(e, 1) = j;
-      topo.edges.weights(e) = length > mean_length ? weight * (mean_length / length) * (mean_length / length) : weight;
+      topo.edges.weights(e) = weight;
     }
     for (int e = real; e < ne; ++e) {
       const int i = topo.edges.edges(e, 0), j = topo.edges.edges(e, 1);

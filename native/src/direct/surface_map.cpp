@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "autodt/core/error.h"
+#include "autodt/mesh/part_ties.h"
 
 namespace autodt {
 namespace {
@@ -134,7 +135,29 @@ Eigen::VectorXi map_rest_surfaces(const MatrixX3d& from, const MatrixX3i& from_F
   if (options.alignment_rounds < 0) throw UsageError("surface map: alignment_rounds must be >= 0");
   const MatrixX3d b = normalised(onto, onto_F, "second");
   const MatrixX3d a = aligned(normalised(from, from_F, "first"), from_F, b, onto_F, options);
-  return nearest_rows(embedding(a, from_F, options.normal_weight), embedding(b, onto_F, options.normal_weight));
+  const Eigen::MatrixXd ea = embedding(a, from_F, options.normal_weight), eb = embedding(b, onto_F, options.normal_weight);
+  Eigen::VectorXi map = nearest_rows(ea, eb);
+  const Eigen::VectorXi from_part = mesh_parts(from_F, static_cast<int>(from.rows()));
+  const Eigen::VectorXi onto_part = mesh_parts(onto_F, static_cast<int>(onto.rows()));
+  const int from_parts = from_part.maxCoeff() + 1, onto_parts = onto_part.maxCoeff() + 1;
+  if (from_parts == 1 || onto_parts == 1) return map;
+  // Parts with parts: each part of `from` goes whole onto the part of `onto` most of its vertices
+  // found (the lowest such part on a tie), so that a hoof's vertices do not split between the other's
+  // hoof and the foot inside it.
+  Eigen::MatrixXi votes = Eigen::MatrixXi::Zero(from_parts, onto_parts);
+  for (Eigen::Index v = 0; v < map.size(); ++v) ++votes(from_part(v), onto_part(map(v)));
+  std::vector<std::vector<int>> members(static_cast<std::size_t>(onto_parts));
+  for (Eigen::Index u = 0; u < onto_part.size(); ++u) members[onto_part(u)].push_back(static_cast<int>(u));
+  for (int p = 0; p < from_parts; ++p) {
+    int q = 0;
+    votes.row(p).maxCoeff(&q);
+    std::vector<int> rows;
+    for (Eigen::Index v = 0; v < from_part.size(); ++v)
+      if (from_part(v) == p) rows.push_back(static_cast<int>(v));
+    const Eigen::VectorXi within = nearest_rows(ea(rows, Eigen::all), eb(members[q], Eigen::all));
+    for (std::size_t k = 0; k < rows.size(); ++k) map(rows[k]) = members[q][within(static_cast<Eigen::Index>(k))];
+  }
+  return map;
 }
 
 AcapFeatures pull_features(const Eigen::VectorXi& map, const AcapFeatures& onto_features) {

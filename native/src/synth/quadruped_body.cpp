@@ -111,7 +111,7 @@ void add_separate_parts(const Proportions& p, const Skeleton& s, double h, Mesh&
     const Eigen::Vector3d centre = axis_point + 0.95 * r * Eigen::Vector3d(0, 0.45, side).normalized();
     const ImplicitFunction eye = [centre, eye_radius](const Eigen::Vector3d& x) { return (x - centre).norm() - eye_radius; };
     const Eigen::Vector3d margin = Eigen::Vector3d::Constant(1.5 * eye_radius);
-    append(mesh, polygonise(eye, centre - margin, centre + margin, std::min(h, eye_radius / 4), p.name + " eye"));
+    append(mesh, polygonise(eye, centre - margin, centre + margin, std::min(h, eye_radius / 3), p.name + " eye"));
   }
   // Hooves: a round cone around the end of each lower leg, a little wider than the foot.
   for (int leg = 0; leg < 4; ++leg) {
@@ -120,7 +120,7 @@ void add_separate_parts(const Proportions& p, const Skeleton& s, double h, Mesh&
                     1.2 * p.foot_radius, 1.3 * p.foot_radius};
     const ImplicitFunction f = [hoof](const Eigen::Vector3d& x) { return hoof.value(x); };
     const Eigen::Vector3d margin = Eigen::Vector3d::Constant(2 * p.foot_radius);
-    append(mesh, polygonise(f, hoof.b - margin, hoof.a + margin, std::min(h, p.foot_radius / 3), p.name + " hoof"));
+    append(mesh, polygonise(f, hoof.b - margin, hoof.a + margin, std::min(h, p.foot_radius / 2), p.name + " hoof"));
   }
   // Collar: a torus around the neck a quarter of the way up, its inside just clear of the neck.
   const Eigen::Vector3d neck_a = s.head[Neck], neck_b = s.tail[Neck];
@@ -134,7 +134,7 @@ void add_separate_parts(const Proportions& p, const Skeleton& s, double h, Mesh&
     return std::hypot(radial - major, along) - minor;
   };
   const Eigen::Vector3d margin = Eigen::Vector3d::Constant(major + 2 * minor);
-  append(mesh, polygonise(collar, centre - margin, centre + margin, std::min(h, minor / 2.5), p.name + " collar"));
+  append(mesh, polygonise(collar, centre - margin, centre + margin, std::min(h, minor / 1.6), p.name + " collar"));
 }
 
 }  // namespace

@@ -15,6 +15,10 @@
 // and unit normal together:
 //   |p_a - p_b|^2 + normal_weight^2 |n_a - n_b|^2,
 // the normal term keeping a paw's inside off the other leg's outside and the belly off the back.
+// When both meshes are made of several parts (connected components: eyes, hooves, plates), parts go
+// with parts: each part of the mesh mapped is paired whole with the part of the other that most of
+// its vertices found, and its vertices with their nearest there (a mesh of one part is mapped as
+// before).
 // The alignment is what lets the map pair the parts of characters of different build (legs half as
 // long, a heavier head); where the characters are not alike enough it still pairs wrong parts, which
 // is why the transfer built on it is only chosen where a check without ground truth says it fits
