@@ -103,6 +103,25 @@ TEST(PartTies, GroupsOfPartsAreJoinedIntoOne) {
   EXPECT_TRUE(connected(t));
 }
 
+TEST(PartTies, TiesFilesRoundTripEmptyOrNot) {
+  autodt::test::TempDir tmp;
+  const Mesh sphere = autodt::test::icosphere(2);
+  const Mesh two = parts(sphere, {{0, 0, 0}, {1.95, 0, 0}});
+  const PartTies t = autodt::part_ties(two.V, two.F);
+  autodt::write_ties(tmp / "ties.npy", t.edges);
+  EXPECT_EQ(autodt::read_ties(tmp / "ties.npy", static_cast<int>(two.V.rows())), t.edges);
+  // A mesh of one part has none: an array of shape (0, 2).
+  autodt::write_ties(tmp / "none.npy", autodt::TieEdges());
+  EXPECT_EQ(autodt::read_ties(tmp / "none.npy", 10).rows(), 0);
+  // Indices outside the mesh, or a file of another shape, are refused naming the file.
+  try {
+    autodt::read_ties(tmp / "ties.npy", 10);
+    FAIL() << "ties outside the mesh were read";
+  } catch (const autodt::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("ties.npy"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PartTies, RefusesVertexWithoutFaceAndDegenerateParts) {
   const Mesh sphere = autodt::test::icosphere(1);
   Mesh loose = sphere;

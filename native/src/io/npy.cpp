@@ -1,8 +1,11 @@
 #include "autodt/io/npy.h"
 
+#include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <numeric>
 #include <sstream>
 
@@ -96,9 +99,13 @@ NpyArray read_npy(const fs::path& path) {
   const std::string dims = header_value(header, "shape");
   if (dims.size() < 2 || dims.front() != '(' || dims.back() != ')')
     throw Error(path.string() + ": the .npy header has no readable shape");
-  // Each dimension a plain non-negative integer; the product may not exceed what the file holds.
-  std::size_t n = 1;
+  // Each dimension a plain non-negative integer; the product may not exceed what the file holds (an
+  // array with a zero dimension, such as an empty list of pairs (0, 2), holds nothing at all).
   const std::uintmax_t max_values = data_bytes / item_bytes;
+  const auto too_much = [&] {
+    return Error(path.string() + ": the .npy shape " + dims + " needs more data than the file's " +
+                 std::to_string(data_bytes) + " bytes (truncated or damaged)");
+  };
   for (std::size_t i = 1; i + 1 < dims.size();) {
     const char c = dims[i];
     if (c == ' ' || c == ',') {
@@ -109,15 +116,19 @@ NpyArray read_npy(const fs::path& path) {
       throw Error(path.string() + ": the .npy shape " + dims + " is not a tuple of non-negative integers");
     std::uintmax_t d = 0;
     for (; i + 1 < dims.size() && std::isdigit(static_cast<unsigned char>(dims[i])); ++i) {
+      if (d > std::numeric_limits<std::uint32_t>::max()) throw too_much();  // no file holds that many
       d = d * 10 + static_cast<unsigned>(dims[i] - '0');
-      if (d > max_values) break;
     }
-    if ((d > max_values) || (d != 0 && n > max_values / d))
-      throw Error(path.string() + ": the .npy shape " + dims + " needs more data than the file's " +
-                  std::to_string(data_bytes) + " bytes (truncated or damaged)");
-    while (i + 1 < dims.size() && std::isdigit(static_cast<unsigned char>(dims[i]))) ++i;
-    n *= static_cast<std::size_t>(d);
     array.shape.push_back(static_cast<std::size_t>(d));
+  }
+  std::size_t n = 1;
+  if (std::find(array.shape.begin(), array.shape.end(), 0) != array.shape.end()) {
+    n = 0;
+  } else {
+    for (const std::size_t d : array.shape) {
+      if (d > max_values || n > max_values / d) throw too_much();
+      n *= d;
+    }
   }
   if (static_cast<std::uintmax_t>(n) * item_bytes > data_bytes)
     throw Error(path.string() + ": truncated .npy data (expected " + std::to_string(n) + " values, the file holds " +
