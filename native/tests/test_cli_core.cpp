@@ -28,6 +28,32 @@ TEST(Cli, InfoReportsCountsAsJson) {
   EXPECT_EQ(j["faces"], 80);
   EXPECT_EQ(j["components"], 1);
   EXPECT_EQ(j["boundary_edges"], 0);
+  EXPECT_EQ(j["parts"], 1);
+  EXPECT_EQ(j["ties"], 0);
+  EXPECT_FALSE(j.contains("warning"));
+}
+
+TEST(Cli, InfoSaysHowPartsAreTied) {
+  // Two spheres far apart: 2 parts, tied to the nearest surface, with one warning line.
+  autodt::test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  const autodt::Mesh sphere = autodt::test::icosphere(1);
+  autodt::Mesh two;
+  two.V.resize(2 * sphere.V.rows(), 3);
+  two.V << sphere.V, sphere.V.rowwise() + Eigen::RowVector3d(5, 0, 0);
+  two.F.resize(2 * sphere.F.rows(), 3);
+  two.F << sphere.F, sphere.F.array() + static_cast<int>(sphere.V.rows());
+  autodt::test::write_fixture(tmp / "set" / "0.obj", two);
+  auto r = run_cli("info '" + (tmp / "set").string() + "' --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["parts"], 2);
+  EXPECT_GT(j["ties"], 0);
+  EXPECT_EQ(j["floating_parts"], 2);
+  r = run_cli("info '" + (tmp / "set").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("parts                2 parts, "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("warning: 2 of the 2 parts touch no other part within reach"), std::string::npos) << r.out;
 }
 
 TEST(Cli, InfoBadInput) {
