@@ -14,6 +14,10 @@
 //                     onto it that carries decoded target features back to the full mesh
 //   vae_source.pt vae_target.pt simnet.pt (or semantic.pt) G.pt F.pt D_source.pt D_target.pt
 //   lfd.npy           the light field distances SimNet learned (not with semantic pairs)
+//   source_ties.npy target_ties.npy   since format 9: the ties between the parts of each full rest
+//                     mesh (autodt/mesh/part_ties.h; empty for a mesh of one part), and with a proxy
+//                     source_proxy_ties.npy / target_proxy_ties.npy, those of the proxy's rest: what
+//                     the ACAP stages and mesh convolutions of every transfer use, as in training
 //   direct_map.npy    since format 5: per target (proxy) vertex its source (proxy) vertex, the surface
 //                     map of direct transfer (autodt/direct/surface_map.h, direct.align_rounds), made
 //                     once in training (its alignment takes seconds) and read by every transfer
@@ -58,7 +62,9 @@ namespace autodt::vcgan {
 // (choice.validation, the "choice" stage, validation_pairs, candidate_errors, direct_fits apart from
 // transfer_method, which may now be "retrieval" too, and retrieval.npy); versions 1 to 7 read with
 // choice.validation 0, direct_fits as their transfer_method said.
-constexpr int kFormatVersion = 8;
+// Version 9 adds the ties files; versions 1 to 8 read without ties (every part of a mesh on its own,
+// as they were trained).
+constexpr int kFormatVersion = 9;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -114,7 +120,7 @@ const std::vector<std::string>& stage_names();
 std::vector<std::string> stage_files(const Manifest& m, const std::string& stage);
 // The files of a model that belong to no stage: source_rest.obj, target_rest.obj and, since format 4
 // (checksums of proxies), the proxy files of each set trained on a proxy; since format 5
-// direct_map.npy; since format 8 retrieval.npy.
+// direct_map.npy; since format 8 retrieval.npy; since format 9 the ties files.
 std::vector<std::string> rest_files(const Manifest& m);
 
 // dir/direct_map.npy: the map (per target proxy vertex its source proxy vertex), atomically.
