@@ -110,6 +110,11 @@ class Progress(unittest.TestCase):
         self.assertEqual(progress_text.summary(s), "Stage 2 of 6: Source poses (25/100), "
                                                    "at least 1 min 15 s left")
         self.assertEqual(progress_text.losses_text(s), "reconstruction 0.5")
+        # A note keeps the counts; a new stage starts from none.
+        s.apply({"event": "progress", "stage": "vae_source", "iteration": 0, "total": 0, "message": "a note"})
+        self.assertEqual((s.iteration, s.total, s.messages[-1]), (25, 100, "a note"))
+        s.apply({"event": "progress", "stage": "simnet", "iteration": 0, "total": 0, "message": "next"})
+        self.assertEqual((s.iteration, s.total, s.stage), (0, 0, "simnet"))
         s.apply({"event": "error", "message": "boom"})
         self.assertEqual((s.state, s.error), ("failed", "boom"))
 

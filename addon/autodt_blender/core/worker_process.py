@@ -57,14 +57,17 @@ class JobStatus:
                     self.stage_seconds[self.stage] = now - self.stage_started[self.stage]
                 self.stage_started.setdefault(stage, now)
                 self.losses = {}
+                self.iteration, self.total = 0, 0
             self.stage = stage
+            if event.get("message"):
+                # A note carries no counts: the stage's last ones stay (a stage may end on a note).
+                self._message(event["message"])
+                return
             self.iteration = event.get("iteration", 0)
             self.total = event.get("total", 0)
             self.losses = event.get("losses", {}) or self.losses
             self.elapsed_s = event.get("elapsed_s", 0.0)
             self.eta_s = event.get("eta_s", -1.0)
-            if event.get("message"):
-                self._message(event["message"])
         elif kind == "log":
             self._message(event.get("message", ""))
         elif kind == "done":
