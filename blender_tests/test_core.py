@@ -179,7 +179,7 @@ class MethodChoice(unittest.TestCase):
         info = {"transfer_method": "vcgan", "validation_pairs": 5,
                 "candidate_errors": {"direct": 0.0314, "retrieval": 0.0137, "vcgan": 0.0108}}
         self.assertEqual(method_choice.choice_lines(info),
-                         ["Transfer: Networks (least error)", "Error on 5 held-out poses (lower is better):",
+                         ["Transfer: Networks, the least error", "Error on 5 held-out poses:",
                           "Networks 0.0108  (chosen)", "Nearest example 0.0137", "Direct 0.0314"])
 
     def test_a_model_without_the_choice_says_how_its_method_was_decided(self):

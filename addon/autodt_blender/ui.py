@@ -229,9 +229,9 @@ class AUTODT_PT_training_details(AutodtPanel, bpy.types.Panel):
             info = pipeline.model_info(settings.model_dir)
             if info is not None:
                 lines = method_choice.choice_lines(info)
-                layout.label(text=lines[0], icon="CHECKMARK")
+                wrapped(layout, context, lines[0], icon="CHECKMARK")
                 for line in lines[1:]:
-                    layout.label(text=line, icon="BLANK1")
+                    wrapped(layout, context, line, icon="BLANK1")
         else:
             wrapped(layout, context, "Training's stages, losses and notes show here while it runs.", active=False)
 

@@ -11,15 +11,15 @@ def title(method):
 
 
 def choice_lines(info):
-    """["Transfer: Networks (least error)", "Error on 5 held-out poses:", "Networks 0.0108 (chosen)", ...]
+    """["Transfer: Networks, the least error", "Error on 5 held-out poses:", "Networks 0.0108 (chosen)", ...]
     or, for a model trained without the choice, one line saying how the method was decided."""
     method = info.get("transfer_method", "vcgan")
     errors = info.get("candidate_errors") or {}
     if not errors:
         how = "its examples fit direct transfer" if method == "direct" else "the direct fit did not hold"
         return [f"Transfer: {title(method)} ({how})"]
-    lines = [f"Transfer: {title(method)} (least error)",
-             f"Error on {info.get('validation_pairs', 0)} held-out poses (lower is better):"]
+    lines = [f"Transfer: {title(method)}, the least error",
+             f"Error on {info.get('validation_pairs', 0)} held-out poses:"]
     for name, error in sorted(errors.items(), key=lambda item: item[1]):
         lines.append(f"{title(name)} {error:.4f}" + ("  (chosen)" if name == method else ""))
     return lines
