@@ -16,8 +16,9 @@
 # Each synthetic pair has 20 test poses (seed 1); training uses SEED (default 0). The load average
 # is printed with each row: timings on a shared machine are only comparable at similar load.
 # Environment: PRESET (default fast), THREADS (default all cores), SEED, PROXY (overrides
-# proxy.vertices), NETWORKS=1 trains the networks even where direct transfer fits (direct.networks 1:
-# the time and memory of the whole pipeline), KEEP=1 keeps the work folder.
+# proxy.vertices), NETWORKS (0 or 1: direct.networks; default the preset's, 1 in every preset: the
+# networks trained even where direct transfer fits; 0 leaves them out there, the old fast path),
+# KEEP=1 keeps the work folder.
 set -euo pipefail
 source "$(dirname "$0")/bench-env.sh"
 work=$(mktemp -d "${TMPDIR:-/tmp}/autodt-bench-scale.XXXXXX")
@@ -26,7 +27,7 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/autodt-bench-scale.XXXXXX")
 data="$build/data"
 settings=()
 [ -n "${PROXY:-}" ] && settings=(--set "proxy.vertices=$PROXY")
-[ -n "${NETWORKS:-}" ] && settings+=(--set direct.networks=1)
+[ -n "${NETWORKS:-}" ] && settings+=(--set "direct.networks=$NETWORKS")
 
 first_n() {  # first_n SRC DST N: links the first N meshes of SRC (natural order) into DST
   mkdir -p "$2"
