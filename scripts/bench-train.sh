@@ -43,7 +43,7 @@ for s in m["finished_stages"]:
     it = v.get("iterations", m["hyper"].get("gan.iterations") if s == "cyclegan" else 0)
     extra = " ".join(f"{k}={x:.4g}" for k, x in sorted(v.items()) if k not in ("iterations",))
     print(f"{s:<12} {r['seconds']:9.1f} {int(it):11d}  {extra}")
-if not m["finished_stages"]:
+if "cyclegan" not in m["finished_stages"]:
     print("(no network stages: direct transfer fits and direct.networks is 0)")
 print(f"{'all stages':<12} {total:9.1f}")
 print(f"whole command {wall:.1f} s (with feature extraction), peak RSS {rss_mb:.0f} MB")
