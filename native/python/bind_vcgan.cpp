@@ -21,6 +21,8 @@ py::dict info_to_dict(const ModelInfo& info) {
   d["finished_stages"] = info.finished_stages;
   d["transfer_method"] = transfer_method_name(info.transfer_method);
   d["candidate_errors"] = info.candidate_errors;
+  d["candidate_agreement"] = info.candidate_agreement;
+  d["choice_by_agreement"] = info.choice_by_agreement;
   d["validation_pairs"] = info.validation_pairs;
   d["direct_fits"] = info.direct_fits;
   d["has_networks"] = info.has_networks;
@@ -163,7 +165,7 @@ void bind_vcgan(py::module_& m) {
         py::arg("model_dir"),
         "What a model folder holds, without loading weights (also for a cancelled or running training):\n"
         "{format_version, source_vertices, target_vertices, finished_stages, transfer_method, candidate_errors,\n"
-        "validation_pairs, direct_fits, has_networks, direct_median_rank, direct_top1}.");
+        "candidate_agreement, choice_by_agreement, validation_pairs, direct_fits, has_networks, direct_median_rank, direct_top1}.");
 
   m.def("train",
         [](const py::object& source_object, const py::object& target_object, const py::object& model_dir_object,
@@ -183,6 +185,8 @@ void bind_vcgan(py::module_& m) {
           d["networks_left_out"] = r.networks_left_out;
           d["transfer_method"] = r.transfer_method;
           d["candidate_errors"] = r.candidate_errors;
+          d["candidate_agreement"] = r.candidate_agreement;
+          d["choice_by_agreement"] = r.choice_by_agreement;
           d["validation_pairs"] = r.validation_pairs;
           return d;
         },
@@ -192,7 +196,7 @@ void bind_vcgan(py::module_& m) {
         "resolve_options() returns (any subset; \"preset\" picks the base). progress(event: dict) is called\n"
         "with the GIL held; an exception it raises cancels training and is re-raised. Returns\n"
         "{stages_run, stage_seconds, final_losses, networks_left_out, transfer_method, candidate_errors,\n"
-        "validation_pairs}. Raises autodt.Cancelled when\n"
+        "candidate_agreement, choice_by_agreement, validation_pairs}. Raises autodt.Cancelled when\n"
         "cancelled.");
 
   py::class_<TransferModel>(m, "TransferModel", "A trained model folder, loaded for transfer.")

@@ -49,6 +49,7 @@ target_include_directories(test_vcgan_nets PRIVATE ${PROJECT_SOURCE_DIR}/native/
 autodt_add_test(test_vcgan_config test_vcgan_config.cpp)
 target_compile_definitions(test_vcgan_config PRIVATE AUTODT_README="${PROJECT_SOURCE_DIR}/README.md")
 autodt_add_test(test_vcgan_train test_vcgan_train.cpp ONE_PROCESS)
+target_include_directories(test_vcgan_train PRIVATE ${PROJECT_SOURCE_DIR}/native/src)
 autodt_add_test(test_match test_match.cpp)
 autodt_add_test(test_hostile test_hostile.cpp)
 autodt_add_test(test_direct test_direct.cpp)

@@ -16,6 +16,7 @@
 #include "autodt/vcgan/model.h"
 #include "autodt/vcgan/train.h"
 #include "test_data.h"
+#include "vcgan/choice.h"
 
 namespace fs = std::filesystem;
 
@@ -80,7 +81,8 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
   const std::string manifest = slurp(model() / "manifest.json");
   for (const char* key : {"format_version", "feature_lo", "feature_hi", "vae.kl_weight", "gan.cycle_weight",
                           "val_rel_error", "seconds", "fingerprint", "transfer_method", "direct_median_rank", "direct_top1",
-                          "direct_fits", "validation_pairs", "candidate_errors", "retrieval.npy"}) {
+                          "direct_fits", "validation_pairs", "candidate_errors", "candidate_agreement",
+                          "choice_by_agreement", "retrieval.npy"}) {
     EXPECT_NE(manifest.find(key), std::string::npos) << key;
   }
   // The bars fit direct transfer, so the anchors' correspondence (match.anchors) had its term.
@@ -100,8 +102,9 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
 
 // The answer a transfer must beat: doing nothing (the target's rest shape for every input), scored
 // like the transfers, after the least-squares rigid alignment (the paper's Table 4 protocol); through
-// the networks, directly and by retrieval. The choice by error measured each candidate on the 30
-// shapes' held-out pairs (a share of 0.15: 5 pairs) and transfer uses the least, bit for bit.
+// the networks, directly and by retrieval. The choice measured each candidate on the 30 shapes'
+// held-out pairs (a share of 0.15: 5 pairs) and transfer uses the least by the measure that judged
+// (the bars' sets sample the same bends, so the error), bit for bit.
 TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndTheChoiceTakesTheCandidateOfLeastError) {
   const TransferModel m = TransferModel::load(model());
   // On the bars the direct fit holds (the tube and the bar lie along one axis and bend alike).
@@ -113,10 +116,16 @@ TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndTheChoiceTakesTheCandidate
   // Retrieval draws on the 25 source shapes fitted on, never on the held-out ones.
   EXPECT_EQ(read_npy(model() / "retrieval.npy").shape.front(), 25u);
   const auto& candidates = m.info().candidate_errors;
+  const auto& agreement = m.info().candidate_agreement;
   ASSERT_EQ(candidates.size(), 3u);
+  ASSERT_EQ(agreement.size(), 3u);
+  EXPECT_FALSE(m.info().choice_by_agreement);
+  EXPECT_EQ(result_->choice_by_agreement, m.info().choice_by_agreement);
+  EXPECT_EQ(result_->candidate_agreement, agreement);
   std::string least;
   for (const auto& [name, error] : candidates) {
     EXPECT_GT(error, 0) << name;
+    EXPECT_GT(agreement.at(name), 0) << name;
     if (least.empty() || error < candidates.at(least)) least = name;
   }
   EXPECT_EQ(transfer_method_name(m.info().transfer_method), least);
@@ -143,6 +152,41 @@ TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndTheChoiceTakesTheCandidate
   TransferOptions same;
   same.method = m.info().transfer_method;
   EXPECT_TRUE(chosen.front() == m.transfer(bars_->test_source.shapes, same).front());
+}
+
+// Partners that are the poses (the truth of test shapes) judge by the error; partners that are not
+// (the target's rest shape for every pose, as the nearest pose of a set that holds no bend would be)
+// agree with their sources far less than direct transfer's results do, so the agreement judges, and
+// a candidate that answers near the partner (retrieval, the networks on this small set) does not win
+// by it.
+TEST_F(VcganTrain, TheAgreementJudgesWhereThePartnersAreNotThePoses) {
+  const TransferModel m = TransferModel::load(model());
+  const std::vector<std::pair<std::string, TransferMethod>> candidates = {
+      {"direct", TransferMethod::direct}, {"retrieval", TransferMethod::retrieval}, {"vcgan", TransferMethod::vcgan}};
+  int steps = 0;
+  const auto count = [&](int done, int total) {
+    EXPECT_LE(done, total);
+    steps = done;
+  };
+  const auto sources = bars_->test_source.shapes;
+  const vcgan::TransferChoice poses = vcgan::choose_transfer(m, sources, bars_->truth.shapes, candidates, 1, count, nullptr);
+  EXPECT_TRUE(poses.partners_judge);
+  EXPECT_EQ(steps, 3 * 2 * 8 + 2 * 8 + 2);
+  ASSERT_EQ(poses.candidates.size(), 3u);
+  for (const auto& [name, score] : poses.candidates) EXPECT_LE(poses.candidates.at(poses.chosen).error, score.error) << name;
+
+  const std::vector<MatrixX3d> rest(sources.size(), bars_->target.shapes[0]);
+  const vcgan::TransferChoice no_poses = vcgan::choose_transfer(m, sources, rest, candidates, 1, count, nullptr);
+  EXPECT_FALSE(no_poses.partners_judge);
+  EXPECT_EQ(no_poses.chosen, "direct");
+  for (const auto& [name, score] : no_poses.candidates)
+    EXPECT_LE(no_poses.candidates.at("direct").agreement, score.agreement) << name;
+  EXPECT_LT(no_poses.candidates.at("direct").agreement, 1 / 1.5);
+  EXPECT_THROW(vcgan::choose_transfer(m, {}, {}, candidates, 1, count, nullptr), UsageError);
+  EXPECT_THROW(vcgan::choose_transfer(m, sources, bars_->truth.shapes, {}, 1, count, nullptr), UsageError);
+  CancelToken cancelled;
+  cancelled.cancel();
+  EXPECT_THROW(vcgan::choose_transfer(m, sources, bars_->truth.shapes, candidates, 1, count, &cancelled), Cancelled);
 }
 
 TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {

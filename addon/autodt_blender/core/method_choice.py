@@ -12,14 +12,24 @@ def title(method):
 
 def choice_lines(info):
     """["Transfer: Networks, the least error", "Error on 5 held-out poses:", "Networks 0.0108 (chosen)", ...]
-    or, for a model trained without the choice, one line saying how the method was decided."""
+    or, where the two sets share few poses and the choice went by how alike the results are posed to
+    their sources (the agreement; the sets' own nearest poses 1.00), those figures; for a model
+    trained without the choice, one line saying how the method was decided."""
     method = info.get("transfer_method", "vcgan")
     errors = info.get("candidate_errors") or {}
     if not errors:
         how = "its examples fit direct transfer" if method == "direct" else "the direct fit did not hold"
         return [f"Transfer: {title(method)} ({how})"]
-    lines = [f"Transfer: {title(method)}, the least error",
-             f"Error on {info.get('validation_pairs', 0)} held-out poses:"]
-    for name, error in sorted(errors.items(), key=lambda item: item[1]):
-        lines.append(f"{title(name)} {error:.4f}" + ("  (chosen)" if name == method else ""))
+    pairs = info.get("validation_pairs", 0)
+    if info.get("choice_by_agreement"):
+        figures = info.get("candidate_agreement") or {}
+        lines = [f"Transfer: {title(method)}, posed most like the source",
+                 "The sets share few poses;", f"pose likeness on {pairs} held-out poses:"]
+        form = "{:.2f}"
+    else:
+        figures = errors
+        lines = [f"Transfer: {title(method)}, the least error", f"Error on {pairs} held-out poses:"]
+        form = "{:.4f}"
+    for name, figure in sorted(figures.items(), key=lambda item: item[1]):
+        lines.append(f"{title(name)} {form.format(figure)}" + ("  (chosen)" if name == method else ""))
     return lines

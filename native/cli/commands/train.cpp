@@ -87,6 +87,8 @@ int run_train(const Args& args) {
                           {"networks_left_out", r.networks_left_out},
                           {"transfer_method", r.transfer_method},
                           {"candidate_errors", r.candidate_errors},
+                          {"candidate_agreement", r.candidate_agreement},
+                          {"choice_by_agreement", r.choice_by_agreement},
                           {"validation_pairs", r.validation_pairs},
                           {"stage_seconds", r.stage_seconds},
                           {"final_losses", r.final_losses}};
@@ -94,10 +96,18 @@ int run_train(const Args& args) {
     } else {
       for (const auto& s : r.stages_run) std::printf("%-12s %8.1f s\n", s.c_str(), r.stage_seconds.at(s));
       if (!r.candidate_errors.empty()) {
-        std::printf("\nchoice by error on %d held-out pairs (mean rigid error against their partners):\n",
-                    r.validation_pairs);
-        for (const auto& [name, error] : r.candidate_errors)
-          std::printf("  %-10s %.5f%s\n", name.c_str(), error, name == r.transfer_method ? "  <- chosen" : "");
+        std::printf("\nchoice on %d held-out pairs, by %s:\n  %-10s %9s %9s\n", r.validation_pairs,
+                    r.choice_by_agreement ? "agreement (the partners agree with their sources too little to judge)"
+                                          : "error (the partners agree with their sources as well as the results)",
+                    "candidate", "error", "agreement");
+        for (const auto& [name, error] : r.candidate_errors) {
+          const auto agreement = r.candidate_agreement.find(name);
+          std::printf("  %-10s %9.5f %9.2f%s\n", name.c_str(), error,
+                      agreement == r.candidate_agreement.end() ? 0.0 : agreement->second,
+                      name == r.transfer_method ? "  <- chosen" : "");
+        }
+        std::printf("  (error: mean rigid error against each source shape's partner; agreement: how the results'\n"
+                    "   views changed from rest against the sources', the partners' 1)\n");
       }
       if (r.networks_left_out) {
         std::printf("the networks were left out (direct transfer fits, direct.networks 0; --resume --set "

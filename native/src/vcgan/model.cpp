@@ -119,6 +119,8 @@ ModelInfo read_model_info(const fs::path& model_dir) {
   info.finished_stages = m.finished;
   info.transfer_method = parse_transfer_method(m.transfer_method);
   info.candidate_errors = m.candidate_errors;
+  info.candidate_agreement = m.candidate_agreement;
+  info.choice_by_agreement = m.choice_by_agreement;
   info.validation_pairs = static_cast<int>(m.validation_pairs.size());
   info.direct_fits = m.direct_fits;
   info.has_networks = m.has("vae_source") && m.has("vae_target") && m.has("cyclegan");

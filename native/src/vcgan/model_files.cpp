@@ -328,7 +328,9 @@ void write_manifest(const fs::path& dir, const Manifest& m_in) {
                   {"target", set_json(m.target)}, {"hubness", m.hubness}, {"match_alpha", m.match_alpha}, {"match_direct", m.match_direct},
                   {"direct_median_rank", m.direct_median_rank}, {"direct_top1", m.direct_top1},
                   {"direct_fits", m.direct_fits}, {"transfer_method", m.transfer_method},
-                  {"validation_pairs", validation}, {"candidate_errors", m.candidate_errors}, {"lfd_min", m.lfd_min},
+                  {"validation_pairs", validation}, {"candidate_errors", m.candidate_errors},
+                  {"candidate_agreement", m.candidate_agreement}, {"choice_by_agreement", m.choice_by_agreement},
+                  {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
                   {"stages", stages},         {"files", files}};
   write_file_atomically(dir / "manifest.json", j.dump(2) + "\n");
@@ -389,6 +391,11 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
       for (const auto& [name, error] : m.candidate_errors)
         if ((name != "vcgan" && name != "direct" && name != "retrieval") || !std::isfinite(error) || error < 0)
           throw Impossible{"candidate_errors holds '" + name + "' of error " + std::to_string(error)};
+      m.candidate_agreement = j.value("candidate_agreement", std::map<std::string, double>{});
+      for (const auto& [name, agreement] : m.candidate_agreement)
+        if (!m.candidate_errors.count(name) || !std::isfinite(agreement) || agreement < 0)
+          throw Impossible{"candidate_agreement holds '" + name + "' of " + std::to_string(agreement)};
+      m.choice_by_agreement = j.value("choice_by_agreement", false);
     }
     if (!std::isfinite(m.direct_median_rank) || !std::isfinite(m.direct_top1) || m.direct_top1 > 1)
       throw Impossible{"direct_median_rank / direct_top1 are not finite or direct_top1 exceeds 1"};

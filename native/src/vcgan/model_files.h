@@ -106,6 +106,11 @@ struct Manifest {
   // correspondence's) and each candidate's mean rigid error on them (candidate name -> error).
   std::vector<std::pair<std::string, std::string>> validation_pairs;
   std::map<std::string, double> candidate_errors;
+  // Each candidate's agreement with the held-out sources (vcgan/choice.h; the partners' is 1), and
+  // whether it judged (the partners agreed too little). Optional in the file (absent before the
+  // agreement: the error judged).
+  std::map<std::string, double> candidate_agreement;
+  bool choice_by_agreement = false;
   std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan, choice
   std::map<std::string, StageRecord> stages;
   std::map<std::string, std::uint32_t> files;  // file name in the folder -> CRC-32 of its bytes

@@ -18,6 +18,7 @@
 #include "autodt/match/correspondence.h"
 #include "autodt/vcgan/model.h"
 #include "vcgan/allocator.h"
+#include "vcgan/choice.h"
 #include "vcgan/distances.h"
 #include "vcgan/features.h"
 #include "vcgan/model_files.h"
@@ -123,6 +124,8 @@ public:
       m_.files = saved.files;
       m_.transfer_method = saved.transfer_method;
       m_.candidate_errors = saved.candidate_errors;
+      m_.candidate_agreement = saved.candidate_agreement;
+      m_.choice_by_agreement = saved.choice_by_agreement;
       repair(saved, S, T, direct_map, retrieval, reporter);
     } else {
       // The folder appears with its rest meshes, proxies and manifest, or not at all (a full disk, say).
@@ -562,11 +565,12 @@ void cyclegan_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const Prepared
 }
 
 
-// The choice by measured error: each candidate the model has (direct transfer, retrieval, the networks
-// when trained) transfers the held-out source shapes one by one, at full resolution as a user's
-// frames are, through TransferModel, so that what is measured is what transfer does; the mean rigid
-// error (autodt/eval/evaluate.h) of its results against their partners chooses transfer's method.
-// A choice made without the networks is made again once they are trained (direct.networks 1 later).
+// The choice by measured figures (vcgan/choice.h): each candidate the model has (direct transfer,
+// retrieval, the networks when trained) transfers the held-out source shapes one by one, at full
+// resolution as a user's frames are, through TransferModel, so that what is measured is what transfer
+// does; the error against their partners chooses, or where the sets share no pose the agreement of
+// the results with their sources. A choice made without the networks is made again once they are
+// trained (direct.networks 1 later).
 void choice_stage(const ShapeSet& source, const ShapeSet& target, const HeldOutPairs& held, ModelFolder& folder,
                   const StageContext& ctx) {
   if (held.pairs.empty()) return;
@@ -581,35 +585,36 @@ void choice_stage(const ShapeSet& source, const ShapeSet& target, const HeldOutP
   std::vector<std::pair<std::string, TransferMethod>> candidates = {{"direct", TransferMethod::direct},
                                                                     {"retrieval", TransferMethod::retrieval}};
   if (networks) candidates.push_back({"vcgan", TransferMethod::vcgan});
-  std::map<std::string, double> values;
-  std::string best;
-  const int total = static_cast<int>(candidates.size() * held.pairs.size());
-  int done = 0;
-  for (const auto& [name, method] : candidates) {
-    TransferOptions options;
-    options.method = method;
-    options.threads = ctx.threads;
-    double sum = 0;
-    for (const auto& [s, t] : held.pairs) {
-      rep.check_cancelled();
-      const MatrixX3d out = model.transfer({source.shapes[static_cast<size_t>(s)]}, options).front();
-      sum += eval::shape_error(out, target.shapes[static_cast<size_t>(t)]).error_rigid;
-      rep.step(++done, total, {});
-    }
-    values[name] = sum / static_cast<double>(held.pairs.size());
-    if (best.empty() || values[name] < values[best]) best = name;
+  std::vector<MatrixX3d> sources, partners;
+  for (const auto& [s, t] : held.pairs) {
+    sources.push_back(source.shapes[static_cast<size_t>(s)]);
+    partners.push_back(target.shapes[static_cast<size_t>(t)]);
   }
+  const TransferChoice choice = choose_transfer(model, sources, partners, candidates, ctx.threads,
+                                                [&](int done, int total) { rep.step(done, total, {}); }, ctx.cancel);
   std::string table;
-  for (const auto& [name, error] : values) {
-    char cell[64];
-    std::snprintf(cell, sizeof cell, "%s%s %.4f", table.empty() ? "" : ", ", name.c_str(), error);
+  std::map<std::string, double> values;
+  m.candidate_errors.clear();
+  m.candidate_agreement.clear();
+  for (const auto& [name, score] : choice.candidates) {
+    char cell[96];
+    std::snprintf(cell, sizeof cell, "%s%s %.4f (agreement %.2f)", table.empty() ? "" : ", ", name.c_str(), score.error,
+                  score.agreement);
     table += cell;
+    m.candidate_errors[name] = values[name] = score.error;
+    m.candidate_agreement[name] = values[name + "_agreement"] = score.agreement;
   }
-  rep.message("choice by error on " + std::to_string(held.pairs.size()) + " held-out pairs (mean rigid error against " +
-              "each source shape's partner): " + table + "; transfer uses " + best);
-  m.candidate_errors = values;
-  m.transfer_method = best;
+  rep.message("choice on " + std::to_string(held.pairs.size()) + " held-out pairs (mean rigid error against each " +
+              "source shape's partner; agreement of the results' views with the sources', the partners' 1): " +
+              table + "; " +
+              (choice.partners_judge ? "the error judges"
+                                     : "the partners agree with their sources far less than the best results do (the "
+                                       "sets share few poses): the agreement judges") +
+              "; transfer uses " + choice.chosen);
+  m.choice_by_agreement = !choice.partners_judge;
+  m.transfer_method = choice.chosen;
   values["pairs"] = static_cast<double>(held.pairs.size());
+  values["by_agreement"] = m.choice_by_agreement ? 1 : 0;
   folder.finish("choice", rep.elapsed(), values);
 }
 
@@ -674,6 +679,8 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   result.networks_left_out = !networks;
   result.transfer_method = folder.manifest().transfer_method;
   result.candidate_errors = folder.manifest().candidate_errors;
+  result.candidate_agreement = folder.manifest().candidate_agreement;
+  result.choice_by_agreement = folder.manifest().choice_by_agreement;
   result.validation_pairs = static_cast<int>(folder.manifest().validation_pairs.size());
   return result;
 }

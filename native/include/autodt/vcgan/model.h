@@ -46,6 +46,11 @@ struct ModelInfo {
   // without the choice); before it or without it, direct where direct transfer fits, else vcgan.
   TransferMethod transfer_method = TransferMethod::vcgan;
   std::map<std::string, double> candidate_errors;
+  // Each candidate's agreement of its results with their sources (the partners' 1: the units of
+  // vcgan/choice.h), and whether it chose: the partners agreed too little to judge (sets that share
+  // few poses). Empty and false for a model without it.
+  std::map<std::string, double> candidate_agreement;
+  bool choice_by_agreement = false;
   int validation_pairs = 0;
   // The direct fit (autodt/direct/direct_transfer.h): its median rank and top-1 share on the training
   // shapes (-1 when not measured) and whether the median rank was below direct.max_rank of them.

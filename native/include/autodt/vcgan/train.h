@@ -37,9 +37,12 @@ struct TrainResult {
   // transfers; --resume with direct.networks 1 adds them).
   bool networks_left_out = false;
   // What transfer uses by default ("vcgan", "direct" or "retrieval"), and the choice by error behind
-  // it (choice.validation): each candidate's mean rigid error on the held-out pairs; empty without.
+  // it (choice.validation): each candidate's mean rigid error on the held-out pairs and its agreement
+  // (see ModelInfo), and whether the agreement chose; empty and false without.
   std::string transfer_method;
   std::map<std::string, double> candidate_errors;
+  std::map<std::string, double> candidate_agreement;
+  bool choice_by_agreement = false;
   int validation_pairs = 0;
 };
 

@@ -1,0 +1,55 @@
+// The choice of a model's transfer method by measured figures, no ground truth (issue 21): each
+// candidate transfers source shapes held out of every fitted stage, and is judged by one of two
+// measures of its results.
+//
+//   error      the mean rigid error (autodt/eval/evaluate.h) of each result against the held-out
+//              source shape's partner by the pose correspondence (a target shape held out with it)
+//   agreement  how the results' light field views changed from the target's rest against how the
+//              source shapes' views changed from the source's rest: the relative view distance of
+//              each source shape to its own result (autodt/match/correspondence.h), in the units of
+//              the same distance of the source shapes to their partners (1: the result looks posed
+//              as much like its source as the partner does)
+//
+// The error is the sharper judge where the partners are the poses (sets that sample the same
+// motions), but where the two sets share no pose (two different dances, say) a partner is only the
+// nearest pose the target set holds, and the error favours whatever answers with the target's own
+// examples (retrieval) over a transfer that reproduces the source's pose. The agreement needs no
+// partner. So the partners judge when they agree with their source shapes about as well as the best
+// candidate's results do (the best agreement at least 1 / kPartnerTrust, see choice.cpp), else the
+// agreement judges. Private to autodt_vcgan; the choice stage in train.cpp records the result.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "autodt/core/cancel.h"
+#include "autodt/mesh/mesh.h"
+#include "autodt/vcgan/model.h"
+
+namespace autodt::vcgan {
+
+struct CandidateScore {
+  double error = 0;      // mean rigid error against the partners
+  double agreement = 0;  // mean relative view distance to the sources, in partner units (see above)
+};
+
+struct TransferChoice {
+  std::map<std::string, CandidateScore> candidates;  // by candidate name
+  bool partners_judge = true;  // the error chose; false: the agreement did (the sets share no pose)
+  std::string chosen;
+};
+
+// held_sources  #H source shapes of the model's source (#V_S by 3 each), partners #H target shapes
+// (#V_T by 3), the i-th the partner of the i-th; candidates: (name, method) pairs the model holds.
+// step(done, total) is called after each transfer and each light field descriptor; cancel is polled
+// between them. Throws autodt::Cancelled, and what TransferModel::transfer and the descriptors throw;
+// autodt::UsageError when #H < 1, the lists' sizes differ or candidates is empty.
+TransferChoice choose_transfer(const TransferModel& model, const std::vector<MatrixX3d>& held_sources,
+                               const std::vector<MatrixX3d>& partners,
+                               const std::vector<std::pair<std::string, TransferMethod>>& candidates, int threads,
+                               const std::function<void(int, int)>& step, const CancelToken* cancel);
+
+}  // namespace autodt::vcgan
