@@ -4,16 +4,17 @@
 #   pair | method | mean error | rigid mean error | wall s
 # and, for the pairs with a walk cycle, a second one: each method on the walk, its error and jitter
 #   pair | method | frames | walk rigid error | jitter | source jitter | ratio | truth jitter
-# and, per trained model, what training's choice by error measured (issue 21; no truth read) beside
-# the truth's figures of the same candidates
-#   pair | candidate | held-out error | truth rigid error | chosen
+# and, per trained model, what training's choice measured (issue 21; no truth read: the error against
+# the held-out partners and the agreement of the results' views with their sources', the partners'
+# 1) beside the truth's figures of the same candidates, and which measure chose
+#   pair | candidate | held-out error | agreement | truth rigid error | chosen
 # (jitter: mean second difference of vertex positions over frames, over the rest's bounding-box
 # diagonal; ratio = result / source: 1 is as smooth as the source), plus one contact sheet per pair.
 #
-#   bash scripts/bench-quality.sh [PAIR...]     (default: bars quadrupeds builds parts catlion)
+#   bash scripts/bench-quality.sh [PAIR...]     (default: bars quadrupeds builds parts elephant catlion)
 #
 # Pairs:
-#   bars, quadrupeds, builds, parts   `autodt generate PAIR` (cached: regenerated when missing, older than
+#   bars, quadrupeds, builds, parts, elephant   `autodt generate PAIR` (cached: regenerated when missing, older than
 #                              the autodt binary or of another seed)
 #   catlion                    cat-poses <-> lion-poses from ../shared/data, corresponding by index
 #                              (the lion's poses were made from the cat's), both directions; 3 folds:
@@ -53,10 +54,10 @@ seed="${SEED:-1}"
 threads="${THREADS:-$(nproc)}"
 [ -x "$autodt" ] || { echo "bench-quality: $autodt not built (run scripts/build.sh)" >&2; exit 1; }
 pairs=("$@")
-if [ ${#pairs[@]} -eq 0 ]; then read -r -a pairs <<<"${PAIRS:-bars quadrupeds builds parts catlion}"; fi
+if [ ${#pairs[@]} -eq 0 ]; then read -r -a pairs <<<"${PAIRS:-bars quadrupeds builds parts elephant catlion}"; fi
 for pair in "${pairs[@]}"; do
-  case "$pair" in bars|quadrupeds|builds|parts|catlion|robots) ;;
-    *) echo "bench-quality: unknown pair '$pair' (bars, quadrupeds, builds, parts, catlion, robots)" >&2; exit 2 ;;
+  case "$pair" in bars|quadrupeds|builds|parts|elephant|catlion|robots) ;;
+    *) echo "bench-quality: unknown pair '$pair' (bars, quadrupeds, builds, parts, elephant, catlion, robots)" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"
@@ -77,7 +78,7 @@ printf '%-11s | %-12s | %6s | %16s | %9s | %13s | %6s | %12s\n' pair method fram
 printf '%s\n' "------------|--------------|--------|------------------|-----------|---------------|--------|-------------" >>"$walk_table"
 walk_rows=0
 choice_table="$out/choice-table.txt"
-printf '%-11s | %-10s | %14s | %17s | %s\n' pair candidate "held-out error" "truth rigid error" chosen >"$choice_table"
+printf '%-11s | %-10s | %14s | %9s | %17s | %s\n' pair candidate "held-out error" agreement "truth rigid error" chosen >"$choice_table"
 printf '%s\n' "------------|------------|----------------|-------------------|-------" >>"$choice_table"
 declare -A truth_rigid  # "pair method" -> the table's rigid mean error
 
@@ -123,9 +124,11 @@ choice_rows() {
     "${truth_rigid["$1 retrieval"]:--}" >>"$choice_table" <<'PY'
 import json, sys
 pair, manifest, truth = sys.argv[1], json.load(open(sys.argv[2])), dict(zip(("vcgan", "direct", "retrieval"), sys.argv[3:]))
+agreement = manifest.get("candidate_agreement", {})
+judge = "agreement" if manifest.get("choice_by_agreement") else "error"
 for name, error in sorted(manifest.get("candidate_errors", {}).items(), key=lambda kv: kv[1]):
-    chosen = "<-" if name == manifest["transfer_method"] else ""
-    print(f"{pair:<11} | {name:<10} | {error:14.5f} | {truth.get(name, '-'):>17} | {chosen}")
+    chosen = f"<- by {judge}" if name == manifest["transfer_method"] else ""
+    print(f"{pair:<11} | {name:<10} | {error:14.5f} | {agreement.get(name, float('nan')):9.2f} | {truth.get(name, '-'):>17} | {chosen}")
 if not manifest.get("candidate_errors"):
     print(f"{pair:<11} | (no choice: {manifest['transfer_method']}, by the direct fit)")
 PY

@@ -46,7 +46,7 @@ int run_generate(const Args& args) {
 
 AUTODT_REGISTER_COMMAND((CommandSpec{
     "generate",
-    "a synthetic character pair with ground truth (bars, quadrupeds, builds, parts)",
+    "a synthetic character pair with ground truth (bars, quadrupeds, builds, parts, elephant)",
     "usage: autodt generate PAIR --output DIR [--seed N] [--train N] [--test N] [--walk N]\n"
     "                       [--density X] [--json]\n\n"
     "PAIR is one of\n"

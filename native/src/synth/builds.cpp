@@ -1,5 +1,6 @@
 // The "builds" pair: two four-legged characters as far apart in build as a giraffe and an elephant,
-// on the quadrupeds' skeleton and pose space.
+// on the quadrupeds' skeleton and pose space; the "elephant" pair: the same two, the heavy one with
+// large ears, and its trunk and ears moving on bones of their own.
 #include "quadruped_body.h"
 
 namespace autodt::synth {
@@ -39,6 +40,15 @@ detail::Proportions heavy() {
 
 SyntheticPair make_builds_pair(const PairOptions& options) {
   return detail::make_gait_pair("builds", lanky(), heavy(), options);
+}
+
+SyntheticPair make_elephant_pair(const PairOptions& options) {
+  detail::Proportions source = lanky(), target = heavy();
+  source.trunk_and_ear_bones = target.trunk_and_ear_bones = true;
+  target.name = "heavy quadruped with a swinging trunk and large ears";
+  target.ear_length = 0.3;
+  target.ear_radius = 0.11;
+  return detail::make_gait_pair("elephant", source, target, options);
 }
 
 }  // namespace autodt::synth

@@ -1,5 +1,5 @@
 // Four-legged characters of round cones on one skeleton, and their gait poses (shared by the
-// "quadrupeds" and "builds" pairs).
+// "quadrupeds", "builds", "parts" and "elephant" pairs).
 #include "quadruped_body.h"
 
 #include <Eigen/Geometry>
@@ -12,10 +12,12 @@ namespace autodt::synth::detail {
 namespace {
 
 constexpr int kBones = kQuadrupedBones;
-enum Bone { SpineRear, SpineFront, Neck, Head, Tail, FLUpper, FLLower, FRUpper, FRLower, HLUpper, HLLower, HRUpper, HRLower };
-const char* const kBoneNames[kBones] = {"spine_rear", "spine_front", "neck",       "head",     "tail",
-                                        "front_left_upper", "front_left_lower", "front_right_upper", "front_right_lower",
-                                        "hind_left_upper",  "hind_left_lower",  "hind_right_upper",  "hind_right_lower"};
+enum Bone { SpineRear, SpineFront, Neck, Head, Tail, FLUpper, FLLower, FRUpper, FRLower, HLUpper, HLLower, HRUpper, HRLower,
+            TrunkBase, TrunkTip, LeftEar, RightEar };
+const char* const kBoneNames[kElephantBones] = {
+    "spine_rear",      "spine_front",      "neck",       "head",      "tail", "front_left_upper", "front_left_lower",
+    "front_right_upper", "front_right_lower", "hind_left_upper", "hind_left_lower", "hind_right_upper", "hind_right_lower",
+    "trunk_base",      "trunk_tip",        "left_ear",   "right_ear"};
 
 // A round cone: the segment a -> b swept by a sphere whose radius goes linearly from ra to rb.
 struct Cone {
@@ -61,12 +63,15 @@ void build(const Proportions& p, Skeleton& s, std::vector<Part>& parts) {
   const Eigen::Vector3d tail_end = rear + p.tail_length * direction(180 + 40);
   s = Skeleton{};
   parts.clear();
-  auto add = [&](int parent, Eigen::Vector3d head, Eigen::Vector3d tail, Cone cone) {
-    parts.push_back({cone, s.size()});
+  auto add_bone = [&](int parent, Eigen::Vector3d head, Eigen::Vector3d tail) {
     s.names.push_back(kBoneNames[s.size()]);
     s.parent.push_back(parent);
     s.head.push_back(head);
     s.tail.push_back(tail);
+  };
+  auto add = [&](int parent, Eigen::Vector3d head, Eigen::Vector3d tail, Cone cone) {
+    parts.push_back({cone, s.size()});
+    add_bone(parent, head, tail);
   };
   add(-1, mid, rear, {mid, rear - Eigen::Vector3d(0.08 * p.body_length, 0, 0), p.mid_radius, p.rear_radius});
   add(SpineRear, mid, front, {mid, front + Eigen::Vector3d(0.04 * p.body_length, 0, 0), p.mid_radius, p.front_radius});
@@ -81,12 +86,24 @@ void build(const Proportions& p, Skeleton& s, std::vector<Part>& parts) {
     add(front_leg ? SpineFront : SpineRear, top, knee, {top, knee, p.leg_top_radius, p.knee_radius});
     add(static_cast<int>(s.size()) - 1, knee, foot, {knee, foot, p.knee_radius, p.foot_radius});
   }
+  const Eigen::Vector3d bend = snout + 0.6 * p.trunk_length * direction(-80);
+  const Eigen::Vector3d tip = bend + 0.4 * p.trunk_length * direction(-105);
   if (p.trunk_length > 0) {
-    const Eigen::Vector3d bend = snout + 0.6 * p.trunk_length * direction(-80);
-    const Eigen::Vector3d tip = bend + 0.4 * p.trunk_length * direction(-105);
     const double bend_radius = 0.5 * (p.trunk_radius + p.trunk_tip_radius);
-    parts.push_back({{snout, bend, p.trunk_radius, bend_radius}, Head});
-    parts.push_back({{bend, tip, bend_radius, p.trunk_tip_radius}, Head});
+    parts.push_back({{snout, bend, p.trunk_radius, bend_radius}, p.trunk_and_ear_bones ? TrunkBase : Head});
+    parts.push_back({{bend, tip, bend_radius, p.trunk_tip_radius}, p.trunk_and_ear_bones ? TrunkTip : Head});
+  }
+  if (!p.trunk_and_ear_bones) return;
+  add_bone(Head, snout, bend);
+  add_bone(TrunkBase, bend, tip);
+  // The ears leave the head a fifth of the way from its back, at its side.
+  const Eigen::Vector3d root_axis = neck_top + 0.2 * (snout - neck_top);
+  const double head_r = p.head_radius + 0.2 * (p.snout_radius - p.head_radius);
+  for (const double side : {-1.0, 1.0}) {
+    const Eigen::Vector3d root = root_axis + Eigen::Vector3d(0, 0.2 * head_r, side * 0.8 * head_r);
+    const Eigen::Vector3d rim = root + p.ear_length * Eigen::Vector3d(-0.35, -0.45, side * 0.8).normalized();
+    if (p.ear_length > 0) parts.push_back({{root, rim, 0.35 * p.ear_radius, p.ear_radius}, s.size()});
+    add_bone(Head, root, rim);
   }
 }
 
@@ -168,20 +185,22 @@ Character make_quadruped(const Proportions& p, double density) {
   // Weights: Gaussian in the excess of the radius-relative distance to a bone (its nearest cone) over
   // the vertex's nearest bone.
   const double width = 0.3;
-  c.weights = Eigen::MatrixXd::Zero(c.rest.V.rows(), kBones);
+  const int bones = c.skeleton.size();
+  c.weights = Eigen::MatrixXd::Zero(c.rest.V.rows(), bones);
+  std::vector<double> relative(static_cast<size_t>(bones));
   for (Eigen::Index v = 0; v < c.rest.V.rows(); ++v) {
     const Eigen::Vector3d x = c.rest.V.row(v).transpose();
-    double relative[kBones];
-    std::fill(relative, relative + kBones, 1e9);
+    std::fill(relative.begin(), relative.end(), 1e9);
     double nearest = 1e9;
     for (const auto& part : parts) {
       double d, r;
       part.cone.nearest(x, d, r);
-      relative[part.bone] = std::min(relative[part.bone], d / r);
-      nearest = std::min(nearest, relative[part.bone]);
+      double& to_bone = relative[static_cast<size_t>(part.bone)];
+      to_bone = std::min(to_bone, d / r);
+      nearest = std::min(nearest, to_bone);
     }
-    for (int b = 0; b < kBones; ++b) {
-      const double e = (relative[b] - nearest) / width;
+    for (int b = 0; b < bones; ++b) {
+      const double e = (relative[static_cast<size_t>(b)] - nearest) / width;
       c.weights(v, b) = e < 4 ? std::exp(-e * e) : 0.0;
     }
     c.weights.row(v) /= c.weights.row(v).sum();
@@ -189,11 +208,26 @@ Character make_quadruped(const Proportions& p, double density) {
   return c;
 }
 
-Pose quadruped_rest_pose() {
+Pose quadruped_rest_pose(int bones) {
   Pose p;
-  p.rotations.assign(kBones, Eigen::Vector3d::Zero());
+  p.rotations.assign(static_cast<size_t>(bones), Eigen::Vector3d::Zero());
   p.label = "rest";
   return p;
+}
+
+void swing_trunk_and_ears(Pose& pose) {
+  if (pose.rotations.size() != static_cast<size_t>(kBones))
+    throw Error("swing_trunk_and_ears: a gait pose of " + std::to_string(kBones) + " bones is needed");
+  const double cycle = 2 * M_PI * pose.params.at("phase"), amplitude = pose.params.at("amplitude");
+  Eigen::Vector3d trunk = Eigen::Vector3d::Zero(), tip = Eigen::Vector3d::Zero();
+  trunk.z() = 0.45 * amplitude * std::sin(cycle) + 2 * pose.rotations[Neck].z();
+  trunk.x() = 0.2 * amplitude * std::sin(cycle + 1.5);
+  tip.z() = 1.4 * trunk.z();
+  const double flap = 0.6 * amplitude * (0.5 + 0.5 * std::sin(cycle + 1));
+  pose.rotations.push_back(trunk);
+  pose.rotations.push_back(tip);
+  pose.rotations.push_back({-flap, 0, 0});  // the left ear (at -z) up and out about the forward axis
+  pose.rotations.push_back({flap, 0, 0});
 }
 
 namespace {
@@ -268,20 +302,28 @@ SyntheticPair make_gait_pair(const std::string& name, const Proportions& source,
   pair.name = name;
   pair.seed = options.seed;
   pair.density = options.density;
+  if (source.trunk_and_ear_bones != target.trunk_and_ear_bones)
+    throw Error("make_gait_pair: both characters need one skeleton");
   pair.source = make_quadruped(source, options.density);
   pair.target = make_quadruped(target, options.density);
+  const int bones = pair.source.skeleton.size();
   Rng source_rng = stream(options.seed, name + "/source_train");
   Rng target_rng = stream(options.seed, name + "/target_train");
   Rng test_rng = stream(options.seed, name + "/test");
   Rng walk_rng = stream(options.seed, name + "/walk");
-  pair.source_train.push_back(quadruped_rest_pose());
-  pair.target_train.push_back(quadruped_rest_pose());
+  pair.source_train.push_back(quadruped_rest_pose(bones));
+  pair.target_train.push_back(quadruped_rest_pose(bones));
   for (int i = 1; i < options.train; ++i) {
     pair.source_train.push_back(gait_pose(source_rng));
     pair.target_train.push_back(gait_pose(target_rng));
   }
   for (int i = 0; i < options.test; ++i) pair.test.push_back(gait_pose(test_rng));
   pair.walk = walk_cycle(walk_rng, options.walk);
+  if (source.trunk_and_ear_bones) {
+    for (auto* poses : {&pair.source_train, &pair.target_train, &pair.test, &pair.walk})
+      for (Pose& pose : *poses)
+        if (pose.label != "rest") swing_trunk_and_ears(pose);
+  }
   return pair;
 }
 

@@ -1,5 +1,6 @@
-// The four-legged characters shared by the "quadrupeds" and "builds" pairs (not part of the public
-// API): a body of round cones on one 13-bone skeleton, its skinning weights, and the gait poses.
+// The four-legged characters shared by the "quadrupeds", "builds", "parts" and "elephant" pairs (not
+// part of the public API): a body of round cones on one 13-bone skeleton (17 with the elephant's
+// trunk and ear bones), its skinning weights, and the gait poses.
 #pragma once
 
 #include <string>
@@ -11,6 +12,7 @@
 namespace autodt::synth::detail {
 
 constexpr int kQuadrupedBones = 13;
+constexpr int kElephantBones = 17;  // + trunk base, trunk tip, left ear, right ear
 
 // The build of one character, in scene units (x forward, y up, z to the right; feet on y = 0).
 // The body runs between hip and shoulder; each leg is an upper and a lower round cone; the neck
@@ -28,6 +30,13 @@ struct Proportions {
   // A trunk hanging from the snout (two round cones, the lower curling back towards the legs),
   // bound to the head bone; none when trunk_length is 0.
   double trunk_length = 0, trunk_radius = 0, trunk_tip_radius = 0;
+  // The skeleton has four more bones (kElephantBones): the trunk's two, children of the head, and an
+  // ear on each side of the head, whose rotations follow the gait (swing_trunk_and_ears). The trunk
+  // then hangs on its own bones, and ear_length > 0 gives large ears (a round cone out of each side
+  // of the head, sideways, back and down, ear_radius at its rim). A character without a trunk or ears
+  // keeps the bones, bound to nothing, so that both characters of a pair share one skeleton.
+  bool trunk_and_ear_bones = false;
+  double ear_length = 0, ear_radius = 0;
   // Separate pieces besides the body, as a production character has them: two eyes set into the head
   // (spheres that poke out of it), a hoof around each foot (a shell enclosing the foot's end) and a
   // collar around the neck's base (a torus just clear of it): 8 parts in all. Each piece is its own
@@ -44,7 +53,13 @@ struct Proportions {
 Character make_quadruped(const Proportions& proportions, double density);
 
 // All joints at rest.
-Pose quadruped_rest_pose();
+Pose quadruped_rest_pose(int bones = kQuadrupedBones);
+
+// Appends the trunk and ear bones' rotations to a gait pose of kQuadrupedBones (its phase and
+// amplitude in params): the trunk swings forward and back with the gait and bends with the neck, its
+// tip further; the ears flap out, mirror images of each other. A function of the gait's joints, so
+// that the source's shapes say all there is to know about the target's trunk and ears.
+void swing_trunk_and_ears(Pose& pose);
 
 // A walk (legs a quarter cycle apart) or a transverse gallop (pairs of legs nearly together, the
 // spine flexing), at a random phase and amplitude, then every joint perturbed at random (about 1

@@ -42,7 +42,7 @@ MatrixX3d pose_character(const Character& character, const Pose& pose) {
   return posed;
 }
 
-std::vector<std::string> pair_names() { return {"bars", "quadrupeds", "builds", "parts"}; }
+std::vector<std::string> pair_names() { return {"bars", "quadrupeds", "builds", "parts", "elephant"}; }
 
 SyntheticPair make_pair(const std::string& name, const PairOptions& options) {
   if (options.train < 2) throw UsageError("a training set needs at least 2 shapes, got " + std::to_string(options.train));
@@ -54,7 +54,8 @@ SyntheticPair make_pair(const std::string& name, const PairOptions& options) {
   if (name == "quadrupeds") return make_quadrupeds_pair(options);
   if (name == "builds") return make_builds_pair(options);
   if (name == "parts") return make_parts_pair(options);
-  throw UsageError("unknown pair '" + name + "' (known: bars, quadrupeds, builds, parts)");
+  if (name == "elephant") return make_elephant_pair(options);
+  throw UsageError("unknown pair '" + name + "' (known: bars, quadrupeds, builds, parts, elephant)");
 }
 
 namespace detail {

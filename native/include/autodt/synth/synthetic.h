@@ -19,7 +19,7 @@
 namespace autodt::synth {
 
 // Bumped whenever the meshes or poses a seed produces change.
-constexpr int kGeneratorVersion = 5;  // 5: the builds pair, walk cycles
+constexpr int kGeneratorVersion = 6;  // 5: the builds pair, walk cycles; 6: the elephant pair
 
 // A tree of bones. Bone b rotates about its head (a point in rest coordinates) in the frame of its
 // parent (already posed); parent[b] < b, and parent[0] == -1 (the root).
@@ -68,7 +68,7 @@ struct PairOptions {
 // walk: one smooth walk cycle applied to both (source_walk, target_walk_truth), to measure whether a
 // transferred animation jitters; empty for the bars.
 struct SyntheticPair {
-  std::string name;  // "bars", "quadrupeds", "builds" or "parts"
+  std::string name;  // "bars", "quadrupeds", "builds", "parts" or "elephant"
   std::uint64_t seed = 0;
   double density = 1.0;
   Character source;
@@ -116,7 +116,14 @@ SyntheticPair make_builds_pair(const PairOptions& options);
 // in one mesh, every piece skinned to the skeleton by the body's rule; the same poses and streams.
 SyntheticPair make_parts_pair(const PairOptions& options);
 
-// make_bars_pair, make_quadrupeds_pair, make_builds_pair or make_parts_pair by name; throws autodt::UsageError for
+// "elephant": the builds pair where a nearest-vertex map cannot be right (issue 21): the heavy
+// character (target) also has large ears, and its trunk and ears move on four bones of their own
+// (17 in all; the lanky source has them too, bound to nothing), their rotations a function of the
+// gait's (the trunk swings with the phase and bends with the neck, the ears flap out): the source's
+// shapes determine the target's whole pose, but no source vertex moves as the trunk or an ear does.
+SyntheticPair make_elephant_pair(const PairOptions& options);
+
+// make_bars_pair, make_quadrupeds_pair, make_builds_pair, make_parts_pair or make_elephant_pair by name; throws autodt::UsageError for
 // another name, for train < 2, test < 1, walk < 0 or a density outside [0.1, 100].
 SyntheticPair make_pair(const std::string& name, const PairOptions& options);
 
