@@ -98,8 +98,10 @@ class Training(unittest.TestCase):
         # error on them, the least chosen.
         self.assertEqual(info["validation_pairs"], 2)
         errors = info["candidate_errors"]
-        self.assertEqual(set(errors), {"vcgan", "direct", "retrieval"})
-        self.assertEqual(info["transfer_method"], min(errors, key=errors.get))
+        self.assertEqual(set(errors), {"vcgan", "direct", "retrieval", "examples"})
+        self.assertEqual(set(info["candidate_agreement"]), set(errors))
+        judge = info["candidate_agreement"] if info["choice_by_agreement"] else errors
+        self.assertEqual(info["transfer_method"], min(judge, key=judge.get))
         self.assertEqual(self.result["transfer_method"], info["transfer_method"])
         self.assertEqual(self.result["candidate_errors"], errors)
 
@@ -115,9 +117,9 @@ class Training(unittest.TestCase):
         with self.assertRaisesRegex(autodt.Error, "vertices|vertex"):
             model.transfer([TARGET.shape(0)])
         # Both ways of transferring, and a method that is neither, refused as a usage error.
-        for method in ("vcgan", "direct", "retrieval"):
+        for method in ("vcgan", "direct", "retrieval", "examples"):
             self.assertEqual([len(x) for x in model.transfer(frames, method=method)], [62 * 3] * 3)
-        self.assertIn(model.info["transfer_method"], ("vcgan", "direct", "retrieval"))
+        self.assertIn(model.info["transfer_method"], ("vcgan", "direct", "retrieval", "examples"))
         with self.assertRaisesRegex(autodt.UsageError, "method"):
             model.transfer(frames, method="best")
 

@@ -221,7 +221,7 @@ void bind_vcgan(py::module_& m) {
              try {
                o.method = parse_transfer_method(m);
              } catch (const UsageError&) {
-               throw UsageError("method: expected 'chosen', 'vcgan', 'direct' or 'retrieval', got '" + m + "'");
+               throw UsageError("method: expected 'chosen', 'vcgan', 'direct', 'retrieval' or 'examples', got '" + m + "'");
              }
              o.root_motion = to_bool(root_motion, "root_motion");
              o.threads = static_cast<int>(to_integer(threads, "threads", 0, kMaxThreads));
@@ -234,7 +234,8 @@ void bind_vcgan(py::module_& m) {
            py::arg("frames"), py::arg("root_motion") = true, py::arg("threads") = 0, py::arg("method") = "chosen",
            "Transfers animation frames (buffers of the source's #V*3 coordinates, in time order) to the\n"
            "target: one array('f') of the target's #V*3 coordinates per frame. method: 'chosen' (as\n"
-           "training chose, info['transfer_method']), 'vcgan' (through the networks), 'direct' or 'retrieval'.");
+           "training chose, info['transfer_method']), 'vcgan' (through the networks), 'direct', 'retrieval'\n"
+           "or 'examples' (direct, corrected by the training pairs).");
 }
 
 }  // namespace autodt::python

@@ -13,6 +13,7 @@
 #include "vcgan/mesh_conv_kernels.h"
 #include "vcgan/networks.h"
 #include "vcgan/stages.h"
+#include "vcgan/transfer_methods.h"
 
 namespace autodt::vcgan {
 namespace {
@@ -374,6 +375,54 @@ TEST(VcganNetworks, SimNetFitsASyntheticDistance) {
   const float rel = ((sim->forward(zs, zt) - d).abs() / d).mean().item<float>();
   EXPECT_LT(rel, 0.15) << "mean relative error on unseen pairs";
   std::printf("SimNet relative error %.4f\n", rel);
+}
+
+// The examples' transfer (direct transfer corrected by the fitted pairs), on features of 30 vertices
+// with the identity as direct transfer's map.
+struct ExampleTable {
+  RetrievalTable table;
+  Eigen::VectorXi identity = Eigen::VectorXi::LinSpaced(30, 0, 29);
+  AcapFeatures random_shape(unsigned seed) const {
+    std::srand(seed);
+    return AcapFeatures::Random(30, 9);
+  }
+};
+
+TEST(ExampleTransfer, CorrectionsThatFollowTheSourceAreLearnedAndTheRestStaysDirect) {
+  ExampleTable t;
+  // Poses of three parameters (as a gait's phase and amplitude are): every shape a blend of three
+  // basis deformations; each partner holds twice what direct transfer makes of its source shape.
+  const AcapFeatures basis[3] = {t.random_shape(1), t.random_shape(2), t.random_shape(3)};
+  std::srand(4);
+  const auto blend = [&] {
+    const Eigen::Vector3d a = Eigen::Vector3d::Random();
+    return AcapFeatures(a[0] * basis[0] + a[1] * basis[1] + a[2] * basis[2]);
+  };
+  for (unsigned k = 0; k < 12; ++k) {
+    t.table.source.push_back(blend());
+    t.table.target.push_back(2 * t.table.source.back());
+  }
+  const ExampleFeatureTransfer examples(t.table, t.identity);
+  EXPECT_GT(examples.lambda(), 0);
+  // A new pose of the same parameters.
+  const AcapFeatures frame = blend();
+  const AcapFeatures out = examples.map({frame}).front();
+  EXPECT_LT((out - 2 * frame).norm(), 0.05 * (2 * frame).norm());
+  // The rest (no deformation) stays the rest.
+  EXPECT_EQ(examples.map({AcapFeatures::Zero(30, 9)}).front(), AcapFeatures::Zero(30, 9));
+}
+
+TEST(ExampleTransfer, CorrectionsThatOweNothingToTheSourceAreLeftOut) {
+  ExampleTable t;
+  for (unsigned k = 0; k < 12; ++k) {
+    t.table.source.push_back(t.random_shape(k + 1));
+    t.table.target.push_back(t.table.source.back() + t.random_shape(100 + k));  // a correction of noise
+  }
+  const ExampleFeatureTransfer examples(t.table, t.identity);
+  EXPECT_EQ(examples.lambda(), 0);
+  const AcapFeatures frame = t.random_shape(50);
+  EXPECT_EQ(examples.map({frame}).front(), frame);  // direct transfer itself
+  EXPECT_THROW(ExampleFeatureTransfer(RetrievalTable{}, t.identity), Error);
 }
 
 }  // namespace

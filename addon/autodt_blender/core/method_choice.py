@@ -3,7 +3,7 @@ script's log: each candidate's measured error on the held-out pairs, the chosen 
 model info dict of autodt.read_model_info; needs no bpy."""
 
 #: The candidates as a person reads them.
-TITLES = {"vcgan": "Networks", "direct": "Direct", "retrieval": "Nearest example"}
+TITLES = {"vcgan": "Networks", "direct": "Direct", "retrieval": "Nearest example", "examples": "Direct + examples"}
 
 
 def title(method):

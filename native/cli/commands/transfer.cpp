@@ -23,7 +23,7 @@ int run_transfer(const Args& args) {
   try {
     options.method = parse_transfer_method(method_name);
   } catch (const UsageError&) {
-    throw UsageError("--method must be chosen, vcgan, direct or retrieval, got '" + method_name + "'");
+    throw UsageError("--method must be chosen, vcgan, direct, retrieval or examples, got '" + method_name + "'");
   }
   const TransferModel model = TransferModel::load(args.required("model"));
   const std::vector<std::string>& inputs = args.all("input");
@@ -67,6 +67,7 @@ int run_transfer(const Args& args) {
   } else {
     const char* how = method == TransferMethod::direct ? "directly"
                       : method == TransferMethod::retrieval ? "by retrieval"
+                      : method == TransferMethod::examples  ? "directly, corrected by the examples"
                                                             : "through the networks";
     std::printf("transferred %zu shape(s) to %s %s (%.1f ms per shape, %.2f s in all)\n", out.size(),
                 args.required("output").c_str(), how, ms_per_frame, total_s);
@@ -94,7 +95,8 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "                     the manifest's transfer_method; autodt info lists each one's error),\n"
     "                     vcgan (through the networks), direct (each target vertex takes the\n"
     "                     deformation of the source vertex its rest lies on; autodt baseline --help)\n"
-    "                     or retrieval (the target shape paired with the nearest training source shape)\n"
+    "                     retrieval (the target shape paired with the nearest training source shape)\n"
+    "                     or examples (direct, corrected by what the training pairs hold beyond it)\n"
     "  --threads N        worker threads (default: all cores)\n"
     "  --json             one JSON object: frames, output, files, ms_per_frame, seconds, method\n",
     {{"model"}, {"input", true, true}, {"output"}, {"no-root-motion", false}, {"method"}, {"threads"}, {"json", false}},

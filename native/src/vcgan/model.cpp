@@ -50,6 +50,8 @@ struct TransferModel::Impl {
   std::unique_ptr<vcgan::FeatureTransfer> networks, retrieve;  // when the model has them
   mutable std::unique_ptr<vcgan::DirectFeatureTransfer> direct;  // made with its map, once
   mutable std::once_flag direct_once;
+  mutable std::unique_ptr<vcgan::ExampleFeatureTransfer> examples;  // fitted on first use, once
+  mutable std::once_flag examples_once;
   std::unique_ptr<AcapExtractor> extractor;          // of the source proxy
   std::unique_ptr<AcapReconstructor> reconstructor;  // of the full target mesh
   // Per target proxy vertex, its source proxy vertex (direct transfer): read with the model since
@@ -76,10 +78,15 @@ struct TransferModel::Impl {
         return *direct;
       }
       case TransferMethod::retrieval:
+      case TransferMethod::examples:
         if (!retrieve)
           throw Error("model " + dir.string() + " has no retrieval table (trained before model format 8, or with "
-                      "direct.max_rank and choice.validation 0): transfer --method retrieval needs one");
-        return *retrieve;
+                      "direct.max_rank and choice.validation 0): transfer --method " + transfer_method_name(m) +
+                      " needs one");
+        if (m == TransferMethod::retrieval) return *retrieve;
+        std::call_once(examples_once,
+                       [&] { examples = std::make_unique<vcgan::ExampleFeatureTransfer>(retrieval, map_for_direct()); });
+        return *examples;
       default:
         require_networks("transfer --method vcgan");
         return *networks;
@@ -100,14 +107,16 @@ const char* transfer_method_name(TransferMethod method) {
     case TransferMethod::vcgan: return "vcgan";
     case TransferMethod::direct: return "direct";
     case TransferMethod::retrieval: return "retrieval";
+    case TransferMethod::examples: return "examples";
   }
   return "chosen";
 }
 
 TransferMethod parse_transfer_method(const std::string& name) {
-  for (TransferMethod m : {TransferMethod::chosen, TransferMethod::vcgan, TransferMethod::direct, TransferMethod::retrieval})
+  for (TransferMethod m : {TransferMethod::chosen, TransferMethod::vcgan, TransferMethod::direct, TransferMethod::retrieval,
+                           TransferMethod::examples})
     if (name == transfer_method_name(m)) return m;
-  throw UsageError("unknown transfer method '" + name + "' (choose chosen, vcgan, direct or retrieval)");
+  throw UsageError("unknown transfer method '" + name + "' (choose chosen, vcgan, direct, retrieval or examples)");
 }
 
 ModelInfo read_model_info(const fs::path& model_dir) {

@@ -381,15 +381,17 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
     m.direct_median_rank = j.value("direct_median_rank", -1.0);
     m.direct_top1 = j.value("direct_top1", -1.0);
     m.transfer_method = j.value("transfer_method", "vcgan");
-    if (m.transfer_method != "vcgan" && m.transfer_method != "direct" && (m.format_version < 8 || m.transfer_method != "retrieval"))
-      throw Impossible{"transfer_method '" + m.transfer_method + "' is not vcgan, direct or retrieval"};
+    const bool since_8 = m.transfer_method == "retrieval" || m.transfer_method == "examples";
+    if (m.transfer_method != "vcgan" && m.transfer_method != "direct" && (m.format_version < 8 || !since_8))
+      throw Impossible{"transfer_method '" + m.transfer_method + "' is not vcgan, direct, retrieval or examples"};
     // Before format 8 the fit alone chose: direct where it fit.
     m.direct_fits = m.format_version >= 8 ? j.at("direct_fits").get<bool>() : m.transfer_method == "direct";
     if (m.format_version >= 8) {
       for (const auto& p : j.at("validation_pairs")) m.validation_pairs.push_back({p.at(0).get<std::string>(), p.at(1).get<std::string>()});
       m.candidate_errors = j.at("candidate_errors").get<std::map<std::string, double>>();
       for (const auto& [name, error] : m.candidate_errors)
-        if ((name != "vcgan" && name != "direct" && name != "retrieval") || !std::isfinite(error) || error < 0)
+        if ((name != "vcgan" && name != "direct" && name != "retrieval" && name != "examples") || !std::isfinite(error) ||
+            error < 0)
           throw Impossible{"candidate_errors holds '" + name + "' of error " + std::to_string(error)};
       m.candidate_agreement = j.value("candidate_agreement", std::map<std::string, double>{});
       for (const auto& [name, agreement] : m.candidate_agreement)

@@ -582,8 +582,8 @@ void choice_stage(const ShapeSet& source, const ShapeSet& target, const HeldOutP
   }
   StageReporter rep("choice", ctx.progress, ctx.cancel);
   const TransferModel model = TransferModel::load(folder.dir());
-  std::vector<std::pair<std::string, TransferMethod>> candidates = {{"direct", TransferMethod::direct},
-                                                                    {"retrieval", TransferMethod::retrieval}};
+  std::vector<std::pair<std::string, TransferMethod>> candidates = {
+      {"direct", TransferMethod::direct}, {"retrieval", TransferMethod::retrieval}, {"examples", TransferMethod::examples}};
   if (networks) candidates.push_back({"vcgan", TransferMethod::vcgan});
   std::vector<MatrixX3d> sources, partners;
   for (const auto& [s, t] : held.pairs) {

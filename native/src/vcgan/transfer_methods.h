@@ -8,6 +8,7 @@
 
 #include <torch/torch.h>
 
+#include <Eigen/Cholesky>
 #include <vector>
 
 #include "autodt/acap/acap.h"
@@ -59,6 +60,30 @@ public:
 
 private:
   const RetrievalTable& table_;
+};
+
+// Direct transfer corrected by the examples (after Semantic Deformation Transfer, Baran et al. 2009,
+// with the pairs found by the pose correspondence instead of given): each fitted pair k of the
+// retrieval table has a correction c_k = t_k - D(s_k), what its partner's features hold beyond direct
+// transfer D of the source shape. A frame f gets D(f) + sum_k w_k c_k, the weights those of kernel
+// ridge regression on the source features (linear kernel: w = (G + lambda I)^-1 A f, A the K source
+// shapes' features as rows, G = A A^T), so that a frame the examples span takes their corrections and
+// one they do not span (or the rest, f = 0) stays with direct transfer. lambda is chosen from
+// trace(G) / K times 1e-3 .. 10 by the leave-one-out error of the corrections (closed form), and
+// is infinite (no correction) where none predicts a tenth of the held-out corrections.
+// map: per target proxy vertex its source proxy vertex. Throws autodt::Error on an empty table.
+class ExampleFeatureTransfer : public FeatureTransfer {
+public:
+  ExampleFeatureTransfer(const RetrievalTable& table, const Eigen::VectorXi& map);
+  std::vector<AcapFeatures> map(const std::vector<AcapFeatures>& source) const override;
+  double lambda() const { return lambda_; }  // relative to trace(G) / K; 0 when the corrections are off
+
+private:
+  const Eigen::VectorXi& map_;
+  Eigen::MatrixXd sources_;      // K by #V_S * 9
+  Eigen::MatrixXd corrections_;  // K by #V_T * 9
+  Eigen::LDLT<Eigen::MatrixXd> solver_;  // of G + lambda I
+  double lambda_ = 0;
 };
 
 }  // namespace autodt::vcgan

@@ -18,10 +18,14 @@ namespace autodt {
 //              (autodt/direct/direct_transfer.h), on the proxies the networks see
 //   retrieval  the target shape paired by the pose correspondence with the training source shape
 //              nearest the frame (only poses the target set holds)
-enum class TransferMethod { chosen, vcgan, direct, retrieval };
+//   examples   direct transfer corrected by the fitted pairs of the pose correspondence: what each
+//              partner holds beyond direct transfer of its source shape, weighted by how much of the
+//              frame that source shape explains (ridge regression; after Semantic Deformation
+//              Transfer, Baran et al. 2009); direct transfer where the examples explain nothing
+enum class TransferMethod { chosen, vcgan, direct, retrieval, examples };
 
-// "chosen", "vcgan", "direct", "retrieval"; parse_transfer_method throws autodt::UsageError for
-// another name.
+// "chosen", "vcgan", "direct", "retrieval", "examples"; parse_transfer_method throws
+// autodt::UsageError for another name.
 const char* transfer_method_name(TransferMethod method);
 TransferMethod parse_transfer_method(const std::string& name);
 
