@@ -182,13 +182,13 @@ class MethodChoice(unittest.TestCase):
                          ["Transfer: Networks, the least error", "Error on 5 held-out poses:",
                           "Networks 0.0108  (chosen)", "Nearest example 0.0137", "Direct 0.0314"])
 
-    def test_sets_that_share_few_poses_show_the_agreement_that_chose(self):
+    def test_a_choice_by_the_agreement_alone_shows_its_figures(self):
         info = {"transfer_method": "direct", "validation_pairs": 8, "choice_by_agreement": True,
                 "candidate_errors": {"direct": 0.165, "retrieval": 0.132, "vcgan": 0.147},
                 "candidate_agreement": {"direct": 0.47, "retrieval": 1.24, "vcgan": 1.28}}
         self.assertEqual(method_choice.choice_lines(info),
-                         ["Transfer: Direct, posed most like the source", "The sets share few poses;",
-                          "pose likeness on 8 held-out poses:", "Direct 0.47  (chosen)", "Nearest example 1.24",
+                         ["Transfer: Direct, posed most like the source",
+                          "Pose likeness on 8 held-out poses:", "Direct 0.47  (chosen)", "Nearest example 1.24",
                           "Networks 1.28"])
 
     def test_a_model_without_the_choice_says_how_its_method_was_decided(self):

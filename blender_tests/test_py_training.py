@@ -98,7 +98,7 @@ class Training(unittest.TestCase):
         # error on them, the least chosen.
         self.assertEqual(info["validation_pairs"], 2)
         errors = info["candidate_errors"]
-        self.assertEqual(set(errors), {"vcgan", "direct", "retrieval", "examples"})
+        self.assertEqual(set(errors), {"vcgan", "direct", "retrieval"})
         self.assertEqual(set(info["candidate_agreement"]), set(errors))
         judge = info["candidate_agreement"] if info["choice_by_agreement"] else errors
         self.assertEqual(info["transfer_method"], min(judge, key=judge.get))
@@ -119,7 +119,7 @@ class Training(unittest.TestCase):
         # Both ways of transferring, and a method that is neither, refused as a usage error.
         for method in ("vcgan", "direct", "retrieval", "examples"):
             self.assertEqual([len(x) for x in model.transfer(frames, method=method)], [62 * 3] * 3)
-        self.assertIn(model.info["transfer_method"], ("vcgan", "direct", "retrieval", "examples"))
+        self.assertIn(model.info["transfer_method"], ("vcgan", "direct", "retrieval"))
         with self.assertRaisesRegex(autodt.UsageError, "method"):
             model.transfer(frames, method="best")
 

@@ -102,10 +102,10 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
 
 // The answer a transfer must beat: doing nothing (the target's rest shape for every input), scored
 // like the transfers, after the least-squares rigid alignment (the paper's Table 4 protocol); through
-// the networks, directly and by retrieval. The choice measured each candidate on the 30 shapes'
-// held-out pairs (a share of 0.15: 5 pairs) and transfer uses the least by the measure that judged
-// (the bars' sets sample the same bends, so the error), bit for bit.
-TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndTheChoiceTakesTheCandidateOfLeastError) {
+// the networks, directly, by retrieval and corrected by the examples. The choice measured the first
+// three on the 30 shapes' held-out pairs (a share of 0.15: 5 pairs) and transfer uses what it chose,
+// bit for bit.
+TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndUsesTheCandidateTheChoiceChose) {
   const TransferModel m = TransferModel::load(model());
   // On the bars the direct fit holds (the tube and the bar lie along one axis and bend alike).
   EXPECT_TRUE(m.info().direct_fits);
@@ -119,22 +119,27 @@ TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndTheChoiceTakesTheCandidate
   const auto& agreement = m.info().candidate_agreement;
   ASSERT_EQ(candidates.size(), 3u);
   ASSERT_EQ(agreement.size(), 3u);
-  EXPECT_FALSE(m.info().choice_by_agreement);
   EXPECT_EQ(result_->choice_by_agreement, m.info().choice_by_agreement);
   EXPECT_EQ(result_->candidate_agreement, agreement);
-  std::string least;
+  std::string best_agreement;
   for (const auto& [name, error] : candidates) {
     EXPECT_GT(error, 0) << name;
     EXPECT_GT(agreement.at(name), 0) << name;
-    if (least.empty() || error < candidates.at(least)) least = name;
+    if (best_agreement.empty() || agreement.at(name) < agreement.at(best_agreement)) best_agreement = name;
   }
-  EXPECT_EQ(transfer_method_name(m.info().transfer_method), least);
-  EXPECT_EQ(result_->transfer_method, least);
+  // The best agreement wins alone, or the least error among the agreements chance cannot tell from
+  // it, which include the best's own.
+  const std::string chosen_name = transfer_method_name(m.info().transfer_method);
+  if (m.info().choice_by_agreement)
+    EXPECT_EQ(chosen_name, best_agreement);
+  else
+    EXPECT_LE(candidates.at(chosen_name), candidates.at(best_agreement));
+  EXPECT_EQ(result_->transfer_method, chosen_name);
   double rest = 0;
   for (size_t k = 0; k < bars_->truth.shapes.size(); ++k)
     rest += eval::shape_error(bars_->target.shapes[0], bars_->truth.shapes[k]).error_rigid / bars_->truth.shapes.size();
   std::map<std::string, double> errors;
-  for (const auto method : {TransferMethod::vcgan, TransferMethod::direct, TransferMethod::retrieval}) {
+  for (const auto method : {TransferMethod::vcgan, TransferMethod::direct, TransferMethod::retrieval, TransferMethod::examples}) {
     TransferOptions o;
     o.method = method;
     const auto out = m.transfer(bars_->test_source.shapes, o);
@@ -154,11 +159,11 @@ TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndTheChoiceTakesTheCandidate
   EXPECT_TRUE(chosen.front() == m.transfer(bars_->test_source.shapes, same).front());
 }
 
-// Partners that are the poses (the truth of test shapes) judge by the error; partners that are not
-// (the target's rest shape for every pose, as the nearest pose of a set that holds no bend would be)
-// agree with their sources far less than direct transfer's results do, so the agreement judges, and
-// a candidate that answers near the partner (retrieval, the networks on this small set) does not win
-// by it.
+// Partners that are the poses (the truth of test shapes) are trusted: the least error among the
+// candidates whose agreement chance cannot tell from the best's wins. Partners that are not (the
+// target's rest shape for every pose, as the nearest pose of a set that holds no bend would be) agree
+// with their sources far less than direct transfer's results do: the agreement alone judges, and a
+// candidate that answers near the partner does not win by it.
 TEST_F(VcganTrain, TheAgreementJudgesWhereThePartnersAreNotThePoses) {
   const TransferModel m = TransferModel::load(model());
   const std::vector<std::pair<std::string, TransferMethod>> candidates = {
@@ -173,11 +178,18 @@ TEST_F(VcganTrain, TheAgreementJudgesWhereThePartnersAreNotThePoses) {
   EXPECT_TRUE(poses.partners_judge);
   EXPECT_EQ(steps, 3 * 2 * 8 + 2 * 8 + 2);
   ASSERT_EQ(poses.candidates.size(), 3u);
-  for (const auto& [name, score] : poses.candidates) EXPECT_LE(poses.candidates.at(poses.chosen).error, score.error) << name;
+  ASSERT_FALSE(poses.tied.empty());
+  EXPECT_NE(std::find(poses.tied.begin(), poses.tied.end(), poses.chosen), poses.tied.end());
+  for (const auto& name : poses.tied) EXPECT_LE(poses.candidates.at(poses.chosen).error, poses.candidates.at(name).error) << name;
+  std::string best_agreement = "direct";
+  for (const auto& [name, score] : poses.candidates)
+    if (score.agreement < poses.candidates.at(best_agreement).agreement) best_agreement = name;
+  EXPECT_NE(std::find(poses.tied.begin(), poses.tied.end(), best_agreement), poses.tied.end());
 
   const std::vector<MatrixX3d> rest(sources.size(), bars_->target.shapes[0]);
   const vcgan::TransferChoice no_poses = vcgan::choose_transfer(m, sources, rest, candidates, 1, count, nullptr);
   EXPECT_FALSE(no_poses.partners_judge);
+  EXPECT_TRUE(no_poses.tied.empty());
   EXPECT_EQ(no_poses.chosen, "direct");
   for (const auto& [name, score] : no_poses.candidates)
     EXPECT_LE(no_poses.candidates.at("direct").agreement, score.agreement) << name;
@@ -587,7 +599,7 @@ TEST(VcganCli, BadArgumentsAreUsageErrors) {
   // An unknown --method is refused before the model is read.
   const auto method = test::run_cli("transfer --model /nonexistent/model --input x --output y --method best");
   EXPECT_EQ(method.exit_code, 2);
-  EXPECT_NE(method.err.find("--method must be chosen, vcgan, direct or retrieval"), std::string::npos) << method.err;
+  EXPECT_NE(method.err.find("--method must be chosen, vcgan, direct, retrieval or examples"), std::string::npos) << method.err;
   const auto missing = test::run_cli("transfer --model /nonexistent/model --input x --output y");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("/nonexistent/model"), std::string::npos) << missing.err;

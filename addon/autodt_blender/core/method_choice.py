@@ -12,9 +12,9 @@ def title(method):
 
 def choice_lines(info):
     """["Transfer: Networks, the least error", "Error on 5 held-out poses:", "Networks 0.0108 (chosen)", ...]
-    or, where the two sets share few poses and the choice went by how alike the results are posed to
-    their sources (the agreement; the sets' own nearest poses 1.00), those figures; for a model
-    trained without the choice, one line saying how the method was decided."""
+    or, where the choice went by how alike the results are posed to their sources alone (the
+    agreement; the sets' own nearest poses 1.00), those figures; for a model trained without the
+    choice, one line saying how the method was decided."""
     method = info.get("transfer_method", "vcgan")
     errors = info.get("candidate_errors") or {}
     if not errors:
@@ -24,7 +24,7 @@ def choice_lines(info):
     if info.get("choice_by_agreement"):
         figures = info.get("candidate_agreement") or {}
         lines = [f"Transfer: {title(method)}, posed most like the source",
-                 "The sets share few poses;", f"pose likeness on {pairs} held-out poses:"]
+                 f"Pose likeness on {pairs} held-out poses:"]
         form = "{:.2f}"
     else:
         figures = errors

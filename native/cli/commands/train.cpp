@@ -97,8 +97,8 @@ int run_train(const Args& args) {
       for (const auto& s : r.stages_run) std::printf("%-12s %8.1f s\n", s.c_str(), r.stage_seconds.at(s));
       if (!r.candidate_errors.empty()) {
         std::printf("\nchoice on %d held-out pairs, by %s:\n  %-10s %9s %9s\n", r.validation_pairs,
-                    r.choice_by_agreement ? "agreement (the partners agree with their sources too little to judge)"
-                                          : "error (the partners agree with their sources as well as the results)",
+                    r.choice_by_agreement ? "agreement (no other candidate's results agree as well with their sources)"
+                                          : "error (among the candidates whose agreement is the best up to chance)",
                     "candidate", "error", "agreement");
         for (const auto& [name, error] : r.candidate_errors) {
           const auto agreement = r.candidate_agreement.find(name);

@@ -1,6 +1,7 @@
 #include "vcgan/choice.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "autodt/core/error.h"
@@ -17,11 +18,23 @@ namespace {
 // poses; 0.47 for the robots, whose two sets are different dances (scripts/bench-quality.sh).
 constexpr double kPartnerTrust = 1.5;
 
-// Mean over i of the relative view distance of source descriptor i to result descriptor i.
-double mean_paired_distance(const std::vector<LfdDescriptor>& sources, const LfdDescriptor& source_rest,
-                            const std::vector<LfdDescriptor>& results, const LfdDescriptor& target_rest) {
-  const Eigen::MatrixXd d = relative_view_distances(sources, source_rest, results, target_rest);
-  return d.diagonal().mean();
+// Two candidates' agreements differ by more than chance when the mean of their per-pair differences
+// exceeds this many standard errors of it.
+constexpr double kAgreementStandardErrors = 2.0;
+
+// Per i, the relative view distance of source descriptor i to result descriptor i.
+Eigen::VectorXd paired_distances(const std::vector<LfdDescriptor>& sources, const LfdDescriptor& source_rest,
+                                 const std::vector<LfdDescriptor>& results, const LfdDescriptor& target_rest) {
+  return relative_view_distances(sources, source_rest, results, target_rest).diagonal();
+}
+
+// Whether the agreements a (per pair) are worse than the best's b by more than chance.
+bool clearly_worse(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const Eigen::ArrayXd d = (a - b).array();
+  const double n = static_cast<double>(d.size()), mean = d.mean();
+  if (n < 2) return mean > 0;
+  const double standard_error = std::sqrt((d - mean).square().sum() / (n - 1) / n);
+  return mean > kAgreementStandardErrors * standard_error;
 }
 
 }  // namespace
@@ -43,8 +56,9 @@ TransferChoice choose_transfer(const TransferModel& model, const std::vector<Mat
   const LfdDescriptor target_rest = descriptors({model.target_rest()}, model.target_faces()).front();
   const std::vector<LfdDescriptor> sources = descriptors(held_sources, model.source_faces());
   const double partner_distance =
-      mean_paired_distance(sources, source_rest, descriptors(partners, model.target_faces()), target_rest);
+      paired_distances(sources, source_rest, descriptors(partners, model.target_faces()), target_rest).mean();
   const double unit = std::max(partner_distance, std::numeric_limits<double>::min());
+  std::map<std::string, Eigen::VectorXd> per_pair;
 
   TransferChoice out;
   for (const auto& [name, method] : candidates) {
@@ -60,18 +74,21 @@ TransferChoice choose_transfer(const TransferModel& model, const std::vector<Mat
       step(++done, total);
     }
     score.error /= n;
-    score.agreement =
-        mean_paired_distance(sources, source_rest, descriptors(results, model.target_faces()), target_rest) / unit;
+    per_pair[name] = paired_distances(sources, source_rest, descriptors(results, model.target_faces()), target_rest) / unit;
+    score.agreement = per_pair[name].mean();
     out.candidates[name] = score;
   }
-  const auto least = [&](double CandidateScore::*measure) {
-    return std::min_element(out.candidates.begin(), out.candidates.end(), [&](const auto& a, const auto& b) {
-             return a.second.*measure < b.second.*measure;
-           })->first;
-  };
-  const std::string best_agreement = least(&CandidateScore::agreement);
+  const auto best_agreement = std::min_element(out.candidates.begin(), out.candidates.end(), [](const auto& a, const auto& b) {
+                                return a.second.agreement < b.second.agreement;
+                              })->first;
+  out.chosen = best_agreement;
   out.partners_judge = out.candidates.at(best_agreement).agreement * kPartnerTrust >= 1.0;
-  out.chosen = out.partners_judge ? least(&CandidateScore::error) : best_agreement;
+  if (!out.partners_judge) return out;
+  for (const auto& [name, score] : out.candidates) {
+    if (clearly_worse(per_pair.at(name), per_pair.at(best_agreement))) continue;
+    out.tied.push_back(name);
+    if (score.error < out.candidates.at(out.chosen).error) out.chosen = name;
+  }
   return out;
 }
 

@@ -11,12 +11,16 @@
 //              as much like its source as the partner does)
 //
 // The error is the sharper judge where the partners are the poses (sets that sample the same
-// motions), but where the two sets share no pose (two different dances, say) a partner is only the
-// nearest pose the target set holds, and the error favours whatever answers with the target's own
-// examples (retrieval) over a transfer that reproduces the source's pose. The agreement needs no
-// partner. So the partners judge when they agree with their source shapes about as well as the best
-// candidate's results do (the best agreement at least 1 / kPartnerTrust, see choice.cpp), else the
-// agreement judges. Private to autodt_vcgan; the choice stage in train.cpp records the result.
+// motions), but a partner is only the nearest pose the target set holds, and the error favours what
+// is fitted to the correspondence that chose the partners (retrieval, the networks, the examples)
+// over a transfer that reproduces the source's pose: between two different dances (the robots)
+// retrieval's error is the least, and between sets of independent gait poses (the elephant pair) the
+// networks', both far worse than direct transfer against the truth. The agreement needs no partner,
+// so it judges first: the candidate whose results agree best wins, unless others agree as well up to
+// chance (the mean of their per-pair differences within 2 standard errors of it); among those the
+// least error wins. Where even the best agreement is below 1 / 1.5 of the partners', the partners
+// are not the poses and the error is not consulted. Private to autodt_vcgan; the choice stage in
+// train.cpp records the result.
 #pragma once
 
 #include <functional>
@@ -38,7 +42,11 @@ struct CandidateScore {
 
 struct TransferChoice {
   std::map<std::string, CandidateScore> candidates;  // by candidate name
-  bool partners_judge = true;  // the error chose; false: the agreement did (the sets share no pose)
+  // Whether the partners were trusted to judge at all (false: the sets share few poses).
+  bool partners_judge = true;
+  // With trusted partners, the candidates whose agreement chance cannot tell from the best's (the
+  // best among them); the error chose among them. Empty when the partners were not trusted.
+  std::vector<std::string> tied;
   std::string chosen;
 };
 

@@ -107,8 +107,8 @@ struct Manifest {
   std::vector<std::pair<std::string, std::string>> validation_pairs;
   std::map<std::string, double> candidate_errors;
   // Each candidate's agreement with the held-out sources (vcgan/choice.h; the partners' is 1), and
-  // whether it judged (the partners agreed too little). Optional in the file (absent before the
-  // agreement: the error judged).
+  // whether it chose alone (else the error among the best agreements). Optional in the file (absent
+  // before the agreement: the error judged).
   std::map<std::string, double> candidate_agreement;
   bool choice_by_agreement = false;
   std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan, choice

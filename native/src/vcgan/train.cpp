@@ -565,6 +565,17 @@ void cyclegan_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, const Prepared
 }
 
 
+// Why the choice chose, in words for the log.
+std::string choice_reason(const TransferChoice& choice) {
+  if (!choice.partners_judge)
+    return "the partners agree with their sources far less than the best results do (the sets share few poses): the "
+           "agreement judges";
+  if (choice.tied.size() < 2) return "the best agreement by more than chance: the agreement judges";
+  std::string names;
+  for (const auto& name : choice.tied) names += (names.empty() ? "" : ", ") + name;
+  return "the agreements of " + names + " differ by no more than chance: the least error among them";
+}
+
 // The choice by measured figures (vcgan/choice.h): each candidate the model has (direct transfer,
 // retrieval, the networks when trained) transfers the held-out source shapes one by one, at full
 // resolution as a user's frames are, through TransferModel, so that what is measured is what transfer
@@ -582,8 +593,10 @@ void choice_stage(const ShapeSet& source, const ShapeSet& target, const HeldOutP
   }
   StageReporter rep("choice", ctx.progress, ctx.cancel);
   const TransferModel model = TransferModel::load(folder.dir());
-  std::vector<std::pair<std::string, TransferMethod>> candidates = {
-      {"direct", TransferMethod::direct}, {"retrieval", TransferMethod::retrieval}, {"examples", TransferMethod::examples}};
+  // Not the examples' transfer (transfer --method examples): fitted to the partners, it wins their
+  // error on the builds and cat -> lion and loses against the truth on every pair (README).
+  std::vector<std::pair<std::string, TransferMethod>> candidates = {{"direct", TransferMethod::direct},
+                                                                    {"retrieval", TransferMethod::retrieval}};
   if (networks) candidates.push_back({"vcgan", TransferMethod::vcgan});
   std::vector<MatrixX3d> sources, partners;
   for (const auto& [s, t] : held.pairs) {
@@ -606,12 +619,8 @@ void choice_stage(const ShapeSet& source, const ShapeSet& target, const HeldOutP
   }
   rep.message("choice on " + std::to_string(held.pairs.size()) + " held-out pairs (mean rigid error against each " +
               "source shape's partner; agreement of the results' views with the sources', the partners' 1): " +
-              table + "; " +
-              (choice.partners_judge ? "the error judges"
-                                     : "the partners agree with their sources far less than the best results do (the "
-                                       "sets share few poses): the agreement judges") +
-              "; transfer uses " + choice.chosen);
-  m.choice_by_agreement = !choice.partners_judge;
+              table + "; " + choice_reason(choice) + "; transfer uses " + choice.chosen);
+  m.choice_by_agreement = choice.tied.size() < 2;
   m.transfer_method = choice.chosen;
   values["pairs"] = static_cast<double>(held.pairs.size());
   values["by_agreement"] = m.choice_by_agreement ? 1 : 0;

@@ -51,8 +51,9 @@ struct ModelInfo {
   TransferMethod transfer_method = TransferMethod::vcgan;
   std::map<std::string, double> candidate_errors;
   // Each candidate's agreement of its results with their sources (the partners' 1: the units of
-  // vcgan/choice.h), and whether it chose: the partners agreed too little to judge (sets that share
-  // few poses). Empty and false for a model without it.
+  // vcgan/choice.h), and whether it chose alone (no other candidate agreed as well up to chance, or
+  // the partners agreed too little to judge); false: the least error among the best agreements.
+  // Empty and false for a model without it.
   std::map<std::string, double> candidate_agreement;
   bool choice_by_agreement = false;
   int validation_pairs = 0;

@@ -38,7 +38,7 @@ struct TrainResult {
   bool networks_left_out = false;
   // What transfer uses by default ("vcgan", "direct" or "retrieval"), and the choice by error behind
   // it (choice.validation): each candidate's mean rigid error on the held-out pairs and its agreement
-  // (see ModelInfo), and whether the agreement chose; empty and false without.
+  // (see ModelInfo), and whether the agreement chose alone; empty and false without.
   std::string transfer_method;
   std::map<std::string, double> candidate_errors;
   std::map<std::string, double> candidate_agreement;
