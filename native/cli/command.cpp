@@ -1,6 +1,7 @@
 #include "command.h"
 
 #include <climits>
+#include <map>
 
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
@@ -120,6 +121,22 @@ Args parse_args(const CommandSpec& spec, const std::vector<std::string>& argv) {
 
 int thread_count(const Args& args) {
   return resolve_thread_count(static_cast<int>(args.get_int("threads", 0, 1, kMaxThreads)));
+}
+
+std::vector<std::string> obj_output_names(const std::vector<std::filesystem::path>& paths,
+                                          const std::vector<std::string>& names) {
+  std::map<std::string, std::size_t> first;
+  std::vector<std::string> out;
+  const auto input = [&](std::size_t k) { return k < paths.size() ? paths[k].string() : names[k]; };
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    out.push_back(std::filesystem::path(names[k]).stem().string() + ".obj");
+    const auto [it, fresh] = first.emplace(out.back(), k);
+    if (!fresh) {
+      throw UsageError("inputs " + input(it->second) + " and " + input(k) + " would both be written as " + out.back() +
+                       " (rename one, or transfer them in two runs)");
+    }
+  }
+  return out;
 }
 
 }  // namespace autodt::cli

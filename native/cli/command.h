@@ -6,6 +6,7 @@
 #pragma once
 
 #include <climits>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <optional>
@@ -61,6 +62,13 @@ Args parse_args(const CommandSpec& spec, const std::vector<std::string>& argv);
 // The number of worker threads for `--threads N` (default: all cores); also applied to libtorch and
 // OpenMP where they are used.
 int thread_count(const Args& args);
+
+// The file each input shape's result is written as: its name with the extension .obj, one per
+// input, in order. Throws autodt::UsageError naming both inputs when two would be written as one file
+// (a/001.obj and b/001.obj, or 001.ply beside 001.obj), before any work is done.
+//   paths  the inputs' paths (for the message; may be empty), names  their file names
+std::vector<std::string> obj_output_names(const std::vector<std::filesystem::path>& paths,
+                                          const std::vector<std::string>& names);
 
 }  // namespace autodt::cli
 

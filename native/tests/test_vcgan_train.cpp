@@ -536,6 +536,38 @@ TEST_F(VcganTrain, CliTransferWritesOneObjPerInputWithTheSameNames) {
   }
 }
 
+// Two inputs that would be written as one file (issue 25: one result was silently overwritten) are
+// refused before any work, naming both, and nothing is written; so are 001.off beside 001.obj.
+TEST_F(VcganTrain, CliTransferRefusesInputsThatWouldShareAnOutputFile) {
+  test::TempDir dir;
+  const fs::path a = dir / "a" / "001.obj", b = dir / "b" / "001.obj";
+  fs::create_directories(a.parent_path());
+  fs::create_directories(b.parent_path());
+  fs::copy_file(bars_->dir / "bars" / "source_test" / "001.obj", a);
+  fs::copy_file(bars_->dir / "bars" / "source_test" / "002.obj", b);
+  const auto r = test::run_cli("transfer --json --model '" + model().string() + "' --input '" + a.string() +
+                               "' --input '" + b.string() + "' --output '" + (dir / "o").string() + "'");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(a.string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(b.string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("would both be written as 001.obj"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+  EXPECT_FALSE(fs::exists(dir / "o"));
+  // The same in a folder: 001.obj and 001.off, through the baselines too.
+  const Mesh third = read_mesh(bars_->dir / "bars" / "source_test" / "003.obj");
+  {
+    std::ofstream off(dir / "a" / "001.off");
+    off << "OFF\n" << third.V.rows() << " " << third.F.rows() << " 0\n";
+    for (Eigen::Index v = 0; v < third.V.rows(); ++v) off << third.V(v, 0) << " " << third.V(v, 1) << " " << third.V(v, 2) << "\n";
+    for (Eigen::Index f = 0; f < third.F.rows(); ++f) off << "3 " << third.F(f, 0) << " " << third.F(f, 1) << " " << third.F(f, 2) << "\n";
+  }
+  const auto folder = test::run_cli("baseline rest-pose --target '" + (bars_->dir / "bars" / "target_train").string() +
+                                    "' --input '" + (dir / "a").string() + "' --output '" + (dir / "o").string() + "'");
+  EXPECT_EQ(folder.exit_code, 2) << folder.err;
+  EXPECT_NE(folder.err.find("would both be written as 001.obj"), std::string::npos) << folder.err;
+  EXPECT_FALSE(fs::exists(dir / "o"));
+}
+
 // The floor: the truth through the target VAE is nearer the truth than doing nothing, and nearer
 // than the transfer can be on average (a perfect latent mapping could only reach this).
 TEST_F(VcganTrain, AutoencodeGivesTheFloorOfAnyLatentMapping) {

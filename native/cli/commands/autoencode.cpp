@@ -30,13 +30,13 @@ int run_autoencode(const Args& args) {
                 (set.vertex_count() == rest_vertices ? " but another face list" : "") + ": not the model's " + side_name +
                 " mesh (" + std::to_string(rest_vertices) + " vertices; --side picks the character)");
   }
+  const std::vector<std::string> names = obj_output_names(set.paths, set.names);
   const std::vector<MatrixX3d> out = model.autoencode(set.shapes, side, thread_count(args));
   StagedDirectory staged(output);
   std::vector<std::string> written;
   for (size_t k = 0; k < out.size(); ++k) {
-    const std::string name = fs::path(set.names[k]).replace_extension(".obj").string();
-    write_obj(staged.file(name), out[k], faces);
-    written.push_back(name);
+    write_obj(staged.file(names[k]), out[k], faces);
+    written.push_back(names[k]);
   }
   staged.commit();
   if (args.has("json")) {

@@ -21,8 +21,6 @@ namespace fs = std::filesystem;
 namespace autodt::cli {
 namespace {
 
-std::string output_name(const std::string& input_name) { return fs::path(input_name).stem().string() + ".obj"; }
-
 int run_baseline(const Args& args) {
   const std::string method = args.positional[0];
   if (method != "nearest-lfd" && method != "pca" && method != "rest-pose" && method != "direct")
@@ -39,6 +37,7 @@ int run_baseline(const Args& args) {
   const std::string output = args.required("output");
   const ShapeSet target = load_shape_set(target_path, ShapeSetOptions{needs_source ? 2 : 1});
   const ShapeSet input = load_shape_set(input_path, ShapeSetOptions{1});
+  const std::vector<std::string> output_names = obj_output_names(input.paths, input.names);
 
   // Ctrl-C cancels at the next shape; the staged output is then discarded, leaving DIR as it was.
   const ScopedInterrupt interrupt;
@@ -47,9 +46,9 @@ int run_baseline(const Args& args) {
   nlohmann::json results = nlohmann::json::array();
   nlohmann::json fit_json;  // direct: how well it fits the pair (autodt/direct/direct_transfer.h)
   if (method == "rest-pose") {
-    for (const auto& name : input.names) {
-      write_obj(staged.file(output_name(name)), target.shapes.front(), target.F);
-      results.push_back({{"input", name}, {"output", output_name(name)}});
+    for (std::size_t i = 0; i < input.names.size(); ++i) {
+      write_obj(staged.file(output_names[i]), target.shapes.front(), target.F);
+      results.push_back({{"input", input.names[i]}, {"output", output_names[i]}});
     }
   } else if (method == "nearest-lfd") {
     ProgressDisplay display(false, isatty(STDERR_FILENO) != 0, false);
@@ -59,9 +58,9 @@ int run_baseline(const Args& args) {
     std::vector<int> distances;
     const auto chosen = eval::nearest_lfd(input_lfd, target_lfd, &distances, threads, &cancel);
     for (std::size_t i = 0; i < chosen.size(); ++i) {
-      write_obj(staged.file(output_name(input.names[i])), target.shapes[chosen[i]], target.F);
+      write_obj(staged.file(output_names[i]), target.shapes[chosen[i]], target.F);
       results.push_back({{"input", input.names[i]},
-                         {"output", output_name(input.names[i])},
+                         {"output", output_names[i]},
                          {"chosen", target.names[chosen[i]]},
                          {"lfd", distances[i]}});
     }
@@ -77,8 +76,8 @@ int run_baseline(const Args& args) {
       const DirectFit fit = direct_fit(direct, source.shapes, target.shapes, threads, &cancel);
       const std::vector<MatrixX3d> out = direct.transfer(input.shapes, threads, &cancel);
       for (int i = 0; i < input.size(); ++i) {
-        write_obj(staged.file(output_name(input.names[i])), out[i], target.F);
-        results.push_back({{"input", input.names[i]}, {"output", output_name(input.names[i])}});
+        write_obj(staged.file(output_names[i]), out[i], target.F);
+        results.push_back({{"input", input.names[i]}, {"output", output_names[i]}});
       }
       fit_json = {{"median_rank", fit.median_rank}, {"top1", fit.top1}, {"target_shapes", fit.target_shapes}};
       if (!args.has("json"))
@@ -91,8 +90,8 @@ int run_baseline(const Args& args) {
       const eval::PcaTransfer pca(source, target, components, threads);
       for (int i = 0; i < input.size(); ++i) {
         cancel.throw_if_cancelled();
-        write_obj(staged.file(output_name(input.names[i])), pca.transfer(input.shapes[i]), target.F);
-        results.push_back({{"input", input.names[i]}, {"output", output_name(input.names[i])}});
+        write_obj(staged.file(output_names[i]), pca.transfer(input.shapes[i]), target.F);
+        results.push_back({{"input", input.names[i]}, {"output", output_names[i]}});
       }
       if (!args.has("json"))
         std::printf("pca: %d weights copied (source set %d directions, target set %d)\n", pca.components(),

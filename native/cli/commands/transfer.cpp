@@ -35,6 +35,7 @@ int run_transfer(const Args& args) {
     std::vector<fs::path> files(inputs.begin(), inputs.end());
     set = load_shape_set(files, ShapeSetOptions{1});
   }
+  const std::vector<std::string> names = obj_output_names(set.paths, set.names);
   const std::string where = inputs.size() == 1 ? inputs[0] : set.paths.front().string();
   if (set.vertex_count() != model.info().source_vertices) {
     throw Error("input " + where + " has " + std::to_string(set.vertex_count()) + " vertices, but the model's source mesh has " +
@@ -53,9 +54,8 @@ int run_transfer(const Args& args) {
   StagedDirectory staged(args.required("output"));
   std::vector<std::string> written;
   for (size_t k = 0; k < out.size(); ++k) {
-    const std::string name = fs::path(set.names[k]).replace_extension(".obj").string();
-    write_obj(staged.file(name), out[k], model.target_faces());
-    written.push_back(name);
+    write_obj(staged.file(names[k]), out[k], model.target_faces());
+    written.push_back(names[k]);
   }
   staged.commit();
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
