@@ -79,7 +79,7 @@ printf '%s\n' "------------|--------------|--------|------------------|---------
 walk_rows=0
 choice_table="$out/choice-table.txt"
 printf '%-11s | %-10s | %14s | %9s | %17s | %s\n' pair candidate "held-out error" agreement "truth rigid error" chosen >"$choice_table"
-printf '%s\n' "------------|------------|----------------|-------------------|-------" >>"$choice_table"
+printf '%s\n' "------------|------------|----------------|-----------|-------------------|-------" >>"$choice_table"
 declare -A truth_rigid  # "pair method" -> the table's rigid mean error
 
 # baseline METHOD SOURCE_TRAIN TARGET_TRAIN INPUT OUTPUT LOG: one baseline's predictions for INPUT.
