@@ -377,52 +377,71 @@ TEST(VcganNetworks, SimNetFitsASyntheticDistance) {
   std::printf("SimNet relative error %.4f\n", rel);
 }
 
-// The examples' transfer (direct transfer corrected by the fitted pairs), on features of 30 vertices
-// with the identity as direct transfer's map.
+// The examples' transfer (direct transfer corrected by the fitted pairs), on features of 300
+// vertices with the identity as direct transfer's map and a rest of two clusters far apart (two
+// regions of 150 vertices).
 struct ExampleTable {
+  static constexpr int kVertices = 300;
   RetrievalTable table;
-  Eigen::VectorXi identity = Eigen::VectorXi::LinSpaced(30, 0, 29);
-  AcapFeatures random_shape(unsigned seed) const {
+  Eigen::VectorXi identity = Eigen::VectorXi::LinSpaced(kVertices, 0, kVertices - 1);
+  MatrixX3d rest = MatrixX3d::Random(kVertices, 3);
+  ExampleTable() { rest.bottomRows(kVertices / 2).col(0).array() += 10; }
+  static AcapFeatures random_shape(unsigned seed) {
     std::srand(seed);
-    return AcapFeatures::Random(30, 9);
+    return AcapFeatures::Random(kVertices, 9);
+  }
+};
+
+// Poses of three parameters (as a gait's phase and amplitude are): every shape a blend of three
+// basis deformations.
+struct ThreeParameterPoses {
+  AcapFeatures basis[3] = {ExampleTable::random_shape(1), ExampleTable::random_shape(2), ExampleTable::random_shape(3)};
+  ThreeParameterPoses() { std::srand(4); }
+  AcapFeatures next() {
+    const Eigen::Vector3d a = Eigen::Vector3d::Random();
+    return a[0] * basis[0] + a[1] * basis[1] + a[2] * basis[2];
   }
 };
 
 TEST(ExampleTransfer, CorrectionsThatFollowTheSourceAreLearnedAndTheRestStaysDirect) {
   ExampleTable t;
-  // Poses of three parameters (as a gait's phase and amplitude are): every shape a blend of three
-  // basis deformations; each partner holds twice what direct transfer makes of its source shape.
-  const AcapFeatures basis[3] = {t.random_shape(1), t.random_shape(2), t.random_shape(3)};
-  std::srand(4);
-  const auto blend = [&] {
-    const Eigen::Vector3d a = Eigen::Vector3d::Random();
-    return AcapFeatures(a[0] * basis[0] + a[1] * basis[1] + a[2] * basis[2]);
-  };
+  ThreeParameterPoses poses;
+  // Each partner holds twice what direct transfer makes of its source shape: the correction is D(s).
   for (unsigned k = 0; k < 12; ++k) {
-    t.table.source.push_back(blend());
+    t.table.source.push_back(poses.next());
     t.table.target.push_back(2 * t.table.source.back());
   }
-  const ExampleFeatureTransfer examples(t.table, t.identity);
-  EXPECT_GT(examples.lambda(), 0);
-  // A new pose of the same parameters.
-  const AcapFeatures frame = blend();
+  const ExampleFeatureTransfer examples(t.table, t.identity, t.rest);
+  EXPECT_EQ(examples.corrected_share(), 1.0);
+  const AcapFeatures frame = poses.next();  // a new pose of the same parameters
   const AcapFeatures out = examples.map({frame}).front();
   EXPECT_LT((out - 2 * frame).norm(), 0.05 * (2 * frame).norm());
   // The rest (no deformation) stays the rest.
-  EXPECT_EQ(examples.map({AcapFeatures::Zero(30, 9)}).front(), AcapFeatures::Zero(30, 9));
+  EXPECT_EQ(examples.map({AcapFeatures::Zero(ExampleTable::kVertices, 9)}).front(),
+            AcapFeatures::Zero(ExampleTable::kVertices, 9));
 }
 
-TEST(ExampleTransfer, CorrectionsThatOweNothingToTheSourceAreLeftOut) {
+TEST(ExampleTransfer, ARegionWhoseCorrectionsOweNothingToTheSourceStaysDirect) {
   ExampleTable t;
+  ThreeParameterPoses poses;
+  // The first cluster's partners hold twice the source's deformation, the second's the source's
+  // plus noise (as a partner's mismatch with its source shape would be).
   for (unsigned k = 0; k < 12; ++k) {
-    t.table.source.push_back(t.random_shape(k + 1));
-    t.table.target.push_back(t.table.source.back() + t.random_shape(100 + k));  // a correction of noise
+    const AcapFeatures s = poses.next();
+    AcapFeatures partner = s + ExampleTable::random_shape(100 + k);
+    partner.topRows(ExampleTable::kVertices / 2) = 2 * s.topRows(ExampleTable::kVertices / 2);
+    t.table.source.push_back(s);
+    t.table.target.push_back(partner);
   }
-  const ExampleFeatureTransfer examples(t.table, t.identity);
-  EXPECT_EQ(examples.lambda(), 0);
-  const AcapFeatures frame = t.random_shape(50);
-  EXPECT_EQ(examples.map({frame}).front(), frame);  // direct transfer itself
-  EXPECT_THROW(ExampleFeatureTransfer(RetrievalTable{}, t.identity), Error);
+  const ExampleFeatureTransfer examples(t.table, t.identity, t.rest);
+  EXPECT_EQ(examples.corrected_share(), 0.5);
+  const AcapFeatures frame = poses.next();
+  const AcapFeatures out = examples.map({frame}).front();
+  const int half = ExampleTable::kVertices / 2;
+  EXPECT_EQ(out.bottomRows(half), frame.bottomRows(half));  // direct transfer itself
+  EXPECT_LT((out.topRows(half) - 2 * frame.topRows(half)).norm(), 0.05 * (2 * frame.topRows(half)).norm());
+  EXPECT_THROW(ExampleFeatureTransfer(RetrievalTable{}, t.identity, t.rest), Error);
+  EXPECT_THROW(ExampleFeatureTransfer(t.table, t.identity, t.rest.topRows(10)), Error);
 }
 
 }  // namespace

@@ -85,7 +85,10 @@ struct TransferModel::Impl {
                       " needs one");
         if (m == TransferMethod::retrieval) return *retrieve;
         std::call_once(examples_once,
-                       [&] { examples = std::make_unique<vcgan::ExampleFeatureTransfer>(retrieval, map_for_direct()); });
+                       [&] {
+                         examples = std::make_unique<vcgan::ExampleFeatureTransfer>(
+                             retrieval, map_for_direct(), proxy_shape(target_proxy, target_rest.V));
+                       });
         return *examples;
       default:
         require_networks("transfer --method vcgan");

@@ -47,12 +47,37 @@ namespace {
 // A shape's features as one row (AcapFeatures are row-major: the 9 channels of a vertex together).
 Eigen::Map<const Eigen::RowVectorXd> flat(const AcapFeatures& f) { return {f.data(), f.size()}; }
 
+// Ridge weights relative to trace(G) / K.
+constexpr double kRelativeLambdas[] = {1e-3, 1e-2, 1e-1, 1.0, 10.0};
+
+// Regions of about kRegionVertices vertices, at least 1: farthest-point seeds on the rest, each
+// vertex in the region of its nearest seed.
+constexpr Eigen::Index kRegionVertices = 150;
+
+Eigen::VectorXi rest_regions(const MatrixX3d& rest) {
+  const Eigen::Index n = rest.rows(), count = std::max<Eigen::Index>(1, n / kRegionVertices);
+  Eigen::VectorXi region = Eigen::VectorXi::Zero(n);
+  Eigen::VectorXd nearest = (rest.rowwise() - rest.row(0)).rowwise().squaredNorm();
+  for (Eigen::Index r = 1; r < count; ++r) {
+    Eigen::Index seed;
+    nearest.maxCoeff(&seed);
+    const Eigen::VectorXd d = (rest.rowwise() - rest.row(seed)).rowwise().squaredNorm();
+    for (Eigen::Index v = 0; v < n; ++v)
+      if (d[v] < nearest[v]) nearest[v] = d[v], region[v] = static_cast<int>(r);
+  }
+  return region;
+}
+
 }  // namespace
 
-ExampleFeatureTransfer::ExampleFeatureTransfer(const RetrievalTable& table, const Eigen::VectorXi& map) : map_(map) {
+ExampleFeatureTransfer::ExampleFeatureTransfer(const RetrievalTable& table, const Eigen::VectorXi& map,
+                                               const MatrixX3d& target_rest)
+    : map_(map) {
   const Eigen::Index k = static_cast<Eigen::Index>(table.source.size());
   if (k == 0 || table.target.size() != table.source.size())
     throw Error("the examples' transfer needs the model's retrieval table of fitted pairs");
+  const Eigen::Index vt = table.target.front().rows();
+  if (target_rest.rows() != vt) throw Error("the examples' transfer: the target rest has another vertex count");
   sources_.resize(k, table.source.front().size());
   corrections_.resize(k, table.target.front().size());
   for (Eigen::Index i = 0; i < k; ++i) {
@@ -62,35 +87,59 @@ ExampleFeatureTransfer::ExampleFeatureTransfer(const RetrievalTable& table, cons
   }
   const Eigen::MatrixXd G = sources_ * sources_.transpose();
   const double unit = std::max(G.trace() / static_cast<double>(k), 1e-300);
-  const Eigen::MatrixXd CC = corrections_ * corrections_.transpose();  // K by K: all the residuals need
-  // Leave-one-out: with H = G (G + lambda I)^-1 the fitted corrections are H C and the held-out
-  // residual of pair i is ((I - H) C)_i / (1 - H_ii); its squared norm from CC without forming C again.
-  // No correction at all, less a tenth: a correction must predict at least that share of what the
-  // held-out pairs need, or chance agreement of a few pairs would switch noise on.
-  double best_error = 0.9 * CC.trace();
-  for (const double relative : {1e-3, 1e-2, 1e-1, 1.0, 10.0}) {
-    const Eigen::MatrixXd H = G * (G + relative * unit * Eigen::MatrixXd::Identity(k, k)).ldlt().solve(
-                                      Eigen::MatrixXd::Identity(k, k));
-    const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(k, k) - H;  // residuals = R C
-    const Eigen::MatrixXd RCC = R * CC * R.transpose();
-    double error = 0;
-    for (Eigen::Index i = 0; i < k; ++i) error += RCC(i, i) / std::pow(std::max(1 - H(i, i), 1e-6), 2);
-    if (error < best_error) best_error = error, lambda_ = relative;
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(k, k);
+  // Per region, the corrections' Gram matrix C_r C_r^T over its vertices' columns.
+  region_ = rest_regions(target_rest);
+  const int regions = region_.maxCoeff() + 1;
+  std::vector<Eigen::MatrixXd> CC(static_cast<size_t>(regions), Eigen::MatrixXd::Zero(k, k));
+  for (Eigen::Index v = 0; v < vt; ++v) {
+    const auto c = corrections_.middleCols(9 * v, 9);
+    CC[static_cast<size_t>(region_[v])].noalias() += c * c.transpose();
   }
-  if (lambda_ > 0) solver_.compute(G + lambda_ * unit * Eigen::MatrixXd::Identity(k, k));
+  // Leave-one-out per region: with H = G (G + lambda I)^-1 the fitted corrections are H C and the
+  // held-out residual of pair i is ((I - H) C)_i / (1 - H_ii). No correction at all, less a tenth,
+  // is the bar: a correction must predict at least that share of what the held-out pairs need, or
+  // chance agreement of a few pairs would switch noise on.
+  std::vector<double> best(static_cast<size_t>(regions));
+  region_lambda_.assign(static_cast<size_t>(regions), -1);
+  for (int r = 0; r < regions; ++r) best[static_cast<size_t>(r)] = 0.9 * CC[static_cast<size_t>(r)].trace();
+  for (const double relative : kRelativeLambdas) {
+    const Eigen::MatrixXd H = G * (G + relative * unit * I).ldlt().solve(I);
+    const Eigen::MatrixXd R = I - H;
+    for (int r = 0; r < regions; ++r) {
+      const Eigen::MatrixXd RCC = R * CC[static_cast<size_t>(r)] * R.transpose();
+      double error = 0;
+      for (Eigen::Index i = 0; i < k; ++i) error += RCC(i, i) / std::pow(std::max(1 - H(i, i), 1e-6), 2);
+      if (error < best[static_cast<size_t>(r)]) {
+        best[static_cast<size_t>(r)] = error;
+        region_lambda_[static_cast<size_t>(r)] = static_cast<int>(lambdas_.size());
+      }
+    }
+    lambdas_.push_back(relative);
+    solvers_.emplace_back(G + relative * unit * I);
+  }
+}
+
+double ExampleFeatureTransfer::corrected_share() const {
+  Eigen::Index corrected = 0;
+  for (Eigen::Index v = 0; v < region_.size(); ++v) corrected += region_lambda_[static_cast<size_t>(region_[v])] >= 0;
+  return static_cast<double>(corrected) / static_cast<double>(std::max<Eigen::Index>(1, region_.size()));
 }
 
 std::vector<AcapFeatures> ExampleFeatureTransfer::map(const std::vector<AcapFeatures>& source) const {
   std::vector<AcapFeatures> out;
   out.reserve(source.size());
   for (const auto& f : source) {
-    AcapFeatures direct = pull_features(map_, f);
-    if (lambda_ > 0) {
-      const Eigen::VectorXd w = solver_.solve(sources_ * flat(f).transpose());
-      const Eigen::RowVectorXd correction = w.transpose() * corrections_;
-      direct += Eigen::Map<const AcapFeatures>(correction.data(), direct.rows(), 9);
+    AcapFeatures result = pull_features(map_, f);
+    const Eigen::VectorXd a = sources_ * flat(f).transpose();
+    std::vector<Eigen::VectorXd> weights(solvers_.size());
+    for (Eigen::Index v = 0; v < region_.size(); ++v) {
+      const int j = region_lambda_[static_cast<size_t>(region_[v])];
+      if (j < 0) continue;
+      if (weights[static_cast<size_t>(j)].size() == 0) weights[static_cast<size_t>(j)] = solvers_[static_cast<size_t>(j)].solve(a);
+      result.row(v) += weights[static_cast<size_t>(j)].transpose() * corrections_.middleCols(9 * v, 9);
     }
-    out.push_back(std::move(direct));
+    out.push_back(std::move(result));
   }
   return out;
 }

@@ -68,22 +68,29 @@ private:
 // transfer D of the source shape. A frame f gets D(f) + sum_k w_k c_k, the weights those of kernel
 // ridge regression on the source features (linear kernel: w = (G + lambda I)^-1 A f, A the K source
 // shapes' features as rows, G = A A^T), so that a frame the examples span takes their corrections and
-// one they do not span (or the rest, f = 0) stays with direct transfer. lambda is chosen from
-// trace(G) / K times 1e-3 .. 10 by the leave-one-out error of the corrections (closed form), and
-// is infinite (no correction) where none predicts a tenth of the held-out corrections.
-// map: per target proxy vertex its source proxy vertex. Throws autodt::Error on an empty table.
+// one they do not span (or the rest, f = 0) stays with direct transfer. Per region of the target
+// (about 150 vertices each, farthest-point seeds on its rest), lambda is chosen from trace(G) / K
+// times 1e-3 .. 10 by the leave-one-out error of that region's corrections (closed form), and the
+// region keeps direct transfer where no lambda predicts a tenth of its held-out corrections: a part
+// the source lacks (a trunk swinging with the gait) is corrected, a part where the corrections are
+// only each partner's mismatch with its source is not.
+//   map  per target proxy vertex its source proxy vertex; target_rest  the target proxy's rest
+// Throws autodt::Error on an empty table or a rest of another vertex count.
 class ExampleFeatureTransfer : public FeatureTransfer {
 public:
-  ExampleFeatureTransfer(const RetrievalTable& table, const Eigen::VectorXi& map);
+  ExampleFeatureTransfer(const RetrievalTable& table, const Eigen::VectorXi& map, const MatrixX3d& target_rest);
   std::vector<AcapFeatures> map(const std::vector<AcapFeatures>& source) const override;
-  double lambda() const { return lambda_; }  // relative to trace(G) / K; 0 when the corrections are off
+  // The share of target vertices whose region is corrected (0: direct transfer itself).
+  double corrected_share() const;
 
 private:
   const Eigen::VectorXi& map_;
   Eigen::MatrixXd sources_;      // K by #V_S * 9
   Eigen::MatrixXd corrections_;  // K by #V_T * 9
-  Eigen::LDLT<Eigen::MatrixXd> solver_;  // of G + lambda I
-  double lambda_ = 0;
+  Eigen::VectorXi region_;       // per target vertex
+  std::vector<int> region_lambda_;  // per region, an index into lambdas_; -1: not corrected
+  std::vector<double> lambdas_;
+  std::vector<Eigen::LDLT<Eigen::MatrixXd>> solvers_;  // of G + lambda I, per lambda
 };
 
 }  // namespace autodt::vcgan
