@@ -14,7 +14,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "addon"))
 
 from autodt_blender import progress_text  # noqa: E402
-from autodt_blender.core import cache, job_folder, method_choice, npy, point_caches, shapes, worker_process  # noqa: E402
+from autodt_blender.core import (cache, deformers, frame_reading, job_folder, method_choice, next_step, npy,  # noqa: E402
+                                 point_caches, pose_check, shapes, timings, worker_process)
 from autodt_blender.core.window_progress import WindowProgress  # noqa: E402
 
 
@@ -135,6 +136,23 @@ class Progress(unittest.TestCase):
         # The choice after it takes seconds: nothing is added for it.
         self.assertEqual(progress_text.status_bar_line(s), "AutoDT training: stage 5 of 6, 50%, 12 s left")
 
+    def test_a_lower_bound_of_seconds_says_estimating(self):
+        # At 73% of a stage whose later stages were not timed, "At least 0 s left" said nothing.
+        s = worker_process.JobStatus()
+        s.apply(progress("vae_source", 73, 100, 2.0))
+        self.assertEqual(progress_text.time_left_text(s), "Estimating the time left")
+        self.assertEqual(progress_text.status_bar_line(s), "AutoDT training: stage 2 of 6, 73%")
+        s.apply(progress("vae_source", 74, 100, 45.0))
+        self.assertEqual(progress_text.time_left_text(s), "At least 45 s left")
+
+    def test_losses_and_notes_in_plain_words(self):
+        self.assertEqual(progress_text.loss_title("kl"), "Spread of the poses")
+        self.assertEqual(progress_text.loss_title("recon"), "Shape error")
+        self.assertEqual(progress_text.plain_note("the source set has 12 shapes (< 40): added 28 blends of shapes "
+                                                  "with their nearest neighbour in feature space"),
+                         "the source set has 12 shapes (< 40): added 28 in-between poses (each shape blended with "
+                         "the one most like it)")
+
     def test_overall_percent_counts_the_finished_stages(self):
         s = worker_process.JobStatus()
         self.assertEqual(progress_text.overall_percent(s), 0)
@@ -221,6 +239,33 @@ class WorkerProcess(unittest.TestCase):
         self.assertLess(time.monotonic() - started, worker_process.CANCEL_GRACE_S + 1.5)
         self.assertFalse(os.path.exists(j.folder))
 
+    def test_a_job_folder_written_in_the_jobs_thread(self):
+        # The worker starts once `prepare` has written the job folder; a Cancel meanwhile starts none.
+        folder = tempfile.mkdtemp(prefix="autodt-job-")
+        model = os.path.join(folder, "m")
+        gate = __import__("threading").Event()
+
+        def prepare():
+            gate.wait(10)
+            job_folder.write_job(folder, data("source set", 2), data("target set", 2), model, {})
+        script = "import json, sys; print(json.dumps({'event': 'done', 'result': {}}))"
+        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], prepare=prepare, model_dir=model)
+        self.assertIsNone(j.process)
+        self.assertEqual(j.poll().state, "running")
+        gate.set()
+        self.assertEqual(j.wait(timeout=30).state, "done")
+        self.assertEqual(j.model_dir, model)
+
+        folder = tempfile.mkdtemp(prefix="autodt-job-")
+        gate.clear()
+        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], model_dir=model,
+                                    prepare=lambda: gate.wait(10))
+        j.cancel()
+        gate.set()
+        self.assertEqual(j.wait(timeout=30).state, "cancelled")
+        self.assertIsNone(j.process)
+        self.assertFalse(os.path.exists(folder))
+
     def test_kill_stops_at_once(self):
         j = self.job("import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); time.sleep(60)")
         time.sleep(0.2)
@@ -271,8 +316,143 @@ class ModelKeys(unittest.TestCase):
         self.assertNotEqual(key, cache.model_key(src, tgt, {"preset": "fast", "seed": 1}))
         self.assertNotEqual(key, cache.model_key(data("s", 3, offset=0.5), tgt, {"preset": "fast", "seed": 0}))
         self.assertNotEqual(key, cache.model_key(tgt, src, {"preset": "fast", "seed": 0}))
-        folder = cache.model_folder("/m", "Tube", "Bar (copy)", key)
-        self.assertEqual(folder, f"/m/Tube-to-Bar_copy-{key[:12]}")
+        folder = cache.model_folder("/m", "Tube", "Bar (copy)", "fast", key)
+        self.assertEqual(folder, f"/m/Tube-to-Bar_copy-fast-{key[:12]}")
+
+    def test_key_is_made_of_the_sets_digests(self):
+        # The frame reader hands over a set with its digest computed in its own process: the key is the
+        # same as for the set read here.
+        src, tgt = data("s", 3), data("t", 2)
+        given = shapes.ShapeData(src.label, src.names, src.shapes, src.faces, digest=src.digest())
+        self.assertEqual(cache.model_key(given, tgt, {}), cache.model_key(data("s", 3), tgt, {}))
+        self.assertNotEqual(data("s", 3).digest(), data("s", 2).digest())
+
+    def test_model_named_after_its_sets_and_preset(self):
+        key = "0123456789ab"
+        self.assertEqual(cache.model_name(f"/m/Mannequin-to-Soldier-tiny-{key}"), "Mannequin to Soldier, Tiny")
+        self.assertEqual(cache.model_name(f"/m/Tube-to-Bar-{key}/"), "Tube to Bar")  # before the preset was named
+        self.assertEqual(cache.model_name("/elsewhere/my model"), "my model")
+
+
+def frames_data(label, frames, moving_until, v=300):
+    """An animated set whose vertices move with the frame until `moving_until`, then stand still."""
+    out = [array.array("f", [k * 0.01 + 0.1 * min(f, moving_until) * (k % 3 == 0) for k in range(3 * v)])
+           for f in frames]
+    return shapes.ShapeData(label, [f"frame {f}" for f in frames], out, array.array("i", [0, 1, 2]),
+                            frames=frames)
+
+
+class PoseCheck(unittest.TestCase):
+    def test_identical_frames_are_one_pose(self):
+        self.assertEqual(pose_check.distinct_poses(frames_data("a", list(range(1, 11)), 3)), [0, 1, 2])
+        self.assertEqual(len(pose_check.distinct_poses(frames_data("a", list(range(1, 11)), 10))), 10)
+
+    def test_needed_poses_follow_the_choice(self):
+        self.assertEqual(pose_check.needed_poses({"choice.validation": 0.15}), 5)
+        self.assertEqual(pose_check.needed_poses({"choice.validation": 0.0}), 2)
+
+    def test_warning_names_the_object_and_the_frames_to_use(self):
+        data = frames_data("source set ('Xbot', frames 1-250)", list(range(1, 251)), 2)
+        line = pose_check.pose_warning(data, 5, "source set", "Xbot", animated_frames=(0, 2))
+        self.assertEqual(line, "source set: 'Xbot' shows only 2 different poses in frames 1-250 (training needs at "
+                               "least 5): its animation covers frames 0-2 only; use those frames, or an animation "
+                               "with more movement")
+        line = pose_check.pose_warning(frames_data("x", list(range(10, 20)), 12), 5, "target set", "Bar")
+        self.assertIn("it moves only in frames 10-12", line)
+        self.assertIsNone(pose_check.pose_warning(frames_data("x", list(range(10, 20)), 30), 5, "target set", "Bar"))
+
+    def test_shape_sets_are_told_to_add_poses(self):
+        line = pose_check.pose_warning(data("target set ('Bar')", 3, offset=0.0), 5, "target set")
+        self.assertEqual(line, "target set: target set ('Bar') holds only 3 different poses among its 3 shapes "
+                               "(training needs at least 5); add poses that differ")
+
+
+class Timings(unittest.TestCase):
+    def test_estimates_come_from_runs_here(self):
+        folder = tempfile.mkdtemp()
+        self.assertIsNone(timings.estimate(folder, "fast", (40, 500, 40, 250)))
+        timings.record(folder, "fast", (40, 500, 40, 250), 20.0)
+        timings.record(folder, "tiny", (40, 500, 40, 250), 50.0)
+        self.assertEqual(timings.estimate(folder, "fast", (40, 500, 40, 250)), (20.0, True))
+        seconds, measured = timings.estimate(folder, "fast", (80, 500, 80, 250))  # twice the work
+        self.assertEqual((round(seconds), measured), (40, False))
+        self.assertIsNone(timings.estimate(folder, "paper", (40, 500, 40, 250)))
+        with open(os.path.join(folder, timings.FILE_NAME), "w") as f:
+            f.write("not json")
+        self.assertIsNone(timings.estimate(folder, "fast", (40, 500, 40, 250)))
+
+
+class Deformers(unittest.TestCase):
+    def test_shown_deforming_modifiers_but_ours(self):
+        stack = [("Armature", "ARMATURE", True), ("Subdivision", "SUBSURF", True), ("Lattice", "LATTICE", False),
+                 ("AutoDT walk", "MESH_CACHE", True), ("Smooth", "SMOOTH", True)]
+        names = deformers.moving_modifiers(stack, "AutoDT ")
+        self.assertEqual(names, ["Armature", "Smooth"])
+        self.assertEqual(deformers.describe(stack, ["Armature"]), "its armature modifier 'Armature'")
+        self.assertEqual(deformers.describe(stack, names), "its modifiers 'Armature' and 'Smooth'")
+
+
+class NextStep(unittest.TestCase):
+    def test_follows_where_the_scene_stands(self):
+        self.assertIn("choose the Source and Target", next_step.next_step(False, False, None, False))
+        self.assertIn("press Train", next_step.next_step(True, False, "Bar", False))
+        self.assertIn("press Transfer to write the animation onto 'Bar'", next_step.next_step(True, True, "Bar", False))
+        self.assertIn("Remove takes it away", next_step.next_step(True, True, "Bar", True))
+
+
+class FrameReading(unittest.TestCase):
+    """The host side of the frame reader, with a stand-in reader (a Python script printing its events)."""
+
+    def reader(self, body):
+        folder = tempfile.mkdtemp()
+        requests = [frame_reading.FrameRequest("source", "source set", "Xbot", [1, 2, 3])]
+        frame_reading.write_request(folder, requests)
+        script = os.path.join(tempfile.mkdtemp(), "reader.py")
+        with open(script, "w") as f:
+            f.write(f"import json, os, sys, time\nsys.path.insert(0, {os.path.dirname(HERE)!r} + '/addon')\n"
+                    f"folder = sys.argv[1]\n{body}")
+        return folder, frame_reading.ReadJob(folder, [sys.executable, script], requests=requests)
+
+    def test_progress_and_result(self):
+        folder, job = self.reader(
+            "from autodt_blender.core import frame_reading, shapes\nimport array\n"
+            "for i in (1, 2, 3):\n"
+            "    print(json.dumps({'event': 'progress', 'done': i, 'total': 3, 'frame': i}), flush=True)\n"
+            "data = shapes.ShapeData('source set', ['a', 'b', 'c'], [array.array('f', [i] * 9) for i in range(3)],"
+            " array.array('i', [0, 1, 2]), frames=[1, 2, 3])\n"
+            "frame_reading.write_result(folder, {'source': data})\nprint('{\"event\": \"done\"}')\n")
+        self.assertEqual(job.wait(timeout=30), "done")
+        self.assertEqual((job.done, job.total, job.frame), (3, 3, 3))
+        data = job.sets["source"]
+        self.assertEqual((len(data), data.frames, list(data.shapes[2])), (3, [1, 2, 3], [2.0] * 9))
+        self.assertFalse(os.path.exists(folder))
+
+    def test_an_error_line_fails_the_job(self):
+        folder, job = self.reader("print(json.dumps({'event': 'error', 'message': 'no frames'}))\nsys.exit(1)\n")
+        self.assertEqual((job.wait(timeout=30), job.error), ("failed", "no frames"))
+        self.assertFalse(os.path.exists(folder))
+
+    def test_a_crash_names_the_exit_status(self):
+        _, job = self.reader("sys.stderr.write('segfault here\\n')\nos._exit(7)\n")
+        self.assertEqual(job.wait(timeout=30), "failed")
+        self.assertEqual(job.error, "the frame reader ended unexpectedly (exit status 7): segfault here")
+
+    def test_cancel_stops_it_at_once(self):
+        folder, job = self.reader("print(json.dumps({'event': 'progress', 'done': 1, 'total': 3, 'frame': 1}), "
+                                  "flush=True)\ntime.sleep(60)\n")
+        while job.poll() == "running" and job.done == 0:
+            time.sleep(0.02)
+        started = time.monotonic()
+        job.cancel()
+        self.assertLess(time.monotonic() - started, 1.0)
+        self.assertEqual(job.state, "cancelled")
+        self.assertIsNotNone(job.process.poll())
+        self.assertFalse(os.path.exists(folder))
+
+    def test_frames_in_order_once(self):
+        requests = [frame_reading.FrameRequest("source", "", "A", [3, 1, 2]),
+                    frame_reading.FrameRequest("target", "", "B", [2, 5])]
+        self.assertEqual(frame_reading.frames_in_order(requests), [1, 2, 3, 5])
 
 
 class Interpreter(unittest.TestCase):
@@ -289,6 +469,7 @@ if __name__ == "__main__":
     if "bpy" in sys.modules:
         sys.path.insert(0, HERE)
         import helpers
-        helpers.run(Npy, SetChecks, JobFiles, Progress, WorkerProcess, PointCaches, ModelKeys, Interpreter)
+        helpers.run(Npy, SetChecks, JobFiles, Progress, WorkerProcess, PointCaches, ModelKeys, PoseCheck, Timings,
+                    Deformers, NextStep, FrameReading, Interpreter)
     else:
         unittest.main()

@@ -1,6 +1,8 @@
 """How a training job's progress reads to a person (the panel, the status bar, the batch script's
 lines): the six stages in plain words, durations, the total time left. Needs no bpy."""
 
+import re
+
 #: Training's stages in the order they run, as the worker names them, with a title in plain words.
 #: Light field rendering ("lfd") is the first part of the similarity stage.
 STAGES = (
@@ -74,11 +76,36 @@ def total_left(status):
     return seconds, exact
 
 
-def time_left_line(status):
+def time_left_text(status):
+    """The Training box's last row: "About 1 min 05 s left"; a lower bound ("At least 40 s left") only
+    when it says something: while later stages are not timed, "at least 0 s" at 73% said nothing."""
     seconds, exact = total_left(status)
-    if seconds is None:
-        return "Time left: estimating"
-    return f"Time left: {'about' if exact else 'at least'} {format_duration(seconds)}"
+    if seconds is None or (not exact and seconds < 10):
+        return "Estimating the time left"
+    return f"{'About' if exact else 'At least'} {format_duration(seconds)} left"
+
+
+#: The losses training reports, in plain words (the worker's keys are the paper's).
+LOSS_TITLES = {"recon": "Shape error", "kl": "Spread of the poses", "l1": "Silhouette error",
+               "sim": "Pose likeness", "cycle": "Round-trip error", "adv": "Realism", "disc": "Realism judge",
+               "retrieval": "Nearest example"}
+
+
+def loss_title(key):
+    return LOSS_TITLES.get(key, key)
+
+
+#: The worker's notes in jargon, said plainly (a pattern and its replacement).
+_PLAIN = ((r"added (\d+) blends of shapes with their nearest neighbour in feature space",
+           r"added \1 in-between poses (each shape blended with the one most like it)"),
+          (r"\bACAP features\b", "pose descriptions"),
+          (r"\bLFD\b", "silhouettes"))
+
+
+def plain_note(text):
+    for pattern, replacement in _PLAIN:
+        text = re.sub(pattern, replacement, text)
+    return text
 
 
 def percent(status):
@@ -114,7 +141,7 @@ def status_bar_line(status):
     if k:
         text += f": stage {k} of {len(STAGES)}, {percent(status)}%"
     seconds, exact = total_left(status)
-    if seconds is not None:
+    if seconds is not None and (exact or seconds >= 10):
         text += f", {'' if exact else 'at least '}{format_duration(seconds)} left"
     return text
 
@@ -129,6 +156,23 @@ def summary(status):
     if status.total > 0:
         text += f" ({status.iteration}/{status.total})"
     seconds, exact = total_left(status)
-    if seconds is not None:
+    if seconds is not None and (exact or seconds >= 10):
         text += f", {'about' if exact else 'at least'} {format_duration(seconds)} left"
     return text
+
+
+def reading_lines(job):
+    """The frame reader's progress (a core.frame_reading.ReadJob) in the Training box's words, under
+    its title: ("Frame 120 of 250", "About 12 s left")."""
+    count = f"Frame {job.done} of {job.total}" if job.done else f"Starting on {job.total} frames"
+    seconds = job.seconds_left()
+    left = f"About {format_duration(seconds)} left" if seconds is not None else "Estimating the time left"
+    return count, left
+
+
+def reading_status_line(job):
+    """The status bar's line while the frame reader reads for training: "AutoDT: reading frame 120 of
+    250, about 12 s left"."""
+    seconds = job.seconds_left()
+    text = f"AutoDT: reading frame {job.done} of {job.total}"
+    return text + (f", about {format_duration(seconds)} left" if seconds is not None else "")

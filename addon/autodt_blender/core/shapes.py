@@ -5,6 +5,7 @@ coordinates per shape, and one array('i') of #F*3 triangle indices shared by all
 """
 
 import array
+import hashlib
 
 #: Shape keys whose name starts with this were written by autodt (transfer results); they are never
 #: read back as part of a shape set.
@@ -16,12 +17,25 @@ class InputError(Exception):
 
 
 class ShapeData:
-    def __init__(self, label, names, shapes, faces, frames=None):
+    def __init__(self, label, names, shapes, faces, frames=None, digest=None):
         self.label = label    # what the user chose, for messages ("source set", ...)
         self.names = list(names)
         self.shapes = list(shapes)
         self.faces = faces
         self.frames = list(frames) if frames is not None else None  # frame numbers (animations)
+        self._digest = digest  # given when another process computed it
+
+    def digest(self):
+        """Hex digest of what the set holds (shape count, vertex count, faces, every coordinate): equal
+        digests, equal sets. Computed once; the frame reader computes it in its own process, so that
+        an animated set is keyed without hashing its frames on Blender's main thread."""
+        if self._digest is None:
+            h = hashlib.sha256(f"{len(self.shapes)} {self.vertex_count}\n".encode())
+            h.update(self.faces.tobytes())
+            for shape in self.shapes:
+                h.update(shape.tobytes())
+            self._digest = h.hexdigest()
+        return self._digest
 
     def __len__(self):
         return len(self.shapes)

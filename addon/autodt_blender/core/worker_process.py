@@ -93,28 +93,52 @@ class JobStatus:
 class TrainJob:
     """A running worker process for the job folder `folder`. `command` is the interpreter part of the
     command line (see worker_command); the folder is appended. `on_event(dict)`, when given, sees every
-    event poll() applies. `keep_log`: where the log of a failed job is copied before the folder goes."""
+    event poll() applies. `keep_log`: where the log of a failed job is copied before the folder goes.
+    `prepare`: writes the job folder (for `model_dir`) in the job's own thread before the worker starts
+    (`process` is None until then): 2 x 250 frames of robots are 170 MB to write, which Blender's main
+    thread should not wait for."""
 
-    def __init__(self, folder, command, env=None, on_event=None, keep_log=None):
+    def __init__(self, folder, command, env=None, on_event=None, keep_log=None, prepare=None, model_dir=None):
         self.folder = folder
         self.on_event = on_event
         self.keep_log = keep_log
-        self.model_dir = job_folder.read_model_dir(folder)
+        self.model_dir = model_dir or job_folder.read_model_dir(folder)
         self.status = JobStatus()
         self._lines = queue.Queue()
         self._log_path = os.path.join(folder, job_folder.LOG_NAME)
         self._log = open(self._log_path, "wb")
         self._cancel_requested_at = None
         self._settled = False
-        self.process = subprocess.Popen(
-            list(command) + [folder], stdout=subprocess.PIPE, stderr=self._log, stdin=subprocess.DEVNULL,
-            env=env, start_new_session=True)
-        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._start_error = ""
+        self._lock = threading.Lock()
+        self._prepared = threading.Event()  # set once the job folder is written (or was given written)
+        self.process = None
+        command = list(command) + [folder]
+        if prepare is None:
+            self._start(command, env)
+            self._prepared.set()
+        self._reader = threading.Thread(target=self._run, args=(command, env, prepare), daemon=True)
         self._reader.start()
 
-    def _read(self):
-        for raw in self.process.stdout:
-            self._lines.put(raw)
+    def _start(self, command, env):
+        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=self._log, stdin=subprocess.DEVNULL,
+                                        env=env, start_new_session=True)
+
+    def _run(self, command, env, prepare):
+        """The job's thread: writes the job folder and starts the worker (unless cancelled meanwhile)
+        when asked to, then queues the worker's output lines; None at the end."""
+        if prepare is not None:
+            try:
+                prepare()
+                with self._lock:
+                    if self._cancel_requested_at is None:
+                        self._start(command, env)
+            except (OSError, ValueError) as error:
+                self._start_error = f"cannot start training: {error}"
+            self._prepared.set()
+        if self.process is not None:
+            for raw in self.process.stdout:
+                self._lines.put(raw)
         self._lines.put(None)
 
     @property
@@ -146,19 +170,21 @@ class TrainJob:
             self.status.apply(event)
             if self.on_event is not None:
                 self.on_event(event)
-        if self._cancel_requested_at is not None and self.process.poll() is None:
+        process = self.process
+        if self._cancel_requested_at is not None and process is not None and process.poll() is None:
             if time.monotonic() - self._cancel_requested_at > CANCEL_GRACE_S:
-                self.process.kill()
-        if not self._settled and (eof or (self.process.poll() is not None and self._lines.empty()
-                                          and not self._reader.is_alive())):
-            self._settle(self.process.wait())
+                process.kill()
+        if not self._settled and (eof or (self._lines.empty() and not self._reader.is_alive())):
+            self._settle(process.wait() if process is not None else None)
         return self.status
 
     def _settle(self, code):
         self._settled = True
         self._log.close()
         if self.status.state == "running":
-            if self._cancel_requested_at is not None:
+            if self._start_error:
+                self.status.state, self.status.error = "failed", self._start_error
+            elif self._cancel_requested_at is not None:
                 self.status.state = "cancelled"
             else:
                 self.status.state = "failed"
@@ -194,10 +220,12 @@ class TrainJob:
             return ""
 
     def cancel(self):
-        """Asks the worker to stop; poll() kills it after CANCEL_GRACE_S seconds if it has not."""
-        if self.process.poll() is None:
+        """Asks the worker to stop (not to start, while its job folder is written); poll() kills it
+        after CANCEL_GRACE_S seconds if it has not."""
+        with self._lock:
             if self._cancel_requested_at is None:
                 self._cancel_requested_at = time.monotonic()
+        if self.process is not None and self.process.poll() is None:
             try:
                 os.killpg(self.process.pid, signal.SIGTERM)
             except ProcessLookupError:
@@ -205,18 +233,21 @@ class TrainJob:
 
     def kill(self):
         """Stops the worker now (SIGKILL), settles the job as cancelled and removes its folder."""
-        if self._cancel_requested_at is None:
-            self._cancel_requested_at = time.monotonic()
-        if self.process.poll() is None:
+        with self._lock:
+            if self._cancel_requested_at is None:
+                self._cancel_requested_at = time.monotonic()
+        self._prepared.wait(timeout=60)  # a job folder being written is written to its end
+        if self.process is not None and self.process.poll() is None:
             try:
                 os.killpg(self.process.pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
-        self.process.wait()
+        if self.process is not None:
+            self.process.wait()
         self._reader.join(timeout=2)
         self.poll()
         if not self._settled:
-            self._settle(self.process.returncode)
+            self._settle(self.process.returncode if self.process is not None else None)
 
     def wait(self, timeout=None, interval=0.05):
         """Polls until the job finishes (for scripts and tests); returns the status."""
