@@ -50,6 +50,23 @@ def sample_scene_path():
     return path
 
 
+#: The rigged robots (Xbot.glb, Ybot.glb) the robots scene is made from; absent on machines without
+#: the shared data, where the tests that need them skip.
+RIGGED_DATA = os.path.join(ROOT, "..", "shared", "data", "rigged")
+
+
+def robots_scene_path():
+    """The robots sample scene (scripts/make_sample_scenes.py --robots, 2 example poses each) in the
+    build tree, made when missing or out of date; None when ../shared/data/rigged is absent."""
+    if not os.path.isfile(os.path.join(RIGGED_DATA, "Xbot.glb")):
+        return None
+    folder = os.path.join(BUILD, "blender_tests", "scenes", "robots")
+    subprocess.run([BLENDER, "--background", "--factory-startup", "--python-exit-code", "1",
+                    "--python", SCENE_SCRIPT, "--", "--output", folder, "--robots", "--poses", "2"],
+                   check=True, stdout=subprocess.DEVNULL)
+    return os.path.join(folder, "robots.blend")
+
+
 def open_sample_scene():
     bpy.ops.wm.open_mainfile(filepath=sample_scene_path())
 

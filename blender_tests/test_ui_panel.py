@@ -122,7 +122,7 @@ def steps():
     check(model, f"no model after training: {operators.message()}")
     check(not operators.state.window_progress.shown, "the window manager's progress stayed after training")
     log = yield from ui.info_log()
-    check("Training finished: the model Tube to Bar is ready" in log,
+    check("Training finished: the model Tube to Bar, Tiny is ready" in log,
           f"the end of training is not in the Info log: {log!r}")
     yield 0.3
     screenshot("04_trained.png")

@@ -91,7 +91,7 @@ def _copied_at(x, y, is_property):
     return copied
 
 
-def find_button(copied):
+def find_button(copied, near=None):
     """Generator: window coordinates of a point on the enabled sidebar button over which Blender
     copies `copied` (see _copied_at), found with the pointer as a person would find it: the pointer
     moved over the sidebar row by row, a copy shortcut pressed at each point. Where the button was
@@ -99,7 +99,10 @@ def find_button(copied):
     messages come and go); otherwise every row from the top, at three points (the left and right half,
     the icon at the row's end); not found, the sidebar is scrolled on. A point found is looked at again
     a moment later: when a panel changes height Blender slides the panels below to their new place over
-    several redraws. Use: x, y = yield from ui.find_button("bpy.ops.autodt.train()")."""
+    several redraws. `near`: what another button copies, where this one is looked for first when it
+    was not found before (Cancel takes Train's place). Use: x, y = yield from ui.find_button(...)."""
+    if near in _found and copied not in _found:
+        _found[copied] = _found[near]
     for _ in range(6):
         found = yield from _search(copied)
         if found is None:  # below the sidebar's end, perhaps: scroll on
@@ -129,9 +132,9 @@ def _search(copied):
     return None
 
 
-def press(copied):
+def press(copied, near=None):
     """Generator: finds the sidebar button for `copied` (see find_button) and clicks it."""
-    x, y = yield from find_button(copied)
+    x, y = yield from find_button(copied, near)
     print(f"press {copied} at ({x}, {y})", flush=True)
     yield from click(x, y)
 
@@ -275,12 +278,58 @@ def check(condition, text):
         raise AssertionError(text)
 
 
+#: Seconds and processor seconds the test's own steps have taken on the main thread so far
+#: (MainThreadGaps leaves them out).
+_steps_seconds = [0.0, 0.0]
+
+
+class MainThreadGaps:
+    """How long Blender's main thread was held (by the add-on, its drawing, Blender itself) while
+    measuring: a timer every `interval` seconds notes how late it runs, and how much processor time
+    the main thread used meanwhile (on a loaded machine a hold is longer than the work in it: the
+    thread waits for a core). The time the test's own steps take (screenshots, button searches) is
+    left out. `longest` / `longest_cpu`: the longest hold in seconds and the most processor time in
+    one; `holds`: every hold over 0.1 s as (seconds, processor seconds, seconds after start())."""
+
+    def __init__(self, interval=0.02):
+        self.interval = interval
+        self.longest = self.longest_cpu = 0.0
+        self.holds = []
+        self._last = None
+
+    def start(self):
+        self.longest = self.longest_cpu = 0.0
+        self.holds = []
+        self._started = time.monotonic()
+        self._last = (self._started, time.thread_time(), _steps_seconds[0], _steps_seconds[1])
+        if not bpy.app.timers.is_registered(self._tick):
+            bpy.app.timers.register(self._tick, first_interval=self.interval, persistent=True)
+
+    def stop(self):
+        if bpy.app.timers.is_registered(self._tick):
+            bpy.app.timers.unregister(self._tick)
+        self._last = None
+
+    def _tick(self):
+        now, cpu, steps, steps_cpu = time.monotonic(), time.thread_time(), _steps_seconds[0], _steps_seconds[1]
+        if self._last is not None:
+            gap = now - self._last[0] - (steps - self._last[2]) - self.interval
+            used = cpu - self._last[1] - (steps_cpu - self._last[3])
+            if gap > 0.1:
+                self.holds.append((round(gap, 3), round(used, 3), round(now - self._started, 1)))
+            self.longest = max(self.longest, gap)
+            self.longest_cpu = max(self.longest_cpu, used)
+        self._last = (now, cpu, steps, steps_cpu)
+        return self.interval
+
+
 def run(steps, timeout_s=900):
     """Runs the generator `steps` from a timer; quits Blender when it ends, exit 1 when it raises."""
     started = time.monotonic()
     iterator = steps()
 
     def driver():
+        step_started, step_cpu = time.monotonic(), time.thread_time()
         try:
             if time.monotonic() - started > timeout_s:
                 raise AssertionError(f"UI test still running after {timeout_s} s")
@@ -293,5 +342,8 @@ def run(steps, timeout_s=900):
             traceback.print_exc()
             sys.stdout.flush()
             os._exit(1)
+        finally:
+            _steps_seconds[0] += time.monotonic() - step_started
+            _steps_seconds[1] += time.thread_time() - step_cpu
 
     bpy.app.timers.register(driver, first_interval=1.0, persistent=True)  # survives opening a file

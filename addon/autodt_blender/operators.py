@@ -15,11 +15,14 @@ import bpy
 from bpy.app.handlers import persistent
 
 from . import native, pipeline, progress_text, scene_io
-from .core import point_caches, worker_process
+from .core import cache, point_caches, timings, worker_process
 from .core.window_progress import WindowProgress
 from .core.shapes import InputError, parse_overrides
 
 POLL_INTERVAL_S = 0.2
+#: How often the frame reader's progress is looked at (a look takes well under a millisecond).
+READ_POLL_INTERVAL_S = 0.1
+READ_TO_TRAIN, READ_TO_LOOK_UP = "train", "look up"
 #: Seconds after the last change of the sets before the saved model for them is looked up.
 RECHECK_DELAY_S = 0.3
 
@@ -46,6 +49,16 @@ class PanelState:
         self.status_workspaces = set()  # names of the workspaces whose status bar shows training
         self.job = None          # core.worker_process.TrainJob while training
         self.job_scene = ""      # scene whose settings started it
+        self.reading = None      # core.frame_reading.ReadJob while the frame reader reads animated sets
+        self.reading_for = ""    # what for: READ_TO_TRAIN (Train goes on when it is done) or READ_TO_LOOK_UP
+        self.reading_shown = None  # the frame count the panel shows
+        # Animated sets the frame reader read, by FrameRequest.cache_key (object, frames); cleared when
+        # the scene's data changes (on_depsgraph_update), after undo and redo and with another file.
+        self.read_sets = {}
+        # (source shapes, vertices, target shapes, vertices) of the sets last looked up, for the preset
+        # hints (core/timings.py); None when not known.
+        self.set_sizes = None
+        self.job_run = None      # (preset, set sizes, time.monotonic() at its start) of the running job
         self.previewing = False  # inside the frame-change handler
         self.point_caches = set()  # point cache files written or played in this session (absolute paths)
         # (time.monotonic(), seconds, {step: seconds} as pipeline.preview returns) per previewed frame,
@@ -56,11 +69,17 @@ class PanelState:
 state = PanelState()
 
 
-def set_message(level, text, scene=None):
-    """The panel's message (level "INFO" or "ERROR", "" to hide it), kept with the scene."""
+#: What a message may offer to do, as a button under it.
+TRAIN_ANYWAY = "TRAIN_ANYWAY"
+
+
+def set_message(level, text, scene=None, offer=""):
+    """The panel's message (level "INFO", "WARNING" or "ERROR", "" to hide it), kept with the scene;
+    `offer`: a button under it (TRAIN_ANYWAY)."""
     scene = scene or bpy.context.scene
     if scene is not None and hasattr(scene, "autodt"):
         scene.autodt.message_level, scene.autodt.message_text = level, text
+        scene.autodt.message_offer = offer
     redraw()
 
 
@@ -162,18 +181,87 @@ def push_undo(name):
         pass
 
 
-def start_training(context):
-    """Starts the worker for the scene's settings, or reuses the model these inputs already trained.
-    Returns a message. Raises a user error."""
+def start_training(context, anyway=False):
+    """Starts what Train asks for the scene's settings: the frame reader when animated sets are not
+    read yet (training follows when it is done, see poll_reading), else the worker, or reuses the model
+    these inputs already trained. Returns (level, message). A set with too few different poses is a
+    warning that stops here, unless `anyway`. Raises a user error."""
     settings = context.scene.autodt
     native.load()
-    plan = pipeline.model_for(settings, context)
+    requests = pipeline.frames_to_read(settings, context, state.read_sets)
+    if requests:
+        if state.reading is None:
+            start_reading(requests, context)
+        state.reading_for = READ_TO_TRAIN
+        names = " and ".join(f"'{r.object_name}'" for r in requests)
+        return "INFO", f"Reading the frames of {names}; training starts after them"
+    plan = pipeline.model_for(settings, context, known=state.read_sets)
     if plan.ready:
         settings.model_dir = plan.folder
-        return f"reused the model {model_name(plan.folder)}, already trained on these sets and options"
+        return "INFO", f"reused the model {model_name(plan.folder)}, already trained on these sets and options"
+    warnings = pipeline.pose_warnings(settings, plan.source, plan.target, plan.options)
+    if warnings and not anyway:
+        return "WARNING", " ".join(warnings)
     state.job = plan.start()
     state.job_scene = context.scene.name
-    return f"training on {len(plan.source)} source and {len(plan.target)} target shapes in the background"
+    state.set_sizes = timings.sizes(plan.source, plan.target)
+    state.job_run = (settings.preset, state.set_sizes, time.monotonic())
+    return "INFO", f"training on {len(plan.source)} source and {len(plan.target)} target shapes in the background"
+
+
+def start_reading(requests, context, purpose=READ_TO_TRAIN):
+    state.reading = pipeline.start_reading(requests, context)
+    state.reading_for, state.reading_shown = purpose, None
+    if not bpy.app.timers.is_registered(poll_reading):
+        bpy.app.timers.register(poll_reading, first_interval=READ_POLL_INTERVAL_S, persistent=True)
+
+
+def poll_reading():
+    """Timer that follows the frame reader: the panel and the status bar show its count; when it is
+    done, the sets it read are kept and what it read for goes on (training, or the model lookup)."""
+    job = state.reading
+    if job is None:
+        return None
+    job.poll()
+    if not job.finished:
+        if job.done != state.reading_shown:  # a redraw only when the count moved
+            state.reading_shown = job.done
+            if state.reading_for == READ_TO_TRAIN:
+                show_status(progress_text.reading_status_line(job))
+            redraw()
+        return READ_POLL_INTERVAL_S
+    state.reading = None
+    if state.reading_for == READ_TO_TRAIN:
+        show_status(None)
+    if job.state == "done":
+        for request in job.requests:
+            state.read_sets[request.cache_key] = job.sets[request.key]
+        if state.reading_for == READ_TO_TRAIN:
+            _train_after_reading()
+        else:
+            refresh_model(bpy.context.scene)
+    elif job.state == "failed" and state.reading_for == READ_TO_TRAIN:
+        set_message("ERROR", f"Reading the animated sets failed: {job.error}")
+        report_outside_operator("ERROR", f"Reading the animated sets failed: {job.error}")
+    redraw()
+    return None
+
+
+def _train_after_reading():
+    """Train's second half once the frame reader is done (from its timer, outside any operator)."""
+    try:
+        level, text = start_training(bpy.context)
+    except user_errors() as error:
+        level, text = "ERROR", str(error)
+    show_message(level, text)
+    report_outside_operator(level, text)
+    if state.job is not None and not bpy.app.timers.is_registered(poll_job):
+        bpy.app.timers.register(poll_job, first_interval=POLL_INTERVAL_S, persistent=True)
+
+
+def show_message(level, text):
+    """The panel's message for an operator report's level: a warning offers Train Anyway."""
+    set_message("ERROR" if level == "ERROR" else level, text, offer=TRAIN_ANYWAY if level == "WARNING" else "")
 
 
 def poll_job():
@@ -195,12 +283,19 @@ def finish_job(job):
     """Records how the job ended: the model in use and the panel's message. Returns the report (level,
     text). The job folder is already gone (worker_process removes it)."""
     status = job.status
-    state.job = None
+    run, state.job, state.job_run = state.job_run, None, None
     show_status(None)
     state.window_progress.end()
     scene = bpy.data.scenes.get(state.job_scene) or bpy.context.scene
     if status.state == "done":
         scene.autodt.model_dir = job.model_dir
+        # A training resumed after Cancel ran only its later stages: its time is not the preset's.
+        if run is not None and "vae_source" in (status.result or {}).get("stages_run", ()):
+            preset, size, started = run
+            try:
+                timings.record(os.path.dirname(job.model_dir), preset, size, time.monotonic() - started)
+            except OSError:
+                pass  # the hint stays an estimate
         level, text = "INFO", f"Training finished: the model {model_name(job.model_dir)} is ready"
     elif status.state == "cancelled":
         level, text = "WARNING", "Training cancelled; the finished stages are kept and the next Train goes on " \
@@ -212,19 +307,36 @@ def finish_job(job):
 
 
 def model_name(folder):
-    """A model folder's name without its cache key ("Tube-to-Bar-0123456789ab" -> "Tube to Bar")."""
-    name = os.path.basename(folder.rstrip(os.sep)) if folder else ""
-    head, _, key = name.rpartition("-")
-    if head and len(key) == 12 and all(c in "0123456789abcdef" for c in key):
-        name = head
-    return name.replace("-to-", " to ")
+    return cache.model_name(folder)
 
 
 def sets_changed(context):
-    """Update callback of the sets and options: looks up the saved model for them a moment later."""
+    """Update callback of the sets and options: what the panel said of the earlier ones goes at once
+    (its message, a model of the models folder shown as ready, a lookup reading their frames); the
+    saved model for the new ones is looked up a moment later."""
+    scene = context.scene
+    settings = scene.autodt
+    if state.job is None and state.reading_for != READ_TO_TRAIN:
+        if settings.message_text:
+            set_message("", "", scene)
+        if _in_models_folder(settings, settings.model_dir):
+            settings.model_dir = ""
+    if state.reading is not None and state.reading_for == READ_TO_LOOK_UP:
+        state.reading.cancel()
+        state.reading = None
     if bpy.app.timers.is_registered(_recheck):
         bpy.app.timers.unregister(_recheck)
     bpy.app.timers.register(_recheck, first_interval=RECHECK_DELAY_S)
+
+
+def _in_models_folder(settings, folder):
+    """True for a model folder of the models folder (found for the sets, not loaded from elsewhere),
+    and for one that is gone."""
+    if not folder:
+        return False
+    path = os.path.abspath(bpy.path.abspath(folder))
+    return not os.path.isdir(path) or os.path.dirname(path) == os.path.abspath(
+        pipeline.models_dir(settings, bpy.context))
 
 
 def _recheck():
@@ -232,24 +344,41 @@ def _recheck():
     return None
 
 
+def looking_up():
+    """True while the frame reader reads animated sets to find their model."""
+    return state.reading is not None and state.reading_for == READ_TO_LOOK_UP
+
+
 def refresh_model(scene):
     """Makes the model in use the one saved for exactly the scene's sets and options when there is one;
     forgets a model of the models folder that is not (it was trained for other sets or options). A model
-    loaded from elsewhere (Load Model) is kept. Returns the model folder in use."""
+    loaded from elsewhere (Load Model) is kept. Animated sets not read yet are first read by the frame
+    reader in the background (no lookup in background mode, which has no panel to show it). Returns
+    the model folder in use."""
     if scene is None or not hasattr(scene, "autodt"):
         return ""
     settings = scene.autodt
-    found = pipeline.saved_model(settings, bpy.context)
+    try:
+        requests = pipeline.frames_to_read(settings, bpy.context, state.read_sets)
+    except InputError:
+        requests = []  # sets that cannot train: saved_model says there is none
+    if requests:
+        if state.reading is None and state.job is None and not bpy.app.background:
+            try:
+                start_reading(requests, bpy.context, READ_TO_LOOK_UP)
+            except (OSError, RuntimeError) as error:
+                set_message("ERROR", f"cannot start reading the animated sets: {error}", scene)
+        redraw()
+        return settings.model_dir
+    plan = pipeline.saved_model(settings, bpy.context, state.read_sets)
+    state.set_sizes = timings.sizes(plan.source, plan.target) if plan is not None else None
+    found = plan.folder if plan is not None and plan.ready else ""
     current = settings.model_dir
-    if found is None:  # animated sets: not looked up
-        pass
-    elif found:
+    if found:
         if found != current:
             settings.model_dir = found
-    elif current and (not os.path.isdir(bpy.path.abspath(current)) or os.path.dirname(
-            os.path.abspath(bpy.path.abspath(current))) == os.path.abspath(pipeline.models_dir(settings, bpy.context))):
-        if not (state.job is not None and state.job.model_dir == current):
-            settings.model_dir = ""
+    elif _in_models_folder(settings, current) and not (state.job is not None and state.job.model_dir == current):
+        settings.model_dir = ""
     redraw()
     return settings.model_dir
 
@@ -276,6 +405,11 @@ def on_load_pre(*_):
         except OSError:
             pass  # they stay in their removed folder
     state.point_caches.clear()
+    state.read_sets.clear()
+    if state.reading is not None:  # it reads the objects of the file being left
+        state.reading.cancel()
+        state.reading = None
+        show_status(None)
 
 
 @persistent
@@ -293,10 +427,33 @@ def on_load(*_):
 def on_undo_redo(*_):
     """After undo or redo the settings are the restored ones: find their model when it has none; the
     point cache files follow the restored modifiers."""
+    state.read_sets.clear()
     sync_point_caches()
     scene = bpy.context.scene
     if scene is not None and hasattr(scene, "autodt") and not scene.autodt.model_dir:
         refresh_model(scene)
+
+
+#: Data-blocks whose change can change an animated set's frames.
+_ANIMATED_DATA = ("Object", "Mesh", "Key", "Armature", "Action", "Curve", "Lattice")
+
+
+@persistent
+def on_depsgraph_update(scene, depsgraph):
+    """Forgets the animated sets read when the scene's data changes (not for a change of the result
+    object alone: transfers and the live preview write there). A frame change is no such update."""
+    if not state.read_sets:
+        return
+    result = scene_io.result_object(scene.autodt) if hasattr(scene, "autodt") else None
+    ignored = {result.name, result.data.name} if result is not None and result.type == "MESH" else set()
+    if result is not None and result.type == "MESH" and result.data.shape_keys is not None:
+        ignored.add(result.data.shape_keys.name)
+    for update in depsgraph.updates:
+        id_data = update.id.original if update.id is not None else None
+        if (id_data is not None and type(id_data).__name__ in _ANIMATED_DATA and id_data.name not in ignored
+                and (update.is_updated_geometry or update.is_updated_transform or isinstance(id_data, bpy.types.Action))):
+            state.read_sets.clear()
+            return
 
 
 @persistent
@@ -317,6 +474,7 @@ def on_frame_change(scene, depsgraph=None):
         state.previewing = False
     state.preview_seconds.append((time.monotonic(), time.perf_counter() - started, steps))
     del state.preview_seconds[:-1000]
+    redraw()  # the message box names the frame
 
 
 def preview_toggled(settings, context):
@@ -329,6 +487,7 @@ def preview_toggled(settings, context):
         return
     scene_io.set_results_muted(target, settings.live_preview)
     if settings.live_preview:
+        set_message("", "")  # the box says which frame is previewed instead
         on_frame_change(settings.id_data, context.evaluated_depsgraph_get())
     else:
         scene_io.remove_preview(target)
@@ -343,17 +502,21 @@ class AUTODT_OT_train(bpy.types.Operator):
     # (the Info log, the status bar) and one undo step that holds the new model.
     bl_options = {"REGISTER", "UNDO"}
 
+    anyway: bpy.props.BoolProperty(
+        name="Anyway", default=False, options={"SKIP_SAVE"},
+        description="Train even when a set has fewer different poses than training needs")
+
     @classmethod
     def poll(cls, context):
-        return state.job is None
+        return state.job is None and not (state.reading is not None and state.reading_for == READ_TO_TRAIN)
 
     def execute(self, context):
         try:
-            text = start_training(context)
+            level, text = start_training(context, anyway=self.anyway)
         except user_errors() as error:
             return fail(self, error)
-        set_message("INFO", text)
-        self.report({"INFO"}, text)
+        show_message(level, text)
+        self.report({level}, text)
         if state.job is None:
             return {"FINISHED"}
         if bpy.app.background or context.window is None:  # no events: the caller polls, or a timer does
@@ -396,15 +559,24 @@ class AUTODT_OT_train(bpy.types.Operator):
 
 
 class AUTODT_OT_cancel(bpy.types.Operator):
-    """Stop training; the stages that finished are kept and the next Train goes on from them"""
+    """Stop reading the animated sets, or training (the stages that finished are kept and the next Train goes on
+    from them)"""
     bl_idname = "autodt.cancel"
     bl_label = "Cancel"
 
     @classmethod
     def poll(cls, context):
-        return state.job is not None and not state.job.cancel_requested
+        return state.reading is not None or (state.job is not None and not state.job.cancel_requested)
 
     def execute(self, context):
+        if state.reading is not None:
+            reading, state.reading = state.reading, None
+            reading.cancel()
+            show_status(None)
+            text = f"Reading cancelled at frame {reading.done} of {reading.total}"
+            set_message("INFO", text)
+            self.report({"WARNING"}, text)
+            return {"FINISHED"}
         state.job.cancel()
         set_message("INFO", "Cancelling training...")
         return {"FINISHED"}
@@ -468,32 +640,84 @@ class AUTODT_OT_transfer(bpy.types.Operator):
 
 class AUTODT_OT_remove_results(bpy.types.Operator):
     """Remove Results: remove what AutoDT wrote on the result object (its shape keys with their animation,
-    its Mesh Cache modifiers); the object's own shape keys stay. One undo step"""
+    its Mesh Cache modifiers; the object's own shape keys stay), or On a Copy delete the copy the last
+    Transfer made. One undo step"""
     bl_idname = "autodt.remove_results"
     bl_label = "Remove Results"
     bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def poll(cls, context):
-        obj = scene_io.result_object(context.scene.autodt)
+        settings = context.scene.autodt
+        obj = pipeline.results_object(settings, context.scene)
+        if settings.result_mode == "COPY":
+            return obj is not None
         return obj is not None and obj.type == "MESH" and any(scene_io.result_names(obj))
 
     def execute(self, context):
         settings = context.scene.autodt
         if settings.live_preview:
             settings.live_preview = False
-        obj = scene_io.result_object(settings)
+        obj = pipeline.results_object(settings, context.scene)
         state.point_caches |= scene_io.played_point_caches()
-        keys, modifiers = scene_io.remove_results(obj)
-        moved = sync_point_caches()
-        parts = [f"{keys} shape keys"] if keys else []
-        parts += [f"{modifiers} Mesh Cache modifier{'s' if modifiers > 1 else ''}"] if modifiers else []
-        text = f"removed {' and '.join(parts)} from '{obj.name}'"
+        if settings.result_mode == "COPY":
+            name = obj.name
+            scene_io.remove_copy(obj)
+            settings.result_copy = None
+            moved = sync_point_caches()
+            text = f"deleted the copy '{name}' with its result"
+        else:
+            keys, modifiers = scene_io.remove_results(obj)
+            moved = sync_point_caches()
+            parts = [f"{keys} shape keys"] if keys else []
+            parts += [f"{modifiers} Mesh Cache modifier{'s' if modifiers > 1 else ''}"] if modifiers else []
+            text = f"removed {' and '.join(parts)} from '{obj.name}'"
         if moved:
             text += f"; {'their files' if len(moved) > 1 else 'its file'} moved to '{point_caches.REMOVED_FOLDER}'"
         set_message("INFO", text)
         self.report({"INFO"}, text)
         return {"FINISHED"}
+
+
+class AUTODT_OT_mute_deformers(bpy.types.Operator):
+    """Turn off the result object's own armature and other modifiers that would move the result again (its
+    own animation then no longer moves it). One undo step"""
+    bl_idname = "autodt.mute_deformers"
+    bl_label = "Mute Them"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return bool(scene_io.moving_modifiers(_deformed_object(context)))
+
+    def execute(self, context):
+        obj = _deformed_object(context)
+        names = scene_io.moving_modifiers(obj)
+        scene_io.mute_modifiers(obj, names)
+        text = f"turned off {', '.join(repr(n) for n in names)} on '{obj.name}': the result is no longer moved again"
+        set_message("INFO", text)
+        self.report({"INFO"}, text)
+        return {"FINISHED"}
+
+
+class AUTODT_OT_use_point_cache(bpy.types.Operator):
+    """Write the result as a point cache played after the object's own modifiers, which it then replaces"""
+    bl_idname = "autodt.use_point_cache"
+    bl_label = "Use Point Cache"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        context.scene.autodt.output_kind = "POINT_CACHE"
+        text = "the result goes into a point cache played after the object's own modifiers: press Transfer"
+        set_message("INFO", text)
+        return {"FINISHED"}
+
+
+def _deformed_object(context):
+    """The object a shape-key result lands on, whose own modifiers may move it again: the remembered
+    copy On a Copy (a new copy has the target's modifiers), else the result object."""
+    settings = context.scene.autodt
+    return pipeline.results_object(settings, context.scene) or scene_io.result_object(settings)
 
 
 class AUTODT_OT_add_override(bpy.types.Operator):
@@ -532,6 +756,22 @@ class AUTODT_OT_dismiss(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class AUTODT_OT_show_message(bpy.types.Operator):
+    """Show the whole message"""
+    bl_idname = "autodt.show_message"
+    bl_label = "Whole Message"
+
+    def invoke(self, context, event):
+        return context.window_manager.invoke_popup(self, width=int(420 * context.preferences.system.ui_scale))
+
+    def draw(self, context):
+        from . import ui  # registered after this module
+        ui.wrapped(self.layout, context, message(context.scene)[1], width=400 * context.preferences.system.ui_scale)
+
+    def execute(self, context):
+        return {"FINISHED"}
+
+
 class AUTODT_OT_report(bpy.types.Operator):
     """Put a message in the Info log (how the end of training is reported)"""
     bl_idname = "autodt.report"
@@ -547,15 +787,20 @@ class AUTODT_OT_report(bpy.types.Operator):
 
 
 classes = (AUTODT_OT_train, AUTODT_OT_cancel, AUTODT_OT_load_model, AUTODT_OT_transfer, AUTODT_OT_remove_results,
-           AUTODT_OT_add_override, AUTODT_OT_dismiss, AUTODT_OT_report)
+           AUTODT_OT_mute_deformers, AUTODT_OT_use_point_cache, AUTODT_OT_add_override, AUTODT_OT_dismiss,
+           AUTODT_OT_show_message, AUTODT_OT_report)
 
 _handlers = (("load_pre", on_load_pre), ("load_post", on_load), ("undo_post", on_undo_redo),
-             ("redo_post", on_undo_redo), ("frame_change_post", on_frame_change))
+             ("redo_post", on_undo_redo), ("frame_change_post", on_frame_change),
+             ("depsgraph_update_post", on_depsgraph_update))
 
 
 def stop_job():
-    """Stops a running job and waits for its worker to end (add-on disabled, Blender quitting; touches
-    no bpy: at exit the window manager may be gone)."""
+    """Stops a running job or frame reader and waits for its process to end (add-on disabled, Blender
+    quitting; touches no bpy: at exit the window manager may be gone)."""
+    if state.reading is not None:
+        state.reading.cancel()
+        state.reading = None
     if state.job is not None:
         state.job.cancel()
         try:
@@ -579,7 +824,7 @@ def unregister():
         handlers = getattr(bpy.app.handlers, name)
         if handler in handlers:
             handlers.remove(handler)
-    for timer in (poll_job, _recheck, _clear_left_status):
+    for timer in (poll_job, poll_reading, _recheck, _clear_left_status):
         if bpy.app.timers.is_registered(timer):
             bpy.app.timers.unregister(timer)
     state.window_progress.end()

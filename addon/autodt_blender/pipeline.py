@@ -11,7 +11,7 @@ import time
 import bpy
 
 from . import native, preferences, scene_io
-from .core import cache, job_folder, worker_process
+from .core import cache, frame_reading, job_folder, pose_check, worker_process
 from .core.shapes import InputError, check_against_model, check_set, parse_overrides
 
 _models = {}  # model folder -> (modification time, TransferModel)
@@ -42,16 +42,72 @@ def models_dir(settings, context):
     return preferences.models_dir(context)
 
 
-def training_sets(settings, context):
-    """The checked source and target ShapeData; raises InputError (also for one set given as both)."""
+def frames_to_read(settings, context, known):
+    """The frame-reader requests (core.frame_reading.FrameRequest) for the settings' animated sets
+    that `known` ({FrameRequest.cache_key: ShapeData}, what the reader read) lacks. Raises InputError
+    for an animated set without a mesh object or frames."""
+    requests = []
+    for key, spec, label in (("source", settings.source, "source set"), ("target", settings.target, "target set")):
+        if spec.kind != "ANIMATION":
+            continue
+        obj, frames = scene_io.animated_mesh(spec, label), scene_io.frame_range(spec, context.scene)
+        if not frames:
+            raise InputError(f"{label}: the frame range is empty")
+        request = frame_reading.FrameRequest(key, label, obj.name, frames)
+        if request.cache_key not in known:
+            requests.append(request)
+    return requests
+
+
+def start_reading(requests, context):
+    """Starts the frame reader for the requests in a background Blender; returns its
+    core.frame_reading.ReadJob. Blender's main thread only writes the objects into the read folder."""
+    folder = tempfile.mkdtemp(prefix="autodt-read-")
+    try:
+        objects = [bpy.data.objects[r.object_name] for r in requests]
+        scene_io.write_library(objects, os.path.join(folder, frame_reading.LIBRARY_NAME))
+        frame_reading.write_request(folder, requests)
+        script = os.path.join(native.ADDON_DIR, "frame_reader.py")
+        command = [bpy.app.binary_path, "--background", "--factory-startup", "--python", script, "--"]
+        return frame_reading.ReadJob(folder, command, worker_process.worker_env(os.path.dirname(native.ADDON_DIR)),
+                                     requests=requests)
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
+
+
+def training_sets(settings, context, known=None):
+    """The checked source and target ShapeData; raises InputError (also for one set given as both).
+    An animated set comes from `known` (see frames_to_read) when it is there, else is read here, frame
+    by frame (what a script does; the panel reads it in the frame reader first)."""
     if _same_set(settings):
         raise InputError(f"the source and target sets are the same ({scene_io.describe(settings.source)}); "
                          f"choose two different characters")
-    source = scene_io.read_set(settings.source, "source set", context)
-    check_set(source)
-    target = scene_io.read_set(settings.target, "target set", context)
-    check_set(target)
-    return source, target
+    sets = []
+    for spec, label in ((settings.source, "source set"), (settings.target, "target set")):
+        data = None
+        if spec.kind == "ANIMATION" and known:
+            obj = scene_io.animated_mesh(spec, label)
+            data = known.get((obj.name, tuple(scene_io.frame_range(spec, context.scene))))
+        data = data or scene_io.read_set(spec, label, context)
+        check_set(data)
+        sets.append(data)
+    return tuple(sets)
+
+
+def pose_warnings(settings, source, target, options):
+    """The lines of core.pose_check for the two sets (none when each has the poses the options need)."""
+    needed = pose_check.needed_poses(options)
+    lines = []
+    for spec, data, role in ((settings.source, source, "source set"), (settings.target, target, "target set")):
+        animated = spec.kind == "ANIMATION"
+        span = scene_io.animation_span(spec.object) if animated else None
+        if span is not None and span[0] <= data.frames[0] and data.frames[-1] <= span[1]:
+            span = None  # the frames lie inside the animation: where it stops moving is what to say
+        line = pose_check.pose_warning(data, needed, role, spec.object.name if animated else None, span)
+        if line:
+            lines.append(line)
+    return lines
 
 
 def _same_set(settings):
@@ -63,11 +119,11 @@ def _same_set(settings):
 
 def model_folder(settings, context, source, target, options):
     """The folder under the models folder for these sets and resolved options (the same inputs, the same
-    one). The key holds every resolved hyperparameter, so a model trained under other preset defaults
-    (an earlier autodt) is trained again rather than reused."""
+    one), named after the sets and the preset. The key holds every resolved hyperparameter, so a model
+    trained under other preset defaults (an earlier autodt) is trained again rather than reused."""
     key = cache.model_key(source, target, options)
     return cache.model_folder(models_dir(settings, context), scene_io.describe(settings.source),
-                              scene_io.describe(settings.target), key)
+                              scene_io.describe(settings.target), options["preset"], key)
 
 
 class ModelPlan:
@@ -83,40 +139,41 @@ class ModelPlan:
         The job folder is removed when the job ends; a failed job's log is kept beside the models."""
         job_dir = tempfile.mkdtemp(prefix="autodt-job-")
         try:
-            job_folder.write_job(job_dir, self.source, self.target, self.folder, self.options, resume=True)
             command, env = worker_command()
             keep_log = os.path.join(os.path.dirname(self.folder), "logs", os.path.basename(self.folder) + ".log")
-            return worker_process.TrainJob(job_dir, command, env, on_event=on_event, keep_log=keep_log)
+            # Written in the job's thread: Blender's main thread goes on meanwhile.
+            return worker_process.TrainJob(
+                job_dir, command, env, on_event=on_event, keep_log=keep_log, model_dir=os.path.abspath(self.folder),
+                prepare=lambda: job_folder.write_job(job_dir, self.source, self.target, self.folder, self.options,
+                                                     resume=True))
         except BaseException:
             shutil.rmtree(job_dir, ignore_errors=True)
             raise
 
 
-def model_for(settings, context, folder=None):
+def model_for(settings, context, folder=None, known=None):
     """The model for the settings' sets and options: reuse it when it is trained, else a plan to train
-    it (ModelPlan.start). `folder`: an explicit model folder instead of the cached one for these inputs.
-    Raises InputError or the native UsageError (the configuration)."""
+    it (ModelPlan.start). `folder`: an explicit model folder instead of the cached one for these inputs;
+    `known`: animated sets read already (see training_sets). Raises InputError or the native UsageError
+    (the configuration)."""
     if folder:
         folder = os.path.abspath(bpy.path.abspath(folder))
         if try_load_model(folder) is not None:
             return ModelPlan(folder, ready=True)
-    source, target = training_sets(settings, context)
+    source, target = training_sets(settings, context, known)
     options = resolve_options(settings, context)
     folder = folder or model_folder(settings, context, source, target, options)
     return ModelPlan(folder, source, target, options, ready=try_load_model(folder) is not None)
 
 
-def saved_model(settings, context):
-    """The folder of a trained model for exactly the settings' sets and options, "" when there is none
-    (nothing trained yet, or sets or options that cannot train), None when this does not look: it reads
-    the sets, which for animated sets means evaluating their frames."""
-    if "ANIMATION" in (settings.source.kind, settings.target.kind):
-        return None
+def saved_model(settings, context, known):
+    """The ModelPlan for exactly the settings' sets and options (`ready` when a model is trained for
+    them), None when they cannot train. Animated sets must be in `known` (frames_to_read says which
+    are not)."""
     try:
-        plan = model_for(settings, context)
+        return model_for(settings, context, known=known)
     except (InputError,) + native.errors():
-        return ""
-    return plan.folder if plan.ready else ""
+        return None
 
 
 def worker_command():
@@ -209,7 +266,7 @@ def transfer(settings, context, model_folder_path, progress=None):
         folder = cache_dir(settings, context)
         os.makedirs(folder, exist_ok=True)
         if settings.result_mode == "COPY":
-            target = scene_io.make_copy(target, context)
+            target = _copy_for_result(settings, context, target)
         # Named after its content too: undo can bring back a modifier that plays an earlier result,
         # whose file must still be that result's (see core/point_caches.py).
         digest = hashlib.sha256(b"".join(r.tobytes() for r in results)).hexdigest()[:10]
@@ -217,9 +274,38 @@ def transfer(settings, context, model_folder_path, progress=None):
         scene_io.write_point_cache(target, results, frames, tag, path)
         return target, [path]
     if settings.result_mode == "COPY":
-        target = scene_io.make_copy(target, context)
+        target = _copy_for_result(settings, context, target)
     names = scene_io.write_result(target, results, frames, tag)
     return target, names
+
+
+def remembered_copy(settings, scene):
+    """The copy the last Transfer On a Copy made of the result object, while it is in the scene."""
+    copy = settings.result_copy
+    target = scene_io.result_object(settings)
+    if copy is None or target is None or scene.objects.get(copy.name) != copy:
+        return None
+    return copy if copy.get(scene_io.COPY_OF) == target.name else None
+
+
+def _copy_for_result(settings, context, target):
+    """The copy that receives a result On a Copy: the one made last, its earlier result removed, or
+    (none yet, or New Copy Each Time) a new one; remembered for the next Transfer and Remove."""
+    copy = None if settings.keep_copies else remembered_copy(settings, context.scene)
+    if copy is not None and len(copy.data.vertices) == len(target.data.vertices):
+        scene_io.remove_results(copy)
+    else:
+        copy = scene_io.make_copy(target, context)
+    settings.result_copy = copy
+    return copy
+
+
+def results_object(settings, scene):
+    """The object whose results Remove takes away and the panel describes: the remembered copy On a
+    Copy, else the result object."""
+    if settings.result_mode == "COPY":
+        return remembered_copy(settings, scene)
+    return scene_io.result_object(settings)
 
 
 def cache_dir(settings, context):

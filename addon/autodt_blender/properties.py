@@ -88,6 +88,14 @@ class AutodtSettings(bpy.types.PropertyGroup):
         items=[("TARGET", "On Target", "Add the result to the target object itself"),
                ("COPY", "On a Copy", "Add the result to a copy of the target object, placed beside it")],
         description="Which object receives the result")
+    result_copy: bpy.props.PointerProperty(
+        name="Result Copy", type=bpy.types.Object,
+        description="The copy the last Transfer On a Copy made: the next one writes there again, and Remove "
+                    "deletes it")
+    keep_copies: bpy.props.BoolProperty(
+        name="New Copy Each Time", default=False,
+        description="Each Transfer On a Copy makes a new copy and keeps the earlier ones; off: it replaces "
+                    "the result on the copy made last")
     result_object: bpy.props.PointerProperty(
         name="Result Object", type=bpy.types.Object, poll=_is_mesh,
         description="The object that receives the result (blank: the target set's object)")
@@ -106,7 +114,9 @@ class AutodtSettings(bpy.types.PropertyGroup):
         description="Show the transferred pose of the current frame on the result object while you scrub or "
                     "play, without writing anything; Bake writes the result")
     message_level: bpy.props.StringProperty(name="Message Level", default="",
-                                            description="INFO or ERROR: the kind of the panel's message")
+                                            description="INFO, WARNING or ERROR: the kind of the panel's message")
+    message_offer: bpy.props.StringProperty(name="Message Offer", default="",
+                                            description="What the message offers to do (TRAIN_ANYWAY), or blank")
     message_text: bpy.props.StringProperty(name="Message", default="",
                                            description="The panel's last message")
 

@@ -2,6 +2,7 @@
 checks and the data live in core/)."""
 
 import array
+import math
 import os
 import re
 import struct
@@ -9,6 +10,7 @@ import sys
 
 import bpy
 
+from .core import deformers
 from .core.shapes import RESULT_KEY_PREFIX, InputError, ShapeData, check_members, triangulate
 
 
@@ -54,7 +56,10 @@ def read_set(spec, label, context):
         return _read_shape_keys(spec.object, label)
     if spec.kind == "OBJECTS":
         return _read_objects(spec.collection, label)
-    return _read_animation(spec.object, frame_range(spec, context.scene), label, context)
+    obj, frames = animated_mesh(spec, label), frame_range(spec, context.scene)
+    if not frames:
+        raise InputError(f"{label}: the frame range is empty")
+    return read_animations([(obj, frames, label)], context)[0]
 
 
 def _require_mesh(obj, label, what="an object"):
@@ -87,38 +92,92 @@ def _read_objects(collection, label):
                      [coordinates(o.data.vertices) for o in objects], triangulate(polys[0]))
 
 
-def _read_animation(obj, frames, label, context):
+def animated_mesh(spec, label):
+    """The mesh object of an animated set spec; InputError when there is none or it is no mesh."""
+    obj = spec.object
     if obj is None:
         raise InputError(f"{label}: choose an animated object")
     if obj.type != "MESH":
         raise InputError(f"{label}: '{obj.name}' is not a mesh object (it is of type {obj.type}); choose the mesh "
                          f"it deforms")
-    if not frames:
-        raise InputError(f"{label}: the frame range is empty")
+    return obj
+
+
+def animation_label(label, obj, frames):
+    return f"{label} ('{obj.name}', frames {frames[0]}-{frames[-1]})"
+
+
+def read_animations(requests, context, on_frame=None):
+    """The ShapeData of each (mesh object, frames, label) of `requests`, the scene evaluated once per
+    frame for every object that needs it (the frame reader reads the source and target so);
+    on_frame(done, total, frame) after each frame. The scene's frame is put back. InputError for an
+    object whose vertex count changes."""
     scene = context.scene
     current = scene.frame_current, scene.frame_subframe
-    shapes, faces, first_count = [], None, None
+    wanted = [set(frames) for _, frames, _ in requests]
+    order = sorted(set().union(*wanted))
+    shapes = [[] for _ in requests]
+    faces = [None] * len(requests)
     try:
-        for frame in frames:
+        for done, frame in enumerate(order, 1):
             scene.frame_set(frame)
             depsgraph = context.evaluated_depsgraph_get()
-            evaluated = obj.evaluated_get(depsgraph)
-            mesh = evaluated.to_mesh()
-            try:
-                count = len(mesh.vertices)
-                if first_count is None:
-                    first_count = count
-                    faces = triangulate(polygons(mesh))
-                elif count != first_count:
-                    raise InputError(f"{label}: '{obj.name}' has {count} vertices at frame {frame} but {first_count} "
-                                     f"at frame {frames[0]}; its modifiers must keep the vertex count")
-                shapes.append(coordinates(mesh.vertices))
-            finally:
-                evaluated.to_mesh_clear()
+            for i, (obj, frames, label) in enumerate(requests):
+                if frame not in wanted[i]:
+                    continue
+                evaluated = obj.evaluated_get(depsgraph)
+                mesh = evaluated.to_mesh()
+                try:
+                    count = len(mesh.vertices)
+                    if faces[i] is None:
+                        faces[i] = triangulate(polygons(mesh))
+                        first_count = count
+                    else:
+                        first_count = len(shapes[i][0]) // 3
+                    if count != first_count:
+                        raise InputError(f"{label}: '{obj.name}' has {count} vertices at frame {frame} but "
+                                         f"{first_count} at frame {frames[0]}; its modifiers must keep the vertex "
+                                         f"count")
+                    shapes[i].append(coordinates(mesh.vertices))
+                finally:
+                    evaluated.to_mesh_clear()
+            if on_frame is not None:
+                on_frame(done, len(order), frame)
     finally:
         scene.frame_set(current[0], subframe=current[1])
-    return ShapeData(f"{label} ('{obj.name}', frames {frames[0]}-{frames[-1]})", [f"frame {f}" for f in frames],
-                     shapes, faces, frames=frames)
+    return [ShapeData(animation_label(label, obj, sorted(frames)), [f"frame {f}" for f in sorted(frames)], shapes[i],
+                      faces[i], frames=sorted(frames)) for i, (obj, frames, label) in enumerate(requests)]
+
+
+def write_library(objects, path):
+    """Writes the objects, with every data-block they depend on (mesh, armature, actions), into the
+    .blend file `path`, for the frame reader: about 10 ms for a 25k-vertex robot and its rig."""
+    bpy.data.libraries.write(path, set(objects), fake_user=True)
+
+
+def _actions(obj):
+    """The actions that move obj: its own, its shape keys', its armatures' (modifier or parent), with
+    their NLA strips' actions."""
+    holders = [obj, obj.data.shape_keys if obj.type == "MESH" else None, obj.parent]
+    holders += [m.object for m in getattr(obj, "modifiers", ()) if m.type == "ARMATURE"]
+    for holder in holders:
+        animation = getattr(holder, "animation_data", None) if holder is not None else None
+        if animation is None:
+            continue
+        if animation.action is not None:
+            yield animation.action
+        for track in animation.nla_tracks:
+            for strip in track.strips:
+                if strip.action is not None:
+                    yield strip.action
+
+
+def animation_span(obj):
+    """(first, last) whole frames that the actions moving obj cover, None when nothing animates it."""
+    ranges = [action.frame_range for action in _actions(obj)]
+    if not ranges:
+        return None
+    return int(math.floor(min(r[0] for r in ranges))), int(math.ceil(max(r[1] for r in ranges)))
 
 
 def result_object(settings):
@@ -147,7 +206,25 @@ def make_copy(obj, context):
     for collection in collections:
         collection.objects.link(copy)
     copy.location.x += 1.25 * max(obj.dimensions.x, 1e-3)
+    copy[COPY_OF] = obj.name
     return copy
+
+
+#: The custom property that marks a copy the add-on made, naming the object it copies.
+COPY_OF = "autodt copy of"
+
+
+def remove_copy(obj):
+    """Deletes a copy the add-on made: the object, and its mesh and shape-key action when nothing else
+    uses them (their point cache files are the caller's: core/point_caches.py)."""
+    mesh = obj.data
+    keys = mesh.shape_keys
+    action = keys.animation_data.action if keys is not None and keys.animation_data else None
+    bpy.data.objects.remove(obj)
+    if mesh.users == 0:
+        bpy.data.meshes.remove(mesh)
+    if action is not None and action.users == 0:
+        bpy.data.actions.remove(action)
 
 
 def result_key_name(tag, frame):
@@ -231,9 +308,10 @@ def write_point_cache(obj, results, frames, tag, path):
     after the tag (replacing an earlier one of the same tag). Returns the modifier."""
     write_pc2(path, results)
     name = f"{CACHE_MODIFIER_PREFIX}{tag}"
-    modifier = obj.modifiers.get(name)
-    if modifier is None or modifier.type != "MESH_CACHE":
-        modifier = obj.modifiers.new(name=name, type="MESH_CACHE")
+    old = obj.modifiers.get(name)
+    if old is not None:  # replaced by one at the end of the stack, after every modifier that deforms
+        obj.modifiers.remove(old)
+    modifier = obj.modifiers.new(name=name, type="MESH_CACHE")
     modifier.cache_format = "PC2"
     modifier.filepath = bpy.path.relpath(path) if bpy.data.filepath else path
     modifier.time_mode = "FRAME"
@@ -247,6 +325,23 @@ def write_point_cache(obj, results, frames, tag, path):
     modifier.frame_start = frames[0] / step
     obj.data.update()
     return modifier
+
+
+def modifier_stack(obj):
+    """obj's modifiers as core.deformers takes them: (name, type, shown in the viewport or render)."""
+    return [(m.name, m.type, m.show_viewport or m.show_render) for m in obj.modifiers]
+
+
+def moving_modifiers(obj):
+    """The names of obj's modifiers that move a shape-key result again (core/deformers.py)."""
+    return deformers.moving_modifiers(modifier_stack(obj), CACHE_MODIFIER_PREFIX) if obj is not None else []
+
+
+def mute_modifiers(obj, names):
+    """Turns the named modifiers off in the viewport and the render."""
+    for name in names:
+        obj.modifiers[name].show_viewport = obj.modifiers[name].show_render = False
+    obj.data.update()
 
 
 def result_names(obj):

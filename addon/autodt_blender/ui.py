@@ -5,12 +5,13 @@ split), messages wrapped to the region's width, the Training panel the same heig
 not."""
 
 import os
+import re
 
 import blf
 import bpy
 
 from . import native, operators, pipeline, preferences, progress_text, scene_io
-from .core import method_choice
+from .core import cache, deformers, method_choice, next_step, timings
 
 
 def _scale():
@@ -18,26 +19,29 @@ def _scale():
 
 
 def _text_width(text):
-    """Width in pixels of text in the interface's label font (blf measures at the window's scale)."""
+    """Width in the window's pixels of text in the interface's label font (blf measures at 72 dpi; the
+    interface draws it at its scale, 1.04 here: measured unscaled, a line of 127 px was cut)."""
     points = bpy.context.preferences.ui_styles[0].widget_label.points
     if bpy.app.version >= (4, 0, 0):
         blf.size(0, points)
     else:
         blf.size(0, points, 72)
-    return blf.dimensions(0, text)[0]
+    return blf.dimensions(0, text)[0] * _scale()
 
 
-def wrap(text, width):
-    """Lines of text, broken at spaces, each at most `width` pixels wide (a longer word, such as a path,
-    is broken where it must)."""
+def wrap(text, width, first_width=None):
+    """Lines of text, broken at spaces, each at most `width` pixels wide (the first `first_width`, when
+    given: a row that also holds buttons). A word longer than a line (a file name, a path) is broken
+    after one of its own separators (- _ / .) where it can, only then where it must."""
     lines = []
     for paragraph in text.split("\n"):
         line = ""
-        for word in _pieces(paragraph.split(" "), width):
-            candidate = f"{line} {word}" if line else word
-            if line and _text_width(candidate) > width:
+        for piece, joined in _pieces(paragraph.split(" "), width):
+            candidate = f"{line}{'' if joined else ' '}{piece}" if line else piece
+            limit = first_width if first_width is not None and not lines else width
+            if line and _text_width(candidate) > limit:
                 lines.append(line)
-                line = word
+                line = piece
             else:
                 line = candidate
         lines.append(line)
@@ -45,15 +49,33 @@ def wrap(text, width):
 
 
 def _pieces(words, width):
-    """The words, each longer than width cut into pieces that fit."""
+    """(piece, joined) of the words: a word too long for a line comes as the parts between its
+    separators (joined: True for a part that continues the word), each part too long cut where it must."""
     for word in words:
-        while _text_width(word) > width and len(word) > 1:
-            cut = len(word) - 1
-            while cut > 1 and _text_width(word[:cut]) > width:
-                cut -= 1
-            yield word[:cut]
-            word = word[cut:]
-        yield word
+        parts = [word] if _text_width(word) <= width else [p for p in re.split(r"(?<=[-_/.])", word) if p]
+        for i, part in enumerate(parts):
+            joined = i > 0
+            while _text_width(part) > width and len(part) > 1:
+                cut = len(part) - 1
+                while cut > 1 and _text_width(part[:cut]) > width:
+                    cut -= 1
+                yield part[:cut], joined
+                part, joined = part[cut:], True
+            yield part, joined
+
+
+def fit(text, width):
+    """text, cut to `width` pixels with an ellipsis when it is wider."""
+    if _text_width(text) <= width:
+        return text
+    while len(text) > 1 and _text_width(text + "\u2026") > width:
+        text = text[:-1]
+    return text.rstrip() + "\u2026"
+
+
+#: The pixels (at scale 1) a box takes from a label with an icon in the sidebar: in the 229-pixel
+#: sidebar a line of 130 px fitted, one of 132 px was cut.
+BOX_MARGIN = 100
 
 
 def _label_width(context, margin=90):
@@ -63,10 +85,10 @@ def _label_width(context, margin=90):
     return max(60, width - margin * _scale())
 
 
-def wrapped(layout, context, text, icon="NONE", active=True):
+def wrapped(layout, context, text, icon="NONE", active=True, width=None):
     col = layout.column(align=True)
     col.active = active
-    for i, line in enumerate(wrap(text, _label_width(context))):
+    for i, line in enumerate(wrap(text, width or _label_width(context))):
         col.label(text=line, icon=icon if i == 0 else "BLANK1")
 
 
@@ -81,23 +103,58 @@ def hint(layout, context, text, in_field_column=True):
         col.label(text=line)
 
 
+#: The message box's rows: always this many, so that nothing below it moves when a message comes,
+#: goes or grows (a longer message is cut, with a button that shows it whole).
+MESSAGE_ROWS = 3
+_ICONS = {"ERROR": "ERROR", "WARNING": "ERROR", "INFO": "INFO", "CUE": "FORWARD", "PREVIEW": "PLAY"}
+
+
+def message_now(context):
+    """(kind, text, offer) the message box shows: the live preview's frame while it runs, else the
+    panel's message (offer: what the panel offers for it, see operators.TRAIN_ANYWAY), else the next
+    step (kind CUE)."""
+    scene = context.scene
+    settings = scene.autodt
+    if settings.live_preview:
+        target = scene_io.result_object(settings)
+        return "PREVIEW", (f"Previewing frame {scene.frame_current} on '{target.name if target else '?'}'. "
+                           f"Transfer (Bake) writes every frame."), ""
+    level, text = operators.message(scene)
+    if text:
+        return level or "INFO", text, settings.message_offer
+    if operators.state.job is not None or operators.state.reading is not None:
+        return "CUE", "Training goes on in the background; you can keep working. Cancel stops it.", ""
+    results = pipeline.results_object(settings, scene)
+    result = results or scene_io.result_object(settings)
+    has_results = results is not None and (settings.result_mode == "COPY" or any(scene_io.result_names(results)))
+    chosen = all((spec.collection if spec.kind == "OBJECTS" else spec.object) is not None
+                 for spec in (settings.source, settings.target))
+    return "CUE", next_step.next_step(chosen, bool(settings.model_dir), result.name if result else None,
+                                      has_results), ""
+
+
 def draw_message(layout, context):
-    """The panel's message in a box: its first line beside the Dismiss button, so that however long
-    the message, Dismiss stays in view at the top."""
-    level, text = operators.message(context.scene)
-    if not text:
-        return
+    """The message box: MESSAGE_ROWS rows whatever it says, Dismiss (and the whole message, when cut)
+    on its first row."""
+    kind, text, _ = message_now(context)
     box = layout.box()
-    box.alert = level == "ERROR"
-    first = wrap(text, _label_width(context, margin=130))[0]  # less the Dismiss button
-    rest = text[len(first):].strip()
-    row = box.row(align=True)
-    row.label(text=first, icon="ERROR" if level == "ERROR" else "INFO")
-    row.operator("autodt.dismiss", text="", icon="X", emboss=False)
-    if rest:
-        col = box.column(align=True)
-        for line in wrap(rest, _label_width(context, margin=100)):
-            col.label(text=line, icon="BLANK1")
+    box.alert = kind in ("ERROR", "WARNING")
+    col = box.column(align=True)
+    rows = MESSAGE_ROWS
+    width = _label_width(context, margin=BOX_MARGIN)
+    lines = wrap(text, width, first_width=width - 45 * _scale())  # less Dismiss and the whole-message button
+    cut = len(lines) > rows
+    if cut:
+        lines = lines[:rows - 1] + [fit(" ".join(lines[rows - 1:]), width)]
+    lines += [""] * (rows - len(lines))
+    first = col.row(align=True)
+    first.label(text=lines[0], icon=_ICONS.get(kind, "INFO"))
+    if cut:
+        first.operator("autodt.show_message", text="", icon="TEXT", emboss=False)
+    if kind in ("INFO", "WARNING", "ERROR"):
+        first.operator("autodt.dismiss", text="", icon="X", emboss=False)
+    for line in lines[1:]:
+        col.label(text=line, icon="BLANK1")
 
 
 LABEL_FRACTION = 0.36
@@ -114,10 +171,11 @@ def labelled(layout, text):
 
 
 def draw_set(layout, spec, title):
-    """The set's title and kind on one row, its object or collection below (the field as wide as the
-    sidebar allows, so that names read), the frame range of an animated object under it."""
+    """The set's title and kind on one row, its object or collection below across the whole width (in
+    the field column a name such as 'Mannequin' was cut to 'Manne...'), the frame range of an animated
+    object under it."""
     labelled(layout, title).prop(spec, "kind", text="")
-    labelled(layout, "").prop(spec, "collection" if spec.kind == "OBJECTS" else "object", text="")
+    layout.prop(spec, "collection" if spec.kind == "OBJECTS" else "object", text="")
     if spec.kind == "ANIMATION":
         col = labelled(layout, "")
         col.prop(spec, "use_scene_range")
@@ -159,9 +217,24 @@ class AUTODT_PT_sets(AutodtPanel, bpy.types.Panel):
         draw_set(self.layout, settings.target, "Target")
 
 
-#: How long training takes with each preset, in two lines for the Training box.
-PRESET_TIME = {"fast": ("The Fast preset", "takes a few minutes"), "paper": ("The Paper preset", "takes an hour or more"),
-               "tiny": ("The Tiny preset", "takes under a minute")}
+def preset_hint(settings, context):
+    """What training takes here, in a sentence: the preset's time for these sets, measured or scaled
+    from a run of other sizes (core/timings.py), and the other presets' where known."""
+    folder = pipeline.models_dir(settings, context)
+    sizes = operators.state.set_sizes
+    title = cache.PRESET_TITLES.get(settings.preset, settings.preset)
+    if sizes is None:
+        return f"{title}: its time shows once the sets are read."
+    estimate = timings.estimate(folder, settings.preset, sizes)
+    others = [f"{name} {progress_text.format_duration(other[0])}" for preset, name in cache.PRESET_TITLES.items()
+              if preset != settings.preset and (other := timings.estimate(folder, preset, sizes)) is not None]
+    if estimate is None:
+        text = f"{title}: not timed on this computer yet."
+    else:
+        seconds, measured = estimate
+        text = f"{title}: about {progress_text.format_duration(seconds)} " \
+               f"({'measured here' if measured else 'scaled from a run here'})."
+    return text + (f" {', '.join(others)}." if others else "")
 
 
 class AUTODT_PT_training(AutodtPanel, bpy.types.Panel):
@@ -174,32 +247,50 @@ class AUTODT_PT_training(AutodtPanel, bpy.types.Panel):
         settings = context.scene.autodt
         labelled(layout, "Preset").prop(settings, "preset", text="")
         # Four rows whether training or not, so nothing below moves when training starts or ends.
-        job = operators.state.job
+        job, reading = operators.state.job, operators.state.reading
         rows = layout.box().column(align=True)
-        if job is None:
+        if reading is not None:
+            title = "Looking for a model" if operators.looking_up() else "Reading the frames"
+            count, left = progress_text.reading_lines(reading)
+            rows.label(text=title, icon="TIME")
+            rows.label(text=count, icon="BLANK1")
+            self.draw_bar(rows, context, reading.done / reading.total if reading.total else 0.0)
+            rows.label(text=left, icon="BLANK1")
+            row = layout.row(align=True)
+            if operators.looking_up():
+                row.operator("autodt.train", icon="PLAY")
+            row.operator("autodt.cancel", icon="CANCEL")
+        elif job is None:
+            width = _label_width(context, margin=BOX_MARGIN)
             if settings.model_dir:
-                lines = ("Model ready", operators.model_name(settings.model_dir), "trained for these sets",
-                         "and options")
+                lines = wrap(f"Model ready: {operators.model_name(settings.model_dir)}, trained for these sets and "
+                             f"options", width)
             else:
-                lines = ("Not trained yet", "for these two sets.") + PRESET_TIME.get(settings.preset, ("", ""))
-            for i, line in enumerate(lines):
+                lines = wrap(f"Not trained yet for these sets. {preset_hint(settings, context)}", width)
+            for i, line in enumerate(lines[:4] + [""] * (4 - len(lines))):
                 rows.label(text=line, icon=("CHECKMARK" if settings.model_dir else "DOT") if i == 0 else "BLANK1")
-            layout.operator("autodt.train", icon="PLAY")
+            if message_now(context)[2] == operators.TRAIN_ANYWAY:  # a warning about the sets' poses
+                layout.operator("autodt.train", text="Train Anyway", icon="PLAY").anyway = True
+            else:
+                layout.operator("autodt.train", icon="PLAY")
         else:
             status = job.status
             k = progress_text.stage_number(status.stage)
             rows.label(text=f"Stage {k} of {len(progress_text.STAGES)}" if k else "Starting", icon="TIME")
             rows.label(text=progress_text.stage_title(status.stage) if k else "", icon="BLANK1")
-            percent = f"{progress_text.percent(status)}%"
-            if hasattr(rows, "progress"):  # Blender 4.0+
-                rows.progress(factor=status.fraction, text=percent)
-            else:  # 3.x has no progress widget, and a read-only slider is drawn greyed out: a bar of text
-                cells = int((_label_width(context) - _text_width(f" {percent}")) // _text_width(progress_text.BAR_FILLED))
-                rows.label(text=f"{progress_text.bar(status.fraction, max(4, cells))} {percent}", icon="BLANK1")
-            seconds, exact = progress_text.total_left(status)
-            rows.label(text=(f"{'About' if exact else 'At least'} {progress_text.format_duration(seconds)} left"
-                             if seconds is not None else "Estimating the time left"), icon="BLANK1")
+            self.draw_bar(rows, context, status.fraction)
+            rows.label(text=progress_text.time_left_text(status), icon="BLANK1")
             layout.operator("autodt.cancel", icon="CANCEL")
+
+    @staticmethod
+    def draw_bar(rows, context, fraction):
+        percent = f"{int(round(100 * fraction))}%"
+        if hasattr(rows, "progress"):  # Blender 4.0+
+            rows.progress(factor=fraction, text=percent)
+        else:  # 3.x has no progress widget, and a read-only slider is drawn greyed out: a bar of text
+            cells = int((_label_width(context, BOX_MARGIN) - _text_width(f" {percent}"))
+                        // _text_width(progress_text.BAR_FILLED))
+            rows.label(text=f"{progress_text.bar(fraction, max(4, cells))} {percent}", icon="BLANK1")
 
 
 class AUTODT_PT_training_details(AutodtPanel, bpy.types.Panel):
@@ -215,15 +306,15 @@ class AUTODT_PT_training_details(AutodtPanel, bpy.types.Panel):
         if job is not None:
             status = job.status
             if status.total:
-                layout.label(text=f"Iteration {status.iteration} of {status.total}")
-            layout.label(text=f"This stage: {progress_text.format_duration(status.eta_s)} left, "
-                              f"{progress_text.format_duration(status.elapsed_s)} so far")
+                layout.label(text=f"Step {status.iteration} of {status.total}")
+            wrapped(layout, context, f"This stage: {progress_text.format_duration(status.eta_s)} left, "
+                                     f"{progress_text.format_duration(status.elapsed_s)} so far")
             if status.losses:
-                layout.label(text="Losses (lower is better):")
+                layout.label(text="Errors (lower is better):")
                 for key, value in sorted(status.losses.items()):
-                    layout.label(text=f"{key}  {value:.4g}", icon="BLANK1")
+                    layout.label(text=f"{progress_text.loss_title(key)}  {value:.4g}", icon="BLANK1")
             for note in status.messages[-3:]:
-                wrapped(layout, context, note, icon="INFO")
+                wrapped(layout, context, progress_text.plain_note(note), icon="INFO")
         elif settings.model_dir:
             wrapped(layout, context, f"Model folder: {settings.model_dir}")
             info = pipeline.model_info(settings.model_dir)
@@ -233,7 +324,7 @@ class AUTODT_PT_training_details(AutodtPanel, bpy.types.Panel):
                 for line in lines[1:]:
                     wrapped(layout, context, line, icon="BLANK1")
         else:
-            wrapped(layout, context, "Training's stages, losses and notes show here while it runs.", active=False)
+            wrapped(layout, context, "Training's stages, errors and notes show here while it runs.", active=False)
 
 
 class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
@@ -246,19 +337,25 @@ class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
         settings = context.scene.autodt
         row = layout.row(align=True)
         if settings.model_dir:
-            row.label(text=f"Model: {operators.model_name(settings.model_dir)}", icon="CHECKMARK")
+            row.label(text=fit(operators.model_name(settings.model_dir), _label_width(context, 70)), icon="CHECKMARK")
         else:
             row.label(text="No model yet", icon="DOT")
         row.operator("autodt.load_model", text="", icon="FILEBROWSER")
         draw_set(layout, settings.animation, "Animation")
         col = layout.column()
         labelled(col, "Result").prop(settings, "result_object", text="")
+        target = scene_io.result_object(settings)
         if settings.result_object is None:
-            target = scene_io.result_object(settings)
             hint(labelled(col, ""), context, f"Blank: {target.name if target else 'the target'}")
         col.row().prop(settings, "result_mode", expand=True)
+        if settings.result_mode == "COPY":
+            labelled(col, "").prop(settings, "keep_copies")
+            copy = pipeline.remembered_copy(settings, context.scene)
+            if copy is not None and not settings.keep_copies:
+                hint(labelled(col, ""), context, f"Writes on '{copy.name}' again")
         col.row().prop(settings, "output_kind", expand=True)
         labelled(col, "").prop(settings, "root_motion")
+        self.draw_deformers(layout, context, settings)
         row = layout.row(align=True)
         row.prop(settings, "live_preview", text="Preview", toggle=True,
                  icon="PAUSE" if settings.live_preview else "PLAY")
@@ -266,6 +363,24 @@ class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
         row = layout.row()
         row.scale_y = 1.3
         row.operator("autodt.transfer", text="Bake" if settings.live_preview else "Transfer", icon="SHAPEKEY_DATA")
+
+    @staticmethod
+    def draw_deformers(layout, context, settings):
+        """A warning when the result object's own modifiers would move a shape-key result again, with
+        the two fixes: a point cache after them, or muting them."""
+        obj = pipeline.results_object(settings, context.scene) or scene_io.result_object(settings)
+        if settings.output_kind != "SHAPE_KEYS" or obj is None or obj.type != "MESH":
+            return
+        names = scene_io.moving_modifiers(obj)
+        if not names:
+            return
+        box = layout.box()
+        box.alert = True
+        wrapped(box, context, f"'{obj.name}' has {deformers.describe(scene_io.modifier_stack(obj), names)}, which "
+                              f"moves the result again.", icon="ERROR")
+        row = box.row(align=True)
+        row.operator("autodt.use_point_cache", text="Use Point Cache")
+        row.operator("autodt.mute_deformers", text="Mute It" if len(names) == 1 else "Mute Them")
 
 
 class AUTODT_PT_advanced(AutodtPanel, bpy.types.Panel):
