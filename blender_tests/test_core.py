@@ -396,7 +396,7 @@ class NextStep(unittest.TestCase):
     def test_follows_where_the_scene_stands(self):
         self.assertIn("choose the Source and Target", next_step.next_step(False, False, None, False))
         self.assertIn("press Train", next_step.next_step(True, False, "Bar", False))
-        self.assertIn("press Transfer to write the animation onto 'Bar'", next_step.next_step(True, True, "Bar", False))
+        self.assertIn("press Transfer to animate 'Bar'", next_step.next_step(True, True, "Bar", False))
         self.assertIn("Remove takes it away", next_step.next_step(True, True, "Bar", True))
 
 

@@ -155,7 +155,7 @@ def steps():
     yield 0.3
     yield from ui.press(MUTE)
     check(not truth.modifiers["Armature"].show_viewport, f"Mute did not mute the armature: {operators.message()}")
-    check(operators.message()[1] == "turned off 'Armature' on 'Ybot truth': the result is no longer moved again",
+    check(operators.message()[1] == "turned off 'Armature' on 'Ybot truth': it no longer moves the result",
           f"after Mute: {operators.message()}")
     ui.key("Z", ctrl=True)
     yield 0.5

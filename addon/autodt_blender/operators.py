@@ -694,7 +694,7 @@ class AUTODT_OT_mute_deformers(bpy.types.Operator):
         obj = _deformed_object(context)
         names = scene_io.moving_modifiers(obj)
         scene_io.mute_modifiers(obj, names)
-        text = f"turned off {', '.join(repr(n) for n in names)} on '{obj.name}': the result is no longer moved again"
+        text = f"turned off {', '.join(repr(n) for n in names)} on '{obj.name}': it no longer moves the result"
         set_message("INFO", text)
         self.report({"INFO"}, text)
         return {"FINISHED"}

@@ -118,7 +118,7 @@ def message_now(context):
     if settings.live_preview:
         target = scene_io.result_object(settings)
         return "PREVIEW", (f"Previewing frame {scene.frame_current} on '{target.name if target else '?'}'. "
-                           f"Transfer (Bake) writes every frame."), ""
+                           f"Bake writes every frame."), ""
     level, text = operators.message(scene)
     if text:
         return level or "INFO", text, settings.message_offer
@@ -142,9 +142,11 @@ def draw_message(layout, context):
     col = box.column(align=True)
     rows = MESSAGE_ROWS
     width = _label_width(context, margin=BOX_MARGIN)
-    lines = wrap(text, width, first_width=width - 45 * _scale())  # less Dismiss and the whole-message button
+    buttons = 1 if kind in ("INFO", "WARNING", "ERROR") else 0  # Dismiss
+    lines = wrap(text, width, first_width=width - buttons * 22 * _scale())
     cut = len(lines) > rows
-    if cut:
+    if cut:  # the whole-message button too
+        lines = wrap(text, width, first_width=width - (buttons + 1) * 22 * _scale())
         lines = lines[:rows - 1] + [fit(" ".join(lines[rows - 1:]), width)]
     lines += [""] * (rows - len(lines))
     first = col.row(align=True)
@@ -336,11 +338,15 @@ class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.autodt
         row = layout.row(align=True)
-        if settings.model_dir:
-            row.label(text=fit(operators.model_name(settings.model_dir), _label_width(context, 70)), icon="CHECKMARK")
+        if settings.model_dir:  # its name in two rows at most, beside Load Model
+            name = wrap(operators.model_name(settings.model_dir), _label_width(context, 75))
+            row.label(text=name[0], icon="CHECKMARK")
+            row.operator("autodt.load_model", text="", icon="FILEBROWSER")
+            if len(name) > 1:
+                layout.label(text=fit(" ".join(name[1:]), _label_width(context, 75)), icon="BLANK1")
         else:
             row.label(text="No model yet", icon="DOT")
-        row.operator("autodt.load_model", text="", icon="FILEBROWSER")
+            row.operator("autodt.load_model", text="", icon="FILEBROWSER")
         draw_set(layout, settings.animation, "Animation")
         col = layout.column()
         labelled(col, "Result").prop(settings, "result_object", text="")
@@ -349,7 +355,7 @@ class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
             hint(labelled(col, ""), context, f"Blank: {target.name if target else 'the target'}")
         col.row().prop(settings, "result_mode", expand=True)
         if settings.result_mode == "COPY":
-            labelled(col, "").prop(settings, "keep_copies")
+            col.prop(settings, "keep_copies")
             copy = pipeline.remembered_copy(settings, context.scene)
             if copy is not None and not settings.keep_copies:
                 hint(labelled(col, ""), context, f"Writes on '{copy.name}' again")
@@ -378,9 +384,10 @@ class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
         box.alert = True
         wrapped(box, context, f"'{obj.name}' has {deformers.describe(scene_io.modifier_stack(obj), names)}, which "
                               f"moves the result again.", icon="ERROR")
-        row = box.row(align=True)
-        row.operator("autodt.use_point_cache", text="Use Point Cache")
-        row.operator("autodt.mute_deformers", text="Mute It" if len(names) == 1 else "Mute Them")
+        col = box.column(align=True)
+        col.operator("autodt.use_point_cache", text="Write a Point Cache After It" if len(names) == 1 else
+                     "Write a Point Cache After Them")
+        col.operator("autodt.mute_deformers", text="Mute It" if len(names) == 1 else "Mute Them")
 
 
 class AUTODT_PT_advanced(AutodtPanel, bpy.types.Panel):

@@ -9,10 +9,9 @@ def next_step(sets_chosen, model_ready, result_name, has_results):
     if not sets_chosen:
         return "Next: choose the Source and Target sets below, then press Train."
     if not model_ready:
-        return "Next: press Train. It runs in the background; you can keep working."
+        return "Next: press Train. It runs in the background."
     if result_name is None:
         return "Model ready. Next: choose the Result object under Transfer."
     if not has_results:
-        return f"Model ready. Next: press Transfer to write the animation onto '{result_name}' (Preview tries it " \
-               f"frame by frame first)."
-    return f"Done: '{result_name}' plays the result. Transfer again replaces it; Remove takes it away."
+        return f"Model ready. Next: press Transfer to animate '{result_name}'."
+    return f"Done: '{result_name}' plays the result. Remove takes it away."
