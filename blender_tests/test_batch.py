@@ -85,6 +85,54 @@ class Batch(unittest.TestCase):
         self.assertIn("the model was trained for other meshes: its source has 530 vertices but the animation", err)
         self.assertFalse(os.path.exists(os.path.join(WORK, "swapped.blend")))
 
+    def test_modifiers_that_move_the_result_are_said_in_one_line(self):
+        bpy.ops.wm.open_mainfile(filepath=SCENE)
+        bpy.data.objects["Bar"].modifiers.new("Lift", "DISPLACE")
+        scene = os.path.join(WORK, "lifted.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=scene, copy=True)
+        args = [helpers.BLENDER, "--background", scene, "--factory-startup", "--python", helpers.BATCH_SCRIPT, "--",
+                "--source", "Tube", "--target", "Bar", "--animation", "Tube", "--preset", "tiny", "--seed", "1",
+                "--cache", os.path.join(WORK, "c_lifted")] + [f"--set={kv}" for kv in helpers.TRAIN_OVERRIDES.split()]
+        out = subprocess.run(args + ["--output", os.path.join(WORK, "lifted_out.blend")], capture_output=True,
+                             text=True, timeout=900)
+        self.assertEqual(out.returncode, 0, out.stdout + out.stderr)
+        warnings = [line for line in out.stderr.splitlines() if "moves the result again" in line]
+        self.assertEqual(warnings, ["batch_transfer: warning: 'Bar' has its displace modifier 'Lift', which moves the "
+                                    "result again; --mute-deformers turns it off"])
+        output = os.path.join(WORK, "muted.blend")
+        out = subprocess.run(args + ["--mute-deformers", "--output", output], capture_output=True, text=True,
+                             timeout=900)
+        self.assertEqual(out.returncode, 0, out.stdout + out.stderr)
+        self.assertNotIn("moves the result again", out.stderr)
+        self.assertIn("autodt: turned off 'Lift' on 'Bar'", out.stdout)
+        bpy.ops.wm.open_mainfile(filepath=output)
+        self.assertFalse(bpy.data.objects["Bar"].modifiers["Lift"].show_viewport)
+
+    def test_too_few_poses_are_said_in_one_line(self):
+        # The Tube without its shape keys is an animated source: frames past its crawl are one pose. The
+        # line comes before training starts, which is then stopped (Ctrl-C twice).
+        bpy.ops.wm.open_mainfile(filepath=SCENE)
+        bpy.data.objects["Tube"].shape_key_clear()
+        scene = os.path.join(WORK, "still.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=scene, copy=True)
+        process = subprocess.Popen(
+            [helpers.BLENDER, "--background", scene, "--factory-startup", "--python", helpers.BATCH_SCRIPT, "--",
+             "--source", "Tube", "--target", "Bar", "--animation", "Tube", "--frames", "60:70", "--preset", "tiny",
+             "--cache", os.path.join(WORK, "c_still"), "--output", os.path.join(WORK, "still_out.blend")],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        warnings = []
+        for line in process.stderr:
+            if "warning:" in line:
+                warnings.append(line.rstrip("\n"))
+                break
+        process.send_signal(signal.SIGINT)
+        time.sleep(0.1)
+        process.send_signal(signal.SIGINT)
+        process.wait(timeout=60)
+        self.assertEqual(warnings, ["batch_transfer: warning: source set: 'Tube' shows only 1 different pose in frames "
+                                    "60-70 (training needs at least 5): its animation covers frames 1-48 only; use "
+                                    "those frames, or an animation with more movement"])
+
     def test_unknown_object_fails_without_output(self):
         output = os.path.join(WORK, "never.blend")
         code, out, err = batch("--source", "Nope", "--target", "Bar", "--animation", "Tube", "--output", output)

@@ -3,13 +3,16 @@
     blender --background SCENE.blend --python scripts/batch_transfer.py -- \\
         --source OBJ_OR_COLLECTION --target OBJ --animation OBJ_OR_COLLECTION \\
         [--model DIR | --cache DIR] [--preset fast|paper|tiny] [--seed N] [--threads N] [--set KEY=VALUE]... \\
-        [--frames START:END[:STEP]] [--copy] [--no-root-motion] --output OUT.blend
+        [--frames START:END[:STEP]] [--copy] [--mute-deformers] [--no-root-motion] --output OUT.blend
 
 Sets: a collection gives its mesh objects (same topology, name order); an object gives its shape keys,
 except that --animation (and --source without shape keys) gives an object deformed by modifiers or an
 armature evaluated over the scene's frame range (or --frames).
 --target OBJ: its shape keys are the target set, and the result (one shape key per frame, keyed with
 constant interpolation) is added to it (to a copy with --copy).
+A result object with its own armature or other deforming modifier would move the result again: the
+script says so in one line, and --mute-deformers turns those modifiers off on it. A set with fewer
+different poses than training needs (frames past the end of an action) is said in one line too.
 --model DIR: use the model in DIR when there is one, else train into DIR. --cache DIR: keep models in
 DIR keyed on the sets and options, so a repeated run reuses its model. Default: the add-on's models
 folder, keyed the same way.
@@ -87,6 +90,9 @@ def parse(argv):
     p.add_argument("--frames", type=frame_range,
                    help="START:END[:STEP] for animated objects (default: the scene's range)")
     p.add_argument("--copy", action="store_true", help="write the result on a copy of the target")
+    p.add_argument("--mute-deformers", action="store_true",
+                   help="turn off the result object's own armature and other deforming modifiers, which would "
+                        "move the result again")
     p.add_argument("--no-root-motion", action="store_true")
     p.add_argument("--export", metavar="DIR",
                    help="also write the animation's frames (DIR/source/) and the result (DIR/result/) as OBJ")
@@ -217,8 +223,8 @@ def train(plan, interrupts):
 def run(argv, interrupts):
     args = parse(argv)
     addon = enable_addon()
-    from autodt_blender import native, pipeline
-    from autodt_blender.core import shapes
+    from autodt_blender import native, pipeline, scene_io
+    from autodt_blender.core import deformers, shapes
 
     native.load()
     settings = bpy.context.scene.autodt
@@ -239,6 +245,8 @@ def run(argv, interrupts):
         print(f"autodt: using the trained model {plan.folder}", flush=True)
     else:
         source, target = plan.source, plan.target
+        for line in pipeline.pose_warnings(settings, source, target, plan.options):
+            print(f"batch_transfer: warning: {line}", file=sys.stderr, flush=True)
         print(f"autodt: training {len(source)} source shapes ({source.vertex_count} vertices) and "
               f"{len(target)} target shapes ({target.vertex_count} vertices), preset {args.preset}, into "
               f"{plan.folder}", flush=True)
@@ -248,6 +256,14 @@ def run(argv, interrupts):
 
     obj, names = pipeline.transfer(settings, bpy.context, plan.folder,
                                    progress=lambda text: print(f"autodt: {text}", flush=True))
+    moving = scene_io.moving_modifiers(obj)
+    if moving and args.mute_deformers:
+        scene_io.mute_modifiers(obj, moving)
+        print(f"autodt: turned off {', '.join(repr(n) for n in moving)} on '{obj.name}'", flush=True)
+    elif moving:
+        print(f"batch_transfer: warning: '{obj.name}' has {deformers.describe(scene_io.modifier_stack(obj), moving)}, "
+              f"which moves the result again; --mute-deformers turns {'it' if len(moving) == 1 else 'them'} off",
+              file=sys.stderr, flush=True)
     if args.export:
         export(args.export, settings, obj, names, native)
     output = os.path.abspath(args.output)
