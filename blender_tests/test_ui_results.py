@@ -10,6 +10,7 @@ target set.
   the file finds the model for the animated set again (read in the background).
 - The message box keeps its height (Transfer does not move for a long message); an old error goes
   when a set changes, "Model ready" goes at once when the preset changes; the preview names its frame.
+- Transfer of an animation not read yet reads it in the background first (one undo step).
 - On a Copy: Transfer makes one copy and a second Transfer replaces its result; Remove deletes it
   (one undo step); New Copy Each Time keeps both.
 - A Soldier with its own armature: the result moves again (measured), Use Point Cache and Mute fix it.
@@ -65,6 +66,15 @@ def evaluated(obj):
 
 def largest_difference(a, b):
     return max(abs(x - y) for x, y in zip(a, b))
+
+
+def transfer():
+    """Generator: presses Transfer and waits until it has written (the animation's frames may be read
+    in the background first: undo and changes of the scene's data forget the frames read)."""
+    operators.set_message("", "")
+    yield from ui.press(TRANSFER)
+    done = yield from wait_for(lambda: operators.message()[1].startswith("wrote"), 60)
+    check(done, f"Transfer did not write: {operators.message()}")
 
 
 def give_own_rig(obj):
@@ -183,14 +193,29 @@ def steps():
     yield from ui.press(PREVIEW)
     check(not s.live_preview, "Preview did not go off")
 
+    # An animation not read yet: Transfer reads its frames in the background, then writes (one undo step).
+    s.animation.use_scene_range = False
+    s.animation.frame_start, s.animation.frame_end = 1, 40
+    yield from ui.press(TRANSFER)
+    check(operators.state.reading is not None and operators.state.reading_for == operators.READ_TO_TRANSFER,
+          f"Transfer did not read the animation first: {operators.message()}")
+    check((yield from wait_for(lambda: operators.message()[1] == "wrote 40 shape keys to 'Soldier'", 60)),
+          f"after reading the animation: {operators.message()}")
+    ui.key("Z", ctrl=True)
+    yield 0.5
+    keys = bpy.data.objects["Soldier"].data.shape_keys.key_blocks
+    check(not [k for k in keys if k.name.startswith("autodt Mannequin")], "Ctrl-Z left the transferred keys")
+    s = settings()
+    s.animation.use_scene_range = True
+
     # On a Copy: one copy, a second Transfer replaces its result, Remove deletes it (one undo step).
     s.result_mode = "COPY"
     soldiers = lambda: sorted(o.name for o in bpy.data.objects if o.name.startswith("Soldier") and o.type == "MESH")
-    yield from ui.press(TRANSFER)
+    yield from transfer()
     check(soldiers() == ["Soldier", "Soldier (autodt)"], f"after Transfer On a Copy: {soldiers()}")
     copy = bpy.data.objects["Soldier (autodt)"]
     keys = len(copy.data.shape_keys.key_blocks)
-    yield from ui.press(TRANSFER)
+    yield from transfer()
     check(soldiers() == ["Soldier", "Soldier (autodt)"], f"a second Transfer made another copy: {soldiers()}")
     check(len(bpy.data.objects["Soldier (autodt)"].data.shape_keys.key_blocks) == keys, "the result was not replaced")
     yield 0.3
@@ -207,7 +232,7 @@ def steps():
     check(soldiers() == ["Soldier", "Soldier (autodt)"], f"Ctrl-Z did not bring the copy back: {soldiers()}")
     s = settings()
     s.keep_copies = True
-    yield from ui.press(TRANSFER)
+    yield from transfer()
     check(soldiers() == ["Soldier", "Soldier (autodt)", "Soldier (autodt).001"], f"keeping both: {soldiers()}")
     s.result_mode, s.keep_copies = "TARGET", False
 
@@ -218,20 +243,20 @@ def steps():
     ui.scroll_sidebar(20)
     yield 0.5
     screenshot("37_results_own_rig.png")
-    yield from ui.press(TRANSFER)
+    yield from transfer()
     bpy.context.scene.frame_set(20)
     key = soldier.data.shape_keys.key_blocks[scene_io.result_key_name("Mannequin", 20)]
     wanted = list(scene_io.coordinates(key.data))
     moved = largest_difference(evaluated(soldier), wanted)
     check(moved > 0.25, f"the armature moved the shape-key result by only {moved:.3f}")
     yield from ui.press(POINT_CACHE)
-    yield from ui.press(TRANSFER)
+    yield from transfer()
     bpy.context.scene.frame_set(20)
     off = largest_difference(evaluated(soldier), wanted)
     check(off < 1e-4, f"the point cache after the armature is {off:.5f} off the result")
     yield from ui.press(REMOVE)
     s.output_kind = "SHAPE_KEYS"
-    yield from ui.press(TRANSFER)
+    yield from transfer()
     yield from ui.press(MUTE)
     bpy.context.scene.frame_set(20)
     off = largest_difference(evaluated(soldier), wanted)

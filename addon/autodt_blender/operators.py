@@ -22,7 +22,7 @@ from .core.shapes import InputError, parse_overrides
 POLL_INTERVAL_S = 0.2
 #: How often the frame reader's progress is looked at (a look takes well under a millisecond).
 READ_POLL_INTERVAL_S = 0.1
-READ_TO_TRAIN, READ_TO_LOOK_UP = "train", "look up"
+READ_TO_TRAIN, READ_TO_LOOK_UP, READ_TO_TRANSFER = "train", "look up", "transfer"
 #: Seconds after the last change of the sets before the saved model for them is looked up.
 RECHECK_DELAY_S = 0.3
 
@@ -50,7 +50,8 @@ class PanelState:
         self.job = None          # core.worker_process.TrainJob while training
         self.job_scene = ""      # scene whose settings started it
         self.reading = None      # core.frame_reading.ReadJob while the frame reader reads animated sets
-        self.reading_for = ""    # what for: READ_TO_TRAIN (Train goes on when it is done) or READ_TO_LOOK_UP
+        # What for: READ_TO_TRAIN or READ_TO_TRANSFER (each goes on when it is done), READ_TO_LOOK_UP.
+        self.reading_for = ""
         self.reading_shown = None  # the frame count the panel shows
         # Animated sets the frame reader read, by FrameRequest.cache_key (object, frames); cleared when
         # the scene's data changes (on_depsgraph_update), after undo and redo and with another file.
@@ -226,21 +227,23 @@ def poll_reading():
     if not job.finished:
         if job.done != state.reading_shown:  # a redraw only when the count moved
             state.reading_shown = job.done
-            if state.reading_for == READ_TO_TRAIN:
+            if state.reading_for != READ_TO_LOOK_UP:
                 show_status(progress_text.reading_status_line(job))
             redraw()
         return READ_POLL_INTERVAL_S
     state.reading = None
-    if state.reading_for == READ_TO_TRAIN:
+    if state.reading_for != READ_TO_LOOK_UP:
         show_status(None)
     if job.state == "done":
         for request in job.requests:
             state.read_sets[request.cache_key] = job.sets[request.key]
         if state.reading_for == READ_TO_TRAIN:
             _train_after_reading()
+        elif state.reading_for == READ_TO_TRANSFER:
+            _transfer_after_reading()
         else:
             refresh_model(bpy.context.scene)
-    elif job.state == "failed" and state.reading_for == READ_TO_TRAIN:
+    elif job.state == "failed" and state.reading_for != READ_TO_LOOK_UP:
         set_message("ERROR", f"Reading the animated sets failed: {job.error}")
         report_outside_operator("ERROR", f"Reading the animated sets failed: {job.error}")
     redraw()
@@ -316,7 +319,7 @@ def sets_changed(context):
     saved model for the new ones is looked up a moment later."""
     scene = context.scene
     settings = scene.autodt
-    if state.job is None and state.reading_for != READ_TO_TRAIN:
+    if state.job is None and (state.reading is None or looking_up()):
         if settings.message_text:
             set_message("", "", scene)
         if _in_models_folder(settings, settings.model_dir):
@@ -508,7 +511,7 @@ class AUTODT_OT_train(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return state.job is None and not (state.reading is not None and state.reading_for == READ_TO_TRAIN)
+        return state.job is None and (state.reading is None or looking_up())
 
     def execute(self, context):
         try:
@@ -610,31 +613,68 @@ class AUTODT_OT_load_model(bpy.types.Operator):
         return {"FINISHED"}
 
 
+def run_transfer(context):
+    """Transfers the settings' animation (read already when it is animated: state.read_sets). Returns
+    (level, message)."""
+    settings = context.scene.autodt
+    try:
+        obj, written = pipeline.transfer(settings, context, settings.model_dir, known=state.read_sets)
+    except user_errors() as error:
+        return "ERROR", str(error)
+    except OSError as error:
+        return "ERROR", f"cannot write the point cache: {error}"
+    if settings.output_kind == "POINT_CACHE":
+        state.point_caches.add(os.path.normpath(written[0]))
+        sync_point_caches()  # the file of a result it replaced goes
+        return "INFO", f"wrote the point cache {os.path.basename(written[0])} and a Mesh Cache modifier on '{obj.name}'"
+    return "INFO", f"wrote {len(written)} shape keys to '{obj.name}'"
+
+
+def _transfer_after_reading():
+    """Transfer's second half once the frame reader has read an animated animation (from its timer:
+    the undo step is pushed here)."""
+    level, text = run_transfer(bpy.context)
+    set_message(level, text)
+    report_outside_operator(level, text)
+    if level != "ERROR":
+        push_undo("AutoDT Transfer")
+
+
 class AUTODT_OT_transfer(bpy.types.Operator):
     """Transfer the whole animation onto the result object: one shape key per frame, or one point cache
-    file (see Output). Ends the live preview. One undo step"""
+    file (see Output). An animated object's frames are read in the background first. Ends the live
+    preview. One undo step"""
     bl_idname = "autodt.transfer"
     bl_label = "Transfer"
     bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return state.reading is None or state.reading_for == READ_TO_LOOK_UP
 
     def execute(self, context):
         settings = context.scene.autodt
         if settings.live_preview:
             settings.live_preview = False
         try:
-            obj, written = pipeline.transfer(settings, context, settings.model_dir)
+            requests = pipeline.frames_to_read(settings, context, state.read_sets, roles=("animation",))
+            if requests:
+                if state.reading is not None:  # a lookup: the transfer goes first
+                    state.reading.cancel()
+                    state.reading = None
+                start_reading(requests, context, READ_TO_TRANSFER)
         except user_errors() as error:
             return fail(self, error)
-        except OSError as error:
-            return fail(self, f"cannot write the point cache: {error}")
-        if settings.output_kind == "POINT_CACHE":
-            state.point_caches.add(os.path.normpath(written[0]))
-            sync_point_caches()  # the file of a result it replaced goes
-            text = f"wrote the point cache {os.path.basename(written[0])} and a Mesh Cache modifier on '{obj.name}'"
-        else:
-            text = f"wrote {len(written)} shape keys to '{obj.name}'"
-        set_message("INFO", text)
-        self.report({"INFO"}, text)
+        if requests:
+            text = f"Reading the frames of '{requests[0].object_name}'; the transfer follows"
+            set_message("INFO", text)
+            self.report({"INFO"}, text)
+            return {"FINISHED"}
+        level, text = run_transfer(context)
+        if level == "ERROR":
+            return fail(self, text)
+        set_message(level, text)
+        self.report({level}, text)
         return {"FINISHED"}
 
 

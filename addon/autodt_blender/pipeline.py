@@ -42,13 +42,18 @@ def models_dir(settings, context):
     return preferences.models_dir(context)
 
 
-def frames_to_read(settings, context, known):
-    """The frame-reader requests (core.frame_reading.FrameRequest) for the settings' animated sets
-    that `known` ({FrameRequest.cache_key: ShapeData}, what the reader read) lacks. Raises InputError
-    for an animated set without a mesh object or frames."""
+#: The settings' three sets: (role, the name of its spec in the settings, label).
+SETS = (("source", "source", "source set"), ("target", "target", "target set"), ("animation", "animation", "animation"))
+
+
+def frames_to_read(settings, context, known, roles=("source", "target")):
+    """The frame-reader requests (core.frame_reading.FrameRequest) for the settings' animated sets of
+    `roles` that `known` ({FrameRequest.cache_key: ShapeData}, what the reader read) lacks. Raises
+    InputError for an animated set without a mesh object or frames."""
     requests = []
-    for key, spec, label in (("source", settings.source, "source set"), ("target", settings.target, "target set")):
-        if spec.kind != "ANIMATION":
+    for key, name, label in SETS:
+        spec = getattr(settings, name)
+        if key not in roles or spec.kind != "ANIMATION":
             continue
         obj, frames = scene_io.animated_mesh(spec, label), scene_io.frame_range(spec, context.scene)
         if not frames:
@@ -85,14 +90,21 @@ def training_sets(settings, context, known=None):
                          f"choose two different characters")
     sets = []
     for spec, label in ((settings.source, "source set"), (settings.target, "target set")):
-        data = None
-        if spec.kind == "ANIMATION" and known:
-            obj = scene_io.animated_mesh(spec, label)
-            data = known.get((obj.name, tuple(scene_io.frame_range(spec, context.scene))))
-        data = data or scene_io.read_set(spec, label, context)
+        data = read_set(spec, label, context, known)
         check_set(data)
         sets.append(data)
     return tuple(sets)
+
+
+def read_set(spec, label, context, known=None):
+    """The set's ShapeData: from `known` (see frames_to_read) for an animated set read already, else
+    read here."""
+    if spec.kind == "ANIMATION" and known:
+        obj = scene_io.animated_mesh(spec, label)
+        data = known.get((obj.name, tuple(scene_io.frame_range(spec, context.scene))))
+        if data is not None:
+            return data
+    return scene_io.read_set(spec, label, context)
 
 
 def pose_warnings(settings, source, target, options):
@@ -241,9 +253,10 @@ def try_load_model(folder):
         return None
 
 
-def transfer(settings, context, model_folder_path, progress=None):
+def transfer(settings, context, model_folder_path, progress=None, known=None):
     """Transfers the settings' animation onto the result object (or a copy). Returns (object, key names).
-    Raises InputError or the native error; the scene is only changed once everything has succeeded."""
+    `known`: animated sets read already (see frames_to_read). Raises InputError or the native error;
+    the scene is only changed once everything has succeeded."""
     if not model_folder_path:
         raise InputError("no model: train one or load a trained model first")
     model = load_model(model_folder_path)
@@ -253,7 +266,7 @@ def transfer(settings, context, model_folder_path, progress=None):
         raise InputError("choose the target object that receives the result")
     if target.type != "MESH":
         raise InputError(f"'{target.name}' is not a mesh")
-    animation = scene_io.read_set(settings.animation, "animation", context)
+    animation = read_set(settings.animation, "animation", context, known)
     check_set(animation, min_shapes=1)
     check_against_model(info, source=animation, target_vertices=len(target.data.vertices), target_name=target.name)
     if progress:
