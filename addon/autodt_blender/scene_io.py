@@ -29,6 +29,19 @@ def polygons(mesh):
     return tuple(tuple(loops[s:s + t]) for s, t in zip(starts, totals))
 
 
+def mesh_triangles(mesh):
+    """array('i') of the mesh's triangles as core.shapes.triangulate makes them. A mesh of triangles
+    only (glTF characters) is its loops as they are: for a 25k-vertex robot the polygon tuples took
+    0.2 s of the main thread at each lookup."""
+    totals = array.array("i", [0]) * len(mesh.polygons)
+    mesh.polygons.foreach_get("loop_total", totals)
+    if totals.count(3) == len(totals):
+        loops = array.array("i", [0]) * len(mesh.loops)
+        mesh.loops.foreach_get("vertex_index", loops)
+        return loops
+    return triangulate(polygons(mesh))
+
+
 def coordinates(vertices):
     """array('f') of #V*3 coordinates of mesh vertices or shape-key points."""
     co = array.array("f", [0.0]) * (3 * len(vertices))
@@ -76,7 +89,7 @@ def _read_shape_keys(obj, label):
     if not blocks:
         raise InputError(f"{label} is empty: '{obj.name}' has no shape keys")
     return ShapeData(f"{label} ('{obj.name}')", [kb.name for kb in blocks], [coordinates(kb.data) for kb in blocks],
-                     triangulate(polygons(obj.data)))
+                     mesh_triangles(obj.data))
 
 
 def _read_objects(collection, label):
@@ -130,7 +143,7 @@ def read_animations(requests, context, on_frame=None):
                 try:
                     count = len(mesh.vertices)
                     if faces[i] is None:
-                        faces[i] = triangulate(polygons(mesh))
+                        faces[i] = mesh_triangles(mesh)
                         first_count = count
                     else:
                         first_count = len(shapes[i][0]) // 3
