@@ -52,7 +52,11 @@ class TrainAndTransfer(unittest.TestCase):
         started = time.monotonic()
         if bpy.ops.autodt.train() != {"FINISHED"}:
             raise RuntimeError(operators.message())
-        with open(os.path.join(operators.state.job.folder, "job.json")) as f:
+        job = operators.state.job
+        deadline = time.monotonic() + 30
+        while job.process is None and time.monotonic() < deadline:  # the job folder is written in its thread
+            time.sleep(0.05)
+        with open(os.path.join(job.folder, "job.json")) as f:
             cls.job_options = json.load(f)["options"]
         cls.job, cls.status = run_job()
         print(f"trained through the worker in {time.monotonic() - started:.1f} s", flush=True)

@@ -60,6 +60,18 @@ def largest_difference(a, b):
     return max(abs(x - y) for x, y in zip(a, b))
 
 
+def transfer():
+    """Generator: presses Transfer (Bake while previewing) and waits until it has written: the
+    animation's frames are read in the background first when they are not read yet (undo forgets them)."""
+    operators.set_message("", "")
+    yield from ui.press(TRANSFER)
+    written = lambda: operators.message()[1].startswith("wrote")  # noqa: E731
+    deadline = time.monotonic() + 60
+    while not written() and time.monotonic() < deadline:
+        yield 0.1
+    check(written(), f"Transfer did not write: {operators.message()}")
+
+
 def steps():
     configure()
     yield from ui.open_sidebar_tab()
@@ -128,7 +140,7 @@ def steps():
     screenshot("04_trained.png")
 
     # Transfer (one undo step), then Ctrl-Z and Ctrl-Shift-Z as keys.
-    yield from ui.press(TRANSFER)
+    yield from transfer()
     check(len(result_keys()) == helpers.FRAMES, f"expected a result key per frame: {operators.message()}")
     bpy.context.scene.frame_set(20)
     frame20 = list(scene_io.coordinates(result_keys()[19].data))
@@ -161,7 +173,7 @@ def steps():
 
     # Point cache: one .pc2 file and a Mesh Cache modifier that plays the same result.
     settings().output_kind = "POINT_CACHE"
-    yield from ui.press(TRANSFER)
+    yield from transfer()
     bar = bpy.data.objects["Bar"]
     modifier = bar.modifiers.get("AutoDT Tube")
     check(modifier is not None and modifier.type == "MESH_CACHE", "no Mesh Cache modifier")
@@ -224,7 +236,7 @@ def steps():
     screenshot("08_preview.png")
     ui.scroll_sidebar(-20)
     yield 0.3
-    yield from ui.press(TRANSFER)  # the button reads Bake
+    yield from transfer()  # the button reads Bake
     check(not settings().live_preview and bar.data.shape_keys.key_blocks.get(scene_io.PREVIEW_KEY) is None,
           "Bake left the preview on")
     check(len(result_keys()) == helpers.FRAMES, "Bake did not write the keys")

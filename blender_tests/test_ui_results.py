@@ -143,7 +143,7 @@ def steps():
     lines = panel.wrap(f"Not trained yet for these sets. {panel.preset_hint(s, bpy.context)}", 1000)
     check("Tiny: about " in lines[0] and "(measured here)" in lines[0], f"preset hint after training: {lines}")
     kind, text, _ = shown()
-    check(text == f"Training finished: the model Mannequin to Soldier, Tiny is ready", f"after training: {shown()}")
+    check(text == "Training finished: the model Mannequin to Soldier, Tiny is ready", f"after training: {shown()}")
     operators.set_message("", "")
     yield 0.3
     kind, text, _ = shown()

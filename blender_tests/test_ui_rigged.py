@@ -89,7 +89,7 @@ def steps():
     screenshot("21_rigged_reading.png")
     screenshot("21_rigged_reading_statusbar.png", crop="statusbar")
     line = progress_text.reading_status_line(reading)
-    check(line.startswith(f"AutoDT: reading frame ") and f" of {FRAMES}, " in line and "left" in line,
+    check(line.startswith("AutoDT: reading frame ") and f" of {FRAMES}, " in line and "left" in line,
           f"status line while reading: {line}")
     x, y = yield from ui.find_button(CANCEL, near=TRAIN)
     pressed = yield from ui.click(x, y)

@@ -70,13 +70,14 @@ class PanelState:
 state = PanelState()
 
 
-#: What a message may offer to do, as a button under it.
+#: What a message may offer to do: TRAIN_ANYWAY (a warning about the sets' poses) turns the Training
+#: panel's Train into Train Anyway.
 TRAIN_ANYWAY = "TRAIN_ANYWAY"
 
 
 def set_message(level, text, scene=None, offer=""):
     """The panel's message (level "INFO", "WARNING" or "ERROR", "" to hide it), kept with the scene;
-    `offer`: a button under it (TRAIN_ANYWAY)."""
+    `offer`: what the panel offers for it (TRAIN_ANYWAY)."""
     scene = scene or bpy.context.scene
     if scene is not None and hasattr(scene, "autodt"):
         scene.autodt.message_level, scene.autodt.message_text = level, text
@@ -189,7 +190,7 @@ def start_training(context, anyway=False):
     warning that stops here, unless `anyway`. Raises a user error."""
     settings = context.scene.autodt
     native.load()
-    requests = pipeline.frames_to_read(settings, context, state.read_sets)
+    requests = frames_to_read(settings, context)
     if requests:
         if state.reading is None:
             start_reading(requests, context)
@@ -208,6 +209,15 @@ def start_training(context, anyway=False):
     state.set_sizes = timings.sizes(plan.source, plan.target)
     state.job_run = (settings.preset, state.set_sizes, time.monotonic())
     return "INFO", f"training on {len(plan.source)} source and {len(plan.target)} target shapes in the background"
+
+
+def frames_to_read(settings, context, roles=("source", "target")):
+    """What the frame reader has to read for the sets of `roles` (pipeline.frames_to_read); nothing in
+    background mode, where no timer runs to follow it and nothing waits for the main thread: the
+    sets are read in this process then."""
+    if bpy.app.background:
+        return []
+    return pipeline.frames_to_read(settings, context, state.read_sets, roles)
 
 
 def start_reading(requests, context, purpose=READ_TO_TRAIN):
@@ -310,18 +320,22 @@ def finish_job(job):
 
 
 def model_name(folder):
+    """How the panel and its messages name a model folder (core/cache.py)."""
     return cache.model_name(folder)
 
 
-def sets_changed(context):
+def sets_changed(context, animation_only=False):
     """Update callback of the sets and options: what the panel said of the earlier ones goes at once
     (its message, a model of the models folder shown as ready, a lookup reading their frames); the
-    saved model for the new ones is looked up a moment later."""
+    saved model for the new ones is looked up a moment later. A change of the animation alone
+    (`animation_only`) changes no model: only the message goes."""
     scene = context.scene
     settings = scene.autodt
     if state.job is None and (state.reading is None or looking_up()):
         if settings.message_text:
             set_message("", "", scene)
+        if animation_only:
+            return
         if _in_models_folder(settings, settings.model_dir):
             settings.model_dir = ""
     if state.reading is not None and state.reading_for == READ_TO_LOOK_UP:
@@ -657,7 +671,7 @@ class AUTODT_OT_transfer(bpy.types.Operator):
         if settings.live_preview:
             settings.live_preview = False
         try:
-            requests = pipeline.frames_to_read(settings, context, state.read_sets, roles=("animation",))
+            requests = frames_to_read(settings, context, roles=("animation",))
             if requests:
                 if state.reading is not None:  # a lookup: the transfer goes first
                     state.reading.cancel()

@@ -31,7 +31,7 @@ def _is_mesh(self, obj):
 
 def _sets_changed(self, context):
     from . import operators  # registered after this module; the callback runs later
-    operators.sets_changed(context)
+    operators.sets_changed(context, animation_only=self.path_from_id() == "autodt.animation")
 
 
 def _preview_toggled(self, context):
