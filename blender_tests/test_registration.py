@@ -86,4 +86,27 @@ class Registration(unittest.TestCase):
                     self.assertNotIn("import bgl", text, name)
 
 
-helpers.run(Registration)
+class Wrapping(unittest.TestCase):
+    """The panel's lines (ui.wrap, ui.fit; blf measures in background mode too)."""
+
+    def test_a_file_name_breaks_after_its_own_separators(self):
+        from autodt_blender import ui
+        name = "Soldier-Mannequin-0123456789.pc2"
+        text = f"wrote the point cache {name} and a Mesh Cache modifier on 'Soldier'"
+        lines = ui.wrap(text, 90)
+        self.assertTrue(all(ui._text_width(line) <= 90 for line in lines), lines)
+        self.assertEqual("".join(lines).replace(" ", ""), text.replace(" ", ""))  # nothing lost or added
+        breaks = [line.split(" ")[-1] for line in lines[:-1]]
+        inside = [last for last in breaks if name.startswith(last) and last != name]
+        self.assertTrue(inside, f"the name was not broken at all: {lines}")
+        for last in inside:
+            self.assertIn(last[-1], "-_/.", f"a line ends inside the name: {lines}")
+
+    def test_fit_cuts_with_an_ellipsis(self):
+        from autodt_blender import ui
+        self.assertEqual(ui.fit("short", 200), "short")
+        cut = ui.fit("Mannequin to Soldier, Tiny and more words", 80)
+        self.assertTrue(cut.endswith("\u2026") and ui._text_width(cut) <= 80, cut)
+
+
+helpers.run(Registration, Wrapping)

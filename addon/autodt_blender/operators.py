@@ -683,7 +683,9 @@ class AUTODT_OT_transfer(bpy.types.Operator):
             text = f"Reading the frames of '{requests[0].object_name}'; the transfer follows"
             set_message("INFO", text)
             self.report({"INFO"}, text)
-            return {"FINISHED"}
+            # Nothing changed yet: no undo step of its own (the transfer pushes one when it writes), so
+            # that Ctrl-Z after it goes back to before the Transfer.
+            return {"CANCELLED"}
         level, text = run_transfer(context)
         if level == "ERROR":
             return fail(self, text)
