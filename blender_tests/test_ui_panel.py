@@ -70,6 +70,7 @@ def transfer():
     while not written() and time.monotonic() < deadline:
         yield 0.1
     check(written(), f"Transfer did not write: {operators.message()}")
+    check(bpy.ops.autodt.transfer.poll(), "Transfer stays disabled after it wrote")
 
 
 def steps():
