@@ -132,11 +132,17 @@ def steps():
     s.hyper = helpers.TRAIN_OVERRIDES  # the message was about the earlier options: it goes
     check(operators.message() == ("", ""), f"the message stayed after the options changed: {operators.message()}")
 
-    # Train on the crawl: read in the frame reader, then trained.
+    # Train on the crawl: read in the frame reader, then trained; the main thread timed throughout.
     s.source.use_scene_range = True
+    gaps = ui.MainThreadGaps()
+    gaps.start()
     yield from ui.press(TRAIN)
     check((yield from wait_for(lambda: operators.state.job is not None, 60)), f"no training: {operators.message()}")
     check((yield from wait_for(lambda: operators.state.job is None, 600, 0.2)), "training did not end")
+    gaps.stop()
+    print(f"sample scene, Train to the end: the main thread's longest hold {1000 * gaps.longest:.0f} ms, the most "
+          f"processor time in one {1000 * gaps.longest_cpu:.0f} ms (load {os.getloadavg()[0]:.1f})", flush=True)
+    check(gaps.longest_cpu < 0.5, f"the main thread worked {gaps.longest_cpu:.2f} s at once while training")
     model = s.model_dir
     check(model and operators.model_name(model) == "Mannequin to Soldier, Tiny", f"model: {model!r}")
     yield 0.5

@@ -33,6 +33,7 @@ if SCENE is None:
 bpy.ops.wm.open_mainfile(filepath=SCENE)
 helpers.enable_addon()
 from autodt_blender import operators, progress_text, scene_io  # noqa: E402
+from autodt_blender import ui as panel  # noqa: E402
 
 MODELS = helpers.temp_dir()
 FRAMES = 250
@@ -73,6 +74,8 @@ def steps():
     # Choosing the sets starts the model lookup, which reads their frames in the background.
     check((yield from wait_for(lambda: operators.state.reading is not None, 10)), "no lookup read after the sets")
     check(operators.looking_up(), f"the reading is not a lookup: {operators.state.reading_for}")
+    check(panel.message_now(bpy.context)[1].startswith("Looking for a model of these sets"),
+          f"the message box while looking up: {panel.message_now(bpy.context)}")
     yield 1.0
     screenshot("20_rigged_looking_up.png")
 
@@ -145,6 +148,7 @@ def steps():
     # A result object with its own armature: the Transfer panel says so and offers the fixes.
     s.target.kind, s.target.object = "SHAPE_KEYS", bpy.data.objects["Ybot"]
     s.result_object = bpy.data.objects["Ybot truth"]
+    operators.push_undo("the sets chosen")  # as the panel's fields would: Ctrl-Z below undoes Mute only
     truth = bpy.data.objects["Ybot truth"]
     check(scene_io.moving_modifiers(truth) == ["Armature"], f"moving modifiers: {scene_io.moving_modifiers(truth)}")
     yield 0.5
@@ -161,6 +165,7 @@ def steps():
     yield 0.5
     truth = bpy.data.objects["Ybot truth"]
     check(truth.modifiers["Armature"].show_viewport, "Ctrl-Z did not bring the armature back")
+    check(settings().result_object == truth, "Ctrl-Z undid more than Mute")
     yield from ui.press(POINT_CACHE)
     check(settings().output_kind == "POINT_CACHE", "Use Point Cache did not switch the output")
     ui.scroll_sidebar(20)

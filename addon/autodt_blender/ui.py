@@ -122,8 +122,10 @@ def message_now(context):
     level, text = operators.message(scene)
     if text:
         return level or "INFO", text, settings.message_offer
+    if operators.looking_up():
+        return "CUE", "Looking for a model of these sets: their frames are read in the background.", ""
     if operators.state.job is not None or operators.state.reading is not None:
-        return "CUE", "Training goes on in the background; you can keep working. Cancel stops it.", ""
+        return "CUE", "It runs in the background; you can keep working.", ""
     results = pipeline.results_object(settings, scene)
     result = results or scene_io.result_object(settings)
     has_results = results is not None and (settings.result_mode == "COPY" or any(scene_io.result_names(results)))
