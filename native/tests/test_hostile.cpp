@@ -247,6 +247,53 @@ TEST(HostileParts, PartsThatCannotBeTiedAreRefusedNamingTheFile) {
   }
 }
 
+// A set whose files disagree in their part structure (issue 22): 1.obj joins the separate piece of
+// 0.obj and 2.obj to the body with the same vertex and face counts. Every command that reads the set
+// refuses it in one line naming the file and both part counts; training writes nothing. A rest part
+// collapsed to one point is degenerate, like one flattened to a line.
+TEST(HostileParts, FilesThatDisagreeInTheirPartsAndCollapsedPartsAreRefused) {
+  const Mesh m = test::icosphere(1);
+  const int n = static_cast<int>(m.V.rows());
+  Mesh two = m;
+  two.V.conservativeResize(n + 4, 3);
+  two.V.bottomRows(4) << 1.01, 0, 0, 1.3, 0, 0, 1.1, 0.3, 0, 1.1, 0, 0.3;
+  two.F.conservativeResize(m.F.rows() + 4, 3);
+  two.F.bottomRows(4) << n, n + 2, n + 1, n, n + 1, n + 3, n, n + 3, n + 2, n + 1, n + 2, n + 3;
+  Mesh joined = two;
+  joined.F(m.F.rows(), 0) = 0;  // one face of the piece now uses a vertex of the body: one part
+  test::TempDir tmp;
+  for (const char* set : {"source", "target"}) {
+    fs::create_directories(tmp / set);
+    for (int k = 0; k < 3; ++k) test::write_fixture(tmp / set / (std::to_string(k) + ".obj"), k == 1 && set[0] == 's' ? joined : two);
+  }
+  const auto train = test::run_cli("train --preset tiny --source '" + (tmp / "source").string() + "' --target '" +
+                                   (tmp / "target").string() + "' --model '" + (tmp / "model").string() + "'");
+  EXPECT_EQ(train.exit_code, 1) << train.out;
+  EXPECT_NE(train.err.find((tmp / "source" / "1.obj").string() + " is made of 1 part"), std::string::npos) << train.err;
+  EXPECT_NE(train.err.find("0.obj of 2"), std::string::npos) << train.err;
+  EXPECT_EQ(std::count(train.err.begin(), train.err.end(), '\n'), 1) << train.err;
+  EXPECT_FALSE(fs::exists(tmp / "model"));
+  const auto info = test::run_cli("info '" + (tmp / "source").string() + "'");
+  EXPECT_EQ(info.exit_code, 1) << info.out;
+  EXPECT_NE(info.err.find("1.obj is made of 1 part"), std::string::npos) << info.err;
+  // The piece collapsed to one point in the rest: degenerate, training refuses it and writes nothing.
+  Mesh point = two;
+  point.V.bottomRows(4).rowwise() = Eigen::RowVector3d(1.1, 0, 0);
+  test::write_fixture(tmp / "source" / "0.obj", point);
+  test::write_fixture(tmp / "source" / "1.obj", two);
+  const auto collapsed = test::run_cli("train --preset tiny --source '" + (tmp / "source").string() + "' --target '" +
+                                       (tmp / "target").string() + "' --model '" + (tmp / "model").string() + "'");
+  EXPECT_EQ(collapsed.exit_code, 1) << collapsed.out;
+  EXPECT_NE(collapsed.err.find((tmp / "source" / "0.obj").string()), std::string::npos) << collapsed.err;
+  EXPECT_NE(collapsed.err.find("part 2 (from vertex " + std::to_string(n) + ", 4 vertices) is degenerate"), std::string::npos)
+      << collapsed.err;
+  EXPECT_EQ(std::count(collapsed.err.begin(), collapsed.err.end(), '\n'), 1) << collapsed.err;
+  EXPECT_FALSE(fs::exists(tmp / "model"));
+  const auto warned = test::run_cli("info '" + (tmp / "source").string() + "'");
+  EXPECT_EQ(warned.exit_code, 0) << warned.err;
+  EXPECT_NE(warned.out.find("warning: 0.obj: part 2"), std::string::npos) << warned.out;
+}
+
 // --- Crashes: unchecked indices.
 
 TEST(HostileMeshReport, FaceIndicesOutsideTheVerticesAreErrors) {

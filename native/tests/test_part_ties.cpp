@@ -1,10 +1,13 @@
-// Ties between the parts of a mesh (autodt/mesh/part_ties.h).
+// Ties between the parts of a mesh (autodt/mesh/part_ties.h) and its rigid pieces
+// (autodt/mesh/rigid_parts.h).
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <numeric>
 
 #include "autodt/core/error.h"
 #include "autodt/mesh/part_ties.h"
+#include "autodt/mesh/rigid_parts.h"
 #include "test_data.h"
 
 namespace {
@@ -156,6 +159,116 @@ TEST(PartTies, RefusesVertexWithoutFaceAndDegenerateParts) {
   autodt::TieEdges wrong(1, 2);
   wrong << 3, 2;
   EXPECT_THROW(autodt::check_ties(wrong, n, "ties"), autodt::Error);
+}
+
+// A body (162 vertices, radius 1), a piece of 42 vertices sitting on its +x side and one of 12 on its
+// -x side, in that vertex order (parts 0, 1, 2).
+Mesh body_and_pieces() {
+  const Mesh body = autodt::test::icosphere(2), piece = autodt::test::icosphere(1), bolt = autodt::test::icosphere(0);
+  Mesh m;
+  const Eigen::Index nb = body.V.rows(), np = piece.V.rows(), nt = bolt.V.rows();
+  m.V.resize(nb + np + nt, 3);
+  m.V.topRows(nb) = body.V;
+  m.V.middleRows(nb, np) = (0.3 * piece.V).rowwise() + Eigen::RowVector3d(1.28, 0, 0);
+  m.V.bottomRows(nt) = (0.2 * bolt.V).rowwise() + Eigen::RowVector3d(-1.18, 0, 0);
+  m.F.resize(body.F.rows() + piece.F.rows() + bolt.F.rows(), 3);
+  m.F.topRows(body.F.rows()) = body.F;
+  m.F.middleRows(body.F.rows(), piece.F.rows()) = piece.F.array() + static_cast<int>(nb);
+  m.F.bottomRows(bolt.F.rows()) = bolt.F.array() + static_cast<int>(nb + np);
+  return m;
+}
+
+Eigen::Matrix3d rotation_z(double angle) {
+  return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+std::vector<int> rows_of_part(const PartTies& t, int part) {
+  std::vector<int> rows;
+  for (Eigen::Index i = 0; i < t.part.size(); ++i)
+    if (t.part(i) == part) rows.push_back(static_cast<int>(i));
+  return rows;
+}
+
+// The piece that moves rigidly in every example and the one of few vertices are rigid; the body that
+// stretches, and a mesh of one part, are not.
+TEST(RigidParts, SmallPartsAndPartsThatNeverBendAreRigid) {
+  const Mesh m = body_and_pieces();
+  const PartTies t = autodt::part_ties(m.V, m.F);
+  ASSERT_EQ(t.parts, 3);
+  std::vector<MatrixX3d> examples;
+  for (int k = 1; k <= 3; ++k) {
+    MatrixX3d V = m.V;
+    V.col(0) *= 1.0 + 0.1 * k;                               // everything stretches ...
+    const std::vector<int> piece = rows_of_part(t, 1);      // ... but the piece turns and moves
+    for (int i : piece) V.row(i) = m.V.row(i) * rotation_z(0.2 * k).transpose() + Eigen::RowVector3d(0.1 * k, 0, 0);
+    examples.push_back(V);
+  }
+  EXPECT_LT(autodt::part_bend(m.V, examples, rows_of_part(t, 1)), 1e-12);
+  EXPECT_GT(autodt::part_bend(m.V, examples, rows_of_part(t, 0)), 0.01);
+  EXPECT_EQ(autodt::find_rigid_parts(m.V, examples, t, {12, 0.005}), (std::vector<int>{1, 2}));
+  EXPECT_EQ(autodt::find_rigid_parts(m.V, examples, t, {0, 0.005}), (std::vector<int>{1}));
+  EXPECT_EQ(autodt::find_rigid_parts(m.V, examples, t, {12, 0}), (std::vector<int>{2}));
+  EXPECT_TRUE(autodt::find_rigid_parts(m.V, examples, t, {0, 0}).empty());
+  const Mesh sphere = autodt::test::icosphere(1);
+  EXPECT_TRUE(autodt::find_rigid_parts(sphere.V, {sphere.V}, autodt::part_ties(sphere.V, sphere.F), {1000, 1}).empty());
+  EXPECT_THROW(autodt::find_rigid_parts(m.V, examples, t, {-1, 0.005}), autodt::UsageError);
+  EXPECT_THROW(autodt::find_rigid_parts(m.V, examples, t, {12, 2}), autodt::UsageError);
+  EXPECT_THROW(autodt::find_rigid_parts(m.V, {sphere.V}, t, {12, 0.005}), autodt::Error);
+  EXPECT_EQ(autodt::describe_rigid_parts({1, 2}, t.part), "2 rigid pieces of 54 vertices");
+  EXPECT_EQ(autodt::describe_rigid_parts({}, t.part), "no rigid pieces");
+}
+
+// A rigid motion of the whole is kept; a rigid piece the reconstruction bent is put back as its rest
+// shape moved by the rigid motion of best fit; the parts that are not rigid are left as they are.
+TEST(RigidParts, RigidPiecesArePutBackAsRigidBodies) {
+  const Mesh m = body_and_pieces();
+  const PartTies t = autodt::part_ties(m.V, m.F);
+  const autodt::RigidPartCarrier carrier(m.V, t.part, {1, 2});
+  EXPECT_EQ(carrier.size(), 2);
+  const Eigen::Matrix3d R = rotation_z(0.7);
+  const Eigen::RowVector3d shift(0.3, -2, 1);
+  const MatrixX3d moved = (m.V * R.transpose()).rowwise() + shift;
+  MatrixX3d V = moved;
+  carrier.carry(V);
+  EXPECT_LT((V - moved).cwiseAbs().maxCoeff(), 1e-12);
+  // The piece squashed in its own frame and turned about its centre; the body stretched.
+  const std::vector<int> piece = rows_of_part(t, 1);
+  Eigen::RowVector3d centre = Eigen::RowVector3d::Zero();
+  for (int i : piece) centre += m.V.row(i) / static_cast<double>(piece.size());
+  const Eigen::Matrix3d turn = rotation_z(0.3);
+  V = m.V;
+  V.topRows(162).col(1) *= 1.2;
+  for (int i : piece) {
+    const Eigen::RowVector3d squashed = (m.V.row(i) - centre).cwiseProduct(Eigen::RowVector3d(0.5, 1.5, 1));
+    V.row(i) = centre + squashed * turn.transpose();
+  }
+  const MatrixX3d bent = V;
+  carrier.carry(V);
+  for (int i : piece) {
+    const Eigen::RowVector3d want = centre + (m.V.row(i) - centre) * turn.transpose();
+    EXPECT_LT((V.row(i) - want).norm(), 1e-9) << i;
+  }
+  EXPECT_TRUE(V.topRows(162) == bent.topRows(162));
+  MatrixX3d wrong(3, 3);
+  EXPECT_THROW(carrier.carry(wrong), autodt::Error);
+  EXPECT_THROW(autodt::RigidPartCarrier(m.V, t.part, {2, 1}), autodt::Error);
+  EXPECT_THROW(autodt::RigidPartCarrier(m.V, t.part, {3}), autodt::Error);
+  EXPECT_TRUE(autodt::RigidPartCarrier(m.V, t.part, {}).empty());
+}
+
+TEST(RigidParts, RigidFilesRoundTripAndRefuseWhatIsNotAPartList) {
+  autodt::test::TempDir dir;
+  autodt::write_rigid_parts(dir / "r.npy", {1, 2});
+  EXPECT_EQ(autodt::read_rigid_parts(dir / "r.npy", 3), (std::vector<int>{1, 2}));
+  try {
+    autodt::read_rigid_parts(dir / "r.npy", 2);
+    FAIL() << "part 2 of a mesh of 2 parts was read";
+  } catch (const autodt::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("r.npy"), std::string::npos) << e.what();
+  }
+  autodt::write_rigid_parts(dir / "e.npy", {});
+  EXPECT_TRUE(autodt::read_rigid_parts(dir / "e.npy", 1).empty());
+  EXPECT_THROW(autodt::read_rigid_parts(dir / "missing.npy", 3), autodt::Error);
 }
 
 }  // namespace

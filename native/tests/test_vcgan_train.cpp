@@ -11,6 +11,8 @@
 #include "autodt/core/error.h"
 #include "autodt/eval/evaluate.h"
 #include "autodt/io/npy.h"
+#include "autodt/mesh/part_ties.h"
+#include "autodt/mesh/rigid_parts.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/synth/synthetic.h"
 #include "autodt/vcgan/model.h"
@@ -260,7 +262,7 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
   direct.method = TransferMethod::direct;
   try {
     TransferModel::load(dir / "m");
-    ADD_FAILURE() << "loaded a format 9 model without direct_map.npy";
+    ADD_FAILURE() << "loaded a format 10 model without direct_map.npy";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find((dir / "m" / "direct_map.npy").string()), std::string::npos) << e.what();
   }
@@ -272,7 +274,7 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
     // The checksum entry is the key, its 8 hex digits, the closing quote and a comma (or newline).
     manifest.erase(at, remove.size() + (remove.back() == '"' ? 10 : 0));
   }
-  const std::string version = "\"format_version\": 9";
+  const std::string version = "\"format_version\": 10";
   ASSERT_NE(manifest.find(version), std::string::npos);
   manifest.replace(manifest.find(version), version.size(), "\"format_version\": 4");
   // Format 4 knew only these two methods (and no choice stage).
@@ -466,6 +468,52 @@ TEST_F(VcganTrain, WrongConnectivityInputIsAClearError) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("connectivity"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out / "o"));
+}
+
+// A character of several parts (the generated parts pair, small): training records the target's rigid
+// pieces (the hooves never bend) in the model, and every transfer puts each back as its rest moved
+// rigidly, leaving the other parts as the reconstruction made them; TransferOptions::rigid_parts
+// false leaves the pieces bent as reconstructed.
+TEST(VcganParts, TransferPutsTheRigidPiecesBackAsRigidBodies) {
+  test::TempDir dir;
+  synth::PairOptions o;
+  o.seed = 2;
+  o.train = 6;
+  o.test = 3;
+  o.walk = 0;
+  o.density = 0.3;
+  synth::write_pair(synth::make_parts_pair(o), dir / "parts");
+  TrainOptions options = tiny();
+  set_parameter(options.config, "direct.networks", 0.0);
+  train_model(load_shape_set(dir / "parts" / "source_train"), load_shape_set(dir / "parts" / "target_train"), dir / "m", options);
+  const TransferModel m = TransferModel::load(dir / "m");
+  EXPECT_NE(slurp(dir / "m" / "manifest.json").find("\"target_rigid.npy\""), std::string::npos);
+  const PartTies ties = part_ties(m.target_rest(), m.target_faces());
+  const std::vector<int> rigid = read_rigid_parts(dir / "m" / "target_rigid.npy", ties.parts);
+  ASSERT_GE(rigid.size(), 4u);  // the hooves at least
+  ASSERT_LT(rigid.size(), 8u);  // never the body
+  TransferOptions direct;
+  direct.method = TransferMethod::direct;
+  const ShapeSet input = load_shape_set(dir / "parts" / "source_test");
+  const auto carried = m.transfer(input.shapes, direct);
+  direct.rigid_parts = false;
+  const auto as_reconstructed = m.transfer(input.shapes, direct);
+  double bent = 0;
+  for (int p = 0; p < ties.parts; ++p) {
+    std::vector<int> rows;
+    for (Eigen::Index i = 0; i < ties.part.size(); ++i)
+      if (ties.part(i) == p) rows.push_back(static_cast<int>(i));
+    const bool is_rigid = std::binary_search(rigid.begin(), rigid.end(), p);
+    for (size_t k = 0; k < carried.size(); ++k) {
+      if (is_rigid) {
+        EXPECT_LT(part_bend(m.target_rest(), {carried[k]}, rows), 1e-9) << "part " << p;
+        bent = std::max(bent, part_bend(m.target_rest(), {as_reconstructed[k]}, rows));
+      } else {
+        for (int i : rows) ASSERT_TRUE(carried[k].row(i) == as_reconstructed[k].row(i)) << "part " << p;
+      }
+    }
+  }
+  EXPECT_GT(bent, 1e-9);
 }
 
 TEST_F(VcganTrain, CliTransferWritesOneObjPerInputWithTheSameNames) {

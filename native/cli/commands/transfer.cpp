@@ -7,6 +7,7 @@
 
 #include "autodt/core/error.h"
 #include "autodt/io/staged_output.h"
+#include "autodt/mesh/part_ties.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/vcgan/model.h"
 #include "command.h"
@@ -36,6 +37,13 @@ int run_transfer(const Args& args) {
     set = load_shape_set(files, ShapeSetOptions{1});
   }
   const std::string where = inputs.size() == 1 ? inputs[0] : set.paths.front().string();
+  const int parts = mesh_parts(set.F, set.vertex_count()).maxCoeff() + 1;
+  const int source_parts = mesh_parts(model.source_faces(), model.info().source_vertices).maxCoeff() + 1;
+  if (parts != source_parts) {
+    throw Error("input " + where + " is made of " + std::to_string(parts) + (parts == 1 ? " part" : " parts") +
+                " (pieces joined by faces), but the model's source mesh of " + std::to_string(source_parts) +
+                " (wrong connectivity for this model)");
+  }
   if (set.vertex_count() != model.info().source_vertices) {
     throw Error("input " + where + " has " + std::to_string(set.vertex_count()) + " vertices, but the model's source mesh has " +
                 std::to_string(model.info().source_vertices) + " (wrong connectivity for this model)");
@@ -45,6 +53,7 @@ int run_transfer(const Args& args) {
   }
   const TransferMethod method = options.method == TransferMethod::chosen ? model.info().transfer_method : options.method;
   options.root_motion = !args.has("no-root-motion");
+  options.rigid_parts = !args.has("no-rigid-parts");
   options.threads = thread_count(args);
   const auto t1 = std::chrono::steady_clock::now();
   const std::vector<MatrixX3d> out = model.transfer(set.shapes, options);
@@ -90,6 +99,9 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "  --no-root-motion   place every output at the target rest centroid (default: the output's\n"
     "                     centroid follows the input's path relative to the source rest, scaled by\n"
     "                     the ratio of the rest shapes' bounding-box diagonals)\n"
+    "  --no-rigid-parts   leave the target's rigid pieces (parts.rigid: small parts, parts that never\n"
+    "                     bend in the examples) as the reconstruction puts them (default: each follows\n"
+    "                     as a rigid body, moved with the surface it sits on)\n"
     "  --method M         chosen (default: the method of least error on training's held-out pairs,\n"
     "                     the manifest's transfer_method; autodt info lists each one's error),\n"
     "                     vcgan (through the networks), direct (each target vertex takes the\n"
@@ -97,7 +109,7 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "                     or retrieval (the target shape paired with the nearest training source shape)\n"
     "  --threads N        worker threads (default: all cores)\n"
     "  --json             one JSON object: frames, output, files, ms_per_frame, seconds, method\n",
-    {{"model"}, {"input", true, true}, {"output"}, {"no-root-motion", false}, {"method"}, {"threads"}, {"json", false}},
+    {{"model"}, {"input", true, true}, {"output"}, {"no-root-motion", false}, {"no-rigid-parts", false}, {"method"}, {"threads"}, {"json", false}},
     0,
     0,
     run_transfer}));

@@ -5,6 +5,7 @@
 
 #include "autodt/core/error.h"
 #include "autodt/io/staged_output.h"
+#include "autodt/mesh/part_ties.h"
 
 namespace fs = std::filesystem;
 
@@ -21,9 +22,17 @@ std::string describe(const ShapeSet& set, int i) {
   return "shape " + set.names.at(i);
 }
 
-// Checks shape i against shape 0 and says precisely what differs.
+// Checks shape i against shape 0 and says precisely what differs: first whether its faces make
+// another number of parts (separate pieces: a set whose files disagree in their part structure).
 void check_same_connectivity(const ShapeSet& set, int i, const MatrixX3i& Fi) {
   const std::string first = describe(set, 0);
+  if (set.shapes[i].rows() == set.shapes[0].rows() && Fi.rows() == set.F.rows() && Fi == set.F) return;
+  const int parts_i = mesh_parts(Fi, static_cast<int>(set.shapes[i].rows())).maxCoeff() + 1;
+  const int parts_0 = mesh_parts(set.F, static_cast<int>(set.shapes[0].rows())).maxCoeff() + 1;
+  if (parts_i != parts_0)
+    throw Error(describe(set, i) + " is made of " + std::to_string(parts_i) + (parts_i == 1 ? " part" : " parts") +
+                " (pieces joined by faces) but " + first + " of " + std::to_string(parts_0) +
+                ": every shape of a set needs the same parts, vertices and faces");
   if (set.shapes[i].rows() != set.shapes[0].rows())
     throw Error(describe(set, i) + " has " + std::to_string(set.shapes[i].rows()) + " vertices but " +
                 first + " has " + std::to_string(set.shapes[0].rows()) +

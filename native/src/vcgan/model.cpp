@@ -7,6 +7,8 @@
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
 #include "autodt/direct/surface_map.h"
+#include "autodt/mesh/part_ties.h"
+#include "autodt/mesh/rigid_parts.h"
 #include "autodt/proxy/proxy.h"
 #include "vcgan/allocator.h"
 #include "vcgan/features.h"
@@ -44,6 +46,9 @@ struct TransferModel::Impl {
   // The ties between parts the model was trained with (model_files.h; none before format 9): of the
   // full rest meshes and of the proxies.
   TieEdges source_ties, target_ties, source_proxy_ties, target_proxy_ties;
+  // The rigid pieces of each full rest mesh (model_files.h; none before format 10 or with parts.rigid
+  // 0), put back as rigid bodies after each reconstruction of that side.
+  RigidPartCarrier source_rigid, target_rigid;
   vcgan::Vae vae_s{nullptr}, vae_t{nullptr};
   vcgan::Generator G{nullptr};
   vcgan::RetrievalTable retrieval;  // empty for a model without one
@@ -177,6 +182,15 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
     load_ties("source", p.source_proxy, p.source_ties, p.source_proxy_ties);
     load_ties("target", p.target_proxy, p.target_ties, p.target_proxy_ties);
   }
+  if (m.format_version >= 10) {
+    const auto load_rigid = [&](const std::string& role, const Mesh& rest) {
+      const Eigen::VectorXi part = mesh_parts(rest.F, static_cast<int>(rest.V.rows()));
+      const std::vector<int> rigid = read_rigid_parts(model_dir / (role + "_rigid.npy"), part.maxCoeff() + 1);
+      return RigidPartCarrier(rest.V, part, rigid);
+    };
+    p.source_rigid = load_rigid("source", p.source_rest);
+    p.target_rigid = load_rigid("target", p.target_rest);
+  }
   if (networks) {
     auto mean_s = std::make_shared<NeighbourMean>(
         NeighbourMean::from_faces(p.source_proxy.F, p.source_proxy.vertex_count(), p.source_proxy_ties));
@@ -248,7 +262,9 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
     at::parallel_for(0, static_cast<int64_t>(end - begin), 1, [&](int64_t b, int64_t e) {
       for (int64_t k = b; k < e; ++k) {
         const Eigen::RowVector3d c = place(frames[begin + static_cast<size_t>(k)]);
-        out[begin + static_cast<size_t>(k)] = reconstruct_full(p.target_proxy, *p.reconstructor, mapped[static_cast<size_t>(k)], &c);
+        MatrixX3d& shape = out[begin + static_cast<size_t>(k)];
+        shape = reconstruct_full(p.target_proxy, *p.reconstructor, mapped[static_cast<size_t>(k)], &c);
+        if (options.rigid_parts) p.target_rigid.carry(shape);
       }
     });
   }
@@ -307,6 +323,7 @@ std::vector<MatrixX3d> TransferModel::autoencode(const std::vector<MatrixX3d>& s
         const Eigen::RowVector3d c = centroid(shapes[i]);
         unscale_shape(x + k * v * 9, v, record, f);
         out[i] = reconstructor->reconstruct(f, &c);
+        (target ? p.target_rigid : p.source_rigid).carry(out[i]);
       }
     });
   }

@@ -153,6 +153,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 0.0);  // before: the direct fit chose
       continue;
     }
+    if (format_version < 10 && p.key.rfind("parts.", 0) == 0 && !hyper.contains(p.key)) {
+      if (p.key == "parts.rigid") set_parameter(c, p.key, 0.0);  // before: every part as reconstructed
+      continue;
+    }
     const json& v = hyper.at(p.key);
     std::optional<double> value;
     if (v.is_string()) {
@@ -204,6 +208,8 @@ std::vector<std::string> rest_files(const Manifest& m) {
       names.push_back(std::string(role) + "_ties.npy");
       if (record->proxy_vertices > 0) names.push_back(std::string(role) + "_proxy_ties.npy");
     }
+  if (m.format_version >= 10)
+    for (const char* role : {"source", "target"}) names.push_back(std::string(role) + "_rigid.npy");
   return names;
 }
 

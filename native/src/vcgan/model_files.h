@@ -18,6 +18,9 @@
 //                     mesh (autodt/mesh/part_ties.h; empty for a mesh of one part), and with a proxy
 //                     source_proxy_ties.npy / target_proxy_ties.npy, those of the proxy's rest: what
 //                     the ACAP stages and mesh convolutions of every transfer use, as in training
+//   source_rigid.npy target_rigid.npy   since format 10: the rigid pieces of each full rest mesh
+//                     (autodt/mesh/rigid_parts.h; part numbers, empty for none or with parts.rigid 0),
+//                     put back as rigid bodies after every reconstruction of that side
 //   direct_map.npy    since format 5: per target (proxy) vertex its source (proxy) vertex, the surface
 //                     map of direct transfer (autodt/direct/surface_map.h, direct.align_rounds), made
 //                     once in training (its alignment takes seconds) and read by every transfer
@@ -63,8 +66,10 @@ namespace autodt::vcgan {
 // transfer_method, which may now be "retrieval" too, and retrieval.npy); versions 1 to 7 read with
 // choice.validation 0, direct_fits as their transfer_method said.
 // Version 9 adds the ties files; versions 1 to 8 read without ties (every part of a mesh on its own,
-// as they were trained).
-constexpr int kFormatVersion = 9;
+// as they were trained). Version 10 adds the rigid pieces (parts.rigid, parts.rigid_vertices,
+// parts.rigid_bend and the rigid files); versions 1 to 9 read with parts.rigid 0 (every part as
+// reconstructed).
+constexpr int kFormatVersion = 10;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set
@@ -120,7 +125,8 @@ const std::vector<std::string>& stage_names();
 std::vector<std::string> stage_files(const Manifest& m, const std::string& stage);
 // The files of a model that belong to no stage: source_rest.obj, target_rest.obj and, since format 4
 // (checksums of proxies), the proxy files of each set trained on a proxy; since format 5
-// direct_map.npy; since format 8 retrieval.npy; since format 9 the ties files.
+// direct_map.npy; since format 8 retrieval.npy; since format 9 the ties files; since format 10 the
+// rigid files.
 std::vector<std::string> rest_files(const Manifest& m);
 
 // dir/direct_map.npy: the map (per target proxy vertex its source proxy vertex), atomically.

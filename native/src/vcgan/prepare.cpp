@@ -11,7 +11,7 @@
 namespace autodt::vcgan {
 
 PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const ProxyConfig& proxy,
-                        int threads, StageReporter& reporter) {
+                        const PartsConfig& parts, int threads, StageReporter& reporter) {
   if (set.size() < 2) throw Error("the " + role + " set has " + std::to_string(set.size()) + " shape(s); training needs at least 2");
   if (rest_index < 0 || rest_index >= set.size()) {
     throw UsageError("rest shape index " + std::to_string(rest_index) + " is outside the " + role + " set (0.." +
@@ -27,7 +27,11 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   p.full_rest = rounded_rest(set.shapes[rest_index]);
   p.full_F = set.F;
   p.full_ties = part_ties(p.full_rest, set.F, {}, rest_what);
-  if (p.full_ties.parts > 1) reporter.message("the " + role + " set's mesh has " + describe_parts(p.full_ties));
+  if (parts.rigid) p.rigid = find_rigid_parts(p.full_rest, set.shapes, p.full_ties, {parts.rigid_vertices, parts.rigid_bend});
+  if (p.full_ties.parts > 1)
+    reporter.message("the " + role + " set's mesh has " + describe_parts(p.full_ties) + "; " +
+                     (parts.rigid ? describe_rigid_parts(p.rigid, p.full_ties.part) + " follow as rigid bodies"
+                                  : "no rigid pieces (parts.rigid 0)"));
   const auto start = std::chrono::steady_clock::now();
   p.proxy = make_proxy(p.full_rest, set.F, {proxy.vertices});
   if (!p.proxy.is_identity()) {
@@ -107,9 +111,10 @@ void hold_out(PreparedSet& p, const std::vector<int64_t>& held, const AugmentCon
   p.val_idx = torch::tensor(held, torch::kLong);
 }
 
-void write_tie_files(const std::filesystem::path& dir, const PreparedSet& p) {
+void write_part_files(const std::filesystem::path& dir, const PreparedSet& p) {
   write_ties(dir / (p.role + "_ties.npy"), p.full_ties.edges);
   if (!p.proxy.is_identity()) write_ties(dir / (p.role + "_proxy_ties.npy"), p.ties);
+  write_rigid_parts(dir / (p.role + "_rigid.npy"), p.rigid);
 }
 
 }  // namespace autodt::vcgan

@@ -13,6 +13,7 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/mesh/part_ties.h"
+#include "autodt/mesh/rigid_parts.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/proxy/proxy.h"
 #include "autodt/vcgan/config.h"
@@ -34,6 +35,9 @@ struct PreparedSet {
   // uses these: given explicitly, or computed again from the same rest with the same options.
   PartTies full_ties;
   TieEdges ties;
+  // The rigid pieces of full_rest (autodt/mesh/rigid_parts.h; part numbers of full_ties.part), decided
+  // from it and the set's shapes by parts.rigid_vertices and parts.rigid_bend; none with parts.rigid 0.
+  std::vector<int> rigid;
   std::shared_ptr<const NeighbourMean> mean;
   SetRecord record;
   std::vector<AcapFeatures> features;  // the given shapes, then the blends
@@ -42,14 +46,15 @@ struct PreparedSet {
 };
 
 // Prepares `set` with shape `rest_index` as the rest: its proxy (proxy.vertices; the reporter says when
-// there is one), the ACAP features of every shape carried to it and their scaling; no shape held out
-// yet (hold_out). The reporter says how many parts a mesh of several has and how they are tied.
+// there is one), the ACAP features of every shape carried to it and their scaling, its rigid pieces
+// (parts); no shape held out yet (hold_out). The reporter says how many parts a mesh of several has,
+// how they are tied and how many of them are rigid.
 // Throws autodt::Error for a set of fewer than 2 shapes, a rest shape that check_rest_shape or
 // part_ties refuse (naming its file: a vertex of no face, a degenerate part), autodt::UsageError for a
 // rest index outside the set, make_proxy's errors (a mesh the simplifier cannot hold);
 // autodt::Cancelled through the reporter.
 PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_index, const ProxyConfig& proxy,
-                        int threads, StageReporter& reporter);
+                        const PartsConfig& parts, int threads, StageReporter& reporter);
 
 // Seeds libtorch's generator for the held-out draw and the blends of one set (`role` "source" or
 // "target"), so that both come out the same in a resumed run.
@@ -65,8 +70,9 @@ std::vector<int64_t> random_held_out(const PreparedSet& p, double share);
 // libtorch's generator as it stands; sets p.x, p.train_idx, p.val_idx and the record's augmentation.
 void hold_out(PreparedSet& p, const std::vector<int64_t>& held, const AugmentConfig& augment, StageReporter& reporter);
 
-// The ties files of a prepared set in a model folder: ROLE_ties.npy (of the full mesh) and, with a
-// proxy, ROLE_proxy_ties.npy (autodt/mesh/part_ties.h write_ties); see model_files.h.
-void write_tie_files(const std::filesystem::path& dir, const PreparedSet& p);
+// The files of a prepared set's parts in a model folder: ROLE_ties.npy (of the full mesh), with a
+// proxy ROLE_proxy_ties.npy (autodt/mesh/part_ties.h write_ties), and ROLE_rigid.npy (its rigid
+// pieces, autodt/mesh/rigid_parts.h write_rigid_parts); see model_files.h.
+void write_part_files(const std::filesystem::path& dir, const PreparedSet& p);
 
 }  // namespace autodt::vcgan

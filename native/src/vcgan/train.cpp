@@ -131,7 +131,7 @@ public:
       write_obj(staged.file("target_rest.obj"), T.full_rest, T.full_F);
       for (const PreparedSet* set : {&S, &T}) {
         if (!set->proxy.is_identity()) write_proxy_files(staged.staging(), set->role, set->proxy, set->full_rest);
-        write_tie_files(staged.staging(), *set);
+        write_part_files(staged.staging(), *set);
       }
       write_direct_map(staged.staging(), direct_map);
       write_retrieval_table(staged.staging(), retrieval);
@@ -181,7 +181,7 @@ private:
       write_obj(dir_ / "target_rest.obj", T.full_rest, T.full_F);
       for (const PreparedSet* set : {&S, &T}) {
         if (!set->proxy.is_identity()) write_proxy_files(dir_, set->role, set->proxy, set->full_rest);
-        if (m_.format_version >= 9) write_tie_files(dir_, *set);
+        if (m_.format_version >= 9) write_part_files(dir_, *set);
       }
       if (m_.format_version >= 5) write_direct_map(dir_, direct_map);
       if (m_.format_version >= 8) write_retrieval_table(dir_, retrieval);
@@ -629,8 +629,8 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   ModelFolder::check_usable(model_dir, resume);
 
   StageReporter prep("prepare", progress, cancel);
-  PreparedSet S = prepare_set("source", source, options.rest_source, config.proxy, ctx.threads, prep);
-  PreparedSet T = prepare_set("target", target, options.rest_target, config.proxy, ctx.threads, prep);
+  PreparedSet S = prepare_set("source", source, options.rest_source, config.proxy, config.parts, ctx.threads, prep);
+  PreparedSet T = prepare_set("target", target, options.rest_target, config.proxy, config.parts, ctx.threads, prep);
   Manifest manifest = new_manifest(options, ctx.threads, S, T);
   const Eigen::VectorXi direct_map = direct_surface_map(S, T, config.direct, prep);
   const bool choice = config.choice.validation > 0;

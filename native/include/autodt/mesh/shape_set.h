@@ -39,8 +39,9 @@ bool is_mesh_file(const std::filesystem::path& path);
 // Loads a set from a folder (every mesh file in it, natural order) or from one mesh file.
 // Throws autodt::Error naming the file for: a missing path, an empty folder, an entry with a mesh
 // extension that is not a readable file (a dangling link, a folder), any error of
-// read_mesh, a vertex count or face list that differs from the first shape (saying which count or
-// which face differs), or fewer than options.min_shapes shapes.
+// read_mesh, a vertex count or face list that differs from the first shape (saying how many parts,
+// pieces joined by faces, each is made of when those differ, else which count or which face), or
+// fewer than options.min_shapes shapes.
 ShapeSet load_shape_set(const std::filesystem::path& folder_or_file,
                         const ShapeSetOptions& options = {});
 

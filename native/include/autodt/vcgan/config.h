@@ -115,6 +115,14 @@ struct ChoiceConfig {
   double validation = 0.15;
 };
 
+// Rigid pieces of a mesh of several parts (autodt/mesh/rigid_parts.h): eyes, bolts, a robot's plates
+// follow a transfer as rigid bodies moved with the surface they sit on.
+struct PartsConfig {
+  bool rigid = true;
+  int rigid_vertices = 32;   // a part of at most this many vertices is rigid
+  double rigid_bend = 0.005;  // a part that bends less in every example is rigid (share of its size)
+};
+
 struct TrainConfig {
   Preset preset = Preset::fast;  // the preset the values started from (a record: overrides may follow)
   ProxyConfig proxy;
@@ -126,6 +134,7 @@ struct TrainConfig {
   MatchConfig match;
   DirectConfig direct;
   ChoiceConfig choice;
+  PartsConfig parts;
 };
 
 // The values of a preset.

@@ -31,6 +31,9 @@ struct TransferOptions {
   bool root_motion = true;
   int threads = 0;
   TransferMethod method = TransferMethod::chosen;
+  // The target's rigid pieces (parts.rigid; autodt/mesh/rigid_parts.h) put back as rigid bodies after
+  // the reconstruction; false leaves them as reconstructed (to see what they change).
+  bool rigid_parts = true;
 };
 
 // Which of a model's two characters.
@@ -87,7 +90,7 @@ public:
   // and reconstructed, each placed at its input's centroid. On the target side with ground-truth
   // shapes, the error of the result is the floor of any transfer through the latent space: the best
   // a perfect mapping between the codes could do (issue 12). The shapes are taken as one animation,
-  // like transfer's frames. threads 0: all cores. Throws autodt::Error when a shape's vertex count
+  // like transfer's frames, the side's rigid pieces put back as in transfer. threads 0: all cores. Throws autodt::Error when a shape's vertex count
   // differs from that side's rest.
   std::vector<MatrixX3d> autoencode(const std::vector<MatrixX3d>& shapes, ModelSide side = ModelSide::target,
                                     int threads = 0) const;
