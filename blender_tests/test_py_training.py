@@ -93,6 +93,7 @@ class Training(unittest.TestCase):
         self.assertTrue(set(every) <= stages, stages)
         info = autodt.read_model_info(self.model)
         self.assertEqual((info["source_vertices"], info["target_vertices"]), (66, 62))
+        self.assertEqual((info["source_parts"], info["target_parts"], info["target_rigid_parts"]), (1, 1, 0))
         self.assertEqual(info["finished_stages"], every)
         # The choice by error: 2 of the 8 source shapes held out with their partners, each candidate's
         # error on them, the least chosen.

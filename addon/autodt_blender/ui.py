@@ -232,6 +232,11 @@ class AUTODT_PT_training_details(AutodtPanel, bpy.types.Panel):
                 wrapped(layout, context, lines[0], icon="CHECKMARK")
                 for line in lines[1:]:
                     wrapped(layout, context, line, icon="BLANK1")
+                for role in ("source", "target"):
+                    parts = info.get(f"{role}_parts", 0)
+                    if parts > 1:
+                        wrapped(layout, context, f"{role.capitalize()}: {parts} parts, {info[f'{role}_ties']} ties, "
+                                f"{info[f'{role}_rigid_parts']} rigid", icon="BLANK1")
         else:
             wrapped(layout, context, "Training's stages, losses and notes show here while it runs.", active=False)
 

@@ -26,6 +26,12 @@ py::dict info_to_dict(const ModelInfo& info) {
   d["has_networks"] = info.has_networks;
   d["direct_median_rank"] = info.direct_median_rank;
   d["direct_top1"] = info.direct_top1;
+  d["source_parts"] = info.source_parts;
+  d["source_ties"] = info.source_ties;
+  d["source_rigid_parts"] = info.source_rigid_parts;
+  d["target_parts"] = info.target_parts;
+  d["target_ties"] = info.target_ties;
+  d["target_rigid_parts"] = info.target_rigid_parts;
   return d;
 }
 
@@ -163,7 +169,9 @@ void bind_vcgan(py::module_& m) {
         py::arg("model_dir"),
         "What a model folder holds, without loading weights (also for a cancelled or running training):\n"
         "{format_version, source_vertices, target_vertices, finished_stages, transfer_method, candidate_errors,\n"
-        "validation_pairs, direct_fits, has_networks, direct_median_rank, direct_top1}.");
+        "validation_pairs, direct_fits, has_networks, direct_median_rank, direct_top1, source_parts, source_ties,\n"
+        "source_rigid_parts, target_parts, target_ties, target_rigid_parts} (parts 0: not recorded, before\n"
+        "model format 10).");
 
   m.def("train",
         [](const py::object& source_object, const py::object& target_object, const py::object& model_dir_object,

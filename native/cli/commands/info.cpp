@@ -7,6 +7,7 @@
 #include "autodt/core/error.h"
 #include "autodt/mesh/mesh_report.h"
 #include "autodt/mesh/part_ties.h"
+#include "autodt/mesh/rigid_parts.h"
 #include "autodt/mesh/shape_set.h"
 #include "command.h"
 
@@ -24,6 +25,8 @@ int run_info(const Args& args) {
   } catch (const Error& e) {
     refused = e.what();
   }
+  // The rigid pieces training would find with the default parts.rigid_vertices and parts.rigid_bend.
+  const std::vector<int> rigid = refused.empty() ? find_rigid_parts(set.shapes[0], set.shapes, ties) : std::vector<int>{};
   std::string warning;
   if (!refused.empty())
     warning = refused + " (training refuses it)";
@@ -49,7 +52,8 @@ int run_info(const Args& args) {
                         {"bbox_diagonal", r.bbox_diagonal()},
                         {"parts", refused.empty() ? ties.parts : r.components},
                         {"ties", static_cast<int>(ties.edges.rows())},
-                        {"floating_parts", ties.floating}};
+                        {"floating_parts", ties.floating},
+                        {"rigid_parts", static_cast<int>(rigid.size())}};
     if (!warning.empty()) j["warning"] = warning;
     std::cout << j.dump() << "\n";
     return 0;
@@ -59,7 +63,10 @@ int run_info(const Args& args) {
   std::printf("faces                %d\n", r.faces);
   std::printf("edges                %d\n", r.edges);
   std::printf("components           %d\n", r.components);
-  if (refused.empty()) std::printf("parts                %s\n", describe_parts(ties).c_str());
+  if (refused.empty() && ties.parts > 1)
+    std::printf("parts                %s; %s\n", describe_parts(ties).c_str(), describe_rigid_parts(rigid, ties.part).c_str());
+  else if (refused.empty())
+    std::printf("parts                %s\n", describe_parts(ties).c_str());
   std::printf("unreferenced vertices %d\n", r.unreferenced_vertices);
   std::printf("boundary edges       %d\n", r.boundary_edges);
   std::printf("non-manifold edges   %d\n", r.nonmanifold_edges);
@@ -82,7 +89,9 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "read and checked (same connectivity, finite coordinates). A mesh of several parts (connected\n"
     "components) also gets how training ties them into one body (parts, ties), and one warning line\n"
     "when a part touches no other within reach (it is tied to the nearest surface) or cannot be tied\n"
-    "(a vertex of no face, a part of zero area: training refuses the set).\n\n"
+    "(a vertex of no face, a part of zero area: training refuses the set), and how many parts are\n"
+    "rigid pieces by training's default parts.rigid_vertices and parts.rigid_bend over the set's shapes\n"
+    "(they follow a transfer as rigid bodies; --json: rigid_parts).\n\n"
     "  --json   one JSON object instead of the table\n",
     {{"json", false}},
     1,

@@ -156,8 +156,8 @@ const std::vector<Entry>& table() {
       field("parts.rigid", &C::parts, &PartsConfig::rigid, 0, 1,
             "1: the rigid pieces of a mesh of several parts (parts.rigid_vertices, parts.rigid_bend; decided once "
             "from the rest and the examples, kept in the model) follow a transfer as rigid bodies, each its rest "
-            "moved by the rigid motion that best fits its reconstructed vertices and the surface it is tied to; "
-            "0: every part as the reconstruction leaves it"),
+            "moved by the rigid motion that best fits its reconstructed vertices (the ties keep it on the surface "
+            "it sits on); 0: every part as the reconstruction leaves it"),
       field("parts.rigid_vertices", &C::parts, &PartsConfig::rigid_vertices, 0, 10000000,
             "a part of at most this many vertices is a rigid piece whatever its examples do (a bolt, a button: too "
             "few vertices to carry a deformation of their own through a proxy); 0: none by size"),

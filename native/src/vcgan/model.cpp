@@ -129,6 +129,12 @@ ModelInfo read_model_info(const fs::path& model_dir) {
   info.has_networks = m.has("vae_source") && m.has("vae_target") && m.has("cyclegan");
   info.direct_median_rank = m.direct_median_rank;
   info.direct_top1 = m.direct_top1;
+  info.source_parts = m.source.parts;
+  info.source_ties = m.source.ties;
+  info.source_rigid_parts = m.source.rigid_parts;
+  info.target_parts = m.target.parts;
+  info.target_ties = m.target.ties;
+  info.target_rigid_parts = m.target.rigid_parts;
   return info;
 }
 

@@ -25,7 +25,7 @@ namespace {
 json set_json(const SetRecord& s) {
   return {{"rest_name", s.rest_name}, {"rest_index", s.rest_index}, {"vertices", s.vertices},
           {"proxy_vertices", s.proxy_vertices}, {"shapes", s.shapes},       {"augmented", s.augmented},   {"fingerprint", std::to_string(s.fingerprint)},
-          {"feature_lo", s.lo},       {"feature_hi", s.hi}};
+          {"feature_lo", s.lo},       {"feature_hi", s.hi}, {"parts", s.parts}, {"ties", s.ties}, {"rigid_parts", s.rigid_parts}};
 }
 
 // A field that holds an impossible value: the manifest was damaged or edited.
@@ -68,6 +68,12 @@ SetRecord set_from(const json& j, const std::string& role) {
     s.fingerprint = std::stoull(fingerprint);
   } catch (const std::exception&) {
     throw Impossible{role + ".fingerprint '" + fingerprint + "' is out of range"};
+  }
+  // Absent before format 10: not recorded.
+  if (j.contains("parts")) {
+    s.parts = static_cast<int>(integer_at(j, "parts", 1, kMost));
+    s.ties = static_cast<int>(integer_at(j, "ties", 0, kMost));
+    s.rigid_parts = static_cast<int>(integer_at(j, "rigid_parts", 0, s.parts));
   }
   s.lo = j.at("feature_lo").get<std::array<double, 9>>();
   s.hi = j.at("feature_hi").get<std::array<double, 9>>();

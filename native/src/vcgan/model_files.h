@@ -80,6 +80,9 @@ struct SetRecord {
   int augmented = 0;      // blends added
   std::uint64_t fingerprint = 0;
   std::array<double, 9> lo{}, hi{};  // per-channel feature range mapped to [-0.95, 0.95]
+  // The full mesh's parts, the ties between them and how many are rigid pieces (since format 10; 0
+  // parts: not recorded).
+  int parts = 0, ties = 0, rigid_parts = 0;
 };
 
 struct StageRecord {

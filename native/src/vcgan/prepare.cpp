@@ -51,6 +51,9 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   p.record.proxy_vertices = p.proxy.is_identity() ? 0 : p.proxy.vertex_count();
   p.record.shapes = set.size();
   p.record.fingerprint = fingerprint(set);
+  p.record.parts = p.full_ties.parts;
+  p.record.ties = static_cast<int>(p.full_ties.edges.rows());
+  p.record.rigid_parts = static_cast<int>(p.rigid.size());
   reporter.message("computing ACAP features of the " + role + " set (" + std::to_string(set.size()) + " shapes, " +
                    std::to_string(p.proxy.vertex_count()) + (p.proxy.is_identity() ? " vertices)" : "-vertex proxy)"));
   AcapOptions acap;

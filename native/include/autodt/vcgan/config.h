@@ -116,7 +116,8 @@ struct ChoiceConfig {
 };
 
 // Rigid pieces of a mesh of several parts (autodt/mesh/rigid_parts.h): eyes, bolts, a robot's plates
-// follow a transfer as rigid bodies moved with the surface they sit on.
+// follow a transfer as rigid bodies where the reconstruction put them. The thresholds' defaults are
+// RigidPartOptions' (what autodt info counts).
 struct PartsConfig {
   bool rigid = true;
   int rigid_vertices = 32;   // a part of at most this many vertices is rigid

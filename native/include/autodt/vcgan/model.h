@@ -55,6 +55,10 @@ struct ModelInfo {
   bool direct_fits = false;
   double direct_median_rank = -1, direct_top1 = -1;
   bool has_networks = false;   // the network stages are finished (vcgan, autoencode)
+  // Each full mesh's parts (autodt/mesh/part_ties.h), the ties between them and how many are rigid
+  // pieces (autodt/mesh/rigid_parts.h); 0 parts for a model trained before format 10.
+  int source_parts = 0, source_ties = 0, source_rigid_parts = 0;
+  int target_parts = 0, target_ties = 0, target_rigid_parts = 0;
 };
 
 // Reads what a model folder holds without loading its weights: works on a folder whose training was
