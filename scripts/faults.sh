@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Faults in training (issue 13), on the synthetic bars and the tiny preset:
-#   - kill -9 during each stage, then --resume;
-#   - a damaged file from each stage (bytes flipped), then transfer (must refuse, naming it) and
-#     --resume (must train that stage, and those after it, again);
+#   - kill -9 during each stage (the choice by error included), then --resume;
+#   - a damaged file from each stage and of the rest files (the parts' ties and rigid pieces; bytes
+#     flipped), then transfer (must refuse, naming it) and --resume (must train that stage, and
+#     those after it, again, or write the rest file again);
 #   - a full disk during each stage (a small tmpfs, filled so that the stage's writes fail; needs root
 #     to mount; skipped otherwise), then --resume with space again.
 # Each case checks: the command's exit status, finished stages intact, nothing left behind
@@ -36,7 +37,7 @@ transfer_to "$work/reference" "$work/reference_out" >/dev/null 2>&1 || exit 1
 echo "reference: tiny model trained in $(( $(date +%s) - start )) s; $(ls "$work/reference" | tr '\n' ' ')"
 
 # --- kill -9 in each stage.
-for stage in prepare vae_source vae_target simnet cyclegan; do
+for stage in prepare vae_source vae_target simnet cyclegan choice; do
   case_name="kill -9 during $stage"
   model="$work/kill_$stage"
   coproc TRAIN { train --model "$model" --json 2>/dev/null; }
@@ -65,7 +66,7 @@ for stage in prepare vae_source vae_target simnet cyclegan; do
 done
 
 # --- a damaged file from each stage.
-for file in source_rest.obj vae_source.pt vae_target.pt simnet.pt lfd.npy G.pt F.pt; do
+for file in source_rest.obj target_ties.npy target_rigid.npy vae_source.pt vae_target.pt simnet.pt lfd.npy G.pt F.pt; do
   case_name="damaged $file"
   model="$work/damaged_${file%%.*}"
   cp -r "$work/reference" "$model"
