@@ -82,7 +82,8 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
   const std::string manifest = slurp(model() / "manifest.json");
   for (const char* key : {"format_version", "feature_lo", "feature_hi", "vae.kl_weight", "gan.cycle_weight",
                           "val_rel_error", "seconds", "fingerprint", "transfer_method", "direct_median_rank", "direct_top1",
-                          "direct_fits", "validation_pairs", "candidate_errors", "retrieval.npy"}) {
+                          "direct_fits", "validation_pairs", "candidate_errors", "retrieval.npy", "target_rigid.npy",
+                          "rigid_parts", "parts.rigid_bend"}) {
     EXPECT_NE(manifest.find(key), std::string::npos) << key;
   }
   // The bars fit direct transfer, so the anchors' correspondence (match.anchors) had its term.
@@ -468,6 +469,21 @@ TEST_F(VcganTrain, WrongConnectivityInputIsAClearError) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("connectivity"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out / "o"));
+  // The source's vertices with the faces around vertex 0 left out: another part structure (2 parts).
+  const ShapeSet& source = bars_->source;
+  MatrixX3i F(source.F.rows(), 3);
+  Eigen::Index kept = 0;
+  for (Eigen::Index f = 0; f < source.F.rows(); ++f)
+    if ((source.F.row(f).array() != 0).all()) F.row(kept++) = source.F.row(f);
+  F.conservativeResize(kept, 3);
+  fs::create_directories(out / "split");
+  test::write_fixture(out / "split" / "0.obj", Mesh{source.shapes[0], F});
+  const auto split = test::run_cli("transfer --model '" + model().string() + "' --input '" + (out / "split").string() +
+                                   "' --output '" + (out / "o").string() + "'");
+  EXPECT_EQ(split.exit_code, 1) << split.err;
+  EXPECT_NE(split.err.find("is made of 2 parts (pieces joined by faces), but the model's source mesh of 1"), std::string::npos)
+      << split.err;
+  EXPECT_FALSE(fs::exists(out / "o"));
 }
 
 // A character of several parts (the generated parts pair, small): training records the target's rigid
@@ -492,6 +508,10 @@ TEST(VcganParts, TransferPutsTheRigidPiecesBackAsRigidBodies) {
   const std::vector<int> rigid = read_rigid_parts(dir / "m" / "target_rigid.npy", ties.parts);
   ASSERT_GE(rigid.size(), 4u);  // the hooves at least
   ASSERT_LT(rigid.size(), 8u);  // never the body
+  const ModelInfo info = read_model_info(dir / "m");
+  EXPECT_EQ(info.target_parts, 8);
+  EXPECT_EQ(info.target_ties, ties.edges.rows());
+  EXPECT_EQ(info.target_rigid_parts, static_cast<int>(rigid.size()));
   TransferOptions direct;
   direct.method = TransferMethod::direct;
   const ShapeSet input = load_shape_set(dir / "parts" / "source_test");

@@ -30,8 +30,8 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   if (parts.rigid) p.rigid = find_rigid_parts(p.full_rest, set.shapes, p.full_ties, {parts.rigid_vertices, parts.rigid_bend});
   if (p.full_ties.parts > 1)
     reporter.message("the " + role + " set's mesh has " + describe_parts(p.full_ties) + "; " +
-                     (parts.rigid ? describe_rigid_parts(p.rigid, p.full_ties.part) + " follow as rigid bodies"
-                                  : "no rigid pieces (parts.rigid 0)"));
+                     describe_rigid_parts(p.rigid, p.full_ties.part) +
+                     (parts.rigid ? " (rigid bodies in a transfer)" : " (parts.rigid 0)"));
   const auto start = std::chrono::steady_clock::now();
   p.proxy = make_proxy(p.full_rest, set.F, {proxy.vertices});
   if (!p.proxy.is_identity()) {
