@@ -254,6 +254,9 @@ TEST(RigidParts, RigidPiecesArePutBackAsRigidBodies) {
   EXPECT_THROW(autodt::RigidPartCarrier(m.V, t.part, {2, 1}), autodt::Error);
   EXPECT_THROW(autodt::RigidPartCarrier(m.V, t.part, {3}), autodt::Error);
   EXPECT_TRUE(autodt::RigidPartCarrier(m.V, t.part, {}).empty());
+  V = bent;
+  autodt::RigidPartCarrier().carry(V);  // none: a model of an older format
+  EXPECT_TRUE(V == bent);
 }
 
 TEST(RigidParts, RigidFilesRoundTripAndRefuseWhatIsNotAPartList) {

@@ -93,6 +93,7 @@ RigidPartCarrier::RigidPartCarrier(const MatrixX3d& rest, const Eigen::VectorXi&
 }
 
 void RigidPartCarrier::carry(MatrixX3d& V) const {
+  if (pieces_.empty()) return;
   if (V.rows() != rest_.rows())
     throw Error("rigid parts: a shape of " + std::to_string(V.rows()) + " vertices for a rest of " + std::to_string(rest_.rows()));
   for (const std::vector<int>& piece : pieces_) {

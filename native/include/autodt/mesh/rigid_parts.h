@@ -54,8 +54,9 @@ public:
   int size() const { return static_cast<int>(pieces_.size()); }
 
   // V (#V by 3, a deformed rest, e.g. a reconstruction): each rigid part replaced by its rest moved by
-  // the rigid motion that best fits its vertices in V; the other parts are left as they are. Throws
-  // autodt::Error when V has not the rest's vertex count.
+  // the rigid motion that best fits its vertices in V; the other parts are left as they are. Does
+  // nothing without rigid parts (a default carrier); throws autodt::Error when V has not the rest's
+  // vertex count.
   void carry(MatrixX3d& V) const;
 
 private:
