@@ -25,7 +25,7 @@ namespace {
 json set_json(const SetRecord& s) {
   return {{"rest_name", s.rest_name}, {"rest_index", s.rest_index}, {"vertices", s.vertices},
           {"proxy_vertices", s.proxy_vertices}, {"shapes", s.shapes},       {"augmented", s.augmented},   {"fingerprint", std::to_string(s.fingerprint)},
-          {"feature_lo", s.lo},       {"feature_hi", s.hi}};
+          {"feature_lo", s.lo},       {"feature_hi", s.hi}, {"parts", s.parts}, {"ties", s.ties}, {"rigid_parts", s.rigid_parts}};
 }
 
 // A field that holds an impossible value: the manifest was damaged or edited.
@@ -68,6 +68,12 @@ SetRecord set_from(const json& j, const std::string& role) {
     s.fingerprint = std::stoull(fingerprint);
   } catch (const std::exception&) {
     throw Impossible{role + ".fingerprint '" + fingerprint + "' is out of range"};
+  }
+  // Absent before format 10: not recorded.
+  if (j.contains("parts")) {
+    s.parts = static_cast<int>(integer_at(j, "parts", 1, kMost));
+    s.ties = static_cast<int>(integer_at(j, "ties", 0, kMost));
+    s.rigid_parts = static_cast<int>(integer_at(j, "rigid_parts", 0, s.parts));
   }
   s.lo = j.at("feature_lo").get<std::array<double, 9>>();
   s.hi = j.at("feature_hi").get<std::array<double, 9>>();
@@ -153,6 +159,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 0.0);  // before: the direct fit chose
       continue;
     }
+    if (format_version < 10 && p.key.rfind("parts.", 0) == 0 && !hyper.contains(p.key)) {
+      if (p.key == "parts.rigid") set_parameter(c, p.key, 0.0);  // before: every part as reconstructed
+      continue;
+    }
     const json& v = hyper.at(p.key);
     std::optional<double> value;
     if (v.is_string()) {
@@ -204,6 +214,8 @@ std::vector<std::string> rest_files(const Manifest& m) {
       names.push_back(std::string(role) + "_ties.npy");
       if (record->proxy_vertices > 0) names.push_back(std::string(role) + "_proxy_ties.npy");
     }
+  if (m.format_version >= 10)
+    for (const char* role : {"source", "target"}) names.push_back(std::string(role) + "_rigid.npy");
   return names;
 }
 

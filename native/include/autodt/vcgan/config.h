@@ -115,6 +115,15 @@ struct ChoiceConfig {
   double validation = 0.15;
 };
 
+// Rigid pieces of a mesh of several parts (autodt/mesh/rigid_parts.h): eyes, bolts, a robot's plates
+// follow a transfer as rigid bodies where the reconstruction put them. The thresholds' defaults are
+// RigidPartOptions' (what autodt info counts).
+struct PartsConfig {
+  bool rigid = true;
+  int rigid_vertices = 32;   // a part of at most this many vertices is rigid
+  double rigid_bend = 0.005;  // a part that bends less in every example is rigid (share of its size)
+};
+
 struct TrainConfig {
   Preset preset = Preset::fast;  // the preset the values started from (a record: overrides may follow)
   ProxyConfig proxy;
@@ -126,6 +135,7 @@ struct TrainConfig {
   MatchConfig match;
   DirectConfig direct;
   ChoiceConfig choice;
+  PartsConfig parts;
 };
 
 // The values of a preset.

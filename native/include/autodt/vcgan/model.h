@@ -35,6 +35,9 @@ struct TransferOptions {
   bool root_motion = true;
   int threads = 0;
   TransferMethod method = TransferMethod::chosen;
+  // The target's rigid pieces (parts.rigid; autodt/mesh/rigid_parts.h) put back as rigid bodies after
+  // the reconstruction; false leaves them as reconstructed (to see what they change).
+  bool rigid_parts = true;
 };
 
 // Which of a model's two characters.
@@ -62,6 +65,10 @@ struct ModelInfo {
   bool direct_fits = false;
   double direct_median_rank = -1, direct_top1 = -1;
   bool has_networks = false;   // the network stages are finished (vcgan, autoencode)
+  // Each full mesh's parts (autodt/mesh/part_ties.h), the ties between them and how many are rigid
+  // pieces (autodt/mesh/rigid_parts.h); 0 parts for a model trained before format 10.
+  int source_parts = 0, source_ties = 0, source_rigid_parts = 0;
+  int target_parts = 0, target_ties = 0, target_rigid_parts = 0;
 };
 
 // Reads what a model folder holds without loading its weights: works on a folder whose training was
@@ -97,7 +104,7 @@ public:
   // and reconstructed, each placed at its input's centroid. On the target side with ground-truth
   // shapes, the error of the result is the floor of any transfer through the latent space: the best
   // a perfect mapping between the codes could do (issue 12). The shapes are taken as one animation,
-  // like transfer's frames. threads 0: all cores. Throws autodt::Error when a shape's vertex count
+  // like transfer's frames, the side's rigid pieces put back as in transfer. threads 0: all cores. Throws autodt::Error when a shape's vertex count
   // differs from that side's rest.
   std::vector<MatrixX3d> autoencode(const std::vector<MatrixX3d>& shapes, ModelSide side = ModelSide::target,
                                     int threads = 0) const;
