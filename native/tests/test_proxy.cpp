@@ -252,6 +252,17 @@ TEST(Proxy, TrainOnProxiesTransferAtFullResolution) {
     const ShapeSet o = load_shape_set(dir);
     EXPECT_EQ(o.F, target.F) << method;
   }
+  // So do both sides' VAEs through autoencode (it read the full meshes' features into the proxies'
+  // networks and crashed).
+  for (const auto& [side, set] : {std::pair{"target", "target_train"}, std::pair{"source", "source_test"}}) {
+    const std::string dir = (tmp / (std::string("ae-") + side)).string();
+    const auto r = test::run_cli("autoencode --model '" + model + "' --side " + side + " --input '" + pair + "/" + set +
+                                 "' --output '" + dir + "' --threads 1");
+    ASSERT_EQ(r.exit_code, 0) << side << ": " << r.err;
+    const ShapeSet given = load_shape_set(tmp / "bars" / set), o = load_shape_set(dir);
+    EXPECT_EQ(o.size(), given.size()) << side;
+    EXPECT_EQ(o.F, given.F) << side;
+  }
 
   // The proxy files are checksummed (format 4): an edited one is refused, naming it, and --resume
   // writes it again from the set.

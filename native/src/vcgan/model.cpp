@@ -297,6 +297,9 @@ std::vector<MatrixX3d> TransferModel::autoencode(const std::vector<MatrixX3d>& s
   const Impl& p = *impl_;
   const bool target = side == ModelSide::target;
   const Mesh& rest = target ? p.target_rest : p.source_rest;
+  // The VAE works on the side's proxy (the full mesh itself for a model trained without one), as in
+  // transfer: shapes go onto the proxy, the decoded features back to the full mesh.
+  const Proxy& proxy = target ? p.target_proxy : p.source_proxy;
   const SetRecord& record = target ? p.manifest.target : p.manifest.source;
   p.require_networks("autoencode");
   Vae& vae = const_cast<Vae&>(target ? p.vae_t : p.vae_s);
@@ -315,7 +318,7 @@ std::vector<MatrixX3d> TransferModel::autoencode(const std::vector<MatrixX3d>& s
   std::unique_ptr<AcapExtractor> own_extractor;
   const AcapExtractor* extractor = p.extractor.get();
   if (target) {
-    own_extractor = std::make_unique<AcapExtractor>(rest.V, rest.F, acap_options(p.target_ties));
+    own_extractor = std::make_unique<AcapExtractor>(proxy_shape(proxy, rest.V), proxy.F, acap_options(p.target_proxy_ties));
     extractor = own_extractor.get();
   }
   std::unique_ptr<AcapReconstructor> own_reconstructor;
@@ -324,14 +327,14 @@ std::vector<MatrixX3d> TransferModel::autoencode(const std::vector<MatrixX3d>& s
     own_reconstructor = std::make_unique<AcapReconstructor>(rest.V, rest.F, reconstructor_options(p.source_ties));
     reconstructor = own_reconstructor.get();
   }
-  const int64_t v = rest.V.rows();
+  const int64_t v = proxy.vertex_count();
   std::vector<MatrixX3d> out(shapes.size());
   constexpr size_t kPiece = 16;  // as in transfer: bounded memory, batches for the networks
   AcapFeatures last;
   for (size_t begin = 0; begin < shapes.size(); begin += kPiece) {
     const size_t end = std::min(shapes.size(), begin + kPiece);
-    const std::vector<MatrixX3d> piece(shapes.begin() + static_cast<std::ptrdiff_t>(begin),
-                                       shapes.begin() + static_cast<std::ptrdiff_t>(end));
+    std::vector<MatrixX3d> piece;
+    for (size_t k = begin; k < end; ++k) piece.push_back(proxy_shape(proxy, shapes[k]));
     const std::vector<AcapFeatures> features = extractor->features(piece, threads, {}, nullptr, begin > 0 ? &last : nullptr);
     last = features.back();
     const torch::Tensor decoded = vae->decode(vae->encode_mean(scale_features(features, record))).contiguous();
@@ -342,7 +345,7 @@ std::vector<MatrixX3d> TransferModel::autoencode(const std::vector<MatrixX3d>& s
         const size_t i = begin + static_cast<size_t>(k);
         const Eigen::RowVector3d c = centroid(shapes[i]);
         unscale_shape(x + k * v * 9, v, record, f);
-        out[i] = reconstructor->reconstruct(f, &c);
+        out[i] = reconstruct_full(proxy, *reconstructor, f, &c);
         (target ? p.target_rigid : p.source_rigid).carry(out[i]);
       }
     });
