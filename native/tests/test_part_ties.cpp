@@ -106,6 +106,65 @@ TEST(PartTies, GroupsOfPartsAreJoinedIntoOne) {
   EXPECT_TRUE(connected(t));
 }
 
+// Four touching spheres in a square, A B below, D C above; in the examples the upper two rise
+// together, parting from the lower ones. The ties within each row stay, those across the gap that
+// opens go, but for the least stretching pair of parts that keeps the graph one piece.
+TEST(PartTies, TiesThatStretchInTheExamplesAreLeftOutButTheGraphStaysOnePiece) {
+  const Mesh sphere = autodt::test::icosphere(2);
+  const Mesh four = parts(sphere, {{0, 0, 0}, {1.95, 0, 0}, {1.95, 1.95, 0}, {0, 1.95, 0}});
+  const PartTies all = autodt::part_ties(four.V, four.F);
+  ASSERT_EQ(all.parts, 4);
+  const int n = static_cast<int>(sphere.V.rows());
+  auto pair_of = [&](const PartTies& t, Eigen::Index e) {
+    return std::make_pair(std::min(t.part(t.edges(e, 0)), t.part(t.edges(e, 1))),
+                          std::max(t.part(t.edges(e, 0)), t.part(t.edges(e, 1))));
+  };
+  auto count = [&](const PartTies& t, int a, int b) {
+    int c = 0;
+    for (Eigen::Index e = 0; e < t.edges.rows(); ++e) c += pair_of(t, e) == std::make_pair(a, b);
+    return c;
+  };
+  ASSERT_GT(count(all, 0, 1), 0);
+  ASSERT_GT(count(all, 1, 2), 0);
+  ASSERT_GT(count(all, 2, 3), 0);
+  ASSERT_GT(count(all, 0, 3), 0);
+  std::vector<MatrixX3d> examples = {four.V, four.V};
+  examples[1].middleRows(2 * n, n).rowwise() += Eigen::RowVector3d(0.1, 0.4, 0);  // C
+  examples[1].middleRows(3 * n, n).rowwise() += Eigen::RowVector3d(0.1, 0.4, 0);  // D
+  examples[1].middleRows(2 * n, n).col(1).array() += 0.05;                          // C a little more
+
+  PartTies steady = all;
+  autodt::keep_steady_ties(steady, four.V, examples, 0.02);
+  EXPECT_TRUE(connected(steady));
+  EXPECT_EQ(count(steady, 0, 1), count(all, 0, 1));
+  EXPECT_EQ(count(steady, 2, 3), count(all, 2, 3));
+  // A and D part the least (C rose further): their ties join the rows, B and C's go.
+  EXPECT_GT(count(steady, 0, 3), 0);
+  EXPECT_EQ(count(steady, 1, 2), 0);
+  EXPECT_EQ(steady.unsteady, all.edges.rows() - steady.edges.rows());
+  EXPECT_GT(steady.unsteady, 0);
+  EXPECT_NO_THROW(autodt::check_ties(steady.edges, static_cast<int>(four.V.rows()), "ties"));
+  EXPECT_NE(autodt::describe_parts(steady).find(std::to_string(steady.unsteady) + " more stretch in the examples"),
+            std::string::npos) << autodt::describe_parts(steady);
+
+  // Nothing moves apart, a limit of 0, no examples: every tie stays.
+  for (const auto& [shapes, limit] : {std::make_pair(std::vector<MatrixX3d>{four.V, four.V}, 0.02),
+                                      std::make_pair(examples, 0.0), std::make_pair(std::vector<MatrixX3d>{}, 0.02)}) {
+    PartTies same = all;
+    autodt::keep_steady_ties(same, four.V, shapes, limit);
+    EXPECT_EQ(same.edges, all.edges);
+    EXPECT_EQ(same.unsteady, 0);
+  }
+  PartTies bad = all;
+  EXPECT_THROW(autodt::keep_steady_ties(bad, four.V, examples, -1.0), autodt::UsageError);
+  try {
+    autodt::keep_steady_ties(bad, four.V, {sphere.V}, 0.02, "set X");
+    ADD_FAILURE() << "took an example of another vertex count";
+  } catch (const autodt::Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("set X", 0), 0u) << e.what();
+  }
+}
+
 TEST(PartTies, TiesFilesRoundTripEmptyOrNot) {
   autodt::test::TempDir tmp;
   const Mesh sphere = autodt::test::icosphere(2);

@@ -24,7 +24,7 @@ DirectTransfer::DirectTransfer(const MatrixX3d& source_rest, const MatrixX3i& so
                      map_rest_surfaces(target_rest, target_F, source_rest, source_F, options)) {}
 
 DirectTransfer::DirectTransfer(const MatrixX3d& source_rest, const MatrixX3i& source_F, const MatrixX3d& target_rest,
-                               const MatrixX3i& target_F, Eigen::VectorXi map)
+                               const MatrixX3i& target_F, Eigen::VectorXi map, const DirectTransferTies& ties)
     : impl_(std::make_unique<Impl>()) {
   if (map.size() != target_rest.rows() || (map.size() > 0 && (map.minCoeff() < 0 || map.maxCoeff() >= source_rest.rows())))
     throw Error("direct transfer: the surface map has " + std::to_string(map.size()) + " entries for " +
@@ -33,8 +33,12 @@ DirectTransfer::DirectTransfer(const MatrixX3d& source_rest, const MatrixX3i& so
   impl_->source_rest = Mesh{source_rest, source_F};
   impl_->target_rest = Mesh{target_rest, target_F};
   impl_->map = std::move(map);
-  impl_->extractor = std::make_unique<AcapExtractor>(source_rest, source_F);
-  impl_->reconstructor = std::make_unique<AcapReconstructor>(target_rest, target_F);
+  AcapOptions extraction;
+  extraction.ties = ties.source;
+  AcapReconstructorOptions reconstruction;
+  reconstruction.ties = ties.target;
+  impl_->extractor = std::make_unique<AcapExtractor>(source_rest, source_F, extraction);
+  impl_->reconstructor = std::make_unique<AcapReconstructor>(target_rest, target_F, reconstruction);
 }
 
 DirectTransfer::~DirectTransfer() = default;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <tuple>
 #include <utility>
@@ -245,6 +246,62 @@ PartTies part_ties(const MatrixX3d& rest, const MatrixX3i& F, const PartTieOptio
   return out;
 }
 
+void keep_steady_ties(PartTies& ties, const MatrixX3d& rest, const std::vector<MatrixX3d>& examples, double max_stretch,
+                      const std::string& what) {
+  if (!(max_stretch >= 0.0)) throw UsageError("part ties: the largest stretch must be at least 0");
+  const Eigen::Index nt = ties.edges.rows();
+  if (max_stretch == 0.0 || examples.empty() || nt == 0) return;
+  for (std::size_t k = 0; k < examples.size(); ++k)
+    if (examples[k].rows() != rest.rows())
+      throw Error(what + ": shape " + std::to_string(k) + " has " + std::to_string(examples[k].rows()) +
+                  " vertices, its rest " + std::to_string(rest.rows()));
+  const double diagonal = (rest.colwise().maxCoeff() - rest.colwise().minCoeff()).norm();
+  std::vector<double> stretch(static_cast<std::size_t>(nt), 0.0);
+  for (Eigen::Index t = 0; t < nt; ++t) {
+    const int i = ties.edges(t, 0), j = ties.edges(t, 1);
+    const double length = (rest.row(i) - rest.row(j)).norm();
+    double& s = stretch[static_cast<std::size_t>(t)];
+    for (const MatrixX3d& x : examples) s = std::max(s, std::abs((x.row(i) - x.row(j)).norm() - length));
+    s /= diagonal;
+  }
+  std::vector<char> keep(static_cast<std::size_t>(nt), 0);
+  std::vector<int> group(ties.parts);
+  std::iota(group.begin(), group.end(), 0);
+  auto part_of = [&](Eigen::Index t, int end) { return ties.part(ties.edges(t, end)); };
+  for (Eigen::Index t = 0; t < nt; ++t) {
+    if (stretch[static_cast<std::size_t>(t)] > max_stretch) continue;
+    keep[static_cast<std::size_t>(t)] = 1;
+    group[find_root(group, part_of(t, 0))] = find_root(group, part_of(t, 1));
+  }
+  // Joins what is left apart by the least stretching ties (Kruskal's order), ties of equal stretch in
+  // their order in the list; then, per pair of parts joined so, its ties within twice the best's stretch.
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(nt));
+  std::iota(order.begin(), order.end(), Eigen::Index{0});
+  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) {
+    return stretch[static_cast<std::size_t>(a)] < stretch[static_cast<std::size_t>(b)];
+  });
+  auto part_pair = [&](Eigen::Index t) {
+    return std::make_pair(std::min(part_of(t, 0), part_of(t, 1)), std::max(part_of(t, 0), part_of(t, 1)));
+  };
+  std::map<std::pair<int, int>, double> joined;  // (lower part, higher part) -> its best tie's stretch
+  for (const Eigen::Index t : order) {
+    const int a = find_root(group, part_of(t, 0)), b = find_root(group, part_of(t, 1));
+    if (a == b) continue;
+    group[a] = b;
+    joined.emplace(part_pair(t), stretch[static_cast<std::size_t>(t)]);
+  }
+  for (Eigen::Index t = 0; t < nt && !joined.empty(); ++t) {
+    const auto found = joined.find(part_pair(t));
+    if (found != joined.end() && stretch[static_cast<std::size_t>(t)] <= 2.0 * found->second) keep[static_cast<std::size_t>(t)] = 1;
+  }
+  const Eigen::Index kept = std::count(keep.begin(), keep.end(), char{1});
+  TieEdges edges(kept, 2);
+  for (Eigen::Index t = 0, r = 0; t < nt; ++t)
+    if (keep[static_cast<std::size_t>(t)]) edges.row(r++) = ties.edges.row(t);
+  ties.unsteady += static_cast<int>(nt - kept);
+  ties.edges = std::move(edges);
+}
+
 void write_ties(const std::filesystem::path& path, const TieEdges& ties) {
   const std::vector<float> data(ties.data(), ties.data() + ties.size());
   write_npy(path, data, {static_cast<std::size_t>(ties.rows()), 2});
@@ -268,6 +325,7 @@ TieEdges read_ties(const std::filesystem::path& path, int vertex_count) {
 std::string describe_parts(const PartTies& ties) {
   if (ties.parts <= 1) return "1 part";
   std::string s = std::to_string(ties.parts) + " parts, " + std::to_string(ties.edges.rows()) + " ties";
+  if (ties.unsteady > 0) s += " (" + std::to_string(ties.unsteady) + " more stretch in the examples and are left out)";
   if (!ties.all_within_reach())
     s += "; " + std::to_string(ties.floating) + (ties.floating == 1 ? " part touches" : " parts touch") +
          " no other within reach and " + (ties.floating == 1 ? "is" : "are") + " tied to the nearest surface";

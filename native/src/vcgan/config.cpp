@@ -165,6 +165,12 @@ const std::vector<Entry>& table() {
             "a part is a rigid piece when in every example of its set its vertices lie within this share of its "
             "own bounding-box diagonal (root mean square) of its rest moved rigidly onto them; 0: none by the "
             "examples"),
+      field("parts.tie_stretch", &C::parts, &PartsConfig::tie_stretch, 0, 1,
+            "a tie between two parts of a mesh (virtual edges where parts meet in the rest) is left out when its "
+            "length changes by more than this share of the rest's bounding-box diagonal in some example of its set "
+            "(a tie across a gap, as between the thighs of a character standing with its legs together, pulls "
+            "together what the examples move apart); the least stretching ties stay where the parts would come "
+            "apart; decided once, kept in the model; 0: every tie of the rest"),
   };
   return entries;
 }

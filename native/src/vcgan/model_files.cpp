@@ -159,6 +159,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 0.0);  // before: the direct fit chose
       continue;
     }
+    if (format_version < 11 && p.key == "parts.tie_stretch" && !hyper.contains(p.key)) {
+      set_parameter(c, p.key, 0.0);  // before: every tie of the rest
+      continue;
+    }
     if (format_version < 10 && p.key.rfind("parts.", 0) == 0 && !hyper.contains(p.key)) {
       if (p.key == "parts.rigid") set_parameter(c, p.key, 0.0);  // before: every part as reconstructed
       continue;

@@ -68,8 +68,9 @@ namespace autodt::vcgan {
 // Version 9 adds the ties files; versions 1 to 8 read without ties (every part of a mesh on its own,
 // as they were trained). Version 10 adds the rigid pieces (parts.rigid, parts.rigid_vertices,
 // parts.rigid_bend and the rigid files); versions 1 to 9 read with parts.rigid 0 (every part as
-// reconstructed).
-constexpr int kFormatVersion = 10;
+// reconstructed). Version 11 adds parts.tie_stretch (ties that stretch in the examples left out of
+// the ties files); versions 1 to 10 read with parts.tie_stretch 0 (every tie of the rest).
+constexpr int kFormatVersion = 11;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set

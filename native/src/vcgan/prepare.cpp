@@ -27,6 +27,7 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   p.full_rest = rounded_rest(set.shapes[rest_index]);
   p.full_F = set.F;
   p.full_ties = part_ties(p.full_rest, set.F, {}, rest_what);
+  keep_steady_ties(p.full_ties, p.full_rest, set.shapes, parts.tie_stretch, "the " + role + " set");
   if (parts.rigid) p.rigid = find_rigid_parts(p.full_rest, set.shapes, p.full_ties, {parts.rigid_vertices, parts.rigid_bend});
   if (p.full_ties.parts > 1)
     reporter.message("the " + role + " set's mesh has " + describe_parts(p.full_ties) + "; " +
@@ -43,7 +44,14 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   }
   p.rest = proxy_shape(p.proxy, p.full_rest);
   p.F = p.proxy.F;
-  p.ties = p.proxy.is_identity() ? p.full_ties.edges : part_ties(p.rest, p.F, {}, rest_what + " (its proxy)").edges;
+  const std::vector<MatrixX3d> proxy_shapes = p.proxy.is_identity() ? std::vector<MatrixX3d>{} : proxy_shape_set(p.proxy, set).shapes;
+  if (p.proxy.is_identity()) {
+    p.ties = p.full_ties.edges;
+  } else {
+    PartTies proxy_ties = part_ties(p.rest, p.F, {}, rest_what + " (its proxy)");
+    keep_steady_ties(proxy_ties, p.rest, proxy_shapes, parts.tie_stretch, "the " + role + " set's proxy");
+    p.ties = std::move(proxy_ties.edges);
+  }
   p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.F, p.proxy.vertex_count(), p.ties));
   p.record.rest_name = set.names.empty() ? std::to_string(rest_index) : set.names[rest_index];
   p.record.rest_index = rest_index;
@@ -59,7 +67,7 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   AcapOptions acap;
   acap.ties = p.ties;
   const AcapExtractor extractor(p.rest, p.F, acap);
-  p.features = extractor.features(p.proxy.is_identity() ? set.shapes : proxy_shape_set(p.proxy, set).shapes, threads);
+  p.features = extractor.features(p.proxy.is_identity() ? set.shapes : proxy_shapes, threads);
   fit_scaling(p.features, p.record);
 
   return p;

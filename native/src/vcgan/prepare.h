@@ -30,9 +30,10 @@ struct PreparedSet {
   Proxy proxy;          // of full_rest: what the networks see
   MatrixX3d rest;       // the proxy's rest shape (full_rest itself without a proxy)
   MatrixX3i F;          // the proxy's faces
-  // The parts of full_rest and their ties (autodt/mesh/part_ties.h, default options), and the ties of
-  // the proxy's rest (computed on it; full_ties.edges without a proxy). Every ACAP stage of training
-  // uses these: given explicitly, or computed again from the same rest with the same options.
+  // The parts of full_rest and their ties (autodt/mesh/part_ties.h, default options, less those that
+  // stretch in the set's shapes: parts.tie_stretch), and the ties of the proxy's rest (computed on it
+  // and thinned by the shapes carried to it; full_ties.edges without a proxy). Every ACAP stage of
+  // training uses these, and the model folder keeps them for every transfer.
   PartTies full_ties;
   TieEdges ties;
   // The rigid pieces of full_rest (autodt/mesh/rigid_parts.h; part numbers of full_ties.part), decided

@@ -281,7 +281,7 @@ SetPairing pair_sets(const ShapeSet& source, const ShapeSet& target, const Prepa
 void measure_direct_fit(const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& map, const SetPairing& pairing,
                         const TrainConfig& config, Manifest& m, const StageContext& ctx, StageReporter& reporter) {
   if (config.direct.max_rank <= 0) return;
-  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, map);
+  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, map, {S.ties, T.ties});
   const DirectFit fit = direct_fit(direct, pairing.source_shapes, pairing.target_shapes, pairing.correspondence.partner,
                                    ctx.threads, ctx.cancel);
   m.direct_median_rank = fit.median_rank;
@@ -379,10 +379,18 @@ Vae vae_stage(int k, const PreparedSet& P, const VaeConfig& config, ModelFolder&
   return vae;
 }
 
+// The reconstruction of a prepared set's features on its (proxy) mesh, with the ties they were
+// extracted with.
+AcapReconstructor set_reconstructor(const PreparedSet& p) {
+  AcapReconstructorOptions options;
+  options.ties = p.ties;
+  return AcapReconstructor(p.rest, p.F, options);
+}
+
 // The training shapes themselves (on the set's mesh), the blends of augmentation rebuilt from their
 // features.
 std::vector<MatrixX3d> training_shapes(const PreparedSet& p, const StageContext& ctx) {
-  return AcapReconstructor(p.rest, p.F).reconstruct(p.features, ctx.threads, {}, ctx.cancel);
+  return set_reconstructor(p).reconstruct(p.features, ctx.threads, {}, ctx.cancel);
 }
 
 // The shapes whose light field distances SimNet learns: the VAE's reconstructions of the set's shapes
@@ -390,8 +398,7 @@ std::vector<MatrixX3d> training_shapes(const PreparedSet& p, const StageContext&
 std::vector<MatrixX3d> similarity_shapes(Vae& vae, const PreparedSet& p, const torch::Tensor& z, bool decoded,
                                          const StageContext& ctx) {
   if (!decoded) return training_shapes(p, ctx);
-  const AcapReconstructor rec(p.rest, p.F);
-  return rec.reconstruct(unscale_features(decode_all(vae, z), p.record), ctx.threads, {}, ctx.cancel);
+  return set_reconstructor(p).reconstruct(unscale_features(decode_all(vae, z), p.record), ctx.threads, {}, ctx.cancel);
 }
 
 // The raw light field distances of the similarity shapes [#S, #T], kept in the model folder as
@@ -424,7 +431,7 @@ torch::Tensor read_training_lfd(const fs::path& file, int64_t ns, int64_t nt) {
 Eigen::MatrixXd training_direct_errors(const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
                                        const std::vector<MatrixX3d>& shapes_s, const std::vector<MatrixX3d>& shapes_t,
                                        const StageContext& ctx) {
-  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, direct_map);
+  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, direct_map, {S.ties, T.ties});
   return direct_transfer_errors(direct, shapes_s, shapes_t, ctx.threads, ctx.cancel);
 }
 

@@ -18,14 +18,22 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "autodt/acap/acap.h"
 #include "autodt/core/cancel.h"
 #include "autodt/direct/surface_map.h"
 #include "autodt/mesh/mesh.h"
+#include "autodt/mesh/part_ties.h"
 
 namespace autodt {
+
+// The ties between the parts of each rest mesh (autodt/mesh/part_ties.h) its ACAP extraction and
+// reconstruction use; unset: part_ties of that rest with the default options.
+struct DirectTransferTies {
+  std::optional<TieEdges> source, target;
+};
 
 class DirectTransfer {
 public:
@@ -35,10 +43,11 @@ public:
   DirectTransfer(const MatrixX3d& source_rest, const MatrixX3i& source_F, const MatrixX3d& target_rest,
                  const MatrixX3i& target_F, const SurfaceMapOptions& options = {});
   // The same with the map given (per target vertex its source vertex, #V_T, as map_rest_surfaces
-  // makes it): a map made once is not made again. Throws autodt::Error when the map does not have one
-  // entry per target vertex or names a vertex the source does not have.
+  // makes it): a map made once is not made again; and the ties given (a trained model's). Throws
+  // autodt::Error when the map does not have one entry per target vertex or names a vertex the source
+  // does not have, or ties that check_ties refuses.
   DirectTransfer(const MatrixX3d& source_rest, const MatrixX3i& source_F, const MatrixX3d& target_rest,
-                 const MatrixX3i& target_F, Eigen::VectorXi map);
+                 const MatrixX3i& target_F, Eigen::VectorXi map, const DirectTransferTies& ties = {});
   ~DirectTransfer();
   DirectTransfer(DirectTransfer&&) noexcept;
   DirectTransfer& operator=(DirectTransfer&&) noexcept;

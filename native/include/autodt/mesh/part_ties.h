@@ -36,6 +36,8 @@ struct PartTies {
   int parts = 0;
   // Parts with no vertex within reach of another part (tied to the nearest surface instead).
   int floating = 0;
+  // Ties dropped by keep_steady_ties: they stretched in the examples.
+  int unsteady = 0;
 
   bool all_within_reach() const { return floating == 0; }
 };
@@ -54,6 +56,19 @@ Eigen::VectorXi mesh_parts(const MatrixX3i& F, int vertex_count);
 PartTies part_ties(const MatrixX3d& rest, const MatrixX3i& F, const PartTieOptions& options = {},
                    const std::string& what = "the rest shape");
 
+// Drops the ties whose length changes in some example by more than `max_stretch` times the rest's
+// bounding-box diagonal (a tie across a joint's gap rather than at the joint: between the two thighs
+// of a character standing with its legs together, which part as soon as it steps), so that the
+// reconstruction does not pull apart what the examples show moving apart. Where dropping them would
+// leave the parts in more than one group, the least stretching ties that join the groups are kept
+// (per pair of parts joined so, every tie between them within twice the stretch of its best), so the
+// graph stays one piece. rest  #V by 3 (ties' rest); examples  each #V by 3, the set's shapes (the
+// rest among them or not). max_stretch 0 or no examples: ties unchanged. Deterministic. Sets
+// ties.unsteady to the number dropped. Throws autodt::Error, its message starting with `what`, when an
+// example has another vertex count than rest; autodt::UsageError for a negative max_stretch.
+void keep_steady_ties(PartTies& ties, const MatrixX3d& rest, const std::vector<MatrixX3d>& examples, double max_stretch,
+                      const std::string& what = "the set");
+
 // Checks ties against a mesh of `vertex_count` vertices: every index inside it, i < j, rows sorted
 // and distinct. Throws autodt::Error starting with `what` otherwise.
 void check_ties(const TieEdges& ties, int vertex_count, const std::string& what);
@@ -65,8 +80,10 @@ void write_ties(const std::filesystem::path& path, const TieEdges& ties);
 // is missing, damaged, not of that shape, or check_ties refuses what it holds.
 TieEdges read_ties(const std::filesystem::path& path, int vertex_count);
 
-// One line about the parts of a mesh for people: "1 part", or "8 parts, 412 ties" and, when some
-// part is out of reach, "; 2 parts touch no other within reach and are tied to the nearest surface".
+// One line about the parts of a mesh for people: "1 part", or "8 parts, 412 ties", with the ties
+// keep_steady_ties dropped ("412 ties (96 more stretch in the examples and are left out)") and, when
+// some part is out of reach, "; 2 parts touch no other within reach and are tied to the nearest
+// surface".
 std::string describe_parts(const PartTies& ties);
 
 }  // namespace autodt
