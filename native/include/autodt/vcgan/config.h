@@ -124,7 +124,7 @@ struct PartsConfig {
   double rigid_bend = 0.005;  // a part that bends less in every example is rigid (share of its size)
   // A tie between parts that stretches more in some example is left out (share of the rest's
   // bounding-box diagonal; autodt/mesh/part_ties.h keep_steady_ties); 0: every tie of the rest.
-  double tie_stretch = 0.02;
+  double tie_stretch = 0.005;
 };
 
 struct TrainConfig {
