@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Characters of several parts (issue 22): direct transfer through a trained model, scored against the
 # truth, as each set's ties between parts are chosen. One row per pair and parts.tie_stretch value:
-#   pair | tie_stretch | ties kept (source, target) | rigid mean error | worst part / whole | parts above 2x
+#   pair | tie_stretch | ties kept (source, target) | rigid mean error | worst part / whole | parts above 2x |
+#   worst drift | parts drifting above 2x
+# (drift: a part's error over its neighbours', the nearest vertices of other parts: autodt evaluate)
 # (parts.tie_stretch: a tie whose length changes in the examples by more than this share of the rest's
 # bounding-box diagonal is left out; 0 keeps every tie of the rest, as before). Direct transfer owes
 # nothing to the networks, so the network stages are cut to one iteration each: a row costs the
@@ -43,7 +45,10 @@ m = json.load(open(manifest)); e = json.load(open(scores))
 whole = e["mean_error_rigid"]; parts = e.get("part_mean_error_rigid") or [whole]
 worst = max(parts) / whole
 above = sum(p > 2 * whole for p in parts)
-print(f"| {pair} | {s} | {m['source']['ties']}, {m['target']['ties']} | {whole:.5f} | {worst:.2f}x | {above} of {len(parts)} |", flush=True)
+near = e.get("part_neighbour_error_rigid") or [whole]
+drift = [p / n if n > 0 else 1.0 for p, n in zip(parts, near)]
+print(f"| {pair} | {s} | {m['source']['ties']}, {m['target']['ties']} | {whole:.5f} | {worst:.2f}x | {above} of {len(parts)} "
+      f"| {max(drift):.2f} | {sum(d > 2 for d in drift)} |", flush=True)
 PY
     rm -rf "$model" "$out"
   done
@@ -52,8 +57,8 @@ PY
 pairs=("$@")
 [ ${#pairs[@]} -eq 0 ] && pairs=(xbot-ybot ybot-xbot parts)
 echo "load: $(uptime | sed 's/.*load average: //'), preset $preset (network stages cut), threads $threads, seed $seed"
-echo "| pair | tie_stretch | ties (source, target) | rigid mean error | worst part / whole | parts above 2x |"
-echo "|---|---|---|---|---|---|"
+echo "| pair | tie_stretch | ties (source, target) | rigid mean error | worst part / whole | parts above 2x | worst drift | drifting above 2x |"
+echo "|---|---|---|---|---|---|---|---|"
 made_robots=
 for pair in "${pairs[@]}"; do
   case "$pair" in

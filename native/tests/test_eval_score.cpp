@@ -6,6 +6,7 @@
 
 #include "autodt/core/error.h"
 #include "autodt/eval/evaluate.h"
+#include "autodt/mesh/part_ties.h"
 #include "test_data.h"
 
 namespace fs = std::filesystem;
@@ -80,6 +81,43 @@ TEST(EvalScore, IdenticalFoldersScoreZero) {
   auto text = run_cli("evaluate --pred '" + (tmp / "pred").string() + "' --truth '" + (tmp / "truth").string() + "'");
   EXPECT_EQ(text.exit_code, 0);
   EXPECT_NE(text.out.find("mean of 3"), std::string::npos) << text.out;
+}
+
+// A body and a small piece on it: moved with the body, the piece has about its neighbours' error;
+// moved off alone, it drifts and its error is a multiple of theirs.
+TEST(EvalScore, APartDriftingFromItsNeighboursShowsAgainstTheirError) {
+  const autodt::Mesh body = autodt::test::icosphere(3), piece = autodt::test::icosphere(1);
+  const Eigen::Index nb = body.V.rows(), np = piece.V.rows();
+  autodt::Mesh both;
+  both.V.resize(nb + np, 3);
+  both.F.resize(body.F.rows() + piece.F.rows(), 3);
+  both.V.topRows(nb) = body.V;
+  both.V.bottomRows(np) = (piece.V * 0.25).rowwise() + Eigen::RowVector3d(1.24, 0, 0);
+  both.F.topRows(body.F.rows()) = body.F;
+  both.F.bottomRows(piece.F.rows()) = piece.F.array() + static_cast<int>(nb);
+  const Eigen::VectorXi parts = autodt::mesh_parts(both.F, static_cast<int>(both.V.rows()));
+  const auto neighbours = autodt::eval::part_neighbours(both.V, parts, autodt::eval::kPartNeighbours);
+  ASSERT_EQ(neighbours.size(), 2u);
+  ASSERT_EQ(neighbours[1].size(), static_cast<std::size_t>(autodt::eval::kPartNeighbours));
+  for (const int v : neighbours[1]) EXPECT_GT(both.V(v, 0), 0.5) << v;  // the body's side under the piece
+
+  auto drift_of_piece = [&](const autodt::Mesh& prediction) {
+    TempDir tmp;
+    fs::create_directories(tmp / "truth");
+    fs::create_directories(tmp / "pred");
+    autodt::test::write_fixture(tmp / "truth" / "0.obj", both);
+    autodt::test::write_fixture(tmp / "pred" / "0.obj", prediction);
+    const auto e = autodt::eval::evaluate_folders(tmp / "pred", tmp / "truth");
+    EXPECT_EQ(e.part_neighbour_error_rigid.size(), 2u);
+    return e.part_mean_error_rigid.at(1) / e.part_neighbour_error_rigid.at(1);
+  };
+  autodt::Mesh bent = both, off = both;  // bent: a smooth bump over the body where the piece sits
+  for (Eigen::Index v = 0; v < bent.V.rows(); ++v)
+    bent.V(v, 1) += 0.1 * std::exp(-(both.V.row(v) - Eigen::RowVector3d(1.24, 0, 0)).squaredNorm() / 4);
+  off.V.bottomRows(np).rowwise() += Eigen::RowVector3d(0, 0.1, 0);
+  EXPECT_LT(drift_of_piece(bent), 1.5);
+  EXPECT_GT(drift_of_piece(off), 2.0);
+  EXPECT_TRUE(autodt::eval::part_neighbours(body.V, Eigen::VectorXi::Zero(nb), 10).empty());
 }
 
 TEST(EvalScore, BadInput) {

@@ -49,7 +49,10 @@ int run_evaluate(const Args& args) {
            {"mean_error_rigid", e->mean_error_rigid},
            {"per_shape", per_shape},
            {"unmatched_predictions", e->unmatched_predictions}};
-      if (!e->part_mean_error_rigid.empty()) j["part_mean_error_rigid"] = e->part_mean_error_rigid;
+      if (!e->part_mean_error_rigid.empty()) {
+        j["part_mean_error_rigid"] = e->part_mean_error_rigid;
+        j["part_neighbour_error_rigid"] = e->part_neighbour_error_rigid;
+      }
     }
     if (jitter) {
       j["jitter"] = {{"frames", jitter->frames},
@@ -71,6 +74,18 @@ int run_evaluate(const Args& args) {
       std::printf("rigid error per part (of %zu):", e->part_mean_error_rigid.size());
       for (double x : e->part_mean_error_rigid) std::printf(" %.6f", x);
       std::printf("\n");
+      std::size_t worst = 0, above = 0;
+      const auto drift = [&](std::size_t k) {
+        const double n = e->part_neighbour_error_rigid[k];
+        return n > 0 ? e->part_mean_error_rigid[k] / n : 1.0;
+      };
+      for (std::size_t k = 0; k < e->part_neighbour_error_rigid.size(); ++k) {
+        if (drift(k) > drift(worst)) worst = k;
+        above += drift(k) > 2.0;
+      }
+      std::printf("drift per part (its rigid error over that of the %d nearest vertices of other parts): at most "
+                  "%.2f (part %zu), %zu of %zu above 2\n",
+                  eval::kPartNeighbours, drift(worst), worst, above, e->part_neighbour_error_rigid.size());
     }
     if (!e->unmatched_predictions.empty())
       std::printf("note: %zu prediction files have no truth and were ignored (first: %s)\n",
@@ -101,7 +116,9 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "means. Predictions without a truth are ignored (and listed). A truth of several parts (connected\n"
     "components: eyes, boots) also gets each part's mean rigid error, its vertices after the whole's\n"
     "rigid motion ('rigid error per part'; --json: part_mean_error_rigid, per shape part_error_rigid),\n"
-    "where a part drifting from the others shows.\n\n"
+    "and the same error of its neighbours, the 100 vertices of other parts nearest to it in the first\n"
+    "truth (--json: part_neighbour_error_rigid): a part drifting from the surface it sits on has a\n"
+    "larger error than its neighbours ('drift per part', the largest ratio and how many exceed 2).\n\n"
     "With --sequence, --pred is the transfer of the animation SOURCE_DIR (its frames in natural order\n"
     "of the file names, each predicted under the same name), and the jitter of both is reported: the\n"
     "mean over interior frames and vertices of |x[t-1] - 2 x[t] + x[t+1]|, divided by the bounding-box\n"

@@ -53,8 +53,34 @@ MatrixX3d rigid_align(const MatrixX3d& moving, const MatrixX3d& fixed) {
   return (m * R.transpose()).rowwise() + cf;
 }
 
+std::vector<std::vector<int>> part_neighbours(const MatrixX3d& V, const Eigen::VectorXi& parts, int count) {
+  const int n_parts = parts.size() > 0 ? parts.maxCoeff() + 1 : 0;
+  if (n_parts <= 1) return {};
+  std::vector<std::vector<int>> members(static_cast<std::size_t>(n_parts));
+  for (Eigen::Index v = 0; v < parts.size(); ++v) members[static_cast<std::size_t>(parts(v))].push_back(static_cast<int>(v));
+  constexpr std::size_t kSamples = 40;
+  std::vector<std::vector<int>> out(members.size());
+  std::vector<std::pair<double, int>> nearest;
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    const std::vector<int>& own = members[k];
+    const std::size_t step = std::max<std::size_t>(1, own.size() / kSamples);
+    nearest.clear();
+    for (Eigen::Index v = 0; v < V.rows(); ++v) {
+      if (static_cast<std::size_t>(parts(v)) == k) continue;
+      double d2 = INFINITY;
+      for (std::size_t a = 0; a < own.size(); a += step) d2 = std::min(d2, (V.row(v) - V.row(own[a])).squaredNorm());
+      nearest.emplace_back(d2, static_cast<int>(v));
+    }
+    const std::size_t keep = std::min(nearest.size(), static_cast<std::size_t>(std::max(count, 0)));
+    std::partial_sort(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(keep), nearest.end());
+    for (std::size_t a = 0; a < keep; ++a) out[k].push_back(nearest[a].second);
+  }
+  return out;
+}
+
 ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, const std::string& name,
-                       const Eigen::VectorXi* parts) {
+                       const Eigen::VectorXi* parts, const std::vector<std::vector<int>>* neighbours,
+                       std::vector<double>* neighbour_error) {
   const std::string what = name.empty() ? std::string("prediction") : "prediction " + name;
   if (prediction.rows() != truth.rows())
     throw Error(what + " has " + std::to_string(prediction.rows()) + " vertices, its truth has " +
@@ -74,6 +100,14 @@ ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, cons
       count[(*parts)(v)] += 1;
     }
     for (std::size_t k = 0; k < sum.size(); ++k) e.part_error_rigid.push_back(sum[k] / count[k]);
+    if (neighbours && neighbour_error) {
+      neighbour_error->assign(neighbours->size(), 0.0);
+      for (std::size_t k = 0; k < neighbours->size(); ++k) {
+        double total = 0;
+        for (const int v : (*neighbours)[k]) total += (aligned.row(v) - t.row(v)).norm();
+        (*neighbour_error)[k] = (*neighbours)[k].empty() ? 0.0 : total / static_cast<double>((*neighbours)[k].size());
+      }
+    }
   }
   return e;
 }
@@ -91,6 +125,7 @@ Evaluation evaluate_folders(const fs::path& prediction_folder, const fs::path& t
   }
   std::sort(names.begin(), names.end(), natural_less);
   Evaluation out;
+  std::vector<std::vector<int>> neighbours;  // of the first truth's parts, for every shape
   for (const auto& [stem, path] : pred)
     if (!truth.count(stem)) out.unmatched_predictions.push_back(path.filename().string());
   for (const auto& stem : names) {
@@ -100,18 +135,23 @@ Evaluation evaluate_folders(const fs::path& prediction_folder, const fs::path& t
       throw Error("prediction " + pred.at(stem).string() + " has " + std::to_string(p.V.rows()) + " vertices, truth " +
                   truth.at(stem).string() + " has " + std::to_string(t.V.rows()));
     const Eigen::VectorXi parts = mesh_parts(t.F, static_cast<int>(t.V.rows()));
-    ShapeError e = shape_error(p.V, t.V, truth.at(stem).filename().string(), &parts);
+    if (stem == names.front()) neighbours = part_neighbours(t.V * unit_cube_scale(t.V), parts, kPartNeighbours);
+    std::vector<double> neighbour_error;
+    ShapeError e = shape_error(p.V, t.V, truth.at(stem).filename().string(), &parts, &neighbours, &neighbour_error);
     out.mean_error += e.error;
     out.mean_error_rigid += e.error_rigid;
     if (out.part_mean_error_rigid.empty()) out.part_mean_error_rigid.assign(e.part_error_rigid.size(), 0.0);
     if (e.part_error_rigid.size() != out.part_mean_error_rigid.size())
       throw Error("truth " + truth.at(stem).string() + " has another part structure than the truth before it");
     for (std::size_t k = 0; k < e.part_error_rigid.size(); ++k) out.part_mean_error_rigid[k] += e.part_error_rigid[k];
+    if (out.part_neighbour_error_rigid.empty()) out.part_neighbour_error_rigid.assign(neighbour_error.size(), 0.0);
+    for (std::size_t k = 0; k < neighbour_error.size(); ++k) out.part_neighbour_error_rigid[k] += neighbour_error[k];
     out.per_shape.push_back(std::move(e));
   }
   out.mean_error /= static_cast<double>(names.size());
   out.mean_error_rigid /= static_cast<double>(names.size());
   for (double& x : out.part_mean_error_rigid) x /= static_cast<double>(names.size());
+  for (double& x : out.part_neighbour_error_rigid) x /= static_cast<double>(names.size());
   return out;
 }
 

@@ -27,6 +27,11 @@ struct Evaluation {
   double mean_error = 0;
   double mean_error_rigid = 0;
   std::vector<double> part_mean_error_rigid;  // per part, the mean over shapes (empty for one part)
+  // Per part, the mean over shapes of the rigid error of its neighbours: the kPartNeighbours vertices
+  // of other parts nearest to it in the first truth shape (part_neighbours). A part whose error is
+  // that of the surface it sits on moves with it, however far that surface is off (a hoof on a foot
+  // at the end of a leg); one that drifts has a larger error than its neighbours. Empty for one part.
+  std::vector<double> part_neighbour_error_rigid;
   std::vector<std::string> unmatched_predictions;  // prediction files with no truth (ignored)
 };
 
@@ -38,11 +43,21 @@ double unit_cube_scale(const MatrixX3d& truth);
 // in the least-squares sense (Kabsch), applied: returns the moved points. Both #V by 3.
 MatrixX3d rigid_align(const MatrixX3d& moving, const MatrixX3d& fixed);
 
+// How many vertices of other parts make a part's neighbours (Evaluation::part_neighbour_error_rigid).
+constexpr int kPartNeighbours = 100;
+
+// Per part (labels 0..count-1 of `parts`, #V), the `count` vertices of other parts nearest to it in V
+// (#V by 3; distance to the nearest of the part's vertices, at most 40 of them taken evenly), nearest
+// first; fewer where the other parts have fewer vertices. Empty for one part.
+std::vector<std::vector<int>> part_neighbours(const MatrixX3d& V, const Eigen::VectorXi& parts, int count);
+
 // Errors of one prediction (#V by 3) against its truth (#V by 3, same vertex order); with `parts`
-// (#V part labels 0..count-1, count > 1) also each part's. Throws autodt::Error when the vertex
-// counts differ.
+// (#V part labels 0..count-1, count > 1) also each part's, and with `neighbours` (part_neighbours of
+// those parts) each part's neighbours' mean error into *neighbour_error. Throws autodt::Error when the
+// vertex counts differ.
 ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, const std::string& name = {},
-                       const Eigen::VectorXi* parts = nullptr);
+                       const Eigen::VectorXi* parts = nullptr, const std::vector<std::vector<int>>* neighbours = nullptr,
+                       std::vector<double>* neighbour_error = nullptr);
 
 // Scores every mesh of `truth_folder` against the prediction of the same file name (without the
 // extension, so 001.ply is compared with 001.obj) in `prediction_folder`. Throws autodt::Error naming
