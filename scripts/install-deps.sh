@@ -11,7 +11,7 @@ packages=(
   pybind11-dev python3-dev
   libgtest-dev
   blender xvfb xauth
-  python3-numpy
+  python3-numpy python3-distributed
 )
 
 missing=()
