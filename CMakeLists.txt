@@ -33,3 +33,6 @@ if(AUTODT_BUILD_TESTS)
 endif()
 
 add_subdirectory(native)
+if(AUTODT_BUILD_TESTS AND AUTODT_BUILD_PYTHON)
+  add_subdirectory(batch_tests)
+endif()
