@@ -108,6 +108,10 @@ class Description(unittest.TestCase):
         crawl = d.characters["tube"].animations["crawl"]
         self.assertEqual((crawl.object, crawl.frames, crawl.in_scene), ("Tube", (1, 48, 2), True))
         self.assertEqual(d.characters["bar"].examples.collection, "Bars")
+        with self.assertRaises(description.BatchError) as caught:
+            plan.make_plan(d, autodt.resolve_options, batch_data.CLI)
+        self.assertIn("scene.toml: characters.tube.examples: object 'Tube' is a set of a .blend: run this "
+                      "description in Blender", str(caught.exception))
 
 
 class Planning(unittest.TestCase):

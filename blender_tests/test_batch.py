@@ -1,6 +1,7 @@
 """scripts/batch_transfer.py as a user runs it: exit codes 0 / 1 / 2, output only on success, the
 scene file never written (not even as --output), a cached model reused, bad arguments refused before
-anything runs, Ctrl-C (once or twice) and a failed training leaving no job folder and no worker."""
+anything runs, Ctrl-C (once or twice) and a failed training leaving no job folder and no worker; and
+--batch: a cast of scene objects through the batch runner, its results on copies of the targets."""
 
 import glob
 import os
@@ -132,6 +133,48 @@ class Batch(unittest.TestCase):
         self.assertEqual(warnings, ["batch_transfer: warning: source set: 'Tube' shows only 1 different pose in frames "
                                     "60-70 (training needs at least 5): its animation covers frames 1-48 only; use "
                                     "those frames, or an animation with more movement"])
+
+    def test_a_cast_from_the_scene(self):
+        # The batch description of scripts/autodt_batch.py, its characters objects of the scene.
+        overrides = ", ".join(f'"{k}" = {v}' for k, v in (kv.split("=") for kv in helpers.TRAIN_OVERRIDES.split()))
+        cast = os.path.join(WORK, "cast.toml")
+        with open(cast, "w") as f:
+            f.write(f'models = "cast/models"\nresults = "cast/results"\n'
+                    f'[training]\npreset = "tiny"\nseed = 1\nset = {{ {overrides} }}\n'
+                    f'[characters.tube]\nexamples = {{ object = "Tube" }}\n'
+                    f'animations = {{ crawl = {{ object = "Tube", frames = "3:8" }} }}\n'
+                    f'[characters.bar]\nexamples = {{ object = "Bar" }}\n'
+                    f'[[pairs]]\nsource = "tube"\ntarget = "bar"\n')
+        output = os.path.join(WORK, "cast.blend")
+        code, out, err = batch("--batch", cast, "--sequential", "--output", output)
+        self.assertEqual(code, 0, out + err)
+        self.assertIn("to do: 1 trainings, 1 transfers", out)
+        self.assertIn("autodt: tube->bar/crawl: 6 shape keys on 'Bar crawl from tube'", out)
+        bpy.ops.wm.open_mainfile(filepath=output)
+        keys = bpy.data.objects["Bar crawl from tube"].data.shape_keys.key_blocks
+        self.assertEqual([k.name for k in keys if k.name.startswith("autodt ")],
+                         [f"autodt tube crawl {frame:04d}" for frame in range(3, 9)])
+        self.assertFalse([k for k in bpy.data.objects["Bar"].data.shape_keys.key_blocks if k.name.startswith("autodt ")])
+
+        # Again on its own output: nothing to train or transfer, the same copy updated, not another.
+        out = subprocess.run([helpers.BLENDER, "--background", output, "--factory-startup", "--python",
+                              helpers.BATCH_SCRIPT, "--", "--batch", cast, "--sequential", "--output",
+                              os.path.join(WORK, "cast2.blend")], capture_output=True, text=True, timeout=900)
+        self.assertEqual(out.returncode, 0, out.stdout + out.stderr)
+        self.assertIn("to do: 0 trainings, 0 transfers", out.stdout)
+        bpy.ops.wm.open_mainfile(filepath=os.path.join(WORK, "cast2.blend"))
+        self.assertEqual([o.name for o in bpy.data.objects if o.name.startswith("Bar crawl")], ["Bar crawl from tube"])
+
+        # A character the scene does not have: one line naming the description and the key.
+        with open(cast) as f:
+            text = f.read().replace('object = "Bar"', 'object = "Nope"')
+        with open(cast, "w") as f:
+            f.write(text)
+        code, out, err = batch("--batch", cast, "--sequential", "--output", os.path.join(WORK, "never.blend"))
+        self.assertEqual(code, 2, out + err)
+        self.assertEqual(err.strip().splitlines()[-1],
+                         f"batch_transfer: {cast}: characters.bar.examples: no object 'Nope' in {SCENE}")
+        self.assertFalse(os.path.exists(os.path.join(WORK, "never.blend")))
 
     def test_unknown_object_fails_without_output(self):
         output = os.path.join(WORK, "never.blend")

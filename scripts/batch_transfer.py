@@ -4,6 +4,8 @@
         --source OBJ_OR_COLLECTION --target OBJ --animation OBJ_OR_COLLECTION \\
         [--model DIR | --cache DIR] [--preset fast|paper|tiny] [--seed N] [--threads N] [--set KEY=VALUE]... \\
         [--frames START:END[:STEP]] [--copy] [--mute-deformers] [--no-root-motion] --output OUT.blend
+    blender --background SCENE.blend --python scripts/batch_transfer.py -- \\
+        --batch BATCH.toml [--workers N | --scheduler ADDRESS | --sequential] --output OUT.blend
 
 Sets: a collection gives its mesh objects (same topology, name order); an object gives its shape keys,
 except that --animation (and --source without shape keys) gives an object deformed by modifiers or an
@@ -20,12 +22,20 @@ Training runs in the add-on's worker process while this script waits and prints 
 cancels it (a second Ctrl-C stops the worker at once). The scene file is never written (an --output
 naming it is refused); OUT.blend appears only when everything succeeded. Exit status: 0 success,
 1 failure or cancelled (one line naming the problem), 2 bad arguments.
+--batch BATCH.toml: a whole cast (see scripts/autodt_batch.py, the same description), its sets given
+as objects or collections of SCENE.blend ({object = "Tube"}, {collection = "Tubes"}) or as folders.
+The scene's sets are written out as OBJ folders beside the results, the batch runs there
+(scripts/autodt_batch.py: on Dask, only what is missing), and each transferred animation comes back
+as shape keys on a copy of its target, saved in OUT.blend. Exit status as autodt_batch.py's: 1 when
+some task failed (each named in one line; the rest ran and were written).
 """
 
 import argparse
+import json
 import os
 import shutil
 import signal
+import subprocess
 import sys
 import time
 import traceback
@@ -97,13 +107,30 @@ def parse(argv):
     p.add_argument("--export", metavar="DIR",
                    help="also write the animation's frames (DIR/source/) and the result (DIR/result/) as OBJ")
     args = p.parse_args(argv)
-    output = os.path.abspath(args.output)
-    scene = bpy.data.filepath
-    if scene and (os.path.abspath(scene) == output or (os.path.exists(output) and os.path.samefile(scene, output))):
-        raise Usage(f"--output {args.output} is the scene file itself; the input file is never written: choose "
-                    f"another path")
+    check_output(args.output)
     if args.source == args.target:
         raise Usage(f"--source and --target are both '{args.source}': choose two different characters")
+    return args
+
+
+def check_output(path):
+    output = os.path.abspath(path)
+    scene = bpy.data.filepath
+    if scene and (os.path.abspath(scene) == output or (os.path.exists(output) and os.path.samefile(scene, output))):
+        raise Usage(f"--output {path} is the scene file itself; the input file is never written: choose "
+                    f"another path")
+
+
+def parse_batch(argv):
+    p = Parser(prog="batch_transfer.py --batch", description="Headless AutoDT on a whole cast")
+    p.add_argument("--batch", required=True, help="the batch description (.toml or .json)")
+    p.add_argument("--output", required=True, help="the .blend file to write (never the input file)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="a local Dask cluster of N 1-thread workers (default: cores)")
+    where.add_argument("--scheduler", help="the address of a running dask-scheduler")
+    where.add_argument("--sequential", action="store_true", help="one task at a time")
+    args = p.parse_args(argv)
+    check_output(args.output)
     return args
 
 
@@ -221,6 +248,8 @@ def train(plan, interrupts):
 
 
 def run(argv, interrupts):
+    if "--batch" in argv:
+        return run_batch(argv)
     args = parse(argv)
     addon = enable_addon()
     from autodt_blender import native, pipeline, scene_io
@@ -266,7 +295,63 @@ def run(argv, interrupts):
               file=sys.stderr, flush=True)
     if args.export:
         export(args.export, settings, obj, names, native)
-    output = os.path.abspath(args.output)
+    save(args.output)
+    print(f"autodt: wrote {len(names)} shape keys to '{obj.name}'; saved {os.path.abspath(args.output)}", flush=True)
+    del addon
+    return EXIT_OK
+
+
+def run_batch(argv):
+    """--batch: the cast's scene sets written out, the batch run by scripts/autodt_batch.py in the
+    add-on's worker Python (Dask needs a real interpreter, which Blender's is not), the results
+    written back into the scene and saved."""
+    args = parse_batch(argv)
+    enable_addon()
+    from autodt_blender import batch_scene, native
+    from autodt_blender.core import worker_process
+    from autodt_blender.core.batch import description, plan
+
+    m = native.load()
+    try:
+        batch = description.load(args.batch)
+    except description.BatchError as error:
+        raise Usage(str(error)) from None
+    from autodt_blender.core.shapes import InputError
+    try:
+        exported, frames = batch_scene.export_scene_sets(batch, bpy.context)
+    except InputError as error:
+        raise Usage(f"{batch.path}: {error}") from None
+    if frames:
+        print(f"autodt: wrote {len(frames)} sets of the scene under {os.path.join(batch.results, 'sets')}", flush=True)
+    handed = os.path.join(batch.results, "sets", "batch.json")
+    os.makedirs(os.path.dirname(handed), exist_ok=True)
+    with open(handed, "w", encoding="utf-8") as f:
+        json.dump(description.to_data(exported), f, indent=1)
+    python = os.environ.get("AUTODT_PYTHON") or worker_process.find_python()
+    if not python:
+        raise RuntimeError("no Python of Blender's version to run the batch in: set AUTODT_PYTHON")
+    where = (["--workers", str(args.workers)] if args.workers else ["--scheduler", args.scheduler] if args.scheduler
+             else ["--sequential"] if args.sequential else [])
+    process = subprocess.Popen([python, os.path.join(ROOT, "scripts", "autodt_batch.py"), handed, *where])
+    try:
+        code = process.wait()
+    finally:
+        if process.poll() is None:
+            process.terminate()
+            process.wait()
+    if code == EXIT_USAGE:
+        return EXIT_USAGE
+    for line in batch_scene.write_results(batch, plan.make_plan(exported, m.resolve_options, cli=""), frames,
+                                          bpy.context):
+        print(f"autodt: {line}", flush=True)
+    save(args.output)
+    print(f"autodt: saved {os.path.abspath(args.output)}", flush=True)
+    return code
+
+
+def save(path):
+    """Saves a copy of the scene as path, whole or not at all."""
+    output = os.path.abspath(path)
     os.makedirs(os.path.dirname(output), exist_ok=True)
     tmp = output + ".tmp.blend"
     try:
@@ -275,9 +360,6 @@ def run(argv, interrupts):
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
-    print(f"autodt: wrote {len(names)} shape keys to '{obj.name}'; saved {output}", flush=True)
-    del addon
-    return EXIT_OK
 
 
 def export(folder, settings, obj, names, native):

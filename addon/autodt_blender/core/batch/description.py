@@ -297,3 +297,29 @@ def _kind(value):
     if isinstance(value, dict):
         return "a table"
     return type(value).__name__
+
+
+def to_data(d):
+    """The Description as data that parse() reads back the same (absolute paths): how the Blender batch
+    script hands the runner a description whose scene sets it has written out as files."""
+    def set_data(ref):
+        if ref.path:
+            return ref.path
+        data = {"object": ref.object} if ref.object else {"collection": ref.collection}
+        if ref.frames:
+            data["frames"] = ":".join(str(n) for n in ref.frames)
+        return data
+
+    data = {"models": d.models, "results": d.results,
+            "training": {"preset": d.training.preset, "seed": d.training.seed, "threads": d.training.threads,
+                         "set": dict(d.training.overrides)},
+            "characters": {name: {"examples": set_data(c.examples), "rest": c.rest,
+                                  "animations": {a: set_data(r) for a, r in c.animations.items()}}
+                           for name, c in d.characters.items()},
+            "pairs": [{"source": s, "target": t} for s, t in d.pairs]}
+    if d.autodt:
+        data["autodt"] = d.autodt
+    cluster = {k: v for k, v in (("workers", d.workers), ("scheduler", d.scheduler)) if v}
+    if cluster:
+        data["cluster"] = cluster
+    return data

@@ -17,6 +17,7 @@ import re
 from dataclasses import dataclass
 
 from .. import cache
+from .description import BatchError
 
 #: What a set's files may be (the CLI's mesh readers).
 MESH_EXTENSIONS = (".obj", ".off", ".ply", ".stl")
@@ -58,10 +59,16 @@ class Plan:
 
 
 def make_plan(description, resolve_options, cli):
-    """The Plan of a Description. resolve_options(dict) -> dict is the native module's (the same
-    resolution as the add-on's, so keys agree); it raises for an unknown override, which the caller
-    reports. cli: the autodt executable the tasks run."""
+    """The Plan of a Description whose sets are files (BatchError for a set of a .blend).
+    resolve_options(dict) -> dict is the native module's (the same resolution as the add-on's, so
+    keys agree); it raises for an unknown override, which the caller reports. cli: the autodt
+    executable the tasks run."""
     d, t = description, description.training
+    for c in d.characters.values():
+        for ref in [c.examples, *c.animations.values()]:
+            if ref.in_scene:
+                raise BatchError(f"{d.path}: {ref.key}: {ref.describe()} is a set of a .blend: run this description "
+                                 f"in Blender (scripts/batch_transfer.py -- --batch FILE)")
     options = resolve_options({"preset": t.preset, "seed": t.seed, "threads": t.threads, **t.overrides})
     overrides = []
     for key, value in t.overrides.items():
