@@ -102,6 +102,9 @@ def run(argv):
     args = parse(argv)
     batch = description.load(args.batch)
     autodt = native_module()
+    sets = sum(1 + len(c.animations) for c in batch.characters.values())
+    print(f"batch: {args.batch}: {len(batch.characters)} characters, {len(batch.pairs)} pairs; reading the {sets} "
+          f"sets' files for their keys", flush=True)
     try:
         the_plan = plan.make_plan(batch, autodt.resolve_options, find_cli(batch))
     except autodt.UsageError as error:

@@ -5,7 +5,9 @@
 # of 2 workers x 1 thread (scripts/autodt_batch.py). Prints a table: wall seconds of each run (the
 # cluster's start included), the speed-up, and whether the models and results are byte-identical
 # (manifests compared without their timings). The load average is printed before and after each
-# run: on a shared machine the speed-up says as much about the others as about the batch.
+# run, and first the machine's own ceiling is measured: one training (the first pair, plain CLI)
+# alone, then two at once; on a shared machine two processes may get no more CPU than one, and then
+# no cluster of 2 workers can be faster than one task at a time.
 #   bash scripts/bench-batch.sh
 # Environment: PRESET (default tiny), WORKERS (default 2), SEED (default 0).
 set -euo pipefail
@@ -77,6 +79,16 @@ run() {  # run NAME ARGS...: prints "wall_s load_before load_after"
 }
 
 echo "bench-batch: 6 pairs x 4 animations (bars, seeds 1-3), preset $preset, seed $seed, $(nproc) cores"
+train_once() {  # train_once MODEL: the first pair's training, one thread
+  "$bin" train --source "$work/data/bars1/source_train" --target "$work/data/bars1/target_train" --model "$1" \
+    --preset "$preset" --seed "$seed" --threads 1 >/dev/null
+}
+mkdir -p "$work/ceiling"
+ceiling_l0=$(load)
+start=$(date +%s.%N); train_once "$work/ceiling/alone"; alone_s=$("$python" -c "print(f'{$(date +%s.%N) - $start:.1f}')")
+start=$(date +%s.%N); train_once "$work/ceiling/a" & train_once "$work/ceiling/b"; wait
+both_s=$("$python" -c "print(f'{$(date +%s.%N) - $start:.1f}')")
+ceiling_l1=$(load)
 read -r seq_s seq_l0 seq_l1 < <(run sequential --sequential)
 read -r par_s par_l0 par_l1 < <(run cluster --workers "$workers")
 
@@ -97,6 +109,8 @@ echo "|---|---|---|---|"
 printf '| one task at a time | 1 x 1 | %s | %s -> %s |\n' "$seq_s" "$seq_l0" "$seq_l1"
 printf '| local cluster | %s x 1 | %s | %s -> %s |\n' "$workers" "$par_s" "$par_l0" "$par_l1"
 echo
+echo "this machine's ceiling for 2 at once (load $ceiling_l0 -> $ceiling_l1): one training alone $alone_s s, two at once" \
+  "$both_s s: $("$python" -c "print(f'{2 * $alone_s / $both_s:.2f}')")x"
 echo "speed-up $("$python" -c "print(f'{$seq_s / $par_s:.2f}')")x; $same"
 grep -E '^\|' "$work/cluster.log" | head -n 9
 echo "logs: $work/sequential.log $work/cluster.log"

@@ -38,7 +38,7 @@ def run_training(task, progress_dir):
         resume = os.path.isfile(os.path.join(task.model, "manifest.json"))
         command = [task.cli, "train", *task.train_args, "--model", task.model, "--json"] + (["--resume"] if resume else [])
         report.update(stage="resuming" if resume else "starting")
-        code, done, error = _run_cli(command, report, keep_fds=(lock.fileno(),))
+        code, done, error = _run_cli(command, task.threads, report, keep_fds=(lock.fileno(),))
     if code != 0:
         report.finish("failed", error)
         return {"id": task.id, "ok": False, "error": error}
@@ -63,7 +63,7 @@ def run_transfer(task, training, progress_dir):
     command = [task.cli, "transfer", "--model", task.model, "--input", task.input, "--output", staging,
                "--threads", str(task.threads), "--json"]
     report.update(stage="transferring")
-    code, done, error = _run_cli(command, report)
+    code, done, error = _run_cli(command, task.threads, report)
     if code != 0:
         shutil.rmtree(staging, ignore_errors=True)
         report.finish("failed", error)
@@ -81,12 +81,12 @@ def run_transfer(task, training, progress_dir):
     return result
 
 
-def _run_cli(command, report, keep_fds=()):
+def _run_cli(command, threads, report, keep_fds=()):
     """Runs the CLI with --json, passing its progress to report. Returns (exit status, the last JSON
     object it printed, the one-line error: its last stderr line, or how it died)."""
     try:
         process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                   pass_fds=keep_fds, preexec_fn=_die_with_parent)
+                                   env=cli_environment(threads), pass_fds=keep_fds, preexec_fn=_die_with_parent)
     except OSError as error:
         return 1, {}, f"cannot run {command[0]}: {error.strerror}"
     errors = []
@@ -107,6 +107,17 @@ def _run_cli(command, report, keep_fds=()):
     if code < 0:
         return code, last, f"{os.path.basename(command[0])} {command[1]} was killed by signal {-code} ({signal.Signals(-code).name})"
     return code, last, (lines[-1] if lines else f"{command[1]} failed with exit status {code}")
+
+
+def cli_environment(threads):
+    """The CLI's environment, the same wherever the task runs: Dask's workers set the thread counts of
+    OpenMP and the BLAS libraries to 1 for their own process, a shell may set them to anything; the
+    task's --threads is what counts, so they are set to it."""
+    env = dict(os.environ)
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        env[name] = str(threads)
+    env.setdefault("OMP_WAIT_POLICY", "passive")
+    return env
 
 
 def _die_with_parent():
