@@ -81,7 +81,7 @@ run() {  # run NAME ARGS...: prints "wall_s load_before load_after"
 echo "bench-batch: 6 pairs x 4 animations (bars, seeds 1-3), preset $preset, seed $seed, $(nproc) cores"
 train_once() {  # train_once MODEL: the first pair's training, one thread
   "$bin" train --source "$work/data/bars1/source_train" --target "$work/data/bars1/target_train" --model "$1" \
-    --preset "$preset" --seed "$seed" --threads 1 >/dev/null
+    --preset "$preset" --seed "$seed" --threads 1 >"$1.log" 2>&1 || { echo "bench-batch: training failed: $1.log" >&2; exit 1; }
 }
 mkdir -p "$work/ceiling"
 ceiling_l0=$(load)

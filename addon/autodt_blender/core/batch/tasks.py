@@ -110,12 +110,15 @@ def _run_cli(command, threads, report, keep_fds=()):
 
 
 def cli_environment(threads):
-    """The CLI's environment, the same wherever the task runs: Dask's workers set the thread counts of
-    OpenMP and the BLAS libraries to 1 for their own process, a shell may set them to anything; the
-    task's --threads is what counts, so they are set to it."""
+    """The CLI's environment, the same wherever the task runs. Dask's nanny sets the thread counts of
+    OpenMP and the BLAS libraries to 1 for its workers, a shell may set them to anything: the task's
+    --threads is what counts, so they are set to it. It also sets MALLOC_TRIM_THRESHOLD_=65536 for
+    the workers' own memory, which in the CLI returns libtorch's freed buffers to the system at every
+    iteration (the bars, tiny preset: 41 -> 85 s, system time 1.6 -> 12.7 s): not passed on."""
     env = dict(os.environ)
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         env[name] = str(threads)
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
     env.setdefault("OMP_WAIT_POLICY", "passive")
     return env
 
