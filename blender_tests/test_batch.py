@@ -72,10 +72,14 @@ class Batch(unittest.TestCase):
         self.assertEqual(len(keys), n + helpers.FRAMES)
         self.assertTrue(bpy.data.objects["Bar"].data.shape_keys.animation_data.action)
 
-        code, out, err = batch(*args)
+        export = os.path.join(WORK, "export")
+        code, out, err = batch(*args, "--export", export)
         self.assertEqual(code, 0, out + err)
         self.assertIn("autodt: using the trained model", out)
         self.assertNotIn("autodt: training", out)
+        for sub in ("source", "result"):
+            self.assertEqual(len(os.listdir(os.path.join(export, sub))), helpers.FRAMES, sub)
+        self.assertEqual([name for name in os.listdir(WORK) if ".tmp-" in name], [])
 
         # That model (Tube -> Bar) cannot transfer an animation of the Bar.
         (model,) = [os.path.join(CACHE, name) for name in os.listdir(CACHE)]
@@ -138,6 +142,47 @@ class Batch(unittest.TestCase):
         code, out, err = batch("--source", "Nope", "--target", "Bar", "--animation", "Tube", "--output", output)
         self.assertEqual(code, 1)
         self.assertIn("batch_transfer: --source: no object or collection named 'Nope'", err)
+        self.assertFalse(os.path.exists(output))
+
+    def test_outputs_that_cannot_be_written_are_refused_before_training(self):
+        env, tmp = private_tmp()
+        folder = os.path.join(WORK, "a-folder.blend")
+        os.makedirs(folder, exist_ok=True)
+        export = os.path.join(WORK, "never-exported")
+        code, out, err = batch(*LONG, "--cache", os.path.join(WORK, "c_outputs"), "--export", export,
+                               "--output", folder, env=env)
+        self.assertEqual(code, 2, out + err)
+        self.assertEqual(err.strip().splitlines()[-1],
+                         f"batch_transfer: --output {folder} is a folder: name the .blend file to write")
+        self.assertNotIn("autodt: training", out)
+        self.assertFalse(os.path.exists(export))
+        self.assertEqual(os.listdir(folder), [])
+        self.assertEqual(os.listdir(tmp), [])
+        blocker = os.path.join(WORK, "export-file")
+        with open(blocker, "w") as f:
+            f.write("not a folder")
+        output = os.path.join(WORK, "z.blend")
+        code, out, err = batch(*LONG, "--cache", os.path.join(WORK, "c_outputs"), "--export", blocker,
+                               "--output", output, env=env)
+        self.assertEqual(code, 2, out + err)
+        self.assertIn(f"batch_transfer: --export {blocker}: {blocker} is a file, not a folder", err)
+        self.assertNotIn("autodt: training", out)
+        self.assertFalse(os.path.exists(output))
+
+    def test_target_collection_is_refused_in_one_line(self):
+        bpy.ops.wm.open_mainfile(filepath=SCENE)
+        poses = bpy.data.collections.new("Poses")
+        bpy.context.scene.collection.children.link(poses)
+        scene = os.path.join(WORK, "with_collection.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=scene, copy=True)
+        output = os.path.join(WORK, "collection_out.blend")
+        out = subprocess.run([helpers.BLENDER, "--background", scene, "--factory-startup", "--python",
+                              helpers.BATCH_SCRIPT, "--", "--source", "Tube", "--target", "Poses", "--animation", "Tube",
+                              "--output", output], capture_output=True, text=True, timeout=900)
+        self.assertEqual(out.returncode, 1, out.stdout + out.stderr)
+        self.assertIn("batch_transfer: --target: 'Poses' is a collection; the target is one mesh object", out.stderr)
+        self.assertNotIn("Traceback", out.stderr)
+        self.assertNotIn("autodt: training", out.stdout)
         self.assertFalse(os.path.exists(output))
 
     def test_not_a_mesh_fails(self):

@@ -3,7 +3,7 @@
     blender --background SCENE.blend --python scripts/batch_transfer.py -- \\
         --source OBJ_OR_COLLECTION --target OBJ --animation OBJ_OR_COLLECTION \\
         [--model DIR | --cache DIR] [--preset fast|paper|tiny] [--seed N] [--threads N] [--set KEY=VALUE]... \\
-        [--frames START:END[:STEP]] [--copy] [--mute-deformers] [--no-root-motion] --output OUT.blend
+        [--frames START:END[:STEP]] [--copy] [--mute-deformers] [--no-root-motion] [--export DIR] --output OUT.blend
 
 Sets: a collection gives its mesh objects (same topology, name order); an object gives its shape keys,
 except that --animation (and --source without shape keys) gives an object deformed by modifiers or an
@@ -18,7 +18,8 @@ DIR keyed on the sets and options, so a repeated run reuses its model. Default: 
 folder, keyed the same way.
 Training runs in the add-on's worker process while this script waits and prints its progress; Ctrl-C
 cancels it (a second Ctrl-C stops the worker at once). The scene file is never written (an --output
-naming it is refused); OUT.blend appears only when everything succeeded. Exit status: 0 success,
+naming it is refused); OUT.blend (and the --export folder) appear only when everything succeeded, and
+outputs that could not be written (--output a folder, --export a file) are refused before training. Exit status: 0 success,
 1 failure or cancelled (one line naming the problem), 2 bad arguments.
 """
 
@@ -104,7 +105,35 @@ def parse(argv):
                     f"another path")
     if args.source == args.target:
         raise Usage(f"--source and --target are both '{args.source}': choose two different characters")
+    check_outputs(args, output)
     return args
+
+
+def check_outputs(args, output):
+    """Refuses, before anything is trained, outputs that could not be written: --output a folder or in a
+    file, --export a file or holding files where its subfolders go, the two the same."""
+    if os.path.isdir(output):
+        raise Usage(f"--output {args.output} is a folder: name the .blend file to write")
+    parent = os.path.dirname(output)
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if not os.path.isdir(parent):
+        raise Usage(f"--output {args.output}: {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise Usage(f"--output {args.output}: cannot write into {parent}")
+    if not args.export:
+        return
+    export = os.path.abspath(args.export)
+    if export == output:
+        raise Usage(f"--export and --output are both {args.output}: the export is a folder beside the .blend file")
+    for path in (export, os.path.join(export, "source"), os.path.join(export, "result")):
+        if os.path.exists(path) and not os.path.isdir(path):
+            raise Usage(f"--export {args.export}: {path} is a file, not a folder")
+    parent = os.path.dirname(export)
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if not os.path.isdir(parent):
+        raise Usage(f"--export {args.export}: {parent} is a file, not a folder")
 
 
 def enable_addon():
@@ -138,6 +167,9 @@ def configure(spec, name, role, args, shapes):
     collection = bpy.data.collections.get(name)
     obj = bpy.data.objects.get(name)
     if collection is not None and obj is None:
+        if role == "target":
+            raise shapes.InputError(f"--target: '{name}' is a collection; the target is one mesh object (its shape "
+                                    f"keys are the target set, and the result is added to it)")
         spec.kind, spec.collection = "OBJECTS", collection
         return
     if obj is None:
@@ -264,24 +296,34 @@ def run(argv, interrupts):
         print(f"batch_transfer: warning: '{obj.name}' has {deformers.describe(scene_io.modifier_stack(obj), moving)}, "
               f"which moves the result again; --mute-deformers turns {'it' if len(moving) == 1 else 'them'} off",
               file=sys.stderr, flush=True)
-    if args.export:
-        export(args.export, settings, obj, names, native)
+    # Both outputs are written beside their places first and moved in only when both were written, so a
+    # failure leaves neither (nor a half export).
     output = os.path.abspath(args.output)
     os.makedirs(os.path.dirname(output), exist_ok=True)
-    tmp = output + ".tmp.blend"
+    tmp = f"{output}.tmp-{os.getpid()}.blend"
+    staged_export = f"{os.path.abspath(args.export)}.tmp-{os.getpid()}" if args.export else None
     try:
         bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, compress=True)
+        if not os.path.isfile(tmp):
+            raise OSError(f"Blender could not write {output}")
+        if staged_export:
+            export(staged_export, settings, obj, names, native)
+            move_export(staged_export, os.path.abspath(args.export))
+            print(f"autodt: exported {len(names)} source and result frames to {args.export}", flush=True)
         os.replace(tmp, output)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+        if staged_export:
+            shutil.rmtree(staged_export, ignore_errors=True)
     print(f"autodt: wrote {len(names)} shape keys to '{obj.name}'; saved {output}", flush=True)
     del addon
     return EXIT_OK
 
 
 def export(folder, settings, obj, names, native):
-    """Writes the animation frames and the result keys as numbered OBJ files (for contact sheets)."""
+    """Writes the animation frames and the result keys as numbered OBJ files (for contact sheets) into
+    folder/source/ and folder/result/."""
     from autodt_blender import scene_io
     from autodt_blender.core.shapes import triangulate
     animation = scene_io.read_set(settings.animation, "animation", bpy.context)
@@ -294,7 +336,18 @@ def export(folder, settings, obj, names, native):
         m.write_obj(os.path.join(folder, "source", f"{frame:04d}.obj"), shape, animation.faces)
         coords = scene_io.coordinates(obj.data.shape_keys.key_blocks[name].data)
         m.write_obj(os.path.join(folder, "result", f"{frame:04d}.obj"), coords, faces)
-    print(f"autodt: exported {len(names)} source and result frames to {folder}", flush=True)
+
+
+def move_export(staged, folder):
+    """Moves a written export into place: whole when the folder is new, else file by file (files of other
+    names there are kept)."""
+    if not os.path.exists(folder):
+        os.rename(staged, folder)
+        return
+    for sub in ("source", "result"):
+        os.makedirs(os.path.join(folder, sub), exist_ok=True)
+        for name in sorted(os.listdir(os.path.join(staged, sub))):
+            os.replace(os.path.join(staged, sub, name), os.path.join(folder, sub, name))
 
 
 def main():
