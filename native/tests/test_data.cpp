@@ -91,6 +91,8 @@ CommandResult run_cli(const std::string& arguments, long file_size_blocks) {
   return result;
 }
 
+std::string cli_path() { return AUTODT_CLI_PATH; }
+
 void write_fixture(const fs::path& path, const Mesh& mesh) { write_obj(path, mesh.V, mesh.F); }
 
 Mesh icosphere(int levels) {

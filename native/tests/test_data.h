@@ -57,6 +57,8 @@ struct CommandResult {
 // (ulimit -f, SIGXFSZ ignored), so a larger write fails as on a full disk; stdout and stderr are
 // files too, so keep what they carry under the limit.
 CommandResult run_cli(const std::string& arguments, long file_size_blocks = -1);
+// The built `autodt` CLI's path (for tests that run it in a shell line of their own).
+std::string cli_path();
 
 // Writes a mesh as OBJ (test fixtures).
 void write_fixture(const std::filesystem::path& path, const Mesh& mesh);

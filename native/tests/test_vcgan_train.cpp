@@ -1,12 +1,16 @@
 // Training and transfer end to end on the synthetic "bars" pair (tiny preset): quality against the
 // rest-pose baseline, determinism, save/load, cancellation and resume, and the errors a user meets.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <fstream>
 #include <functional>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "autodt/core/error.h"
 #include "autodt/eval/evaluate.h"
@@ -278,15 +282,125 @@ TEST_F(VcganTrain, APairThatFitsDirectTransferTrainsWithoutTheNetworksAndResumeA
   EXPECT_EQ(cli.exit_code, 1) << cli.err;
   EXPECT_EQ(std::count(cli.err.begin(), cli.err.end(), '\n'), 1) << cli.err;
   EXPECT_FALSE(fs::exists(dir / "o"));
-  // Resumed with the networks: every stage runs, the choice again with them, and the model is the one
-  // trained with them at once.
+  // The resume that adds the networks trains beside the model (issue 25): the model transfers as before
+  // while it runs and after it is cancelled, and a resume without the networks leaves it so.
+  const auto chosen = m.transfer(bars_->test_source.shapes);
+  const auto transfers_as_before = [&](const char* when) {
+    for (const TransferOptions& options : {TransferOptions{}, direct}) {
+      const auto now = TransferModel::load(dir / "m").transfer(bars_->test_source.shapes, options);
+      const auto& before = options.method == TransferMethod::direct ? ours : chosen;
+      for (size_t k = 0; k < now.size(); ++k) EXPECT_TRUE(now[k] == before[k]) << when << ", frame " << k;
+    }
+  };
+  CancelToken cancel;
+  int checked = 0;
+  const auto check_then_cancel = [&](const ProgressEvent& e) {
+    if (e.stage != "vae_target" || checked++ > 0) return;  // vae_source has finished
+    transfers_as_before("during the resume");
+    cancel.cancel();
+  };
+  EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "m", tiny(), check_then_cancel, &cancel, true), Cancelled);
+  EXPECT_EQ(checked, 1);
+  EXPECT_EQ(read_model_info(dir / "m").finished_stages, (std::vector<std::string>{"choice"}));
+  transfers_as_before("after the cancelled resume");
+  const TrainResult unchanged = train_model(bars_->source, bars_->target, dir / "m", without, {}, nullptr, true);
+  EXPECT_TRUE(unchanged.stages_run.empty());
+  EXPECT_TRUE(unchanged.networks_left_out);
+  transfers_as_before("after a resume without the networks");
+  EXPECT_TRUE(fs::exists(dir / "m" / "resume.partial" / "vae_source.pt"));
+  // Resumed with the networks: the unfinished resume continues, the choice is made again with them, and
+  // the model is the one trained with them at once.
   const TrainResult added = train_model(bars_->source, bars_->target, dir / "m", tiny(), {}, nullptr, true);
   EXPECT_FALSE(added.networks_left_out);
-  EXPECT_EQ(added.stages_run, (std::vector<std::string>{"vae_source", "vae_target", "simnet", "cyclegan", "choice"}));
+  EXPECT_EQ(added.stages_run, (std::vector<std::string>{"vae_target", "simnet", "cyclegan", "choice"}));
   EXPECT_EQ(read_model_info(dir / "m").candidate_errors, full_info.candidate_errors);
+  EXPECT_EQ(read_model_info(dir / "m").finished_stages,
+            (std::vector<std::string>{"vae_source", "vae_target", "simnet", "cyclegan", "choice"}));
+  EXPECT_FALSE(fs::exists(dir / "m" / "resume.partial"));
   const auto a = TransferModel::load(model()).transfer(bars_->test_source.shapes, vcgan);
   const auto b = TransferModel::load(dir / "m").transfer(bars_->test_source.shapes, vcgan);
   for (size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k]) << k;
+}
+
+// One training at a time per model folder and per process (issue 25), each refusal one line: a
+// folder another process trains (its lock file names the holder), a train called from another's
+// progress callback, a second training from another thread (torch's global random generator would
+// mix the two trainings' draws, giving models neither gives alone), and of two trainings started at
+// once into one new folder, the loser (it said "cannot resume" though no --resume was given).
+TEST_F(VcganTrain, ASecondTrainingOfTheFolderOrTheProcessIsRefusedInOneLine) {
+  test::TempDir dir;
+  const auto message_of = [](const std::function<void()>& f) -> std::string {
+    try {
+      f();
+    } catch (const Cancelled&) {
+      return "cancelled";
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  CancelToken cancel;
+  std::string nested, threaded;
+  const auto second_trainings = [&](const ProgressEvent&) {
+    if (cancel.cancelled()) return;
+    nested = message_of([&] { train_model(bars_->source, bars_->target, dir / "nested", tiny()); });
+    std::thread other([&] { threaded = message_of([&] { train_model(bars_->source, bars_->target, dir / "other", tiny()); }); });
+    other.join();
+    cancel.cancel();
+  };
+  EXPECT_EQ(message_of([&] { train_model(bars_->source, bars_->target, dir / "first", tiny(), second_trainings, &cancel); }),
+            "cancelled");
+  EXPECT_NE(nested.find("cannot train into " + (dir / "nested").string() + " from within the training into " +
+                        (dir / "first").string() + " (a train called from its progress callback)"),
+            std::string::npos)
+      << nested;
+  EXPECT_NE(threaded.find("cannot train into " + (dir / "other").string() + ": this process trains into " +
+                          (dir / "first").string() + " since "),
+            std::string::npos)
+      << threaded;
+  for (const char* name : {"first", "nested", "other", ".first.lock", ".nested.lock", ".other.lock"})
+    EXPECT_FALSE(fs::exists(dir / name)) << name;
+  // The slot is free again once the training returned.
+  EXPECT_EQ(message_of([&] {
+              CancelToken cancelled;
+              cancelled.cancel();
+              train_model(bars_->source, bars_->target, dir / "after", tiny(), {}, &cancelled);
+            }),
+            "cancelled");
+
+  // Held by another process, as a training holds it.
+  const int fd = ::open((dir / ".held.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);
+  const std::string holder = "pid 4242 on host elsewhere since 2026-01-01 00:00:00 UTC\n";
+  ASSERT_EQ(::write(fd, holder.data(), holder.size()), static_cast<ssize_t>(holder.size()));
+  const std::string sets = "--source '" + (bars_->dir / "bars" / "source_train").string() + "' --target '" +
+                           (bars_->dir / "bars" / "target_train").string() + "' --preset tiny --threads 1 --seed 7";
+  const auto held = test::run_cli("train " + sets + " --model '" + (dir / "held").string() + "'");
+  ::close(fd);
+  EXPECT_EQ(held.exit_code, 1) << held.err;
+  EXPECT_EQ(held.err, "autodt train: model folder " + (dir / "held").string() +
+                          " is being trained by another process (pid 4242 on host elsewhere since 2026-01-01 00:00:00 "
+                          "UTC; lock " + (dir / ".held.lock").string() +
+                          "): wait for it to finish, or train into another folder\n");
+  EXPECT_FALSE(fs::exists(dir / "held"));
+
+  // Two trainings started at once into one new folder: one trains it, the other is refused.
+  test::TempDir logs;
+  const std::string train = "'" + test::cli_path() + "' train " + sets + " --model '" + (dir / "race").string() + "'";
+  const auto run = [&](const std::string& k) {
+    return "(" + train + " >/dev/null 2>'" + (logs / ("err" + k)).string() + "'; echo $? >'" + (logs / ("code" + k)).string() + "')";
+  };
+  ASSERT_EQ(std::system((run("1") + " & " + run("2") + "; wait").c_str()), 0);
+  const std::string codes = slurp(logs / "code1") + slurp(logs / "code2");
+  EXPECT_TRUE(codes == "0\n1\n" || codes == "1\n0\n") << codes;
+  const std::string loser = slurp(logs / (codes == "0\n1\n" ? "err2" : "err1"));
+  EXPECT_EQ(loser.rfind("autodt train: model folder " + (dir / "race").string() + " is being trained by another process (pid ", 0),
+            0u)
+      << loser;
+  EXPECT_EQ(std::count(loser.begin(), loser.end(), '\n'), 1) << loser;
+  EXPECT_NO_THROW(TransferModel::load(dir / "race"));
+  EXPECT_FALSE(fs::exists(dir / ".race.lock"));
 }
 
 TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {

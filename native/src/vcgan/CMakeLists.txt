@@ -7,7 +7,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   find_package(OpenMP REQUIRED COMPONENTS CXX)
   set(AUTODT_VCGAN_OPENMP OpenMP::OpenMP_CXX)
 endif()
-autodt_library(autodt_vcgan allocator.cpp mesh_conv_kernels.cpp mesh_conv.cpp adam.cpp networks.cpp stage_reporter.cpp stages.cpp distances.cpp prepare.cpp features.cpp model_files.cpp module_io.cpp config.cpp transfer_methods.cpp choice.cpp
+autodt_library(autodt_vcgan allocator.cpp mesh_conv_kernels.cpp mesh_conv.cpp adam.cpp networks.cpp stage_reporter.cpp stages.cpp distances.cpp prepare.cpp features.cpp model_files.cpp module_io.cpp config.cpp transfer_methods.cpp choice.cpp training_lock.cpp
                train.cpp model.cpp)
 target_link_libraries(autodt_vcgan PUBLIC autodt_core autodt_mesh autodt_acap autodt_match autodt_direct autodt_proxy autodt_lfd PRIVATE autodt_io autodt_eval ${TORCH_LIBRARIES} ZLIB::ZLIB
                       nlohmann_json::nlohmann_json ${AUTODT_VCGAN_OPENMP})

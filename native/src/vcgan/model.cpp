@@ -167,7 +167,7 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   const Manifest& m = p.manifest;
   const bool networks = m.has("vae_source") && m.has("vae_target") && m.has("cyclegan");
   // A model that direct transfer fits is trained without its networks when direct.networks is 0.
-  if (!networks && !(m.direct_fits && !m.config.direct.networks)) {
+  if (!has_transfer_stages(m)) {
     for (const char* stage : {"vae_source", "vae_target", "cyclegan"}) {
       if (!m.has(stage)) {
         throw Error("model " + model_dir.string() + " has not finished stage '" + stage +

@@ -184,6 +184,10 @@ bool Manifest::has(const std::string& stage) const {
   return false;
 }
 
+bool has_transfer_stages(const Manifest& m) {
+  return (m.has("vae_source") && m.has("vae_target") && m.has("cyclegan")) || (m.direct_fits && !m.config.direct.networks);
+}
+
 const std::vector<std::string>& stage_names() {
   static const std::vector<std::string> names = {"vae_source", "vae_target", "simnet", "cyclegan", "choice"};
   return names;

@@ -177,6 +177,17 @@ std::string first_damaged_file(const std::filesystem::path& dir, const Manifest&
 // Throws autodt::Error naming the first damaged file of the rest meshes and every finished stage.
 void verify_model_files(const std::filesystem::path& dir, const Manifest& m);
 
+// Whether a model of this manifest has the stages transfer needs: the networks' (vae_source,
+// vae_target, cyclegan), or none where direct transfer fits and direct.networks is 0.
+bool has_transfer_stages(const Manifest& m);
+
+// The folder inside a model folder where a resume of a model that transfers trains the stages it adds
+// (a model folder of its own, its unchanged files hard links to the model's where the file system has
+// them): they join the model, the manifest last, only when the resume finishes, so the model transfers
+// as before during the resume and after a cancelled one; a later resume that trains the networks
+// continues it. Older autodt versions ignore it.
+inline constexpr const char* kResumeFolder = "resume.partial";
+
 // Removes temporaries ("NAME.tmp-PID-N", and staging folders) a killed or failed training left in
 // dir; returns how many were removed.
 int remove_stale_temporaries(const std::filesystem::path& dir);

@@ -24,6 +24,7 @@
 #include "vcgan/model_files.h"
 #include "vcgan/prepare.h"
 #include "vcgan/stages.h"
+#include "vcgan/training_lock.h"
 
 namespace fs = std::filesystem;
 
@@ -90,7 +91,11 @@ std::vector<std::string> dependents(const std::string& stage) {
 
 // The model folder being trained into. The manifest lists a stage only after the stage's files are
 // written (and their CRC-32 recorded), so the folder always describes a consistent set of finished
-// stages.
+// stages. A resume of a model that transfers trains beside it, in its resume folder (model_files.h's
+// kResumeFolder: a copy of the model, hard links where the file system has them, made when the first
+// stage finishes), and publish() moves what it added into the folder and switches the manifest: the
+// model transfers as before until then, and after a cancelled or failed resume, whose finished stages
+// a later resume that trains the networks continues.
 class ModelFolder {
 public:
   // Refuses a folder that holds a model (unless resuming) or other files, before any work is done.
@@ -108,14 +113,38 @@ public:
   // Continues the saved model in `dir` (checked against `m`) or starts a new one with the rest meshes.
   // A resumed folder loses what a killed run left (temporaries), and a stage whose files are missing
   // or damaged (their CRC-32 differs from the manifest's) is trained again, with those after it.
+  // `networks`: whether this run trains the network stages (an unfinished resume is continued only
+  // then: it is where they were being added).
   ModelFolder(fs::path dir, Manifest m, const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
-              const RetrievalTable& retrieval, StageReporter& reporter)
-      : dir_(std::move(dir)), m_(std::move(m)) {
+              const RetrievalTable& retrieval, bool networks, StageReporter& reporter)
+      : dir_(std::move(dir)), resume_dir_(dir_ / kResumeFolder), active_(dir_), m_(std::move(m)) {
     if (fs::exists(dir_ / "manifest.json")) {
       if (const int stale = remove_stale_temporaries(dir_))
         reporter.message("removed " + std::to_string(stale) + " temporary file(s) an interrupted run left in " + dir_.string());
-      const Manifest saved = read_manifest(dir_);
+      Manifest saved = read_manifest(dir_);
       check_resumable(saved, m_, dir_);
+      beside_ = model_transfers(dir_, saved);
+      std::error_code ec;
+      if (beside_ && networks && fs::exists(resume_dir_ / "manifest.json")) {
+        try {
+          Manifest unfinished = read_manifest(resume_dir_);
+          check_resumable(unfinished, m_, resume_dir_);
+          remove_stale_temporaries(resume_dir_);
+          saved = std::move(unfinished);
+          active_ = resume_dir_;
+          reporter.message("continuing the unfinished resume in " + resume_dir_.string() + " (finished there: " +
+                           join(saved.finished) + "); the model in " + dir_.string() + " transfers as before until it ends");
+        } catch (const Error& e) {
+          reporter.message("an unfinished resume in " + resume_dir_.string() + " cannot be continued (" + e.what() +
+                           "): trained again");
+          fs::remove_all(resume_dir_, ec);
+        }
+      } else if (beside_ && fs::exists(resume_dir_ / "manifest.json")) {
+        reporter.message("the unfinished resume in " + resume_dir_.string() + " is kept for a resume that trains the "
+                         "networks (--set direct.networks=1)");
+      } else if (fs::exists(resume_dir_, ec)) {
+        fs::remove_all(resume_dir_, ec);  // half made, or beside a model that is itself being repaired
+      }
       m_.finished = saved.finished;
       m_.stages = saved.stages;
       m_.hubness = saved.hubness;
@@ -145,9 +174,9 @@ public:
   }
 
   // Where a finished stage's file is read from.
-  fs::path file(const std::string& name) const { return dir_ / name; }
+  fs::path file(const std::string& name) const { return active_ / name; }
   // Where a running stage writes a file: beside its place, moved in by finish().
-  fs::path output(const std::string& name) { return pending_.add(dir_ / name); }
+  fs::path output(const std::string& name) { return pending_.add(writable() / name); }
   bool finished(const std::string& stage) const { return m_.has(stage); }
   Manifest& manifest() { return m_; }
   const TrainResult& result() const { return result_; }
@@ -155,11 +184,12 @@ public:
   // Records a finished stage whose files were written to output(): moves them into place together,
   // records their checksums, then the manifest.
   void finish(const std::string& stage, double seconds, const std::map<std::string, double>& values) {
+    const fs::path& dir = writable();
     pending_.commit();
-    for (const auto& name : stage_files(m_, stage)) record_file(m_, dir_, name);
+    for (const auto& name : stage_files(m_, stage)) record_file(m_, dir, name);
     m_.stages[stage] = StageRecord{seconds, values};
     m_.finished.push_back(stage);
-    write_manifest(dir_, m_);
+    write_manifest(dir, m_);
     result_.stages_run.push_back(stage);
     result_.stage_seconds[stage] = seconds;
     for (const auto& [k, v] : values) result_.final_losses[stage + "." + k] = v;
@@ -170,30 +200,90 @@ public:
     m_.finished.erase(std::remove(m_.finished.begin(), m_.finished.end(), stage), m_.finished.end());
     m_.stages.erase(stage);
   }
-  const fs::path& dir() const { return dir_; }
+  // The model as trained so far (the resume folder once a resume beside the model wrote there).
+  const fs::path& dir() const { return active_; }
+
+  // Ends a resume beside the model: moves the files it added into the model folder (files the model
+  // has are the same: linked or copied), then the manifest over the model's (an atomic rename: the
+  // switch), and removes the resume folder. Nothing to do for a training in place.
+  void publish() {
+    if (active_ == dir_) return;
+    std::vector<std::string> names = rest_files(m_);
+    for (const auto& stage : m_.finished)
+      for (const auto& name : stage_files(m_, stage)) names.push_back(name);
+    std::error_code ec;
+    for (const auto& name : names) {
+      if (fs::equivalent(active_ / name, dir_ / name, ec)) continue;
+      fs::rename(active_ / name, dir_ / name, ec);
+      if (ec) throw Error("cannot move " + (active_ / name).string() + " into the model folder: " + ec.message());
+    }
+    fs::rename(active_ / "manifest.json", dir_ / "manifest.json", ec);
+    if (ec) throw Error("cannot move " + (active_ / "manifest.json").string() + " into the model folder: " + ec.message());
+    active_ = dir_;
+    fs::remove_all(resume_dir_, ec);
+  }
 
 private:
+  static std::string join(const std::vector<std::string>& names) {
+    std::string list;
+    for (const auto& name : names) list += (list.empty() ? "" : ", ") + name;
+    return list.empty() ? "nothing" : list;
+  }
+
+  // Whether the saved model in `dir` transfers: it has the stages transfer needs and no damaged file.
+  static bool model_transfers(const fs::path& dir, const Manifest& saved) {
+    if (!has_transfer_stages(saved)) return false;
+    try {
+      verify_model_files(dir, saved);
+    } catch (const Error&) {
+      return false;
+    }
+    return true;
+  }
+
+  // Where the next stage writes: the model folder, or for a resume beside a model that transfers its
+  // resume folder, made on first use from the model's files (the manifest last, so a folder cut short
+  // has none and is made again).
+  const fs::path& writable() {
+    if (!beside_ || active_ == resume_dir_) return active_;
+    std::error_code ec;
+    fs::remove_all(resume_dir_, ec);
+    fs::create_directory(resume_dir_, ec);
+    if (ec) throw Error("cannot create " + resume_dir_.string() + " to resume the model in: " + ec.message());
+    std::vector<std::string> names = rest_files(m_);
+    for (const auto& stage : m_.finished)
+      for (const auto& name : stage_files(m_, stage)) names.push_back(name);
+    for (const auto& name : names) {
+      fs::create_hard_link(dir_ / name, resume_dir_ / name, ec);
+      if (ec) fs::copy_file(dir_ / name, resume_dir_ / name, fs::copy_options::overwrite_existing, ec);
+      if (ec) throw Error("cannot copy " + (dir_ / name).string() + " into " + resume_dir_.string() + ": " + ec.message());
+    }
+    write_manifest(resume_dir_, m_);
+    active_ = resume_dir_;
+    return active_;
+  }
+
   void repair(const Manifest& saved, const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
               const RetrievalTable& retrieval, StageReporter& reporter) {
     if (saved.format_version < 3) return;  // no checksums to compare
     bool changed = false;
-    const std::string rest = first_damaged_file(dir_, m_, rest_files(m_));
+    const std::string rest = first_damaged_file(active_, m_, rest_files(m_));
     if (!rest.empty()) {
       reporter.message(rest + " is missing or damaged: written again from the set");
-      write_obj(dir_ / "source_rest.obj", S.full_rest, S.full_F);
-      write_obj(dir_ / "target_rest.obj", T.full_rest, T.full_F);
+      write_obj(active_ / "source_rest.obj", S.full_rest, S.full_F);
+      write_obj(active_ / "target_rest.obj", T.full_rest, T.full_F);
       for (const PreparedSet* set : {&S, &T}) {
-        if (!set->proxy.is_identity()) write_proxy_files(dir_, set->role, set->proxy, set->full_rest);
-        if (m_.format_version >= 9) write_part_files(dir_, *set);
+        if (!set->proxy.is_identity()) write_proxy_files(active_, set->role, set->proxy, set->full_rest);
+        if (m_.format_version >= 9) write_part_files(active_, *set);
       }
-      if (m_.format_version >= 5) write_direct_map(dir_, direct_map);
-      if (m_.format_version >= 8) write_retrieval_table(dir_, retrieval);
-      for (const auto& name : rest_files(m_)) record_file(m_, dir_, name);
+      if (m_.format_version >= 5) write_direct_map(active_, direct_map);
+      if (m_.format_version >= 8) write_retrieval_table(active_, retrieval);
+      for (const auto& name : rest_files(m_)) record_file(m_, active_, name);
       changed = true;
     }
     for (const auto& stage : stage_names()) {
       if (!m_.has(stage)) continue;
-      const std::string damaged = first_damaged_file(dir_, m_, stage_files(m_, stage));
+      const std::string damaged = first_damaged_file(active_, m_, stage_files(m_, stage));
       if (damaged.empty()) continue;
       std::vector<std::string> redo = {stage};
       for (const auto& d : dependents(stage))
@@ -209,10 +299,15 @@ private:
                        " again");
       changed = true;
     }
-    if (changed) write_manifest(dir_, m_);
+    if (changed) write_manifest(active_, m_);
   }
 
   fs::path dir_;
+  fs::path resume_dir_;
+  // Whether this resume trains beside the model (it transfers), and where the model being trained is:
+  // dir_, or resume_dir_ once that holds it.
+  bool beside_ = false;
+  fs::path active_;
   Manifest m_;
   StagedFiles pending_;
   TrainResult result_;
@@ -402,8 +497,10 @@ torch::Tensor training_lfd(const std::vector<MatrixX3d>& shapes_s, const std::ve
                            Eigen::MatrixXd* relative) {
   const auto lfd_s = lfd_descriptors(shapes_s, S.F, ctx.threads, ctx.progress, ctx.cancel);
   const auto lfd_t = lfd_descriptors(shapes_t, T.F, ctx.threads, ctx.progress, ctx.cancel);
-  const auto dist = lfd_distance_matrix(lfd_s, lfd_t, ctx.threads, ctx.cancel);
-  if (relative) *relative = relative_view_distances(lfd_s, lfd_s[S.record.rest_index], lfd_t, lfd_t[T.record.rest_index]);
+  const auto dist = lfd_distance_matrix(lfd_s, lfd_t, ctx.threads, ctx.cancel, ctx.progress);
+  if (relative)
+    *relative = relative_view_distances(lfd_s, lfd_s[S.record.rest_index], lfd_t, lfd_t[T.record.rest_index],
+                                        ctx.threads, ctx.cancel);
   std::vector<float> flat;
   for (const auto& row : dist) flat.insert(flat.end(), row.begin(), row.end());
   write_npy(file, flat, {dist.size(), dist[0].size()});
@@ -637,6 +734,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   validate(options.config);
   const TrainConfig& config = options.config;
   install_caching_allocator();
+  const TrainingLock lock(model_dir);
   const StageContext ctx{options.seed, resolve_thread_count(options.threads), progress, cancel};
   torch::set_num_threads(ctx.threads);
   const auto pairs = semantic_indices(source, target, options.semantic_pairs);
@@ -674,8 +772,8 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   }
   const RetrievalTable retrieval = pairing.source_rows.empty() ? RetrievalTable{} : retrieval_table(S, T, pairing, held);
   prep.check_cancelled();
-  ModelFolder folder(model_dir, std::move(manifest), S, T, direct_map, retrieval, prep);
-  const bool networks = !(folder.manifest().direct_fits && !config.direct.networks);
+  const bool networks = !(manifest.direct_fits && !config.direct.networks);
+  ModelFolder folder(model_dir, std::move(manifest), S, T, direct_map, retrieval, networks, prep);
   if (networks) {
     Vae vae_s = vae_stage(0, S, config.vae, folder, ctx);
     Vae vae_t = vae_stage(1, T, config.vae, folder, ctx);
@@ -684,6 +782,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
     cyclegan_stage(vae_s, vae_t, S, T, enc_s, enc_t, sim, config, folder, ctx);
   }
   choice_stage(source, target, held, folder, ctx);
+  folder.publish();
   TrainResult result = folder.result();
   result.networks_left_out = !networks;
   result.transfer_method = folder.manifest().transfer_method;
