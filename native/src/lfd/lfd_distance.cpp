@@ -1,9 +1,11 @@
 // The light field distance, vectorised: all 100 x 100 view-pair costs of two descriptors first (one
 // sum of absolute byte differences each), then the 10 x 10 x 60 rotation sums over them.
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cstdlib>
 #include <cstring>
+#include <mutex>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -166,14 +168,31 @@ int lfd_distance(const LfdDescriptor& a, const LfdDescriptor& b) {
 
 std::vector<std::vector<int>> lfd_distance_matrix(const std::vector<LfdDescriptor>& a,
                                                   const std::vector<LfdDescriptor>& b, int threads,
-                                                  const CancelToken* cancel) {
+                                                  const CancelToken* cancel, const ProgressCallback& progress) {
   std::vector<Packed> pa(a.size()), pb(b.size());
   for (std::size_t i = 0; i < a.size(); ++i) pa[i] = pack(a[i]);
   for (std::size_t j = 0; j < b.size(); ++j) pb[j] = pack(b[j]);
   std::vector<std::vector<int>> d(a.size(), std::vector<int>(b.size()));
+  std::mutex progress_mutex;
+  long done = 0;
+  const auto start = std::chrono::steady_clock::now();
+  double reported = -1;
   lfd_detail::parallel_for(a.size(), threads, cancel, [&](auto next) {
-    for (std::size_t i; next(i);)
+    for (std::size_t i; next(i);) {
       for (std::size_t j = 0; j < b.size(); ++j) d[i][j] = distance_packed(pa[i], pb[j]);
+      if (!progress) continue;
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (++done < static_cast<long>(a.size()) && elapsed - reported < 0.2) continue;
+      reported = elapsed;
+      ProgressEvent e;
+      e.stage = "lfd_distances";
+      e.iteration = done;
+      e.total = static_cast<long>(a.size());
+      e.elapsed_s = elapsed;
+      e.eta_s = elapsed / static_cast<double>(done) * static_cast<double>(e.total - done);
+      progress(e);
+    }
   });
   return d;
 }

@@ -1,10 +1,19 @@
 #include "autodt/match/correspondence.h"
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <exception>
+#include <mutex>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "autodt/core/error.h"
+#include "autodt/core/threads.h"
 #include "autodt/match/gromov_wasserstein.h"
 
 namespace autodt {
@@ -50,6 +59,32 @@ void check_features(const std::vector<AcapFeatures>& features) {
   }
 }
 
+// row(i) for i in [0, n) on up to `threads` threads (0: all cores; the caller's is one), rows taken in
+// turn; stops early when cancelled or a row throws, then throws autodt::Cancelled or that error.
+template <class Row>
+void parallel_rows(std::size_t n, int threads, const CancelToken* cancel, const Row& row) {
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stop{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto work = [&] {
+    try {
+      for (std::size_t i; !stop && !(cancel && cancel->cancelled()) && (i = next++) < n;) row(i);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      stop = true;
+    }
+  };
+  const int t = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(resolve_thread_count(threads)), std::max<std::size_t>(n, 1)));
+  std::vector<std::thread> pool;
+  for (int k = 1; k < t; ++k) pool.emplace_back(work);
+  work();
+  for (auto& th : pool) th.join();
+  if (error) std::rethrow_exception(error);
+  if (cancel) cancel->throw_if_cancelled();
+}
+
 }  // namespace
 
 Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, PoseDistance kind) {
@@ -67,24 +102,35 @@ Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, 
 }
 
 Eigen::MatrixXd relative_view_distances(const std::vector<LfdDescriptor>& source, const LfdDescriptor& source_rest,
-                                        const std::vector<LfdDescriptor>& target, const LfdDescriptor& target_rest) {
+                                        const std::vector<LfdDescriptor>& target, const LfdDescriptor& target_rest,
+                                        int threads, const CancelToken* cancel) {
   if (source.empty() || target.empty()) throw UsageError("relative view distances: a set is empty");
   // Per byte weight of lfd_view_cost: ART 1, Fourier 2, circularity 2, eccentricity 1.
-  Eigen::RowVectorXd weight(kLfdDescriptorBytes);
+  std::array<std::int16_t, kLfdDescriptorBytes> weight;
   for (int b = 0; b < kLfdDescriptorBytes; ++b) {
     const int k = b % kLfdBytesPerView;
-    weight(b) = k < kLfdArtBytes ? 1.0 : k < kLfdArtBytes + kLfdFourierBytes ? 2.0 : k == kLfdArtBytes + kLfdFourierBytes ? 2.0 : 1.0;
+    weight[b] = k < kLfdArtBytes ? 1 : k < kLfdArtBytes + kLfdFourierBytes ? 2 : k == kLfdArtBytes + kLfdFourierBytes ? 2 : 1;
   }
-  auto change = [&](const std::vector<LfdDescriptor>& d, const LfdDescriptor& rest) {
-    Eigen::MatrixXd m(d.size(), kLfdDescriptorBytes);
+  // Each weighted change lies in [-510, 510] and a pair's sum below 2^23: whole numbers in 16 and 32
+  // bits, contiguous per shape, the same sums as in doubles (all exact) at a fraction of the time (2000
+  // by 2000 shapes took minutes of strided double rows).
+  using Changes = std::vector<std::array<std::int16_t, kLfdDescriptorBytes>>;
+  const auto change = [&](const std::vector<LfdDescriptor>& d, const LfdDescriptor& rest) {
+    Changes m(d.size());
     for (std::size_t i = 0; i < d.size(); ++i)
-      for (int b = 0; b < kLfdDescriptorBytes; ++b) m(i, b) = double(d[i].bytes[b]) - double(rest.bytes[b]);
-    return Eigen::MatrixXd(m.array().rowwise() * weight.array());
+      for (int b = 0; b < kLfdDescriptorBytes; ++b)
+        m[i][b] = static_cast<std::int16_t>(weight[b] * (int(d[i].bytes[b]) - int(rest.bytes[b])));
+    return m;
   };
-  const Eigen::MatrixXd a = change(source, source_rest), b = change(target, target_rest);
-  Eigen::MatrixXd out(a.rows(), b.rows());
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (Eigen::Index j = 0; j < b.rows(); ++j) out(i, j) = (a.row(i) - b.row(j)).cwiseAbs().sum();
+  const Changes a = change(source, source_rest), b = change(target, target_rest);
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(a.size()), static_cast<Eigen::Index>(b.size()));
+  parallel_rows(a.size(), threads, cancel, [&](std::size_t i) {
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      std::int32_t sum = 0;
+      for (int k = 0; k < kLfdDescriptorBytes; ++k) sum += std::abs(a[i][k] - b[j][k]);
+      out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = sum;
+    }
+  });
   return out;
 }
 
@@ -181,7 +227,7 @@ PoseSignals pose_signals(const std::vector<MatrixX3d>& source, const MatrixX3d& 
   PoseSignals out;
   out.source = AcapExtractor(source_rest, source_F).features(source, threads, {}, cancel);
   out.target = AcapExtractor(target_rest, target_F).features(target, threads, {}, cancel);
-  out.relative_views = relative_view_distances(ds, rest_ds, dt, rest_dt);
+  out.relative_views = relative_view_distances(ds, rest_ds, dt, rest_dt, threads, cancel);
   return out;
 }
 

@@ -89,10 +89,12 @@ int lfd_view_cost(const std::uint8_t* a, const std::uint8_t* b);
 int lfd_distance(const LfdDescriptor& a, const LfdDescriptor& b);
 
 // distances(i, j) = lfd_distance(a[i], b[j]), computed in parallel (threads 0 = all cores).
-// Throws autodt::Cancelled when cancelled.
+// Reports progress (stage "lfd_distances", one iteration per row of a) at most every 0.2 s, from
+// worker threads, one call at a time. Throws autodt::Cancelled when cancelled (between rows).
 std::vector<std::vector<int>> lfd_distance_matrix(const std::vector<LfdDescriptor>& a,
                                                   const std::vector<LfdDescriptor>& b, int threads = 0,
-                                                  const CancelToken* cancel = nullptr);
+                                                  const CancelToken* cancel = nullptr,
+                                                  const ProgressCallback& progress = {});
 
 // Descriptor cache file (.lfd), 4,716 bytes: the 8 bytes "AUTODTLF", a little-endian uint32 format
 // version (1), a little-endian uint32 byte count (4,700), then the descriptor bytes in the order of

@@ -49,9 +49,11 @@ Eigen::MatrixXd hubness_corrected(const Eigen::MatrixXd& d, double lambda);
 // circularity 2, eccentricity 1). What compares is how each character's silhouettes changed from its
 // rest, not how the two characters look, which differs with their build.
 //   source  #S descriptors, source_rest the source character's rest descriptor; likewise the target.
-// Returns #S by #T (>= 0). Throws autodt::UsageError when a set is empty.
+// Returns #S by #T (>= 0), computed in parallel (threads 0 = all cores). Throws autodt::UsageError
+// when a set is empty, autodt::Cancelled when cancelled (between rows).
 Eigen::MatrixXd relative_view_distances(const std::vector<LfdDescriptor>& source, const LfdDescriptor& source_rest,
-                                        const std::vector<LfdDescriptor>& target, const LfdDescriptor& target_rest);
+                                        const std::vector<LfdDescriptor>& target, const LfdDescriptor& target_rest,
+                                        int threads = 0, const CancelToken* cancel = nullptr);
 
 // Two cross-character signals on one footing (each #S by #T, lower is more alike): each corrected
 // for hubness with its own lambda and scaled to [0, 1], then summed. The sum is a cross term for
