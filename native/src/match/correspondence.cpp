@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -164,6 +165,9 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
   const Eigen::MatrixXd cross = unit_range(hubness_corrected(cross_distances, o.hubness));
 
   Correspondence out;
+  const long solves = static_cast<long>(o.epsilons.size() * o.alphas.size()) * o.starts;
+  const auto started = std::chrono::steady_clock::now();
+  double reported = -1;
   for (double epsilon : o.epsilons) {
     for (double alpha : o.alphas) {
       GromovWassersteinOptions g;
@@ -171,6 +175,23 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
       g.epsilon = epsilon;
       g.starts = o.starts;
       g.seed = o.seed;
+      g.cancel = o.cancel;
+      const long before = static_cast<long>(out.candidates.size()) * o.starts;
+      if (o.progress) {
+        g.on_iteration = [&](int start, int iteration, double change) {
+          const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+          if (elapsed - reported < 0.2) return;
+          reported = elapsed;
+          ProgressEvent e;
+          e.stage = "correspondence";
+          e.iteration = before + start;
+          e.total = solves;
+          e.losses = {{"alpha", alpha}, {"outer_iteration", iteration}, {"change", change}};
+          e.elapsed_s = elapsed;
+          if (e.iteration > 0) e.eta_s = elapsed / static_cast<double>(e.iteration) * static_cast<double>(solves - e.iteration);
+          o.progress(e);
+        };
+      }
       const GromovWassersteinResult r = fused_gromov_wasserstein(cs, ct, cross, g);
       CorrespondenceCandidate c;
       c.alpha = alpha;
@@ -237,7 +258,10 @@ Correspondence correspond_shapes(const std::vector<MatrixX3d>& source, const Mat
                                  const ProgressCallback& progress, const CancelToken* cancel,
                                  const CorrespondenceOptions& options) {
   const PoseSignals p = pose_signals(source, source_rest, source_F, target, target_rest, target_F, threads, progress, cancel);
-  return correspond(p.source, p.target, p.relative_views, options);
+  CorrespondenceOptions solve = options;
+  if (!solve.progress) solve.progress = progress;
+  if (!solve.cancel) solve.cancel = cancel;
+  return correspond(p.source, p.target, p.relative_views, solve);
 }
 
 }  // namespace autodt

@@ -53,7 +53,7 @@ void update_cols(const Eigen::MatrixXd& C, double epsilon, const Eigen::VectorXd
 }  // namespace
 
 int sinkhorn_log(const Eigen::MatrixXd& C, double epsilon, Eigen::VectorXd& f, Eigen::VectorXd& g,
-                 Eigen::MatrixXd& log_coupling, int max_iterations, double tolerance) {
+                 Eigen::MatrixXd& log_coupling, int max_iterations, double tolerance, const CancelToken* cancel) {
   const Eigen::Index S = C.rows(), T = C.cols();
   if (f.size() != S) f = Eigen::VectorXd::Zero(S);
   if (g.size() != T) g = Eigen::VectorXd::Zero(T);
@@ -75,6 +75,7 @@ int sinkhorn_log(const Eigen::MatrixXd& C, double epsilon, Eigen::VectorXd& f, E
       v = q.cwiseQuotient(K.transpose() * u);
       const Eigen::VectorXd Kv = K * v;
       ++it;
+      if (it % 10 == 0 && cancel) cancel->throw_if_cancelled();
       if (it % 10 == 0 && (u.cwiseProduct(Kv) - p).cwiseAbs().sum() < tolerance) {
         converged = true;
         break;
@@ -129,18 +130,20 @@ GromovWassersteinResult fused_gromov_wasserstein(const Eigen::MatrixXd& Cs, cons
       Eigen::MatrixXd R(S, T);
       for (Eigen::Index i = 0; i < S; ++i)
         for (Eigen::Index j = 0; j < T; ++j) R(i, j) = rng.uniform();
-      sinkhorn_log(R, o.epsilon, f, g, logP, o.max_sinkhorn_iterations, o.sinkhorn_tolerance);
+      sinkhorn_log(R, o.epsilon, f, g, logP, o.max_sinkhorn_iterations, o.sinkhorn_tolerance, o.cancel);
       P = logP.array().exp().matrix();
       f.resize(0);
       g.resize(0);
     }
     int it = 0;
     for (; it < o.max_iterations; ++it) {
+      if (o.cancel) o.cancel->throw_if_cancelled();
       const Eigen::MatrixXd cost = (1.0 - o.alpha) * 2.0 * tensor(P) + o.alpha * linear;
-      sinkhorn_log(cost, o.epsilon, f, g, logP, o.max_sinkhorn_iterations, o.sinkhorn_tolerance);
+      sinkhorn_log(cost, o.epsilon, f, g, logP, o.max_sinkhorn_iterations, o.sinkhorn_tolerance, o.cancel);
       const Eigen::MatrixXd next = logP.array().exp().matrix();
       const double change = (next - P).cwiseAbs().sum();
       P = next;
+      if (o.on_iteration) o.on_iteration(start, it + 1, change);
       if (change < o.tolerance) break;
     }
     const double gw = tensor(P).cwiseProduct(P).sum(), lin = linear.cwiseProduct(P).sum();

@@ -140,14 +140,19 @@ SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor&
   SimStageResult result;
   std::map<std::string, double> losses;
   auto predict = [&](const torch::Tensor& idx) { return sim->forward(zs.index_select(0, idx.div(nt, "floor")), zt.index_select(0, idx.remainder(nt))); };
-  auto rel_error = [&](const torch::Tensor& idx) {
-    if (idx.numel() == 0) return -1.0;
+  // The figures are measured on at most kMostPairs of them, evenly spaced: all 4 million pairs of 2000
+  // by 2000 shapes took minutes, silent and deaf to Ctrl-C, for two numbers of the log.
+  auto rel_error = [&](const torch::Tensor& all) {
+    if (all.numel() == 0) return -1.0;
+    constexpr int64_t kMostPairs = 262144;
+    const torch::Tensor idx = all.numel() > kMostPairs ? all.slice(0, 0, all.numel(), (all.numel() + kMostPairs - 1) / kMostPairs) : all;
     torch::NoGradGuard guard;
     // In chunks of pairs: all of a 500 x 500 set's pairs at once held SimNet's activations for 225,000
     // pairs (gigabytes, kept by the caching allocator for the rest of training).
     constexpr int64_t kPairs = 16384;
     double sum = 0;
     for (int64_t b = 0; b < idx.numel(); b += kPairs) {
+      reporter.check_cancelled();
       const torch::Tensor part = idx.slice(0, b, std::min(b + kPairs, idx.numel()));
       const torch::Tensor err = (predict(part) - flat_d.index_select(0, part)).abs();
       sum += (relative_to.defined() ? err * unit / relative_to.reshape({-1}).index_select(0, part) : err)

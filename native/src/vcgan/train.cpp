@@ -600,14 +600,17 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
         // transfer goes direct, the direct transfers' rigid errors join its cross term.
         m.match_direct = m.direct_fits && config.match.direct;
         Correspondence c;
+        CorrespondenceOptions solve;
+        solve.progress = ctx.progress;
+        solve.cancel = ctx.cancel;
         if (m.match_direct) {
           // The similarity shapes are the training shapes unless SimNet saw their VAE reconstructions.
           const Eigen::MatrixXd errors =
               sc.decoded ? training_direct_errors(S, T, direct_map, training_shapes(S, ctx), training_shapes(T, ctx), ctx)
                          : training_direct_errors(S, T, direct_map, shapes_s, shapes_t, ctx);
-          c = correspond_with_direct_term(S.features, T.features, relative, errors);
+          c = correspond_with_direct_term(S.features, T.features, relative, errors, solve);
         } else {
-          c = correspond(S.features, T.features, relative);
+          c = correspond(S.features, T.features, relative, solve);
         }
         m.match_alpha = c.alpha;
         values["match_alpha"] = c.alpha;

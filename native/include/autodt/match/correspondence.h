@@ -82,6 +82,12 @@ struct CorrespondenceOptions {
   double tolerance = 0.05;  // in [0, 1]
   int starts = 5;  // per candidate (best by the fused objective)
   std::uint64_t seed = 1;
+  // Progress of the solves (stage "correspondence", one iteration per finished start of a candidate,
+  // of candidates x starts, the coupling's change as a loss; at most every 0.2 s) and their
+  // cancellation (autodt::Cancelled, within an outer iteration): sets of thousands of shapes take
+  // minutes.
+  ProgressCallback progress;
+  const CancelToken* cancel = nullptr;
 };
 
 // One candidate's solve: its values, the fused objective of its coupling, the two terms, the

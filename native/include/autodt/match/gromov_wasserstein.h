@@ -16,7 +16,10 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <vector>
+
+#include "autodt/core/cancel.h"
 
 namespace autodt {
 
@@ -29,6 +32,12 @@ struct GromovWassersteinOptions {
   double tolerance = 1e-7;             // outer: stop when the coupling moves less (L1, total mass 1)
   double sinkhorn_tolerance = 1e-9;    // Sinkhorn: stop when the row marginals are this close (L1)
   std::uint64_t seed = 1;              // of the random starts
+  // Polled between the products and every 10 Sinkhorn iterations (large sets take seconds per outer
+  // iteration): throws autodt::Cancelled.
+  const CancelToken* cancel = nullptr;
+  // Called after each outer iteration: the start (0-based), the iteration (1-based) and how far the
+  // coupling moved (L1).
+  std::function<void(int start, int iteration, double change)> on_iteration;
 };
 
 // coupling      #S by #T, the best start's coupling (rows sum to 1/#S, columns to 1/#T)
@@ -54,7 +63,9 @@ GromovWassersteinResult fused_gromov_wasserstein(const Eigen::MatrixXd& Cs, cons
 // exp((f_i + g_j - C_ij) / epsilon) with rows summing to 1/#S and columns to 1/#T, returned as its
 // logarithm. `f`, `g` (#S, #T) are the potentials: a warm start on input (resized to zero when their
 // sizes do not match), the solution's on output. Returns the Sinkhorn iterations used.
+// Polls `cancel` every 10 iterations (throws autodt::Cancelled).
 int sinkhorn_log(const Eigen::MatrixXd& C, double epsilon, Eigen::VectorXd& f, Eigen::VectorXd& g,
-                 Eigen::MatrixXd& log_coupling, int max_iterations = 2000, double tolerance = 1e-9);
+                 Eigen::MatrixXd& log_coupling, int max_iterations = 2000, double tolerance = 1e-9,
+                 const CancelToken* cancel = nullptr);
 
 }  // namespace autodt
