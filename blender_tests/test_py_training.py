@@ -7,6 +7,7 @@ import math
 import os
 import sys
 import tempfile
+import threading
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -127,6 +128,37 @@ class Training(unittest.TestCase):
     def test_unknown_hyperparameter_is_the_library_error(self):
         with self.assertRaisesRegex(autodt.Error, "vae.nope"):
             autodt.train(SOURCE, TARGET, tempfile.mkdtemp(), dict(QUICK, **{"vae.nope": 1}))
+
+    def test_a_second_training_at_once_is_refused_in_one_line(self):
+        # Trainings of one process share torch's global random generator and thread count (issue 25): a
+        # train from another thread, or from another's progress callback, is refused naming the one that
+        # runs (they gave models that differed from each other and from one trained alone), and the
+        # first gives the model it gives alone.
+        outer, refused = tempfile.mkdtemp(), {}
+
+        def attempt(how):
+            try:
+                autodt.train(SOURCE, TARGET, tempfile.mkdtemp(), QUICK)
+                refused[how] = "trained"
+            except autodt.Error as error:
+                refused[how] = str(error)
+
+        def progress(event):
+            if refused:
+                return
+            attempt("nested")
+            thread = threading.Thread(target=attempt, args=("thread",))
+            thread.start()
+            thread.join()
+
+        result = autodt.train(SOURCE, TARGET, outer, QUICK, progress=progress)
+        self.assertIn(f"from within the training into {outer} (a train called from its progress callback)",
+                      refused["nested"])
+        self.assertIn(f"this process trains into {outer} since", refused["thread"])
+
+        def learned(r):
+            return {k: v for k, v in r["final_losses"].items() if "seconds" not in k}
+        self.assertEqual(learned(result), learned(self.result))
 
     def test_an_exception_in_progress_cancels_and_keeps_finished_stages(self):
         folder = tempfile.mkdtemp()

@@ -218,6 +218,59 @@ TEST(Correspondence, RelativeViewsCompareChangesFromEachRest) {
   EXPECT_THROW(autodt::relative_view_distances({}, rest_a, b, rest_a), autodt::UsageError);
 }
 
+// The steps of large sets (issue 25: 2000 shapes per set ran for minutes without a word, and
+// after Ctrl-C for 99 s more) report progress and obey a cancel: relative views on any thread count
+// the same sums as the definition in doubles, the light field matrix and the correspondence's solves
+// say where they are, and each throws autodt::Cancelled when cancelled.
+TEST(Correspondence, LongStepsReportProgressAndObeyCancel) {
+  std::mt19937 rng(4);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::vector<autodt::LfdDescriptor> a(7), b(5);
+  for (auto* set : {&a, &b})
+    for (auto& d : *set)
+      for (auto& x : d.bytes) x = static_cast<std::uint8_t>(byte(rng));
+  const Eigen::MatrixXd d1 = autodt::relative_view_distances(a, a[0], b, b[0], 1), d3 = autodt::relative_view_distances(a, a[0], b, b[0], 3);
+  EXPECT_EQ(d1, d3);
+  for (int i = 0; i < 7; ++i)
+    for (int j = 0; j < 5; ++j) {
+      double sum = 0;
+      for (int k = 0; k < autodt::kLfdDescriptorBytes; ++k) {
+        const int v = k % autodt::kLfdBytesPerView;
+        const double w = v < autodt::kLfdArtBytes ? 1 : v <= autodt::kLfdArtBytes + autodt::kLfdFourierBytes ? 2 : 1;
+        sum += std::abs(w * (a[i].bytes[k] - a[0].bytes[k]) - w * (b[j].bytes[k] - b[0].bytes[k]));
+      }
+      EXPECT_EQ(d1(i, j), sum) << i << " " << j;
+    }
+  autodt::CancelToken cancelled;
+  cancelled.cancel();
+  EXPECT_THROW(autodt::relative_view_distances(a, a[0], b, b[0], 2, &cancelled), autodt::Cancelled);
+
+  std::vector<autodt::ProgressEvent> events;
+  autodt::lfd_distance_matrix(a, b, 2, nullptr, [&](const autodt::ProgressEvent& e) { events.push_back(e); });
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().stage, "lfd_distances");
+  EXPECT_EQ(events.back().iteration, 7);
+  EXPECT_EQ(events.back().total, 7);
+
+  const Eigen::MatrixXd Cs = pairwise(points(12, 3, 1)), Ct = pairwise(points(12, 3, 2));
+  autodt::GromovWassersteinOptions g;
+  g.alpha = 0;
+  int iterations = 0;
+  g.on_iteration = [&](int start, int iteration, double change) {
+    EXPECT_GE(start, 0);
+    EXPECT_EQ(iteration, ++iterations);
+    EXPECT_GE(change, 0);
+  };
+  g.starts = 1;
+  autodt::fused_gromov_wasserstein(Cs, Ct, {}, g);
+  EXPECT_GT(iterations, 0);
+  g.cancel = &cancelled;
+  EXPECT_THROW(autodt::fused_gromov_wasserstein(Cs, Ct, {}, g), autodt::Cancelled);
+  autodt::CorrespondenceOptions o;
+  o.cancel = &cancelled;
+  EXPECT_THROW(autodt::correspondence_from_distances(Cs, Ct, Eigen::MatrixXd::Zero(12, 12), o), autodt::Cancelled);
+}
+
 TEST(Correspondence, SummedCrossTermsPutEachSignalOnOneFooting) {
   // Two signals in units a thousand times apart: each is scaled to [0, 1] before the sum, so neither
   // drowns the other; the first is double-centred (lambda 1), the second taken as it is.
