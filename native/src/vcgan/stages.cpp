@@ -144,7 +144,7 @@ SimStageResult fit_pairs(Net& sim, const torch::Tensor& zs, const torch::Tensor&
   // by 2000 shapes took minutes, silent and deaf to Ctrl-C, for two numbers of the log.
   auto rel_error = [&](const torch::Tensor& all) {
     if (all.numel() == 0) return -1.0;
-    constexpr int64_t kMostPairs = 262144;
+    constexpr int64_t kMostPairs = 32768;
     const torch::Tensor idx = all.numel() > kMostPairs ? all.slice(0, 0, all.numel(), (all.numel() + kMostPairs - 1) / kMostPairs) : all;
     torch::NoGradGuard guard;
     // In chunks of pairs: all of a 500 x 500 set's pairs at once held SimNet's activations for 225,000
