@@ -599,6 +599,11 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
         // The anchors' matrix, kept as match.npy (source rows by target columns) for --resume. Where
         // transfer goes direct, the direct transfers' rigid errors join its cross term.
         m.match_direct = m.direct_fits && config.match.direct;
+        // Said before it starts: on sets of thousands of shapes it takes minutes (its solves report
+        // their progress; stage "correspondence").
+        rep.message("pose correspondence for the retrieval anchors of " + std::to_string(S.x.size(0)) + " x " +
+                    std::to_string(T.x.size(0)) + " shapes" +
+                    (m.match_direct ? " (first each source shape's direct transfer against every target shape)" : ""));
         Correspondence c;
         CorrespondenceOptions solve;
         solve.progress = ctx.progress;
