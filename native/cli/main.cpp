@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "autodt/core/error.h"
+#include "autodt/io/staged_output.h"
 #include "command.h"
 
 namespace {
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
     setenv("OMP_WAIT_POLICY", "passive", 1);
     execv("/proc/self/exe", argv);
   }
+  autodt::remove_temporaries_on_termination();
   std::vector<std::string> rest(argv + std::min(argc, 2), argv + argc);
   if (argc < 2) {
     print_overview();

@@ -9,6 +9,10 @@
 #include <fstream>
 #include <functional>
 
+#include <sys/mount.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
@@ -17,6 +21,7 @@
 #include "autodt/lfd/lfd.h"
 #include "autodt/mesh/mesh_report.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/synth/synthetic.h"
 #include "test_data.h"
 
 namespace fs = std::filesystem;
@@ -364,6 +369,91 @@ TEST(HostileOutput, StagedFilesAppearTogetherOrNotAtAll) {
   }
   EXPECT_TRUE(fs::exists(tmp / "names.txt"));
   EXPECT_EQ(read_npy(tmp / "a.npy").data.size(), 1u);
+}
+
+// A folder that is a file system of its own (a tmpfs, /dev/shm) as the output: a staging folder
+// beside it is on another file system, so its files could not be renamed in ("Invalid cross-device
+// link"), and a mount point cannot be renamed away ("Device or resource busy", generate).
+TEST(HostileOutput, OutputFoldersThatAreMountPointsAreWrittenInto) {
+  test::TempDir tmp;
+  fs::path mount_point = tmp / "mnt";
+  fs::create_directories(mount_point);
+  const bool mounted = ::mount("tmpfs", mount_point.c_str(), "tmpfs", 0, "size=16m") == 0;
+  struct Unmount {
+    bool active;
+    fs::path path;
+    ~Unmount() {
+      if (active) ::umount2(path.c_str(), MNT_DETACH);
+    }
+  } unmount{mounted, mount_point};
+  if (!mounted) {
+    // Not root: /dev/shm is a mount point on most Linux systems.
+    std::error_code ec;
+    if (!fs::is_directory("/dev/shm", ec) || ::access("/dev/shm", W_OK) != 0) GTEST_SKIP() << "no tmpfs to write into";
+    mount_point = "/dev/shm";
+  }
+  const Mesh m = test::icosphere(0);
+  const std::string a = "autodt_test_" + std::to_string(::getpid()) + "_a";
+  const std::string b = "autodt_test_" + std::to_string(::getpid()) + "_b";
+  save_shape_set(make_shape_set({m.V, m.V}, m.F, {a + ".obj", b + ".obj"}), mount_point);
+  EXPECT_TRUE(fs::is_regular_file(mount_point / (a + ".obj")));
+  EXPECT_TRUE(fs::is_regular_file(mount_point / (b + ".obj")));
+  EXPECT_EQ(temporaries_in(mount_point), 0);
+  fs::remove(mount_point / (a + ".obj"));
+  fs::remove(mount_point / (b + ".obj"));
+  if (!mounted) return;  // generate replaces the folder's contents: only on a folder of our own
+  synth::PairOptions options;
+  options.train = 2;
+  options.test = 1;
+  options.walk = 0;
+  synth::write_pair(synth::make_pair("bars", options), mount_point);
+  EXPECT_TRUE(fs::is_regular_file(mount_point / "synthetic.json"));
+  options.seed = 2;
+  options.train = 3;
+  synth::write_pair(synth::make_pair("bars", options), mount_point);
+  EXPECT_TRUE(fs::is_regular_file(mount_point / "source_train" / "002.obj"));
+  EXPECT_EQ(temporaries_in(mount_point), 0);
+}
+
+// A killed process's temporaries ("out.tmp-<pid>-0/" of a transfer killed while writing) were never
+// removed; now the next temporary made in the folder removes those whose process is gone.
+TEST(HostileOutput, TemporariesOfDeadProcessesAreRemoved) {
+  test::TempDir tmp;
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  ::waitpid(child, nullptr, 0);
+  const std::string dead = std::to_string(child), live = std::to_string(::getpid());
+  fs::create_directories(tmp / (".out.tmp-" + dead + "-0"));
+  write_bytes(tmp / (".out.tmp-" + dead + "-0") / "000.obj", "v 0 0 0\n");
+  write_bytes(tmp / ("names.txt.tmp-" + dead + "-7"), "x");
+  write_bytes(tmp / ("busy.txt.tmp-" + live + "-99999"), "x");  // this process's: still being written
+  write_bytes(tmp / ("not.tmp-" + dead), "x");                   // not a temporary's name
+  { StagedDirectory staged(tmp / "out"); }
+  EXPECT_FALSE(fs::exists(tmp / (".out.tmp-" + dead + "-0")));
+  EXPECT_FALSE(fs::exists(tmp / ("names.txt.tmp-" + dead + "-7")));
+  EXPECT_TRUE(fs::exists(tmp / ("busy.txt.tmp-" + live + "-99999")));
+  EXPECT_TRUE(fs::exists(tmp / ("not.tmp-" + dead)));
+}
+
+// SIGTERM while a command writes: the temporaries being written go with the process.
+TEST(HostileOutput, TerminationRemovesTheTemporariesBeingWritten) {
+  test::TempDir tmp;
+  const pid_t child = ::fork();
+  if (child == 0) {
+    remove_temporaries_on_termination();
+    StagedDirectory staged(tmp / "out");
+    write_file_atomically(staged.file("a.txt"), "a");
+    StagedFiles files;
+    write_file_atomically(files.add(tmp / "b.txt"), "b");
+    ::raise(SIGTERM);
+    ::_exit(3);
+  }
+  ASSERT_GT(child, 0);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
+  EXPECT_TRUE(fs::is_empty(tmp.path())) << fs::directory_iterator(tmp.path())->path();
 }
 
 TEST(HostileLfd, OversizedDescriptorFilesAreNotReadWhole) {

@@ -54,28 +54,15 @@ nlohmann::json write_set(const Character& character, const std::vector<Pose>& po
 
 void write_pair(const SyntheticPair& pair, const fs::path& folder) {
   if (folder.empty()) throw UsageError("output folder is empty");
-  std::error_code ec;
   if (fs::exists(folder)) {
     if (!fs::is_directory(folder)) throw Error("output " + folder.string() + " exists and is not a folder");
+    remove_dead_temporaries(folder);
     if (!fs::is_empty(folder) && !fs::exists(folder / "synthetic.json"))
       throw Error("output " + folder.string() +
                   " is not empty and holds no synthetic.json: refusing to replace a folder this generator did not write");
   }
-  const fs::path absolute = fs::absolute(folder).lexically_normal();
-  const fs::path parent = absolute.parent_path();
-  fs::create_directories(parent, ec);
-  if (ec) throw Error("cannot create " + parent.string() + ": " + ec.message());
-  const std::string base = absolute.filename().string();
-  const fs::path staging = temporary_sibling(parent / ("." + base + ".new"));
-  struct Cleanup {
-    fs::path path;
-    ~Cleanup() {
-      std::error_code e;
-      fs::remove_all(path, e);
-    }
-  } cleanup{staging};
-  fs::create_directories(staging, ec);
-  if (ec) throw Error("cannot create " + staging.string() + ": " + ec.message());
+  StagedDirectory staged(folder, EarlierContents::replaced);
+  const fs::path& staging = staged.staging();
 
   nlohmann::json j;
   j["generator"] = "autodt synthetic pairs";
@@ -101,20 +88,7 @@ void write_pair(const SyntheticPair& pair, const fs::path& folder) {
   }
   write_file_atomically(staging / "synthetic.json", j.dump() + "\n");
 
-  // Swap in: the old folder moves aside first, so a failed rename can put it back.
-  const fs::path old = temporary_sibling(parent / ("." + base + ".old"));
-  const bool had_old = fs::exists(absolute);
-  if (had_old) {
-    fs::rename(absolute, old, ec);
-    if (ec) throw Error("cannot replace " + folder.string() + ": " + ec.message());
-  }
-  fs::rename(staging, absolute, ec);
-  if (ec) {
-    std::error_code ignored;
-    if (had_old) fs::rename(old, absolute, ignored);
-    throw Error("cannot write " + folder.string() + ": " + ec.message());
-  }
-  if (had_old) fs::remove_all(old, ec);
+  staged.commit();
 }
 
 }  // namespace autodt::synth

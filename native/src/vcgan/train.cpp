@@ -100,6 +100,8 @@ public:
       throw UsageError("model folder " + dir.string() +
                        " already holds a model: pass --resume to continue it, or choose another folder");
     }
+    // What a killed run left in a new folder (its staging folder) does not make the folder used.
+    if (!exists) remove_dead_temporaries(dir);
     if (!exists && fs::exists(dir) && !fs::is_empty(dir)) {
       throw UsageError("model folder " + dir.string() + " is not empty and holds no autodt model");
     }
