@@ -1,5 +1,7 @@
 #include "progress_display.h"
 
+#include "autodt/io/json_text.h"
+
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -48,7 +50,7 @@ void ProgressDisplay::show(const ProgressEvent& e) {
       j = {{"event", "progress"}, {"stage", e.stage},     {"iteration", e.iteration}, {"total", e.total},
            {"losses", e.losses},  {"elapsed_s", e.elapsed_s}, {"eta_s", e.eta_s}};
     }
-    std::cout << j.dump() << std::endl;
+    std::cout << json_text(j) << std::endl;
     return;
   }
   if (!terminal_ && !lines_) return;

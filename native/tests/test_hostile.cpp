@@ -16,6 +16,7 @@
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
+#include "autodt/io/json_text.h"
 #include "autodt/io/npy.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/lfd/lfd.h"
@@ -454,6 +455,36 @@ TEST(HostileOutput, TerminationRemovesTheTemporariesBeingWritten) {
   ::waitpid(child, &status, 0);
   EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
   EXPECT_TRUE(fs::is_empty(tmp.path())) << fs::directory_iterator(tmp.path())->path();
+}
+
+// File names are bytes: one that is not UTF-8 made nlohmann's dump() throw ("invalid UTF-8 byte"),
+// after transfer had written its outputs. JSON text escapes such bytes as Python's surrogateescape
+// reads them back; the manifest, read back by a strict parser, refuses them before training.
+TEST(HostileJson, NamesThatAreNotUtf8AreEscapedOrRefused) {
+  EXPECT_TRUE(is_utf8("caf\xc3\xa9.obj"));
+  for (const std::string bad : {"caf\xe9.obj", "\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82"})
+    EXPECT_FALSE(is_utf8(bad)) << printable_name(bad);
+  EXPECT_EQ(printable_name("caf\xe9.obj"), "caf\\xE9.obj");
+  const nlohmann::json j = {{"files", {"caf\xe9.obj", "a\"b\xc3\xa9"}}, {"n", 2}, {"empty", nlohmann::json::array()}};
+  EXPECT_EQ(json_text(j), R"({"empty":[],"files":["caf\udce9.obj","a\"b)" "\xc3\xa9" R"("],"n":2})");
+  const nlohmann::json valid = {{"a", {1, 2}}, {"b", {{"c", "d"}}}, {"e", nlohmann::json::object()}};
+  EXPECT_EQ(json_text(valid), valid.dump());
+  EXPECT_EQ(json_text(valid, 2), valid.dump(2));
+
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  const Mesh m = test::icosphere(1);
+  Mesh bent = m;
+  bent.V.col(0) *= 1.2;
+  test::write_fixture(tmp / "set" / "caf\xe9.obj", m);
+  test::write_fixture(tmp / "set" / "1.obj", bent);
+  const std::string set = "'" + (tmp / "set").string() + "'";
+  const auto r = test::run_cli("train --source " + set + " --target " + set + " --preset tiny --model '" +
+                               (tmp / "model").string() + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("caf\\xE9.obj is not UTF-8"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "model"));
 }
 
 TEST(HostileLfd, OversizedDescriptorFilesAreNotReadWhole) {

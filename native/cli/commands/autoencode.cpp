@@ -8,6 +8,7 @@
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/vcgan/model.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 
 namespace fs = std::filesystem;
@@ -38,10 +39,12 @@ int run_autoencode(const Args& args) {
     write_obj(staged.file(names[k]), out[k], faces);
     written.push_back(names[k]);
   }
+  // Made before anything moves into place, so that nothing can fail after.
+  const std::string report =
+      json_text({{"shapes", out.size()}, {"side", side_name}, {"output", output}, {"files", written}}) + "\n";
   staged.commit();
   if (args.has("json")) {
-    std::cout << nlohmann::json{{"shapes", out.size()}, {"side", side_name}, {"output", output}, {"files", written}}.dump()
-              << "\n";
+    std::cout << report;
   } else {
     std::printf("autoencoded %zu %s shape(s) to %s\n", out.size(), side_name.c_str(), output.c_str());
   }

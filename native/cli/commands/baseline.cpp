@@ -13,6 +13,7 @@
 #include "autodt/lfd/lfd.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/vcgan/config.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 #include "progress_display.h"
 
@@ -98,11 +99,15 @@ int run_baseline(const Args& args) {
                     pca.source_pca().size(), pca.target_pca().size());
     }
   }
-  staged.commit();
+  std::string report;  // made before anything moves into place, so that nothing can fail after
   if (args.has("json")) {
     nlohmann::json summary{{"method", method}, {"output", output}, {"shapes", results}};
     if (!fit_json.is_null()) summary["fit"] = fit_json;
-    std::cout << summary.dump() << "\n";
+    report = json_text(summary) + "\n";
+  }
+  staged.commit();
+  if (args.has("json")) {
+    std::cout << report;
   } else {
     for (const auto& r : results)
       if (r.contains("chosen"))

@@ -9,6 +9,7 @@
 #include "autodt/core/error.h"
 #include "autodt/eval/evaluate.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 
 namespace autodt::cli {
@@ -58,7 +59,7 @@ int run_evaluate(const Args& args) {
                      {"ratio", jitter->ratio}};
       if (truth_jitter) j["jitter"]["truth"] = truth_jitter->prediction;
     }
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
     return 0;
   }
   if (e) {

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "autodt/synth/synthetic.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 
 namespace autodt::cli {
@@ -30,7 +31,7 @@ int run_generate(const Args& args) {
                         {"train", options.train},
                         {"test", options.test},
                         {"walk", pair.walk.size()}};
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
   } else {
     std::printf("%s (seed %llu): %s %ld vertices, %s %ld vertices; %d training shapes per side, %d test shapes\n",
                 pair.name.c_str(), static_cast<unsigned long long>(pair.seed), pair.source.name.c_str(),

@@ -9,6 +9,7 @@
 #include "autodt/mesh/part_ties.h"
 #include "autodt/mesh/rigid_parts.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 
 namespace autodt::cli {
@@ -55,7 +56,7 @@ int run_info(const Args& args) {
                         {"floating_parts", ties.floating},
                         {"rigid_parts", static_cast<int>(rigid.size())}};
     if (!warning.empty()) j["warning"] = warning;
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
     return 0;
   }
   std::printf("shapes               %d (first: %s)\n", set.size(), set.names.front().c_str());

@@ -13,6 +13,7 @@
 #include "autodt/match/correspondence.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/vcgan/config.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 #include "autodt/lfd/lfd.h"
 #include "matrix_csv.h"
@@ -64,7 +65,7 @@ int run_match(const Args& args) {
                               {"direct_fit", {{"median_rank", dc.fit.median_rank}, {"top1", dc.fit.top1}}},
                               {"partners", partners},
                               {"candidates", candidates}};
-    std::cout << j.dump(2) << "\n";
+    std::cout << json_text(j, 2) << "\n";
   }
   return 0;
 }

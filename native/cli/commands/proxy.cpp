@@ -10,6 +10,7 @@
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/proxy/proxy.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 
 namespace autodt::cli {
@@ -58,7 +59,7 @@ int run_proxy(const Args& args) {
   if (args.has("json")) {
     nlohmann::json shapes = nlohmann::json::array();
     for (int s = 0; s < set.size(); ++s) shapes.push_back({{"name", set.names[s]}, {"mean_error", mean[s]}, {"max_error", max[s]}});
-    std::cout << nlohmann::json{{"shapes", set.size()},
+    std::cout << json_text({{"shapes", set.size()},
                                 {"vertices", set.vertex_count()},
                                 {"proxy_vertices", proxy.vertex_count()},
                                 {"proxy_faces", proxy.F.rows()},
@@ -69,8 +70,7 @@ int run_proxy(const Args& args) {
                                 {"mean_error", mean_all},
                                 {"max_error", max_all},
                                 {"threads", threads},
-                                {"per_shape", shapes}}
-                     .dump()
+                                {"per_shape", shapes}})
               << "\n";
     return 0;
   }

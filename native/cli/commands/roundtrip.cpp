@@ -7,6 +7,7 @@
 #include "autodt/core/error.h"
 #include "autodt/acap/roundtrip.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 #include "acap_args.h"
 
@@ -37,7 +38,7 @@ int run_roundtrip(const Args& args) {
                         {"ms_setup", r.ms_setup},
                         {"threads", threads},
                         {"per_shape", shapes}};
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
     return 0;
   }
   std::printf("%-24s %12s %12s\n", "shape", "mean error", "max error");

@@ -11,6 +11,7 @@
 #include "autodt/core/error.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/vcgan/train.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 #include "progress_display.h"
 
@@ -92,7 +93,7 @@ int run_train(const Args& args) {
                           {"validation_pairs", r.validation_pairs},
                           {"stage_seconds", r.stage_seconds},
                           {"final_losses", r.final_losses}};
-      std::cout << j.dump() << std::endl;
+      std::cout << json_text(j) << std::endl;
     } else {
       for (const auto& s : r.stages_run) std::printf("%-12s %8.1f s\n", s.c_str(), r.stage_seconds.at(s));
       if (!r.candidate_errors.empty()) {

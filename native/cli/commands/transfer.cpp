@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "autodt/core/error.h"
+#include "autodt/io/json_text.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/part_ties.h"
 #include "autodt/mesh/shape_set.h"
@@ -66,21 +67,25 @@ int run_transfer(const Args& args) {
     write_obj(staged.file(names[k]), out[k], model.target_faces());
     written.push_back(names[k]);
   }
-  staged.commit();
-  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double ms_per_frame = 1000.0 * transfer_s / static_cast<double>(out.size());
+  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // The report is made before anything moves into place, so that nothing can fail after.
+  std::string report;
   if (args.has("json")) {
-    nlohmann::json j = {{"frames", out.size()},       {"output", args.required("output")}, {"files", written},
-                        {"ms_per_frame", ms_per_frame}, {"seconds", total_s}, {"method", transfer_method_name(method)}};
-    std::cout << j.dump() << "\n";
+    const nlohmann::json j = {{"frames", out.size()},       {"output", args.required("output")}, {"files", written},
+                              {"ms_per_frame", ms_per_frame}, {"seconds", total_s}, {"method", transfer_method_name(method)}};
+    report = json_text(j) + "\n";
   } else {
     const char* how = method == TransferMethod::direct ? "directly"
                       : method == TransferMethod::retrieval ? "by retrieval"
                       : method == TransferMethod::examples  ? "directly, corrected by the examples"
                                                             : "through the networks";
-    std::printf("transferred %zu shape(s) to %s %s (%.1f ms per shape, %.2f s in all)\n", out.size(),
-                args.required("output").c_str(), how, ms_per_frame, total_s);
+    char line[160];
+    std::snprintf(line, sizeof line, " %s (%.1f ms per shape, %.2f s in all)\n", how, ms_per_frame, total_s);
+    report = "transferred " + std::to_string(out.size()) + " shape(s) to " + args.required("output") + line;
   }
+  staged.commit();
+  std::cout << report;
   return 0;
 }
 

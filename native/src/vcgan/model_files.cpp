@@ -12,6 +12,7 @@
 
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
+#include "autodt/io/json_text.h"
 #include "autodt/io/npy.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/proxy/proxy.h"
@@ -445,6 +446,15 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
     throw Error("model manifest " + path.string() + " is incomplete or damaged: " + e.what());
   } catch (const Impossible& e) {
     throw Error("model manifest " + path.string() + " is damaged: " + e.what);
+  }
+}
+
+void check_manifest_names(const std::vector<std::string>& names, const std::vector<fs::path>& paths) {
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (is_utf8(names[k])) continue;
+    const std::string file = k < paths.size() ? paths[k].string() : names[k];
+    throw Error("file name " + printable_name(file) +
+                " is not UTF-8, which the model's manifest (JSON) cannot record: rename it (convmv, say)");
   }
 }
 

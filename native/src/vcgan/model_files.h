@@ -181,6 +181,11 @@ void verify_model_files(const std::filesystem::path& dir, const Manifest& m);
 // dir; returns how many were removed.
 int remove_stale_temporaries(const std::filesystem::path& dir);
 
+// Throws autodt::Error naming the first file of `names` whose name is not UTF-8, which the manifest
+// (JSON) cannot record: training refuses such a set before any work.
+//   names  a set's file names, paths  their paths (for the message; may be empty)
+void check_manifest_names(const std::vector<std::string>& names, const std::vector<std::filesystem::path>& paths);
+
 // One module's weights through a temporary sibling (module_io.cpp, the only part that needs libtorch). The archive is made in memory first, so a full
 // disk or an unwritable folder is an autodt::Error naming the file (libtorch's own writer aborts the
 // process when its file fails), and nothing is left behind. Returns the CRC-32 of the bytes written.

@@ -642,6 +642,8 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   const StageContext ctx{options.seed, resolve_thread_count(options.threads), progress, cancel};
   torch::set_num_threads(ctx.threads);
   const auto pairs = semantic_indices(source, target, options.semantic_pairs);
+  check_manifest_names(source.names, source.paths);
+  check_manifest_names(target.names, target.paths);
   ModelFolder::check_usable(model_dir, resume);
 
   StageReporter prep("prepare", progress, cancel);
