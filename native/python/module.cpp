@@ -1,10 +1,12 @@
 // The `_autodt` extension module: autodt's library for Python (Blender's included). The bindings only
 // convert types; validation and errors come from the C++ library. autodt::Error and its subclasses
-// arrive as autodt.Error / UsageError / Cancelled with the library's message unchanged.
+// arrive as autodt.Error / UsageError / Cancelled with the library's message unchanged; out of memory
+// as MemoryError with its one line.
 #include <pybind11/pybind11.h>
 
 #include "autodt/core/cancel.h"
 #include "autodt/core/error.h"
+#include "autodt/core/memory.h"
 #include "bindings.h"
 
 namespace py = pybind11;
@@ -25,6 +27,17 @@ PYBIND11_MODULE(_autodt, m) {
       usage_error(e.what());
     } catch (const autodt::Error& e) {
       error(e.what());
+    }
+  });
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const std::exception& e) {
+      // Out of memory (autodt::OutOfMemory, std::bad_alloc, libtorch's allocation failure) is a
+      // MemoryError with the one-line message; anything else is left to the translators registered before.
+      const std::string line = autodt::out_of_memory_message(e);
+      if (line.empty()) throw;
+      PyErr_SetString(PyExc_MemoryError, line.c_str());
     }
   });
 

@@ -10,11 +10,21 @@ Arrays travel as buffers (array.array('f'), memoryview, NumPy arrays): Blender's
     frames_on_target = model.transfer([array.array('f', frame0), ...])
 
 Errors of the library arrive as autodt.Error (UsageError for bad arguments, Cancelled for a cancelled
-call) with the library's one-line message.
+call) with the library's one-line message; out of memory as MemoryError ("out of memory while ...").
 """
 
-from ._autodt import *  # noqa: F401,F403  (the native API)
-from ._autodt import CancelToken, Cancelled, Error, ShapeSet, UsageError  # noqa: F401
+import os as _os
+import resource as _resource
+
+# Under an address-space limit (ulimit -v), OpenBLAS (OpenMP build) maps a 128 MB buffer per thread
+# when it loads and retries forever when a map fails: it gets one thread, set before the native
+# module loads it (an OpenBLAS that NumPy loaded earlier keeps its own setting).
+if _resource.getrlimit(_resource.RLIMIT_AS)[0] != _resource.RLIM_INFINITY:
+    _os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    _os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from ._autodt import *  # noqa: F401,F403,E402  (the native API)
+from ._autodt import CancelToken, Cancelled, Error, ShapeSet, UsageError  # noqa: F401,E402
 
 __all__ = [name for name in dir() if not name.startswith("_")]
 

@@ -1,1 +1,1 @@
-autodt_library(autodt_core cancel.cpp threads.cpp)
+autodt_library(autodt_core cancel.cpp memory.cpp threads.cpp)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "autodt/core/error.h"
+#include "autodt/core/memory.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/mesh.h"
 #include "file_checks.h"
@@ -107,20 +108,23 @@ private:
 
 }  // namespace
 
-Mesh read_mesh(const fs::path& path) {
+namespace {
+
+Mesh read_mesh_unguarded(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error("cannot read " + path.string() + ": no such file");
   if (fs::is_directory(path, ec)) throw Error("cannot read " + path.string() + ": it is a folder, not a mesh file");
   if (!std::ifstream(path).good()) throw Error("cannot read " + path.string() + ": permission denied");
   if (fs::file_size(path, ec) == 0) throw Error("cannot read " + path.string() + ": the file is empty");
 
-  std::string text;
+  // Sized first: a stream copy (buffer << in.rdbuf()) stops silently when memory runs out, and the
+  // checks below then blamed the file for what they could not see.
+  std::string text(static_cast<std::size_t>(fs::file_size(path)), '\0');
   {
     std::ifstream in(path, std::ios::binary);
-    std::ostringstream buffer;
-    buffer << in.rdbuf();
-    if (!in) throw Error("cannot read " + path.string() + ": read failed");
-    text = buffer.str();
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    if (!in || in.gcount() != static_cast<std::streamsize>(text.size()))
+      throw Error("cannot read " + path.string() + ": read failed");
   }
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -180,6 +184,17 @@ Mesh read_mesh(const fs::path& path) {
       mesh.F.row(row++) << polygon[0], polygon[k], polygon[k + 1];
   }
   return mesh;
+}
+
+}  // namespace
+
+Mesh read_mesh(const fs::path& path) {
+  try {
+    return read_mesh_unguarded(path);
+  } catch (const std::bad_alloc&) {
+    std::error_code ec;
+    throw OutOfMemory(static_cast<std::size_t>(fs::file_size(path, ec)), "reading " + path.string());
+  }
 }
 
 void write_obj(const fs::path& path, const MatrixX3d& V, const MatrixX3i& F) {

@@ -5,6 +5,8 @@
 
 #include <sys/mman.h>
 
+#include "autodt/core/memory.h"
+
 #include <cstdlib>
 #include <map>
 #include <mutex>
@@ -40,18 +42,40 @@ private:
   }
   // A page fault costs microseconds (several on a virtual machine), so the first touch of a large
   // block of 4 KB pages costs more than the arithmetic done on it: large blocks are aligned to and
-  // advised for 2 MB pages (where the kernel offers them; otherwise the advice is ignored).
-  static void* raw(size_t bytes) {
+  // advised for 2 MB pages (where the kernel offers them; otherwise the advice is ignored). Null when the memory is not there.
+  static void* try_raw(size_t bytes) {
     void* p = nullptr;
     const bool huge = bytes >= kHugePage;
-    if (posix_memalign(&p, huge ? kHugePage : 64, bytes == 0 ? 64 : bytes) != 0) throw std::bad_alloc();
+    if (posix_memalign(&p, huge ? kHugePage : 64, bytes == 0 ? 64 : bytes) != 0) return nullptr;
 #ifdef MADV_HUGEPAGE
     if (huge) madvise(p, bytes / kHugePage * kHugePage, MADV_HUGEPAGE);
 #endif
     return p;
   }
+  // Frees the cached blocks (s.mutex held): under an address-space limit they may be what keeps a
+  // block of another size from being made.
+  static void drop_cache(State& s) {
+    for (const auto& [size, p] : s.free_blocks) {
+      s.block_size.erase(p);
+      std::free(p);
+    }
+    s.free_blocks.clear();
+    s.free_bytes = 0;
+  }
+  // A block of `bytes`, from the cache emptied if need be; throws autodt::OutOfMemory naming the size.
+  static void* raw(State& s, size_t bytes) {
+    if (void* p = try_raw(bytes)) return p;
+    drop_cache(s);
+    if (void* p = try_raw(bytes)) return p;
+    throw OutOfMemory(bytes);
+  }
   static void* acquire(size_t bytes) {
-    if (bytes < kCachedFrom) return raw(bytes);
+    if (bytes < kCachedFrom) {
+      if (void* p = try_raw(bytes)) return p;
+      State& s = state();
+      std::lock_guard<std::mutex> lock(s.mutex);
+      return raw(s, bytes);
+    }
     const size_t size = (bytes + kGranule - 1) / kGranule * kGranule;
     State& s = state();
     std::lock_guard<std::mutex> lock(s.mutex);
@@ -62,7 +86,7 @@ private:
       s.free_bytes -= size;
       return p;
     }
-    void* p = raw(size);
+    void* p = raw(s, size);
     s.block_size[p] = size;
     return p;
   }
@@ -89,6 +113,7 @@ private:
 }  // namespace
 
 void install_caching_allocator() {
+  prepare_blas_buffers();
   static CachingCpuAllocator* allocator = [] {
     auto* a = new CachingCpuAllocator;
     c10::SetCPUAllocator(a, /*priority=*/10);

@@ -1,9 +1,13 @@
 #include "vcgan/stage_reporter.h"
 
+#include "autodt/core/memory.h"
+
 namespace autodt::vcgan {
 
 StageReporter::StageReporter(std::string stage, const ProgressCallback& progress, const CancelToken* cancel)
-    : stage_(std::move(stage)), progress_(progress), cancel_(cancel), start_(std::chrono::steady_clock::now()) {}
+    : stage_(std::move(stage)), progress_(progress), cancel_(cancel), start_(std::chrono::steady_clock::now()) {
+  note_activity("training stage " + stage_);
+}
 
 double StageReporter::elapsed() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
