@@ -71,10 +71,12 @@ FileSizeLimit::~FileSizeLimit() {
   std::signal(SIGXFSZ, previous_signal_);
 }
 
-CommandResult run_cli(const std::string& arguments, long file_size_blocks) {
+CommandResult run_cli(const std::string& arguments, long file_size_blocks, long address_space_kb) {
   TempDir tmp;
-  const std::string limit =
+  std::string limit =
       file_size_blocks >= 0 ? "trap '' XFSZ; ulimit -f " + std::to_string(file_size_blocks) + "; " : std::string();
+  // timeout runs outside the limit; the shell it starts sets it for autodt alone.
+  if (address_space_kb >= 0) limit += "timeout 120 sh -c 'ulimit -v " + std::to_string(address_space_kb) + "; exec \"$0\" \"$@\"' ";
   const std::string command = limit + "'" + AUTODT_CLI_PATH + "' " + arguments + " >'" +
                               (tmp / "out").string() + "' 2>'" + (tmp / "err").string() + "'";
   CommandResult result;

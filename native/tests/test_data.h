@@ -55,8 +55,10 @@ struct CommandResult {
 // Runs the built `autodt` CLI with the given argument string (shell-quoted by the caller). With
 // `file_size_blocks` >= 0 every file the command writes is limited to that many 512-byte blocks
 // (ulimit -f, SIGXFSZ ignored), so a larger write fails as on a full disk; stdout and stderr are
-// files too, so keep what they carry under the limit.
-CommandResult run_cli(const std::string& arguments, long file_size_blocks = -1);
+// files too, so keep what they carry under the limit. With `address_space_kb` >= 0 the process's
+// address space is limited to that many KB (ulimit -v), and a command that runs past 120 s is
+// killed (exit_code 124: a hang).
+CommandResult run_cli(const std::string& arguments, long file_size_blocks = -1, long address_space_kb = -1);
 
 // Writes a mesh as OBJ (test fixtures).
 void write_fixture(const std::filesystem::path& path, const Mesh& mesh);

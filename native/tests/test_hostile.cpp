@@ -548,6 +548,42 @@ TEST(HostileCli, EveryWritingCommandFailsCleanlyOnAFullDisk) {
   EXPECT_NE(r.err.find("is a folder"), std::string::npos) << r.err;
 }
 
+// --- Memory limits (ulimit -v): out of memory is one line, never an abort or a hang. Before, at
+// 1.0 GB `autodt --help` aborted (an uncaught std::bad_alloc in libtorch's start-up) and at 0.9 GB it
+// spun forever in OpenBLAS's allocation of its start-up buffers, before main.
+TEST(HostileMemory, UnderAnAddressSpaceLimitEveryRunEndsOrSaysOutOfMemory) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  const Mesh m = test::icosphere(2);
+  Mesh bent = m;
+  bent.V.col(0) *= 1.2;
+  test::write_fixture(tmp / "set" / "0.obj", m);
+  test::write_fixture(tmp / "set" / "1.obj", bent);
+  const std::string features = "features '" + (tmp / "set").string() + "' --output '" + (tmp / "f.npy").string() + "'";
+  int started = 0, refused = 0;
+  // From below what any build needs to start to above what these commands need.
+  for (const long mb : {300, 700, 900, 1000, 1100, 1300, 1600}) {
+    for (const std::string& arguments : {std::string("--help"), features}) {
+      const auto r = test::run_cli(arguments, -1, mb * 1024);
+      const std::string what = arguments.substr(0, arguments.find(' ')) + " at " + std::to_string(mb) + " MB";
+      // The loader's own refusal (a library that cannot be mapped at all, exit 127) comes before
+      // any of autodt runs.
+      if (r.exit_code == 127 && r.err.find("error while loading shared libraries") != std::string::npos) continue;
+      ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << what << ": exit " << r.exit_code << " (124: a hang)\n" << r.err;
+      if (r.exit_code == 0) {
+        ++started;
+        continue;
+      }
+      ++refused;
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << what << ": " << r.err;
+      EXPECT_NE(r.err.find("out of memory while "), std::string::npos) << what << ": " << r.err;
+      EXPECT_NE(r.err.find(" MB"), std::string::npos) << what << ": " << r.err;
+    }
+  }
+  EXPECT_GT(started, 0);
+  EXPECT_GT(refused, 0);
+}
+
 // --- The training configuration's ranges (autodt/vcgan/config.h) from the CLI: a value out of range
 // gave a 30-line torch trace or was accepted before; now a usage error naming the key, before any
 // set is read.

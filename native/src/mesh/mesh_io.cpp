@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "autodt/core/error.h"
+#include "autodt/io/file_bytes.h"
 #include "autodt/core/memory.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/mesh.h"
@@ -117,15 +118,8 @@ Mesh read_mesh_unguarded(const fs::path& path) {
   if (!std::ifstream(path).good()) throw Error("cannot read " + path.string() + ": permission denied");
   if (fs::file_size(path, ec) == 0) throw Error("cannot read " + path.string() + ": the file is empty");
 
-  // Sized first: a stream copy (buffer << in.rdbuf()) stops silently when memory runs out, and the
-  // checks below then blamed the file for what they could not see.
-  std::string text(static_cast<std::size_t>(fs::file_size(path)), '\0');
-  {
-    std::ifstream in(path, std::ios::binary);
-    in.read(text.data(), static_cast<std::streamsize>(text.size()));
-    if (!in || in.gcount() != static_cast<std::streamsize>(text.size()))
-      throw Error("cannot read " + path.string() + ": read failed");
-  }
+  std::string text;
+  if (!read_file_bytes(path, text)) throw Error("cannot read " + path.string() + ": read failed");
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext == ".off") mesh_detail::check_off(path, text);
@@ -146,7 +140,16 @@ Mesh read_mesh_unguarded(const fs::path& path) {
                 std::to_string(text.size()) + " bytes can hold (truncated or damaged)");
   }
   if (!ok) throw Error("cannot read " + path.string() + ": not a valid OBJ, OFF, PLY or STL mesh");
-  if (ext == ".obj") mesh_detail::check_obj_counts(path, text, importer.points.size(), importer.polygons.size());
+  if (ext == ".obj") {
+    try {
+      mesh_detail::check_obj_counts(path, text, importer.points.size(), importer.polygons.size());
+    } catch (const Error&) {
+      // OpenMesh's reader stops early, silently, when its stream cannot grow a line: short of
+      // memory (room for less than a few copies of the file), the counts differ for that reason.
+      if (!address_space_allows(4 * text.size())) throw OutOfMemory(4 * text.size(), "reading " + path.string());
+      throw;
+    }
+  }
   if (importer.points.empty()) throw Error("cannot read " + path.string() + ": the mesh has no vertices");
   if (importer.polygons.empty()) throw Error("cannot read " + path.string() + ": the mesh has no faces");
 

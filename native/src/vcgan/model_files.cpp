@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "autodt/core/error.h"
+#include "autodt/io/file_bytes.h"
 #include "autodt/core/threads.h"
 #include "autodt/io/json_text.h"
 #include "autodt/io/npy.h"
@@ -112,12 +113,11 @@ std::uint32_t bytes_crc32(const std::string& bytes) {
 namespace {
 
 std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("model file " + path.string() + " is missing or unreadable");
-  std::ostringstream out;
-  out << in.rdbuf();
-  if (in.bad()) throw Error("model file " + path.string() + " could not be read");
-  return out.str();
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error("model file " + path.string() + " is missing or unreadable");
+  std::string bytes;
+  if (!read_file_bytes(path, bytes)) throw Error("model file " + path.string() + " could not be read");
+  return bytes;
 }
 
 json config_json(const TrainConfig& c) {
@@ -353,11 +353,10 @@ Manifest read_manifest(const fs::path& dir) {
   const fs::path path = dir / "manifest.json";
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw Error("model folder " + dir.string() + " does not exist");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("model folder " + dir.string() + " has no manifest.json (not an autodt model)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_manifest(text.str(), path);
+  std::string text;
+  if (!fs::is_regular_file(path, ec) || !read_file_bytes(path, text))
+    throw Error("model folder " + dir.string() + " has no manifest.json (not an autodt model)");
+  return parse_manifest(text, path);
 }
 
 Manifest parse_manifest(const std::string& text, const fs::path& path) {

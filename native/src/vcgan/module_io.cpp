@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "autodt/core/error.h"
+#include "autodt/io/file_bytes.h"
 #include "autodt/core/memory.h"
 #include "autodt/io/staged_output.h"
 #include "vcgan/model_files.h"
@@ -50,11 +51,9 @@ std::uint32_t save_module(const std::shared_ptr<torch::nn::Module>& module, cons
 void load_module(const std::shared_ptr<torch::nn::Module>& module, const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw Error("model weights " + path.string() + " are missing");
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (!in) throw Error("model weights " + path.string() + " could not be read");
-  std::istringstream bytes(text.str());
+  std::string text;
+  if (!read_file_bytes(path, text)) throw Error("model weights " + path.string() + " could not be read");
+  std::istringstream bytes(std::move(text));
   try {
     torch::serialize::InputArchive archive;
     archive.load_from(bytes);
