@@ -136,6 +136,10 @@ class HostileArguments(unittest.TestCase):
             (lambda: autodt.resolve_options({"gan.batch": 0}), "gan.batch"),
             (lambda: autodt.resolve_options({"vae.iterations": -5}), "vae.iterations"),
             (lambda: autodt.resolve_options({"simnet.validation": 1.5}), "simnet.validation"),
+            # Typed alike (issue 25): seed=True was taken as 1 and latent="32" as 32, seed="1" refused.
+            (lambda: autodt.resolve_options({"seed": True}), "the option 'seed' must be an integer, got True"),
+            (lambda: autodt.resolve_options({"latent": "32"}), "'latent' must be an integer in \\[1, 4096\\], got '32'"),
+            (lambda: autodt.resolve_options({"latent": True}), "'latent' must be an integer"),
             (lambda: autodt.train(s, s, "m", resume=1), "resume: expected True or False"),
             (lambda: autodt.TransferModel.load(None), "model_dir: expected a path"),
             (lambda: autodt.read_model_info(b"x"), "model_dir: expected a path"),

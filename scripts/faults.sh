@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Faults in training (issue 13), on the synthetic bars and the tiny preset:
+#   - outputs (issue 25): transfer into a mount point (/dev/shm), --json of a name that is not UTF-8,
+#     a frame collapsed to a point (warned, naming it);
 #   - kill -9 during each stage (the choice by error included), then --resume;
 #   - a damaged file from each stage and of the rest files (the parts' ties and rigid pieces; bytes
 #     flipped), then transfer (must refuse, naming it) and --resume (must train that stage, and
@@ -35,6 +37,35 @@ start=$(date +%s)
 train --model "$work/reference" >/dev/null 2>"$work/reference.log" || { cat "$work/reference.log"; exit 1; }
 transfer_to "$work/reference" "$work/reference_out" >/dev/null 2>&1 || exit 1
 echo "reference: tiny model trained in $(( $(date +%s) - start )) s; $(ls "$work/reference" | tr '\n' ' ')"
+
+# --- Outputs (issue 25): a folder that is a mount point, a name that is not UTF-8, a collapsed frame.
+case_name="transfer into a mount point (/dev/shm)"
+shm_out=/dev/shm/autodt-faults-$$
+mkdir -p "$shm_out"
+if ! mountpoint -q /dev/shm; then echo "SKIP  $case_name: /dev/shm is not a mount point"
+elif ! "$autodt" transfer --model "$work/reference" --input "$work/bars/source_test" --output /dev/shm >"$work/shm.log" 2>&1; then
+  fail "$case_name" "$(tail -1 "$work/shm.log")"
+elif [ "$(find /dev/shm -maxdepth 1 -name '.shm.tmp-*' | wc -l)" -ne 0 ]; then fail "$case_name" "temporaries left in /dev/shm"
+else pass "$case_name"; fi
+for f in "$work"/bars/source_test/*.obj; do rm -f "/dev/shm/$(basename "$f")"; done
+rm -rf "$shm_out"
+
+case_name="transfer --json of a file name that is not UTF-8"
+cp -r "$work/bars/source_test" "$work/latin1"
+mv "$work/latin1/000.obj" "$work/latin1/caf$(printf '\351').obj"
+if ! "$autodt" transfer --model "$work/reference" --input "$work/latin1" --output "$work/latin1_out" --json >"$work/latin1.json" 2>"$work/latin1.err"; then
+  fail "$case_name" "$(tail -1 "$work/latin1.err")"
+elif ! python3 -c 'import json, os, sys; j = json.load(open(sys.argv[1])); sys.exit(0 if os.fsencode(j["files"][-1]) == b"caf\xe9.obj" else 1)' "$work/latin1.json"; then
+  fail "$case_name" "the JSON does not give the name back: $(cat "$work/latin1.json")"
+else pass "$case_name (the name escaped as Python's surrogateescape reads it)"; fi
+
+case_name="transfer of a frame collapsed to a point"
+cp -r "$work/bars/source_test" "$work/collapsed"
+awk '/^v / { print "v 0 0 0"; next } { print }' "$work/bars/source_test/001.obj" >"$work/collapsed/001.obj"
+if ! "$autodt" transfer --model "$work/reference" --input "$work/collapsed" --output "$work/collapsed_out" >/dev/null 2>"$work/collapsed.err"; then
+  fail "$case_name" "$(tail -1 "$work/collapsed.err")"
+elif ! grep -q "warning: .*001.obj is collapsed to a point" "$work/collapsed.err"; then fail "$case_name" "no warning naming it: $(cat "$work/collapsed.err")"
+else pass "$case_name (warned: $(cat "$work/collapsed.err"))"; fi
 
 # --- kill -9 in each stage.
 for stage in prepare vae_source vae_target simnet cyclegan choice; do

@@ -1,3 +1,5 @@
+#include <algorithm>
+
 #include <pybind11/stl.h>
 #include <climits>
 #include <cmath>
@@ -61,9 +63,11 @@ py::dict options_to_dict(const TrainOptions& o) {
   return d;
 }
 
-// A whole number from Python (an int, or a float without a fraction); throws UsageError naming `what`.
+// A whole number from Python (an int, or a float without a fraction; not a bool, not a string);
+// throws UsageError naming `what`.
 long long whole_number(const py::handle& v, const std::string& what, long long min, long long max) {
-  if (!py::isinstance<py::int_>(v) && !(py::isinstance<py::float_>(v) && v.cast<double>() == std::floor(v.cast<double>()))) {
+  if (py::isinstance<py::bool_>(v) ||
+      (!py::isinstance<py::int_>(v) && !(py::isinstance<py::float_>(v) && v.cast<double>() == std::floor(v.cast<double>())))) {
     throw UsageError(what + " must be an integer, got " + std::string(py::str(py::repr(v))));
   }
   const double x = v.cast<double>();
@@ -106,13 +110,22 @@ TrainOptions options_from_dict(const py::dict& d, const ShapeSet* source, const 
       } catch (const py::cast_error&) {
         throw UsageError("the option 'semantic_pairs' must be a list of (source file, target file) pairs");
       }
-    } else if (py::isinstance<py::str>(value)) {
-      apply_override(o.config, key + "=" + value.cast<std::string>());
-    } else if (py::isinstance<py::bool_>(value) || py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value)) {
-      set_parameter(o.config, key, value.cast<double>());
     } else {
+      // Typed as the table says, as seed and threads are: a bool only for a flag, a string only
+      // for "auto" (latent="32" was read as a number while seed="1" was refused).
       parameter_value(o.config, key);  // an unknown key is named as such first
-      throw UsageError("hyperparameter '" + key + "' must be a number or \"auto\", got " + std::string(py::str(py::repr(value))));
+      const auto& table = parameters();
+      const Parameter& p = *std::find_if(table.begin(), table.end(), [&](const Parameter& q) { return q.key == key; });
+      const bool is_bool = py::isinstance<py::bool_>(value);
+      const bool is_number = !is_bool && (py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value));
+      if (p.type == ParameterType::real_or_auto && py::isinstance<py::str>(value) && value.cast<std::string>() == "auto") {
+        apply_override(o.config, key + "=auto");
+      } else if (is_number || (is_bool && p.type == ParameterType::flag)) {
+        set_parameter(o.config, key, value.cast<double>());
+      } else {
+        throw UsageError("hyperparameter '" + key + "' must be " + allowed_values(p) + ", got " +
+                         std::string(py::str(py::repr(value))));
+      }
     }
   }
   return o;

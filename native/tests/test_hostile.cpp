@@ -140,6 +140,11 @@ TEST(HostileMesh, UnreadableValuesAreNamedNotReadAsZeroOrGarbage) {
               "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
               "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n");
   expect_read_error(tmp / "nan.ply", "non-finite");
+  // "4 vertex lines but 3 could be read" before: OpenMesh reads floats and dropped the vertex.
+  write_bytes(tmp / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1e39 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n");
+  expect_read_error(tmp / "range.obj", "line 3: vertex 3: '1e39' is out of float range");
+  write_bytes(tmp / "nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
+  expect_read_error(tmp / "nan.obj", "line 2: vertex 2: 'nan' is not finite");
   write_bytes(tmp / "index.off", "OFF\n3 1 0\n" + kTriangleVertices + "3 0 1 7\n");
   expect_read_error(tmp / "index.off", "refers to vertex '7'");
   // OpenMesh's OFF reader skips no comments: after "OFF 0#2" it read a face of 2^31 corners and
@@ -197,6 +202,34 @@ TEST(HostileShapeSet, DanglingLinksAndFoldersNamedLikeMeshesAreErrors) {
   EXPECT_NE(e.find("3.obj"), std::string::npos) << e;
   fs::remove(tmp / "set" / "3.obj");
   EXPECT_EQ(load_shape_set(tmp / "set").size(), 2);
+}
+
+// An exporter may list the same triangles in another order, each from another corner: the same
+// surface over the same vertices, refused before as "needs the same faces". A flipped triangle is
+// another surface and still refused, naming it.
+TEST(HostileShapeSet, TheSameTrianglesInAnotherOrderAreOneConnectivity) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  const Mesh m = test::icosphere(1);
+  Mesh reordered = m;
+  reordered.V.col(0) *= 1.2;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const Eigen::Index g = m.F.rows() - 1 - f;
+    reordered.F.row(f) << m.F(g, 1), m.F(g, 2), m.F(g, 0);
+  }
+  test::write_fixture(tmp / "set" / "0.obj", m);
+  test::write_fixture(tmp / "set" / "1.obj", reordered);
+  const ShapeSet set = load_shape_set(tmp / "set");
+  EXPECT_EQ(set.size(), 2);
+  EXPECT_TRUE(set.F == m.F);
+  EXPECT_TRUE(same_triangles(reordered.F, m.F));
+  Mesh flipped = reordered;
+  std::swap(flipped.F(4, 1), flipped.F(4, 2));
+  EXPECT_FALSE(same_triangles(flipped.F, m.F));
+  test::write_fixture(tmp / "set" / "1.obj", flipped);
+  const std::string e = error_of([&] { load_shape_set(tmp / "set"); });
+  EXPECT_NE(e.find("1.obj: triangle 1 is"), std::string::npos) << e;
+  EXPECT_NE(e.find("needs the same faces (in any order)"), std::string::npos) << e;
 }
 
 TEST(HostileAcap, DegenerateRestShapesAreRefusedWithAClearMessage) {

@@ -99,13 +99,17 @@ def check_against_model(info, source=None, target_vertices=None, target_name=Non
 
 def parse_overrides(text):
     """{key: value} of "KEY=VALUE KEY=VALUE" (spaces or commas between): a value that reads as a number
-    is a float, any other (such as "auto") stays text; InputError on bad syntax. Whether a key exists
-    and its value is allowed is for the configuration to say (autodt.resolve_options)."""
+    is a float, true / false a bool, any other (such as "auto") stays text; InputError on bad syntax.
+    Whether a key exists and its value is allowed is for the configuration to say
+    (autodt.resolve_options, which takes text only for "auto")."""
     out = {}
     for item in text.replace(",", " ").split():
         key, eq, value = item.partition("=")
         if not eq or not key or not value:
             raise InputError(f"hyperparameters: expected KEY=VALUE, got '{item}'")
+        if value in ("true", "false"):
+            out[key] = value == "true"
+            continue
         try:
             out[key] = float(value)
         except ValueError:

@@ -26,7 +26,7 @@ int run_autoencode(const Args& args) {
   const ShapeSet set = load_shape_set(input, ShapeSetOptions{1});
   const MatrixX3i& faces = side == ModelSide::target ? model.target_faces() : model.source_faces();
   const auto rest_vertices = side == ModelSide::target ? model.target_rest().rows() : model.source_rest().rows();
-  if (set.vertex_count() != rest_vertices || set.F != faces) {
+  if (set.vertex_count() != rest_vertices || !same_triangles(set.F, faces)) {
     throw Error("input " + input + " has " + std::to_string(set.vertex_count()) + " vertices" +
                 (set.vertex_count() == rest_vertices ? " but another face list" : "") + ": not the model's " + side_name +
                 " mesh (" + std::to_string(rest_vertices) + " vertices; --side picks the character)");

@@ -1,8 +1,11 @@
 // autodt transfer: applies a trained model to source-topology shapes, writing target-topology OBJs.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
+#include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
 #include "autodt/core/error.h"
@@ -17,6 +20,22 @@ namespace fs = std::filesystem;
 
 namespace autodt::cli {
 namespace {
+
+// A frame whose vertices all lie on a point or a line (a broken export) has no surface to carry
+// over; it transfers, but the result is no pose of the target: one warning line names it.
+void warn_of_collapsed_shapes(const ShapeSet& set, const MatrixX3d& rest) {
+  const double scale = (rest.colwise().maxCoeff() - rest.colwise().minCoeff()).norm();
+  for (int i = 0; i < set.size(); ++i) {
+    const MatrixX3d centred = set.shapes[i].rowwise() - set.shapes[i].colwise().mean();
+    const Eigen::Vector3d spread = Eigen::JacobiSVD<MatrixX3d>(centred).singularValues() /
+                                   std::sqrt(static_cast<double>(std::max<Eigen::Index>(1, centred.rows())));
+    const char* collapsed = spread(0) <= 1e-6 * scale ? "a point" : spread(1) <= 1e-6 * scale ? "a line" : nullptr;
+    if (collapsed == nullptr) continue;
+    const std::string name = i < static_cast<int>(set.paths.size()) ? set.paths[i].string() : set.names[i];
+    std::fprintf(stderr, "autodt transfer: warning: %s is collapsed to %s (its vertices span no surface); its result is no pose\n",
+                 name.c_str(), collapsed);
+  }
+}
 
 int run_transfer(const Args& args) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -50,9 +69,10 @@ int run_transfer(const Args& args) {
     throw Error("input " + where + " has " + std::to_string(set.vertex_count()) + " vertices, but the model's source mesh has " +
                 std::to_string(model.info().source_vertices) + " (wrong connectivity for this model)");
   }
-  if (set.F.rows() != model.source_faces().rows() || set.F != model.source_faces()) {
+  if (!same_triangles(set.F, model.source_faces())) {
     throw Error("input " + where + " has the source's vertex count but another face list (wrong connectivity for this model)");
   }
+  warn_of_collapsed_shapes(set, model.source_rest());
   const TransferMethod method = options.method == TransferMethod::chosen ? model.info().transfer_method : options.method;
   options.root_motion = !args.has("no-root-motion");
   options.rigid_parts = !args.has("no-rigid-parts");

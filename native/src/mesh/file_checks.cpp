@@ -53,12 +53,18 @@ std::vector<std::string> tokens(const std::string& line) {
   return out;
 }
 
-// A whole token as a finite number.
-bool finite_number(const std::string& token) {
+// Why a whole token is not a coordinate OpenMesh's readers can hold (they read floats: 1e39 was
+// dropped, and the vertex with it); empty when it is one.
+std::string coordinate_problem(const std::string& token) {
   char* end = nullptr;
   const double x = std::strtod(token.c_str(), &end);
-  return end != token.c_str() && *end == '\0' && std::isfinite(x);
+  if (end == token.c_str() || *end != '\0') return "'" + token + "' is not a number";
+  if (!std::isfinite(x)) return "'" + token + "' is not finite (NaN or infinity)";
+  if (std::fabs(x) > std::numeric_limits<float>::max()) return "'" + token + "' is out of float range (beyond 3.4e38)";
+  return "";
 }
+
+bool finite_number(const std::string& token) { return coordinate_problem(token).empty(); }
 
 // A whole token as a non-negative integer no larger than `limit`.
 bool count_at_most(const std::string& token, std::uintmax_t limit, std::uintmax_t& value) {
@@ -339,9 +345,10 @@ void check_obj(const fs::path& path, const std::string& text) {
     if (t.empty()) continue;
     if (t[0] == "v") {
       ++vertices;
-      if (t.size() < 4 || !finite_number(t[1]) || !finite_number(t[2]) || !finite_number(t[3]))
-        fail(path, at_line(lines.number()) + "vertex " + std::to_string(vertices) +
-                       " has a non-finite or unreadable coordinate (NaN or infinity)");
+      const std::string vertex = at_line(lines.number()) + "vertex " + std::to_string(vertices);
+      if (t.size() < 4) fail(path, vertex + " has fewer than 3 coordinates");
+      for (int c = 1; c <= 3; ++c)
+        if (const std::string why = coordinate_problem(t[c]); !why.empty()) fail(path, vertex + ": " + why);
     } else if (t[0] == "vt") {
       ++texcoords;
     } else if (t[0] == "vn") {

@@ -1,5 +1,7 @@
 #include "autodt/mesh/shape_set.h"
 
+#include <array>
+
 #include <algorithm>
 #include <cctype>
 
@@ -27,6 +29,9 @@ std::string describe(const ShapeSet& set, int i) {
 void check_same_connectivity(const ShapeSet& set, int i, const MatrixX3i& Fi) {
   const std::string first = describe(set, 0);
   if (set.shapes[i].rows() == set.shapes[0].rows() && Fi.rows() == set.F.rows() && Fi == set.F) return;
+  // The same triangles listed in another order (an exporter's choice): the vertices alone carry the
+  // shape, so the set keeps the first shape's list.
+  if (set.shapes[i].rows() == set.shapes[0].rows() && same_triangles(Fi, set.F)) return;
   const int parts_i = mesh_parts(Fi, static_cast<int>(set.shapes[i].rows())).maxCoeff() + 1;
   const int parts_0 = mesh_parts(set.F, static_cast<int>(set.shapes[0].rows())).maxCoeff() + 1;
   if (parts_i != parts_0)
@@ -46,7 +51,7 @@ void check_same_connectivity(const ShapeSet& set, int i, const MatrixX3i& Fi) {
                   std::to_string(Fi(f, 0) + 1) + " " + std::to_string(Fi(f, 1) + 1) + " " +
                   std::to_string(Fi(f, 2) + 1) + ") but in " + first + " it is (" +
                   std::to_string(set.F(f, 0) + 1) + " " + std::to_string(set.F(f, 1) + 1) + " " +
-                  std::to_string(set.F(f, 2) + 1) + "): every shape of a set needs the same faces");
+                  std::to_string(set.F(f, 2) + 1) + "): every shape of a set needs the same faces (in any order)");
   }
 }
 
@@ -62,6 +67,21 @@ void check_size(const ShapeSet& set, const std::string& where, const ShapeSetOpt
 }
 
 }  // namespace
+
+bool same_triangles(const MatrixX3i& a, const MatrixX3i& b) {
+  if (a.rows() != b.rows()) return false;
+  // Each triangle from its smallest corner, orientation kept; then both lists sorted.
+  const auto canonical = [](const MatrixX3i& F) {
+    std::vector<std::array<int, 3>> out(static_cast<std::size_t>(F.rows()));
+    for (Eigen::Index f = 0; f < F.rows(); ++f) {
+      const int first = F(f, 0) <= F(f, 1) && F(f, 0) <= F(f, 2) ? 0 : F(f, 1) <= F(f, 2) ? 1 : 2;
+      out[static_cast<std::size_t>(f)] = {F(f, first), F(f, (first + 1) % 3), F(f, (first + 2) % 3)};
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  return canonical(a) == canonical(b);
+}
 
 bool natural_less(const std::string& a, const std::string& b) {
   std::size_t i = 0, j = 0;

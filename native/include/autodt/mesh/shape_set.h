@@ -29,6 +29,11 @@ struct ShapeSetOptions {
   int min_shapes = 2;
 };
 
+// True when `a` and `b` list the same oriented triangles, in any order and each from any of its
+// corners ((1 2 3) is (2 3 1), not (1 3 2)): over the same vertices they describe the same surface,
+// so a set whose files list their faces differently is still one connectivity (issue 25).
+bool same_triangles(const MatrixX3i& a, const MatrixX3i& b);
+
 // True when `a` sorts before `b` in natural order: runs of digits compare as numbers, so "2.obj"
 // comes before "10.obj"; otherwise byte order.
 bool natural_less(const std::string& a, const std::string& b);
@@ -40,7 +45,8 @@ bool is_mesh_file(const std::filesystem::path& path);
 // Throws autodt::Error naming the file for: a missing path, an empty folder, an entry with a mesh
 // extension that is not a readable file (a dangling link, a folder), any error of
 // read_mesh, a vertex count or face list that differs from the first shape (saying how many parts,
-// pieces joined by faces, each is made of when those differ, else which count or which face), or
+// pieces joined by faces, each is made of when those differ, else which count or which face; faces
+// that are the same triangles in another order are the same, see same_triangles), or
 // fewer than options.min_shapes shapes.
 ShapeSet load_shape_set(const std::filesystem::path& folder_or_file,
                         const ShapeSetOptions& options = {});
