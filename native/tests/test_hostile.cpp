@@ -144,7 +144,7 @@ TEST(HostileMesh, UnreadableValuesAreNamedNotReadAsZeroOrGarbage) {
   write_bytes(tmp / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1e39 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n");
   expect_read_error(tmp / "range.obj", "line 3: vertex 3: '1e39' is out of float range");
   write_bytes(tmp / "nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
-  expect_read_error(tmp / "nan.obj", "line 2: vertex 2: 'nan' is not finite");
+  expect_read_error(tmp / "nan.obj", "line 2: vertex 2: 'nan' is non-finite");
   write_bytes(tmp / "index.off", "OFF\n3 1 0\n" + kTriangleVertices + "3 0 1 7\n");
   expect_read_error(tmp / "index.off", "refers to vertex '7'");
   // OpenMesh's OFF reader skips no comments: after "OFF 0#2" it read a face of 2^31 corners and

@@ -59,7 +59,7 @@ std::string coordinate_problem(const std::string& token) {
   char* end = nullptr;
   const double x = std::strtod(token.c_str(), &end);
   if (end == token.c_str() || *end != '\0') return "'" + token + "' is not a number";
-  if (!std::isfinite(x)) return "'" + token + "' is not finite (NaN or infinity)";
+  if (!std::isfinite(x)) return "'" + token + "' is non-finite (NaN or infinity)";
   if (std::fabs(x) > std::numeric_limits<float>::max()) return "'" + token + "' is out of float range (beyond 3.4e38)";
   return "";
 }
