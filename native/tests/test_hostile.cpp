@@ -9,14 +9,20 @@
 #include <fstream>
 #include <functional>
 
+#include <sys/mount.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include "autodt/acap/acap.h"
 #include "autodt/core/error.h"
 #include "autodt/core/threads.h"
+#include "autodt/io/json_text.h"
 #include "autodt/io/npy.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/lfd/lfd.h"
 #include "autodt/mesh/mesh_report.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/synth/synthetic.h"
 #include "test_data.h"
 
 namespace fs = std::filesystem;
@@ -134,6 +140,11 @@ TEST(HostileMesh, UnreadableValuesAreNamedNotReadAsZeroOrGarbage) {
               "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
               "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n");
   expect_read_error(tmp / "nan.ply", "non-finite");
+  // "4 vertex lines but 3 could be read" before: OpenMesh reads floats and dropped the vertex.
+  write_bytes(tmp / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1e39 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n");
+  expect_read_error(tmp / "range.obj", "line 3: vertex 3: '1e39' is out of float range");
+  write_bytes(tmp / "nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
+  expect_read_error(tmp / "nan.obj", "line 2: vertex 2: 'nan' is non-finite");
   write_bytes(tmp / "index.off", "OFF\n3 1 0\n" + kTriangleVertices + "3 0 1 7\n");
   expect_read_error(tmp / "index.off", "refers to vertex '7'");
   // OpenMesh's OFF reader skips no comments: after "OFF 0#2" it read a face of 2^31 corners and
@@ -191,6 +202,34 @@ TEST(HostileShapeSet, DanglingLinksAndFoldersNamedLikeMeshesAreErrors) {
   EXPECT_NE(e.find("3.obj"), std::string::npos) << e;
   fs::remove(tmp / "set" / "3.obj");
   EXPECT_EQ(load_shape_set(tmp / "set").size(), 2);
+}
+
+// An exporter may list the same triangles in another order, each from another corner: the same
+// surface over the same vertices, refused before as "needs the same faces". A flipped triangle is
+// another surface and still refused, naming it.
+TEST(HostileShapeSet, TheSameTrianglesInAnotherOrderAreOneConnectivity) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  const Mesh m = test::icosphere(1);
+  Mesh reordered = m;
+  reordered.V.col(0) *= 1.2;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const Eigen::Index g = m.F.rows() - 1 - f;
+    reordered.F.row(f) << m.F(g, 1), m.F(g, 2), m.F(g, 0);
+  }
+  test::write_fixture(tmp / "set" / "0.obj", m);
+  test::write_fixture(tmp / "set" / "1.obj", reordered);
+  const ShapeSet set = load_shape_set(tmp / "set");
+  EXPECT_EQ(set.size(), 2);
+  EXPECT_TRUE(set.F == m.F);
+  EXPECT_TRUE(same_triangles(reordered.F, m.F));
+  Mesh flipped = reordered;
+  std::swap(flipped.F(4, 1), flipped.F(4, 2));
+  EXPECT_FALSE(same_triangles(flipped.F, m.F));
+  test::write_fixture(tmp / "set" / "1.obj", flipped);
+  const std::string e = error_of([&] { load_shape_set(tmp / "set"); });
+  EXPECT_NE(e.find("1.obj: triangle 1 is"), std::string::npos) << e;
+  EXPECT_NE(e.find("needs the same faces (in any order)"), std::string::npos) << e;
 }
 
 TEST(HostileAcap, DegenerateRestShapesAreRefusedWithAClearMessage) {
@@ -366,6 +405,121 @@ TEST(HostileOutput, StagedFilesAppearTogetherOrNotAtAll) {
   EXPECT_EQ(read_npy(tmp / "a.npy").data.size(), 1u);
 }
 
+// A folder that is a file system of its own (a tmpfs, /dev/shm) as the output: a staging folder
+// beside it is on another file system, so its files could not be renamed in ("Invalid cross-device
+// link"), and a mount point cannot be renamed away ("Device or resource busy", generate).
+TEST(HostileOutput, OutputFoldersThatAreMountPointsAreWrittenInto) {
+  test::TempDir tmp;
+  fs::path mount_point = tmp / "mnt";
+  fs::create_directories(mount_point);
+  const bool mounted = ::mount("tmpfs", mount_point.c_str(), "tmpfs", 0, "size=16m") == 0;
+  struct Unmount {
+    bool active;
+    fs::path path;
+    ~Unmount() {
+      if (active) ::umount2(path.c_str(), MNT_DETACH);
+    }
+  } unmount{mounted, mount_point};
+  if (!mounted) {
+    // Not root: /dev/shm is a mount point on most Linux systems.
+    std::error_code ec;
+    if (!fs::is_directory("/dev/shm", ec) || ::access("/dev/shm", W_OK) != 0) GTEST_SKIP() << "no tmpfs to write into";
+    mount_point = "/dev/shm";
+  }
+  const Mesh m = test::icosphere(0);
+  const std::string a = "autodt_test_" + std::to_string(::getpid()) + "_a";
+  const std::string b = "autodt_test_" + std::to_string(::getpid()) + "_b";
+  save_shape_set(make_shape_set({m.V, m.V}, m.F, {a + ".obj", b + ".obj"}), mount_point);
+  EXPECT_TRUE(fs::is_regular_file(mount_point / (a + ".obj")));
+  EXPECT_TRUE(fs::is_regular_file(mount_point / (b + ".obj")));
+  EXPECT_EQ(temporaries_in(mount_point), 0);
+  fs::remove(mount_point / (a + ".obj"));
+  fs::remove(mount_point / (b + ".obj"));
+  if (!mounted) return;  // generate replaces the folder's contents: only on a folder of our own
+  synth::PairOptions options;
+  options.train = 2;
+  options.test = 1;
+  options.walk = 0;
+  synth::write_pair(synth::make_pair("bars", options), mount_point);
+  EXPECT_TRUE(fs::is_regular_file(mount_point / "synthetic.json"));
+  options.seed = 2;
+  options.train = 3;
+  synth::write_pair(synth::make_pair("bars", options), mount_point);
+  EXPECT_TRUE(fs::is_regular_file(mount_point / "source_train" / "002.obj"));
+  EXPECT_EQ(temporaries_in(mount_point), 0);
+}
+
+// A killed process's temporaries ("out.tmp-<pid>-0/" of a transfer killed while writing) were never
+// removed; now the next temporary made in the folder removes those whose process is gone.
+TEST(HostileOutput, TemporariesOfDeadProcessesAreRemoved) {
+  test::TempDir tmp;
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  ::waitpid(child, nullptr, 0);
+  const std::string dead = std::to_string(child), live = std::to_string(::getpid());
+  fs::create_directories(tmp / (".out.tmp-" + dead + "-0"));
+  write_bytes(tmp / (".out.tmp-" + dead + "-0") / "000.obj", "v 0 0 0\n");
+  write_bytes(tmp / ("names.txt.tmp-" + dead + "-7"), "x");
+  write_bytes(tmp / ("busy.txt.tmp-" + live + "-99999"), "x");  // this process's: still being written
+  write_bytes(tmp / ("not.tmp-" + dead), "x");                   // not a temporary's name
+  { StagedDirectory staged(tmp / "out"); }
+  EXPECT_FALSE(fs::exists(tmp / (".out.tmp-" + dead + "-0")));
+  EXPECT_FALSE(fs::exists(tmp / ("names.txt.tmp-" + dead + "-7")));
+  EXPECT_TRUE(fs::exists(tmp / ("busy.txt.tmp-" + live + "-99999")));
+  EXPECT_TRUE(fs::exists(tmp / ("not.tmp-" + dead)));
+}
+
+// SIGTERM while a command writes: the temporaries being written go with the process.
+TEST(HostileOutput, TerminationRemovesTheTemporariesBeingWritten) {
+  test::TempDir tmp;
+  const pid_t child = ::fork();
+  if (child == 0) {
+    remove_temporaries_on_termination();
+    StagedDirectory staged(tmp / "out");
+    write_file_atomically(staged.file("a.txt"), "a");
+    StagedFiles files;
+    write_file_atomically(files.add(tmp / "b.txt"), "b");
+    ::raise(SIGTERM);
+    ::_exit(3);
+  }
+  ASSERT_GT(child, 0);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
+  EXPECT_TRUE(fs::is_empty(tmp.path())) << fs::directory_iterator(tmp.path())->path();
+}
+
+// File names are bytes: one that is not UTF-8 made nlohmann's dump() throw ("invalid UTF-8 byte"),
+// after transfer had written its outputs. JSON text escapes such bytes as Python's surrogateescape
+// reads them back; the manifest, read back by a strict parser, refuses them before training.
+TEST(HostileJson, NamesThatAreNotUtf8AreEscapedOrRefused) {
+  EXPECT_TRUE(is_utf8("caf\xc3\xa9.obj"));
+  for (const std::string bad : {"caf\xe9.obj", "\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82"})
+    EXPECT_FALSE(is_utf8(bad)) << printable_name(bad);
+  EXPECT_EQ(printable_name("caf\xe9.obj"), "caf\\xE9.obj");
+  const nlohmann::json j = {{"files", {"caf\xe9.obj", "a\"b\xc3\xa9"}}, {"n", 2}, {"empty", nlohmann::json::array()}};
+  EXPECT_EQ(json_text(j), R"({"empty":[],"files":["caf\udce9.obj","a\"b)" "\xc3\xa9" R"("],"n":2})");
+  const nlohmann::json valid = {{"a", {1, 2}}, {"b", {{"c", "d"}}}, {"e", nlohmann::json::object()}};
+  EXPECT_EQ(json_text(valid), valid.dump());
+  EXPECT_EQ(json_text(valid, 2), valid.dump(2));
+
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  const Mesh m = test::icosphere(1);
+  Mesh bent = m;
+  bent.V.col(0) *= 1.2;
+  test::write_fixture(tmp / "set" / "caf\xe9.obj", m);
+  test::write_fixture(tmp / "set" / "1.obj", bent);
+  const std::string set = "'" + (tmp / "set").string() + "'";
+  const auto r = test::run_cli("train --source " + set + " --target " + set + " --preset tiny --model '" +
+                               (tmp / "model").string() + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("caf\\xE9.obj is not UTF-8"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "model"));
+}
+
 TEST(HostileLfd, OversizedDescriptorFilesAreNotReadWhole) {
   test::TempDir tmp;
   write_bytes(tmp / "big.lfd", "AUTODTLF" + std::string(1 << 20, '\x01'));
@@ -425,6 +579,42 @@ TEST(HostileCli, EveryWritingCommandFailsCleanlyOnAFullDisk) {
   const auto r = test::run_cli("features " + set + " --output '" + out + "' --quiet");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("is a folder"), std::string::npos) << r.err;
+}
+
+// --- Memory limits (ulimit -v): out of memory is one line, never an abort or a hang. Before, at
+// 1.0 GB `autodt --help` aborted (an uncaught std::bad_alloc in libtorch's start-up) and at 0.9 GB it
+// spun forever in OpenBLAS's allocation of its start-up buffers, before main.
+TEST(HostileMemory, UnderAnAddressSpaceLimitEveryRunEndsOrSaysOutOfMemory) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  const Mesh m = test::icosphere(2);
+  Mesh bent = m;
+  bent.V.col(0) *= 1.2;
+  test::write_fixture(tmp / "set" / "0.obj", m);
+  test::write_fixture(tmp / "set" / "1.obj", bent);
+  const std::string features = "features '" + (tmp / "set").string() + "' --output '" + (tmp / "f.npy").string() + "'";
+  int started = 0, refused = 0;
+  // From below what any build needs to start to above what these commands need.
+  for (const long mb : {300, 700, 900, 1000, 1100, 1300, 1600}) {
+    for (const std::string& arguments : {std::string("--help"), features}) {
+      const auto r = test::run_cli(arguments, -1, mb * 1024);
+      const std::string what = arguments.substr(0, arguments.find(' ')) + " at " + std::to_string(mb) + " MB";
+      // The loader's own refusal (a library that cannot be mapped at all, exit 127) comes before
+      // any of autodt runs.
+      if (r.exit_code == 127 && r.err.find("error while loading shared libraries") != std::string::npos) continue;
+      ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << what << ": exit " << r.exit_code << " (124: a hang)\n" << r.err;
+      if (r.exit_code == 0) {
+        ++started;
+        continue;
+      }
+      ++refused;
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << what << ": " << r.err;
+      EXPECT_NE(r.err.find("out of memory while "), std::string::npos) << what << ": " << r.err;
+      EXPECT_NE(r.err.find(" MB"), std::string::npos) << what << ": " << r.err;
+    }
+  }
+  EXPECT_GT(started, 0);
+  EXPECT_GT(refused, 0);
 }
 
 // --- The training configuration's ranges (autodt/vcgan/config.h) from the CLI: a value out of range

@@ -8,6 +8,7 @@
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/shape_set.h"
 #include "autodt/vcgan/model.h"
+#include "autodt/io/json_text.h"
 #include "command.h"
 
 namespace fs = std::filesystem;
@@ -25,7 +26,7 @@ int run_autoencode(const Args& args) {
   const ShapeSet set = load_shape_set(input, ShapeSetOptions{1});
   const MatrixX3i& faces = side == ModelSide::target ? model.target_faces() : model.source_faces();
   const auto rest_vertices = side == ModelSide::target ? model.target_rest().rows() : model.source_rest().rows();
-  if (set.vertex_count() != rest_vertices || set.F != faces) {
+  if (set.vertex_count() != rest_vertices || !same_triangles(set.F, faces)) {
     throw Error("input " + input + " has " + std::to_string(set.vertex_count()) + " vertices" +
                 (set.vertex_count() == rest_vertices ? " but another face list" : "") + ": not the model's " + side_name +
                 " mesh (" + std::to_string(rest_vertices) + " vertices; --side picks the character)");
@@ -38,10 +39,12 @@ int run_autoencode(const Args& args) {
     write_obj(staged.file(names[k]), out[k], faces);
     written.push_back(names[k]);
   }
+  // Made before anything moves into place, so that nothing can fail after.
+  const std::string report =
+      json_text({{"shapes", out.size()}, {"side", side_name}, {"output", output}, {"files", written}}) + "\n";
   staged.commit();
   if (args.has("json")) {
-    std::cout << nlohmann::json{{"shapes", out.size()}, {"side", side_name}, {"output", output}, {"files", written}}.dump()
-              << "\n";
+    std::cout << report;
   } else {
     std::printf("autoencoded %zu %s shape(s) to %s\n", out.size(), side_name.c_str(), output.c_str());
   }

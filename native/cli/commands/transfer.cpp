@@ -1,11 +1,15 @@
 // autodt transfer: applies a trained model to source-topology shapes, writing target-topology OBJs.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
+#include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
 #include "autodt/core/error.h"
+#include "autodt/io/json_text.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/part_ties.h"
 #include "autodt/mesh/shape_set.h"
@@ -16,6 +20,22 @@ namespace fs = std::filesystem;
 
 namespace autodt::cli {
 namespace {
+
+// A frame whose vertices all lie on a point or a line (a broken export) has no surface to carry
+// over; it transfers, but the result is no pose of the target: one warning line names it.
+void warn_of_collapsed_shapes(const ShapeSet& set, const MatrixX3d& rest) {
+  const double scale = (rest.colwise().maxCoeff() - rest.colwise().minCoeff()).norm();
+  for (int i = 0; i < set.size(); ++i) {
+    const MatrixX3d centred = set.shapes[i].rowwise() - set.shapes[i].colwise().mean();
+    const Eigen::Vector3d spread = Eigen::JacobiSVD<MatrixX3d>(centred).singularValues() /
+                                   std::sqrt(static_cast<double>(std::max<Eigen::Index>(1, centred.rows())));
+    const char* collapsed = spread(0) <= 1e-6 * scale ? "a point" : spread(1) <= 1e-6 * scale ? "a line" : nullptr;
+    if (collapsed == nullptr) continue;
+    const std::string name = i < static_cast<int>(set.paths.size()) ? set.paths[i].string() : set.names[i];
+    std::fprintf(stderr, "autodt transfer: warning: %s is collapsed to %s (its vertices span no surface); its result is no pose\n",
+                 name.c_str(), collapsed);
+  }
+}
 
 int run_transfer(const Args& args) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -49,9 +69,10 @@ int run_transfer(const Args& args) {
     throw Error("input " + where + " has " + std::to_string(set.vertex_count()) + " vertices, but the model's source mesh has " +
                 std::to_string(model.info().source_vertices) + " (wrong connectivity for this model)");
   }
-  if (set.F.rows() != model.source_faces().rows() || set.F != model.source_faces()) {
+  if (!same_triangles(set.F, model.source_faces())) {
     throw Error("input " + where + " has the source's vertex count but another face list (wrong connectivity for this model)");
   }
+  warn_of_collapsed_shapes(set, model.source_rest());
   const TransferMethod method = options.method == TransferMethod::chosen ? model.info().transfer_method : options.method;
   options.root_motion = !args.has("no-root-motion");
   options.rigid_parts = !args.has("no-rigid-parts");
@@ -66,21 +87,25 @@ int run_transfer(const Args& args) {
     write_obj(staged.file(names[k]), out[k], model.target_faces());
     written.push_back(names[k]);
   }
-  staged.commit();
-  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double ms_per_frame = 1000.0 * transfer_s / static_cast<double>(out.size());
+  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // The report is made before anything moves into place, so that nothing can fail after.
+  std::string report;
   if (args.has("json")) {
-    nlohmann::json j = {{"frames", out.size()},       {"output", args.required("output")}, {"files", written},
-                        {"ms_per_frame", ms_per_frame}, {"seconds", total_s}, {"method", transfer_method_name(method)}};
-    std::cout << j.dump() << "\n";
+    const nlohmann::json j = {{"frames", out.size()},       {"output", args.required("output")}, {"files", written},
+                              {"ms_per_frame", ms_per_frame}, {"seconds", total_s}, {"method", transfer_method_name(method)}};
+    report = json_text(j) + "\n";
   } else {
     const char* how = method == TransferMethod::direct ? "directly"
                       : method == TransferMethod::retrieval ? "by retrieval"
                       : method == TransferMethod::examples  ? "directly, corrected by the examples"
                                                             : "through the networks";
-    std::printf("transferred %zu shape(s) to %s %s (%.1f ms per shape, %.2f s in all)\n", out.size(),
-                args.required("output").c_str(), how, ms_per_frame, total_s);
+    char line[160];
+    std::snprintf(line, sizeof line, " %s (%.1f ms per shape, %.2f s in all)\n", how, ms_per_frame, total_s);
+    report = "transferred " + std::to_string(out.size()) + " shape(s) to " + args.required("output") + line;
   }
+  staged.commit();
+  std::cout << report;
   return 0;
 }
 

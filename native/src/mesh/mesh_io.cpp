@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "autodt/core/error.h"
+#include "autodt/io/file_bytes.h"
+#include "autodt/core/memory.h"
 #include "autodt/io/staged_output.h"
 #include "autodt/mesh/mesh.h"
 #include "file_checks.h"
@@ -107,7 +109,9 @@ private:
 
 }  // namespace
 
-Mesh read_mesh(const fs::path& path) {
+namespace {
+
+Mesh read_mesh_unguarded(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error("cannot read " + path.string() + ": no such file");
   if (fs::is_directory(path, ec)) throw Error("cannot read " + path.string() + ": it is a folder, not a mesh file");
@@ -115,13 +119,7 @@ Mesh read_mesh(const fs::path& path) {
   if (fs::file_size(path, ec) == 0) throw Error("cannot read " + path.string() + ": the file is empty");
 
   std::string text;
-  {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream buffer;
-    buffer << in.rdbuf();
-    if (!in) throw Error("cannot read " + path.string() + ": read failed");
-    text = buffer.str();
-  }
+  if (!read_file_bytes(path, text)) throw Error("cannot read " + path.string() + ": read failed");
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext == ".off") mesh_detail::check_off(path, text);
@@ -142,7 +140,16 @@ Mesh read_mesh(const fs::path& path) {
                 std::to_string(text.size()) + " bytes can hold (truncated or damaged)");
   }
   if (!ok) throw Error("cannot read " + path.string() + ": not a valid OBJ, OFF, PLY or STL mesh");
-  if (ext == ".obj") mesh_detail::check_obj_counts(path, text, importer.points.size(), importer.polygons.size());
+  if (ext == ".obj") {
+    try {
+      mesh_detail::check_obj_counts(path, text, importer.points.size(), importer.polygons.size());
+    } catch (const Error&) {
+      // OpenMesh's reader stops early, silently, when its stream cannot grow a line: short of
+      // memory (room for less than a few copies of the file), the counts differ for that reason.
+      if (!address_space_allows(4 * text.size())) throw OutOfMemory(4 * text.size(), "reading " + path.string());
+      throw;
+    }
+  }
   if (importer.points.empty()) throw Error("cannot read " + path.string() + ": the mesh has no vertices");
   if (importer.polygons.empty()) throw Error("cannot read " + path.string() + ": the mesh has no faces");
 
@@ -180,6 +187,17 @@ Mesh read_mesh(const fs::path& path) {
       mesh.F.row(row++) << polygon[0], polygon[k], polygon[k + 1];
   }
   return mesh;
+}
+
+}  // namespace
+
+Mesh read_mesh(const fs::path& path) {
+  try {
+    return read_mesh_unguarded(path);
+  } catch (const std::bad_alloc&) {
+    std::error_code ec;
+    throw OutOfMemory(static_cast<std::size_t>(fs::file_size(path, ec)), "reading " + path.string());
+  }
 }
 
 void write_obj(const fs::path& path, const MatrixX3d& V, const MatrixX3i& F) {

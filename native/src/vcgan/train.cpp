@@ -105,6 +105,8 @@ public:
       throw UsageError("model folder " + dir.string() +
                        " already holds a model: pass --resume to continue it, or choose another folder");
     }
+    // What a killed run left in a new folder (its staging folder) does not make the folder used.
+    if (!exists) remove_dead_temporaries(dir);
     if (!exists && fs::exists(dir) && !fs::is_empty(dir)) {
       throw UsageError("model folder " + dir.string() + " is not empty and holds no autodt model");
     }
@@ -753,6 +755,8 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   const StageContext ctx{options.seed, resolve_thread_count(options.threads), progress, cancel};
   torch::set_num_threads(ctx.threads);
   const auto pairs = semantic_indices(source, target, options.semantic_pairs);
+  check_manifest_names(source.names, source.paths);
+  check_manifest_names(target.names, target.paths);
   ModelFolder::check_usable(model_dir, resume);
 
   StageReporter prep("prepare", progress, cancel);
