@@ -142,11 +142,7 @@ def check_outputs(args, output):
     file, --export a file or holding files where its subfolders go, the two the same."""
     if os.path.isdir(output):
         raise Usage(f"--output {args.output} is a folder: name the .blend file to write")
-    parent = os.path.dirname(output)
-    while not os.path.exists(parent):
-        parent = os.path.dirname(parent)
-    if not os.path.isdir(parent):
-        raise Usage(f"--output {args.output}: {parent} is a file, not a folder")
+    parent = existing_folder_above(output, f"--output {args.output}")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise Usage(f"--output {args.output}: cannot write into {parent}")
     if not getattr(args, "export", None):
@@ -157,11 +153,18 @@ def check_outputs(args, output):
     for path in (export, os.path.join(export, "source"), os.path.join(export, "result")):
         if os.path.exists(path) and not os.path.isdir(path):
             raise Usage(f"--export {args.export}: {path} is a file, not a folder")
-    parent = os.path.dirname(export)
+    existing_folder_above(export, f"--export {args.export}")
+
+
+def existing_folder_above(path, option):
+    """The nearest existing folder above path (where writing it creates the rest); a file there is a
+    usage error naming the option."""
+    parent = os.path.dirname(path)
     while not os.path.exists(parent):
         parent = os.path.dirname(parent)
     if not os.path.isdir(parent):
-        raise Usage(f"--export {args.export}: {parent} is a file, not a folder")
+        raise Usage(f"{option}: {parent} is a file, not a folder")
+    return parent
 
 
 def enable_addon():
