@@ -10,6 +10,7 @@
 #include <iostream>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "autodt/core/error.h"
@@ -34,12 +35,12 @@ bool address_space_limited() {
 constexpr std::size_t kMB = std::size_t{1} << 20;
 constexpr std::size_t kRoomToStart = 192 * kMB;
 
-// True when `envp` sets `name`.
-bool environment_has(char** envp, const char* name) {
-  const std::size_t length = std::strlen(name);
-  for (char** entry = envp; *entry != nullptr; ++entry)
-    if (std::strncmp(*entry, name, length) == 0 && (*entry)[length] == '=') return true;
-  return false;
+// The entry of `envp` that sets the variable `entry` names ("NAME=value"), or nullptr.
+char** environment_entry(char** envp, std::string_view entry) {
+  const std::string_view name = entry.substr(0, entry.find('='));
+  for (char** e = envp; *e != nullptr; ++e)
+    if (std::strncmp(*e, name.data(), name.size()) == 0 && (*e)[name.size()] == '=') return e;
+  return nullptr;
 }
 
 // Runs before the libraries' initialisers (the executable's .preinit_array): libgomp and OpenBLAS
@@ -70,24 +71,31 @@ void prepare_environment(int, char** argv, char** envp) {
   // Waiting OpenMP threads spin by default, taking the cores from the threads doing the work whenever
   // the machine is shared (a CycleGAN iteration at load 6: 5.2 s spinning, 2.1 s passive).
   // OpenBLAS's OpenMP build sizes its start-up buffers by OMP_NUM_THREADS; the commands set their
-  // OpenMP thread count themselves (--threads), so only OpenBLAS keeps one. What the user set is kept.
+  // OpenMP thread count themselves (--threads), so only OpenBLAS keeps one. The wait policy the user
+  // set is kept; under a limit the thread counts are 1 whatever was set (OMP_NUM_THREADS=2, as the
+  // test command exports, hung at 0.9 GB).
   static char wait_policy[] = "OMP_WAIT_POLICY=passive";
   static char blas_threads[] = "OPENBLAS_NUM_THREADS=1";
   static char omp_threads[] = "OMP_NUM_THREADS=1";
-  char* wanted[] = {wait_policy, limited ? blas_threads : nullptr, limited ? omp_threads : nullptr};
+  const std::pair<char*, bool> wanted[] = {{wait_policy, false}, {blas_threads, true}, {omp_threads, true}};
   std::size_t count = 0;
   while (envp[count] != nullptr) ++count;
   char** environment = static_cast<char**>(std::calloc(count + 4, sizeof(char*)));
   if (environment == nullptr) return;
   std::memcpy(environment, envp, count * sizeof(char*));
-  std::size_t added = 0;
-  for (char* entry : wanted) {
-    if (entry == nullptr) continue;
-    const std::string_view text(entry);
-    const std::string name(text.substr(0, text.find('=')));
-    if (!environment_has(envp, name.c_str())) environment[count + added++] = entry;
+  bool changed = false;
+  for (const auto& [entry, only_limited] : wanted) {
+    if (only_limited && !limited) continue;
+    char** existing = environment_entry(environment, entry);
+    if (existing == nullptr) {
+      environment[count++] = entry;
+      changed = true;
+    } else if (only_limited && std::strcmp(*existing, entry) != 0) {
+      *existing = entry;
+      changed = true;
+    }
   }
-  if (added > 0) execve("/proc/self/exe", argv, environment);
+  if (changed) execve("/proc/self/exe", argv, environment);
   std::free(environment);
 }
 

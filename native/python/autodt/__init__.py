@@ -17,11 +17,12 @@ import os as _os
 import resource as _resource
 
 # Under an address-space limit (ulimit -v), OpenBLAS (OpenMP build) maps a 128 MB buffer per thread
-# when it loads and retries forever when a map fails: it gets one thread, set before the native
-# module loads it (an OpenBLAS that NumPy loaded earlier keeps its own setting).
+# when it loads and retries forever when a map fails: it gets one thread whatever was set (it sizes
+# its buffers by OMP_NUM_THREADS too), set before the native module loads it (an OpenBLAS that NumPy
+# loaded earlier keeps its own setting). The calls still take their own thread counts.
 if _resource.getrlimit(_resource.RLIMIT_AS)[0] != _resource.RLIM_INFINITY:
-    _os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    _os.environ.setdefault("OMP_NUM_THREADS", "1")
+    _os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    _os.environ["OMP_NUM_THREADS"] = "1"
 
 from ._autodt import *  # noqa: F401,F403,E402  (the native API)
 from ._autodt import CancelToken, Cancelled, Error, ShapeSet, UsageError  # noqa: F401,E402
