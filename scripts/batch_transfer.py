@@ -111,7 +111,7 @@ def parse(argv):
     check_output(args.output)
     if args.source == args.target:
         raise Usage(f"--source and --target are both '{args.source}': choose two different characters")
-    check_outputs(args, output)
+    check_outputs(args, os.path.abspath(args.output))
     return args
 
 
