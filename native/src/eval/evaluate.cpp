@@ -79,8 +79,7 @@ std::vector<std::vector<int>> part_neighbours(const MatrixX3d& V, const Eigen::V
 }
 
 ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, const std::string& name,
-                       const Eigen::VectorXi* parts, const std::vector<std::vector<int>>* neighbours,
-                       std::vector<double>* neighbour_error) {
+                       const Eigen::VectorXi* parts, const std::vector<std::vector<int>>* neighbours) {
   const std::string what = name.empty() ? std::string("prediction") : "prediction " + name;
   if (prediction.rows() != truth.rows())
     throw Error(what + " has " + std::to_string(prediction.rows()) + " vertices, its truth has " +
@@ -100,12 +99,11 @@ ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, cons
       count[(*parts)(v)] += 1;
     }
     for (std::size_t k = 0; k < sum.size(); ++k) e.part_error_rigid.push_back(sum[k] / count[k]);
-    if (neighbours && neighbour_error) {
-      neighbour_error->assign(neighbours->size(), 0.0);
-      for (std::size_t k = 0; k < neighbours->size(); ++k) {
+    if (neighbours) {
+      for (const std::vector<int>& near : *neighbours) {
         double total = 0;
-        for (const int v : (*neighbours)[k]) total += (aligned.row(v) - t.row(v)).norm();
-        (*neighbour_error)[k] = (*neighbours)[k].empty() ? 0.0 : total / static_cast<double>((*neighbours)[k].size());
+        for (const int v : near) total += (aligned.row(v) - t.row(v)).norm();
+        e.part_neighbour_error_rigid.push_back(near.empty() ? 0.0 : total / static_cast<double>(near.size()));
       }
     }
   }
@@ -135,17 +133,17 @@ Evaluation evaluate_folders(const fs::path& prediction_folder, const fs::path& t
       throw Error("prediction " + pred.at(stem).string() + " has " + std::to_string(p.V.rows()) + " vertices, truth " +
                   truth.at(stem).string() + " has " + std::to_string(t.V.rows()));
     const Eigen::VectorXi parts = mesh_parts(t.F, static_cast<int>(t.V.rows()));
-    if (stem == names.front()) neighbours = part_neighbours(t.V * unit_cube_scale(t.V), parts, kPartNeighbours);
-    std::vector<double> neighbour_error;
-    ShapeError e = shape_error(p.V, t.V, truth.at(stem).filename().string(), &parts, &neighbours, &neighbour_error);
+    if (stem == names.front()) neighbours = part_neighbours(t.V, parts, kPartNeighbours);
+    ShapeError e = shape_error(p.V, t.V, truth.at(stem).filename().string(), &parts, &neighbours);
     out.mean_error += e.error;
     out.mean_error_rigid += e.error_rigid;
     if (out.part_mean_error_rigid.empty()) out.part_mean_error_rigid.assign(e.part_error_rigid.size(), 0.0);
     if (e.part_error_rigid.size() != out.part_mean_error_rigid.size())
       throw Error("truth " + truth.at(stem).string() + " has another part structure than the truth before it");
     for (std::size_t k = 0; k < e.part_error_rigid.size(); ++k) out.part_mean_error_rigid[k] += e.part_error_rigid[k];
-    if (out.part_neighbour_error_rigid.empty()) out.part_neighbour_error_rigid.assign(neighbour_error.size(), 0.0);
-    for (std::size_t k = 0; k < neighbour_error.size(); ++k) out.part_neighbour_error_rigid[k] += neighbour_error[k];
+    if (out.part_neighbour_error_rigid.empty()) out.part_neighbour_error_rigid.assign(e.part_neighbour_error_rigid.size(), 0.0);
+    for (std::size_t k = 0; k < e.part_neighbour_error_rigid.size(); ++k)
+      out.part_neighbour_error_rigid[k] += e.part_neighbour_error_rigid[k];
     out.per_shape.push_back(std::move(e));
   }
   out.mean_error /= static_cast<double>(names.size());

@@ -45,11 +45,12 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   p.rest = proxy_shape(p.proxy, p.full_rest);
   p.F = p.proxy.F;
   const std::vector<MatrixX3d> proxy_shapes = p.proxy.is_identity() ? std::vector<MatrixX3d>{} : proxy_shape_set(p.proxy, set).shapes;
+  const std::vector<MatrixX3d>& shapes = p.proxy.is_identity() ? set.shapes : proxy_shapes;  // on the mesh trained on
   if (p.proxy.is_identity()) {
     p.ties = p.full_ties.edges;
   } else {
     PartTies proxy_ties = part_ties(p.rest, p.F, {}, rest_what + " (its proxy)");
-    keep_steady_ties(proxy_ties, p.rest, proxy_shapes, parts.tie_stretch, "the " + role + " set's proxy");
+    keep_steady_ties(proxy_ties, p.rest, shapes, parts.tie_stretch, "the " + role + " set's proxy");
     p.ties = std::move(proxy_ties.edges);
   }
   p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.F, p.proxy.vertex_count(), p.ties));
@@ -67,7 +68,7 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   AcapOptions acap;
   acap.ties = p.ties;
   const AcapExtractor extractor(p.rest, p.F, acap);
-  p.features = extractor.features(p.proxy.is_identity() ? set.shapes : proxy_shapes, threads);
+  p.features = extractor.features(shapes, threads);
   fit_scaling(p.features, p.record);
 
   return p;

@@ -20,6 +20,9 @@ struct ShapeError {
   // of its vertices after the whole's rigid motion (a part drifting from the others shows here);
   // empty for one part.
   std::vector<double> part_error_rigid;
+  // With the parts' neighbours given (part_neighbours): per part, the same mean distance over its
+  // neighbours' vertices (empty otherwise).
+  std::vector<double> part_neighbour_error_rigid;
 };
 
 struct Evaluation {
@@ -53,11 +56,9 @@ std::vector<std::vector<int>> part_neighbours(const MatrixX3d& V, const Eigen::V
 
 // Errors of one prediction (#V by 3) against its truth (#V by 3, same vertex order); with `parts`
 // (#V part labels 0..count-1, count > 1) also each part's, and with `neighbours` (part_neighbours of
-// those parts) each part's neighbours' mean error into *neighbour_error. Throws autodt::Error when the
-// vertex counts differ.
+// those parts) each part's neighbours'. Throws autodt::Error when the vertex counts differ.
 ShapeError shape_error(const MatrixX3d& prediction, const MatrixX3d& truth, const std::string& name = {},
-                       const Eigen::VectorXi* parts = nullptr, const std::vector<std::vector<int>>* neighbours = nullptr,
-                       std::vector<double>* neighbour_error = nullptr);
+                       const Eigen::VectorXi* parts = nullptr, const std::vector<std::vector<int>>* neighbours = nullptr);
 
 // Scores every mesh of `truth_folder` against the prediction of the same file name (without the
 // extension, so 001.ply is compared with 001.obj) in `prediction_folder`. Throws autodt::Error naming
