@@ -1,23 +1,28 @@
 #!/usr/bin/env bash
 # Characters of several parts (issue 22): direct transfer through a trained model, scored against the
-# truth, as each set's ties between parts are chosen. One row per pair and parts.tie_stretch value:
-#   pair | tie_stretch | ties kept (source, target) | rigid mean error | worst part / whole | parts above 2x |
-#   worst drift | parts drifting above 2x
+# truth, as each set's ties between parts are chosen and its parts grouped. One row per pair,
+# parts.tie_stretch and parts.group_bend value:
+#   pair | tie_stretch | group_bend | ties kept (source, target) | rigid mean error | worst part / whole |
+#   parts above 2x | worst drift | parts drifting above 2x
 # (drift: a part's error over its neighbours', the nearest vertices of other parts: autodt evaluate)
 # (parts.tie_stretch: a tie whose length changes in the examples by more than this share of the rest's
-# bounding-box diagonal is left out; 0 keeps every tie of the rest, as before). Direct transfer owes
+# bounding-box diagonal is left out; 0 keeps every tie of the rest, as before; parts.group_bend: tied
+# parts that move as one rigid body in the examples are one group, which the surface map pairs with
+# a group of the other character; 0: each part alone). Direct transfer owes
 # nothing to the networks, so the network stages are cut to one iteration each: a row costs the
 # minutes of preparing the sets (ACAP features, proxies, the surface map, the pose correspondence).
 #   bash scripts/bench-parts.sh [PAIR...]   PAIR: xbot-ybot, ybot-xbot (the rigged robots, made by
 #                                           scripts/make_robot_pair.py into build/data/robots; needs
 #                                           ../shared/data/rigged and Blender), parts (autodt generate
 #                                           parts, seed 1); default all three
-# Environment: STRETCH (the values, default "0 0.02 0.01 0.005"), THREADS (all cores), SEED (1),
+# Environment: STRETCH (the values, default "0 0.02 0.01 0.005"), GROUP_BEND (the values, default
+# "0.005"), THREADS (all cores), SEED (1),
 # AUTODT_BUILD_DIR, KEEP=1 keeps the work folder.
 set -euo pipefail
 source "$(dirname "$0")/bench-env.sh"
 seed=${SEED:-1}
 read -r -a stretches <<<"${STRETCH:-0 0.02 0.01 0.005}"
+read -r -a group_bends <<<"${GROUP_BEND:-0.005}"
 work=$(mktemp -d "${TMPDIR:-/tmp}/autodt-bench-parts.XXXXXX")
 [ -n "${KEEP:-}" ] || trap 'rm -rf "$work"' EXIT
 [ -x "$bin" ] || bash "$root/scripts/build.sh" >/dev/null
@@ -31,34 +36,34 @@ robots() {  # makes build/data/robots (kept while up to date)
 }
 
 row() {  # row PAIR SOURCE TARGET INPUT TRUTH
-  local pair=$1 src=$2 tgt=$3 input=$4 truth=$5 s model out
-  for s in "${stretches[@]}"; do
-    model="$work/$pair-$s" out="$work/$pair-$s.out"
+  local pair=$1 src=$2 tgt=$3 input=$4 truth=$5 s g model out
+  for s in "${stretches[@]}"; do for g in "${group_bends[@]}"; do
+    model="$work/$pair-$s-$g" out="$work/$pair-$s-$g.out"
     "$bin" train --source "$src" --target "$tgt" --model "$model" --preset "$preset" --threads "$threads" --seed "$seed" \
-      "${cut[@]}" --set "parts.tie_stretch=$s" --json >"$model.jsonl"
+      "${cut[@]}" --set "parts.tie_stretch=$s" --set "parts.group_bend=$g" --json >"$model.jsonl"
     "$bin" transfer --model "$model" --input "$input" --output "$out" --method direct --threads "$threads" >/dev/null
     "$bin" evaluate --pred "$out" --truth "$truth" --json >"$out.json"
-    python3 - "$pair" "$s" "$model/manifest.json" "$out.json" <<'PY'
+    python3 - "$pair" "$s" "$g" "$model/manifest.json" "$out.json" <<'PY'
 import json, sys
-pair, s, manifest, scores = sys.argv[1:]
+pair, s, g, manifest, scores = sys.argv[1:]
 m = json.load(open(manifest)); e = json.load(open(scores))
 whole = e["mean_error_rigid"]; parts = e.get("part_mean_error_rigid") or [whole]
 worst = max(parts) / whole
 above = sum(p > 2 * whole for p in parts)
 near = e.get("part_neighbour_error_rigid") or [whole]
 drift = [p / n if n > 0 else 1.0 for p, n in zip(parts, near)]
-print(f"| {pair} | {s} | {m['source']['ties']}, {m['target']['ties']} | {whole:.5f} | {worst:.2f}x | {above} of {len(parts)} "
+print(f"| {pair} | {s} | {g} | {m['source']['ties']}, {m['target']['ties']} | {whole:.5f} | {worst:.2f}x | {above} of {len(parts)} "
       f"| {max(drift):.2f} | {sum(d > 2 for d in drift)} |", flush=True)
 PY
     rm -rf "$model" "$out"
-  done
+  done; done
 }
 
 pairs=("$@")
 [ ${#pairs[@]} -eq 0 ] && pairs=(xbot-ybot ybot-xbot parts)
 echo "load: $(uptime | sed 's/.*load average: //'), preset $preset (network stages cut), threads $threads, seed $seed"
-echo "| pair | tie_stretch | ties (source, target) | rigid mean error | worst part / whole | parts above 2x | worst drift | drifting above 2x |"
-echo "|---|---|---|---|---|---|---|---|"
+echo "| pair | tie_stretch | group_bend | ties (source, target) | rigid mean error | worst part / whole | parts above 2x | worst drift | drifting above 2x |"
+echo "|---|---|---|---|---|---|---|---|---|"
 made_robots=
 for pair in "${pairs[@]}"; do
   case "$pair" in

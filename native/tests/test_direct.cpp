@@ -116,6 +116,36 @@ TEST(SurfaceMap, PartsGoWithParts) {
   for (Eigen::Index v = 0; v < map.size(); ++v) EXPECT_EQ(v < from_bar, map(v) < onto_bar) << v;
 }
 
+// Two meshes alike, three bars in a row, whose middle piece moves with the first bar in one set's
+// examples and with the last in the other's (one joint's pieces rigged otherwise): given the rigid
+// groups, the middle piece of the first goes onto the second's first bar, whose motion it shares;
+// without them, part onto part.
+TEST(SurfaceMap, RigidGroupsGoWithRigidGroups) {
+  const Mesh bar = test::capped_bar(12, 10, 1.0, 0.2), joint = test::capped_bar(12, 3, 0.2, 0.2);
+  Mesh m;
+  const auto nb = static_cast<int>(bar.V.rows()), nj = static_cast<int>(joint.V.rows());
+  m.V.resize(2 * nb + nj, 3);
+  m.V << bar.V, joint.V.rowwise() + Eigen::RowVector3d(1.02, 0, 0), bar.V.rowwise() + Eigen::RowVector3d(1.24, 0, 0);
+  m.F.resize(2 * bar.F.rows() + joint.F.rows(), 3);
+  m.F << bar.F, joint.F.array() + nb, bar.F.array() + nb + nj;
+  const auto piece = [&](int v) { return v < nb ? 0 : v < nb + nj ? 1 : 2; };
+  Eigen::VectorXi joint_with_first(m.V.rows()), joint_with_last(m.V.rows());
+  for (int v = 0; v < m.V.rows(); ++v) {
+    joint_with_first(v) = piece(v) == 2 ? 1 : 0;
+    joint_with_last(v) = piece(v) == 0 ? 0 : 1;
+  }
+  const Eigen::VectorXi by_parts = map_rest_surfaces(m.V, m.F, m.V, m.F);
+  const Eigen::VectorXi by_groups = map_rest_surfaces(m.V, m.F, m.V, m.F, {}, {{}, joint_with_first, joint_with_last});
+  for (int v = 0; v < m.V.rows(); ++v) {
+    EXPECT_EQ(piece(by_parts(v)), piece(v)) << v;
+    EXPECT_EQ(piece(by_groups(v)), piece(v) == 1 ? 0 : piece(v)) << v;
+  }
+  Eigen::VectorXi split = joint_with_first;
+  split(0) = 1;  // the first bar in two groups
+  EXPECT_THROW(map_rest_surfaces(m.V, m.F, m.V, m.F, {}, {{}, split, {}}), Error);
+  EXPECT_THROW(map_rest_surfaces(m.V, m.F, m.V, m.F, {}, {{}, Eigen::VectorXi::Zero(3), {}}), Error);
+}
+
 TEST(SurfaceMap, RefusesBadInput) {
   const Mesh bar = test::capped_bar(6, 6, 1.0, 0.2);
   MatrixX3d nan = bar.V;

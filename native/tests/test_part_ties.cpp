@@ -8,6 +8,7 @@
 #include "autodt/core/error.h"
 #include "autodt/mesh/part_ties.h"
 #include "autodt/mesh/rigid_parts.h"
+#include "acap_fixtures.h"
 #include "test_data.h"
 
 namespace {
@@ -275,6 +276,32 @@ TEST(RigidParts, SmallPartsAndPartsThatNeverBendAreRigid) {
   EXPECT_THROW(autodt::find_rigid_parts(m.V, {sphere.V}, t, {12, 0.005}), autodt::Error);
   EXPECT_EQ(autodt::describe_rigid_parts({1, 2}, t.part), "2 rigid pieces of 54 vertices");
   EXPECT_EQ(autodt::describe_rigid_parts({}, t.part), "no rigid pieces");
+}
+
+// Three bars in a row: the last two turn together about the first one's end in every example, so
+// they are one rigid group and the first is another; without examples, or with max_bend 0, each part
+// is a group of its own.
+TEST(RigidParts, TiedPartsThatMoveAsOneBodyAreOneGroup) {
+  const Mesh bar = autodt::test::capped_bar(8, 6, 1.0, 0.15);
+  const Mesh m = parts(bar, {{0, 0, 0}, {1.02, 0, 0}, {2.04, 0, 0}});
+  const PartTies t = autodt::part_ties(m.V, m.F);
+  ASSERT_EQ(t.parts, 3);
+  std::vector<MatrixX3d> examples;
+  for (int k = 1; k <= 3; ++k) {
+    MatrixX3d V = m.V;
+    for (Eigen::Index i = bar.V.rows(); i < V.rows(); ++i)
+      V.row(i) = (m.V.row(i) - Eigen::RowVector3d(1.01, 0, 0)) * rotation_z(0.3 * k).transpose() + Eigen::RowVector3d(1.01, 0, 0);
+    examples.push_back(V);
+  }
+  const Eigen::VectorXi groups = autodt::rigid_groups(m.V, examples, t, 0.005);
+  ASSERT_EQ(groups.size(), m.V.rows());
+  EXPECT_EQ(groups.maxCoeff(), 1);
+  for (Eigen::Index i = 0; i < groups.size(); ++i) EXPECT_EQ(groups(i), t.part(i) == 0 ? 0 : 1) << i;
+  EXPECT_EQ(autodt::rigid_groups(m.V, examples, t, 0), t.part);
+  EXPECT_EQ(autodt::rigid_groups(m.V, {}, t, 0.005), t.part);
+  EXPECT_EQ(autodt::rigid_groups(m.V, {m.V}, t, 0.005), Eigen::VectorXi::Zero(m.V.rows()));  // nothing moves
+  EXPECT_THROW(autodt::rigid_groups(m.V, examples, t, 2), autodt::UsageError);
+  EXPECT_THROW(autodt::rigid_groups(m.V, {bar.V}, t, 0.005), autodt::Error);
 }
 
 // A rigid motion of the whole is kept; a rigid piece the reconstruction bent is put back as its rest

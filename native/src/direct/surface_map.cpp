@@ -72,12 +72,13 @@ Eigen::VectorXi nearest_rows(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b)
   return nearest;
 }
 
-// The graph Laplacian of a triangle mesh's edges (each edge weight 1): #V by #V.
-Eigen::SparseMatrix<double> graph_laplacian(Eigen::Index vertices, const MatrixX3i& F) {
+// The graph Laplacian of a triangle mesh's edges and its ties between parts (each weight 1): #V by #V.
+Eigen::SparseMatrix<double> graph_laplacian(Eigen::Index vertices, const MatrixX3i& F, const TieEdges& ties) {
   std::vector<std::pair<int, int>> edges;
-  edges.reserve(static_cast<size_t>(F.rows()) * 3);
+  edges.reserve(static_cast<size_t>(F.rows()) * 3 + static_cast<size_t>(ties.rows()));
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) edges.emplace_back(std::minmax(F(f, k), F(f, (k + 1) % 3)));
+  for (Eigen::Index t = 0; t < ties.rows(); ++t) edges.emplace_back(ties(t, 0), ties(t, 1));
   std::sort(edges.begin(), edges.end());
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   std::vector<Eigen::Triplet<double>> entries;
@@ -94,7 +95,7 @@ Eigen::SparseMatrix<double> graph_laplacian(Eigen::Index vertices, const MatrixX
 }
 
 // X (#X by 3, faces F) moved onto Y (faces G), both normalised: steps 1 and 2 of surface_map.h.
-MatrixX3d aligned(MatrixX3d X, const MatrixX3i& F, const MatrixX3d& Y, const MatrixX3i& G,
+MatrixX3d aligned(MatrixX3d X, const MatrixX3i& F, const TieEdges& ties, const MatrixX3d& Y, const MatrixX3i& G,
                   const SurfaceMapOptions& options) {
   if (options.alignment_rounds == 0) return X;
   const Eigen::RowVector3d x_side = X.colwise().maxCoeff() - X.colwise().minCoeff();
@@ -102,7 +103,7 @@ MatrixX3d aligned(MatrixX3d X, const MatrixX3i& F, const MatrixX3d& Y, const Mat
   for (int c = 0; c < 3; ++c)
     if (x_side(c) > 0) X.col(c) *= y_side(c) / x_side(c);  // a flat mesh stays flat along its flat axis
 
-  const Eigen::SparseMatrix<double> L = graph_laplacian(X.rows(), F);
+  const Eigen::SparseMatrix<double> L = graph_laplacian(X.rows(), F, ties);
   const Eigen::MatrixXd y = embedding(Y, G, options.normal_weight);
   double stiffness = kFirstStiffnessPerVertex * static_cast<double>(X.rows());
   for (int round = 0; round < options.alignment_rounds; ++round, stiffness *= kStiffnessFactor) {
@@ -126,36 +127,75 @@ MatrixX3d aligned(MatrixX3d X, const MatrixX3i& F, const MatrixX3d& Y, const Mat
   return X;
 }
 
+// Per vertex, the group of each part (given, checked to hold whole parts), or each part as a group.
+Eigen::VectorXi part_groups(const Eigen::VectorXi& given, const Eigen::VectorXi& part, const char* what) {
+  if (given.size() == 0) return part;
+  if (given.size() != part.size() || given.minCoeff() < 0)
+    throw Error(std::string("surface map: the ") + what + " mesh's rigid groups have " + std::to_string(given.size()) +
+                " labels for " + std::to_string(part.size()) + " vertices or a negative one");
+  std::vector<int> group_of_part(static_cast<std::size_t>(part.maxCoeff()) + 1, -1);
+  for (Eigen::Index v = 0; v < part.size(); ++v) {
+    int& g = group_of_part[part(v)];
+    if (g >= 0 && g != given(v))
+      throw Error(std::string("surface map: the ") + what + " mesh's rigid groups split part " + std::to_string(part(v)));
+    g = given(v);
+  }
+  return given;
+}
+
+std::vector<std::vector<int>> members_of(const Eigen::VectorXi& labels) {
+  std::vector<std::vector<int>> members(static_cast<std::size_t>(labels.maxCoeff()) + 1);
+  for (Eigen::Index v = 0; v < labels.size(); ++v) members[labels(v)].push_back(static_cast<int>(v));
+  return members;
+}
+
 }  // namespace
 
 Eigen::VectorXi map_rest_surfaces(const MatrixX3d& from, const MatrixX3i& from_F, const MatrixX3d& onto,
-                                  const MatrixX3i& onto_F, const SurfaceMapOptions& options) {
+                                  const MatrixX3i& onto_F, const SurfaceMapOptions& options,
+                                  const SurfaceMapParts& parts) {
   if (!(options.normal_weight >= 0) || !std::isfinite(options.normal_weight))
     throw UsageError("surface map: normal_weight must be a finite number >= 0");
   if (options.alignment_rounds < 0) throw UsageError("surface map: alignment_rounds must be >= 0");
   const MatrixX3d b = normalised(onto, onto_F, "second");
-  const MatrixX3d a = aligned(normalised(from, from_F, "first"), from_F, b, onto_F, options);
+  if (parts.from_ties.rows() > 0) check_ties(parts.from_ties, static_cast<int>(from.rows()), "surface map: the first mesh's ties");
+  const MatrixX3d a = aligned(normalised(from, from_F, "first"), from_F, parts.from_ties, b, onto_F, options);
   const Eigen::MatrixXd ea = embedding(a, from_F, options.normal_weight), eb = embedding(b, onto_F, options.normal_weight);
   Eigen::VectorXi map = nearest_rows(ea, eb);
   const Eigen::VectorXi from_part = mesh_parts(from_F, static_cast<int>(from.rows()));
   const Eigen::VectorXi onto_part = mesh_parts(onto_F, static_cast<int>(onto.rows()));
-  const int from_parts = from_part.maxCoeff() + 1, onto_parts = onto_part.maxCoeff() + 1;
-  if (from_parts == 1 || onto_parts == 1) return map;
-  // Parts with parts: each part of `from` goes whole onto the part of `onto` most of its vertices
-  // found (the lowest such part on a tie), so that a hoof's vertices do not split between the other's
-  // hoof and the foot inside it.
-  Eigen::MatrixXi votes = Eigen::MatrixXi::Zero(from_parts, onto_parts);
-  for (Eigen::Index v = 0; v < map.size(); ++v) ++votes(from_part(v), onto_part(map(v)));
-  std::vector<std::vector<int>> members(static_cast<std::size_t>(onto_parts));
-  for (Eigen::Index u = 0; u < onto_part.size(); ++u) members[onto_part(u)].push_back(static_cast<int>(u));
-  for (int p = 0; p < from_parts; ++p) {
-    int q = 0;
-    votes.row(p).maxCoeff(&q);
-    std::vector<int> rows;
-    for (Eigen::Index v = 0; v < from_part.size(); ++v)
-      if (from_part(v) == p) rows.push_back(static_cast<int>(v));
-    const Eigen::VectorXi within = nearest_rows(ea(rows, Eigen::all), eb(members[q], Eigen::all));
-    for (std::size_t k = 0; k < rows.size(); ++k) map(rows[k]) = members[q][within(static_cast<Eigen::Index>(k))];
+  if (from_part.maxCoeff() == 0 || onto_part.maxCoeff() == 0) return map;
+  // Parts with parts, so that a hoof's vertices do not split between the other's hoof and the foot
+  // inside it; by position alone: on a part smaller than the normal term's reach (a finger's piece is
+  // 0.01 of the body, a normal distance up to 0.3) the normals would choose, pairing each side of a
+  // piece with the like-facing side of a neighbouring piece.
+  // 1. Each rigid group of `from` goes with the group of `onto` that shares most of both: the share
+  //    of its vertices whose nearest lies in that group plus the share of that group's vertices whose
+  //    nearest lies in it (both ways, so that a small group is not taken by a large neighbour its
+  //    vertices happen to be near: a finger's segment by the joint piece of the next one).
+  // 2. Each of its parts goes whole onto the part of that group most of its vertices find there (the
+  //    lowest on a tie), and each vertex onto its nearest there in position and normal.
+  const Eigen::VectorXi from_group = part_groups(parts.from_groups, from_part, "first");
+  const Eigen::VectorXi onto_group = part_groups(parts.onto_groups, onto_part, "second");
+  const auto from_members = members_of(from_group), onto_members = members_of(onto_group);
+  const Eigen::VectorXi a_to_b = nearest_rows(a, b), b_to_a = nearest_rows(b, a);
+  Eigen::MatrixXd shared = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(from_members.size()),
+                                                 static_cast<Eigen::Index>(onto_members.size()));
+  for (Eigen::Index v = 0; v < a.rows(); ++v)
+    shared(from_group(v), onto_group(a_to_b(v))) += 1.0 / static_cast<double>(from_members[from_group(v)].size());
+  for (Eigen::Index u = 0; u < b.rows(); ++u)
+    shared(from_group(b_to_a(u)), onto_group(u)) += 1.0 / static_cast<double>(onto_members[onto_group(u)].size());
+  const auto parts_from = members_of(from_part), parts_onto = members_of(onto_part);
+  for (const std::vector<int>& rows : parts_from) {
+    Eigen::Index h = 0;
+    shared.row(from_group(rows.front())).maxCoeff(&h);
+    const std::vector<int>& candidates = onto_members[static_cast<std::size_t>(h)];
+    const Eigen::VectorXi nearest = nearest_rows(a(rows, Eigen::all), b(candidates, Eigen::all));
+    std::vector<int> votes(parts_onto.size(), 0);
+    for (Eigen::Index k = 0; k < nearest.size(); ++k) ++votes[onto_part(candidates[nearest(k)])];
+    const int q = static_cast<int>(std::max_element(votes.begin(), votes.end()) - votes.begin());
+    const Eigen::VectorXi within = nearest_rows(ea(rows, Eigen::all), eb(parts_onto[q], Eigen::all));
+    for (std::size_t k = 0; k < rows.size(); ++k) map(rows[k]) = parts_onto[q][within(static_cast<Eigen::Index>(k))];
   }
   return map;
 }

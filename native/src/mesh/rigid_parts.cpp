@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <tuple>
+#include <utility>
 
 #include "autodt/core/error.h"
 #include "autodt/io/npy.h"
@@ -73,6 +76,62 @@ std::vector<int> find_rigid_parts(const MatrixX3d& rest, const std::vector<Matri
     if (small || (options.max_bend > 0 && part_bend(rest, examples, members[p]) <= options.max_bend)) rigid.push_back(p);
   }
   return rigid;
+}
+
+Eigen::VectorXi rigid_groups(const MatrixX3d& rest, const std::vector<MatrixX3d>& examples, const PartTies& ties,
+                             double max_bend) {
+  if (!(max_bend >= 0.0 && max_bend <= 1.0)) throw UsageError("rigid groups: max_bend must be in [0, 1]");
+  for (std::size_t k = 0; k < examples.size(); ++k)
+    if (examples[k].rows() != rest.rows())
+      throw Error("rigid groups: example " + std::to_string(k) + " has " + std::to_string(examples[k].rows()) +
+                  " vertices, the rest shape " + std::to_string(rest.rows()));
+  if (ties.parts <= 1 || max_bend == 0.0 || examples.empty()) return ties.part;
+  std::vector<std::vector<int>> members(static_cast<std::size_t>(ties.parts));
+  for (Eigen::Index i = 0; i < ties.part.size(); ++i) members[ties.part(i)].push_back(static_cast<int>(i));
+  const auto joined = [&](const std::vector<int>& a, const std::vector<int>& b) {
+    std::vector<int> out(a);
+    out.insert(out.end(), b.begin(), b.end());
+    return out;
+  };
+  std::vector<std::pair<int, int>> tied;
+  for (Eigen::Index t = 0; t < ties.edges.rows(); ++t) {
+    const int a = ties.part(ties.edges(t, 0)), b = ties.part(ties.edges(t, 1));
+    if (a != b) tied.emplace_back(std::min(a, b), std::max(a, b));
+  }
+  std::sort(tied.begin(), tied.end());
+  tied.erase(std::unique(tied.begin(), tied.end()), tied.end());
+  std::vector<std::tuple<double, int, int>> order;  // (bend of the two together, part, part)
+  for (const auto& [a, b] : tied) {
+    const double bend = part_bend(rest, examples, joined(members[a], members[b]));
+    if (bend <= max_bend) order.emplace_back(bend, a, b);
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<int> root(static_cast<std::size_t>(ties.parts));
+  for (int p = 0; p < ties.parts; ++p) root[p] = p;
+  const auto find = [&](int p) {
+    while (root[p] != p) p = root[p] = root[root[p]];
+    return p;
+  };
+  std::vector<std::vector<int>> vertices = members;  // of each group, at its root
+  for (const auto& [bend, a, b] : order) {
+    const int ra = find(a), rb = find(b);
+    if (ra == rb) continue;
+    std::vector<int> together = joined(vertices[ra], vertices[rb]);
+    // Two groups that each move rigidly may still turn against each other: the union is measured again.
+    if (part_bend(rest, examples, together) > max_bend) continue;
+    root[rb] = ra;
+    vertices[ra] = std::move(together);
+    vertices[rb].clear();
+  }
+  Eigen::VectorXi group(ties.part.size());
+  std::vector<int> number(static_cast<std::size_t>(ties.parts), -1);
+  int count = 0;
+  for (Eigen::Index i = 0; i < ties.part.size(); ++i) {
+    int& n = number[find(ties.part(i))];
+    if (n < 0) n = count++;
+    group(i) = n;
+  }
+  return group;
 }
 
 RigidPartCarrier::RigidPartCarrier(const MatrixX3d& rest, const Eigen::VectorXi& part, const std::vector<int>& rigid)

@@ -171,6 +171,13 @@ const std::vector<Entry>& table() {
             "(a tie across a gap, as between the thighs of a character standing with its legs together, pulls "
             "together what the examples move apart); the least stretching ties stay where the parts would come "
             "apart; decided once, kept in the model; 0: every tie of the rest"),
+      field("parts.group_bend", &C::parts, &PartsConfig::group_bend, 0, 1,
+            "tied parts of a mesh that move as one rigid body in every example of its set (their vertices within "
+            "this share of their bounding-box diagonal, root mean square, of their rest moved rigidly onto them: "
+            "a finger's segment and the joint piece it carries) are one group, and direct transfer's surface map "
+            "pairs groups with groups before parts with parts: direct transfer's rigid error Ybot -> Xbot 0.01284 "
+            "-> 0.01208, Xbot -> Ybot 0.00910 -> 0.00908 (bench-parts); decided once in training; 0: each part "
+            "alone"),
   };
   return entries;
 }

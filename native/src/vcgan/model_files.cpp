@@ -160,6 +160,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 0.0);  // before: the direct fit chose
       continue;
     }
+    if (format_version < 12 && p.key == "parts.group_bend" && !hyper.contains(p.key)) {
+      set_parameter(c, p.key, 0.0);  // before: each part paired alone
+      continue;
+    }
     if (format_version < 11 && p.key == "parts.tie_stretch" && !hyper.contains(p.key)) {
       set_parameter(c, p.key, 0.0);  // before: every tie of the rest
       continue;

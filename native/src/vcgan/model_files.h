@@ -69,8 +69,10 @@ namespace autodt::vcgan {
 // as they were trained). Version 10 adds the rigid pieces (parts.rigid, parts.rigid_vertices,
 // parts.rigid_bend and the rigid files); versions 1 to 9 read with parts.rigid 0 (every part as
 // reconstructed). Version 11 adds parts.tie_stretch (ties that stretch in the examples left out of
-// the ties files); versions 1 to 10 read with parts.tie_stretch 0 (every tie of the rest).
-constexpr int kFormatVersion = 11;
+// the ties files); versions 1 to 10 read with parts.tie_stretch 0 (every tie of the rest). Version 12
+// adds parts.group_bend (the surface map pairs rigid groups of parts, the alignment moves a mesh by
+// its ties); versions 1 to 11 read with parts.group_bend 0 (their map was made part by part).
+constexpr int kFormatVersion = 12;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set

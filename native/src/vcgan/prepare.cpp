@@ -48,10 +48,18 @@ PreparedSet prepare_set(const std::string& role, const ShapeSet& set, int rest_i
   const std::vector<MatrixX3d>& shapes = p.proxy.is_identity() ? set.shapes : proxy_shapes;  // on the mesh trained on
   if (p.proxy.is_identity()) {
     p.ties = p.full_ties.edges;
+    p.groups = rigid_groups(p.rest, shapes, p.full_ties, parts.group_bend);
   } else {
     PartTies proxy_ties = part_ties(p.rest, p.F, {}, rest_what + " (its proxy)");
     keep_steady_ties(proxy_ties, p.rest, shapes, parts.tie_stretch, "the " + role + " set's proxy");
+    p.groups = rigid_groups(p.rest, shapes, proxy_ties, parts.group_bend);
     p.ties = std::move(proxy_ties.edges);
+  }
+  if (p.full_ties.parts > 1 && parts.group_bend > 0) {
+    const int groups = p.groups.size() > 0 ? p.groups.maxCoeff() + 1 : 0;
+    reporter.message("the " + role + " set's parts move as " + std::to_string(groups) + " rigid group" +
+                     (groups == 1 ? "" : "s") + " in its shapes (parts.group_bend), which direct transfer's surface "
+                     "map pairs with the other's");
   }
   p.mean = std::make_shared<NeighbourMean>(NeighbourMean::from_faces(p.F, p.proxy.vertex_count(), p.ties));
   p.record.rest_name = set.names.empty() ? std::to_string(rest_index) : set.names[rest_index];

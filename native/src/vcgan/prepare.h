@@ -39,6 +39,9 @@ struct PreparedSet {
   // The rigid pieces of full_rest (autodt/mesh/rigid_parts.h; part numbers of full_ties.part), decided
   // from it and the set's shapes by parts.rigid_vertices and parts.rigid_bend; none with parts.rigid 0.
   std::vector<int> rigid;
+  // Per vertex of rest (the proxy's), its rigid group: parts that move as one rigid body in the set's
+  // shapes (rigid_groups, parts.group_bend), which direct transfer's surface map pairs as one.
+  Eigen::VectorXi groups;
   std::shared_ptr<const NeighbourMean> mean;
   SetRecord record;
   std::vector<AcapFeatures> features;  // the given shapes, then the blends

@@ -333,7 +333,7 @@ Eigen::VectorXi direct_surface_map(const PreparedSet& S, const PreparedSet& T, c
   const auto start = std::chrono::steady_clock::now();
   SurfaceMapOptions options;
   options.alignment_rounds = config.align_rounds;
-  Eigen::VectorXi map = map_rest_surfaces(T.rest, T.F, S.rest, S.F, options);
+  Eigen::VectorXi map = map_rest_surfaces(T.rest, T.F, S.rest, S.F, options, {T.ties, T.groups, S.groups});
   char line[200];
   std::snprintf(line, sizeof line, "direct transfer: the target's rest mesh aligned onto the source's (%d rounds) and "
                 "mapped in %.1f s", config.align_rounds,

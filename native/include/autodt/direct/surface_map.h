@@ -15,10 +15,14 @@
 // and unit normal together:
 //   |p_a - p_b|^2 + normal_weight^2 |n_a - n_b|^2,
 // the normal term keeping a paw's inside off the other leg's outside and the belly off the back.
-// When both meshes are made of several parts (connected components: eyes, hooves, plates), parts go
-// with parts: each part of the mesh mapped is paired whole with the part of the other that most of
-// its vertices found, and its vertices with their nearest there (a mesh of one part is mapped as
-// before).
+// When both meshes are made of several parts (connected components: eyes, hooves, plates), the mesh
+// mapped is aligned as one body through its ties, and parts go with parts (a mesh of one part is
+// mapped as before): each rigid group of parts (the pieces that move as one in the set's examples) is
+// paired with the group of the other that shares most of both by nearest positions, both ways; each
+// part with the part of that group most of its vertices find by position, and its vertices with
+// their nearest there by position and normal. Against the part most of its vertices found by position
+// and normal (the map before): pieces of the robots' hands paired with a piece that turns otherwise
+// (mean 24 -> 1.1 degrees Xbot -> Ybot, 9.3 -> 0.4 Ybot -> Xbot; README, issue 22).
 // The alignment is what lets the map pair the parts of characters of different build (legs half as
 // long, a heavier head); where the characters are not alike enough it still pairs wrong parts, which
 // is why the transfer built on it is only chosen where a check without ground truth says it fits
@@ -29,6 +33,7 @@
 
 #include "autodt/acap/acap.h"
 #include "autodt/mesh/mesh.h"
+#include "autodt/mesh/part_ties.h"
 
 namespace autodt {
 
@@ -44,14 +49,25 @@ struct SurfaceMapOptions {
   int alignment_rounds = 12;
 };
 
+// What the sets say of two meshes of several parts (each optional).
+struct SurfaceMapParts {
+  // The ties of the mesh mapped (part_ties.h): its alignment moves it as one body, each part pulled
+  // along by those it is tied to, not alone onto whatever lies nearest.
+  TieEdges from_ties;
+  // Per vertex, each mesh's rigid groups (rigid_groups in rigid_parts.h), or empty: each part alone.
+  Eigen::VectorXi from_groups, onto_groups;
+};
+
 // For every vertex of (from, from_F), the index of its partner vertex in (onto, onto_F): #from by 1.
 // Brute force over all pairs in blocks (#from x #onto distance evaluations per pairing, two pairings
 // per round of alignment; 12k x 12k with 12 rounds takes a few seconds). Throws autodt::Error when
 // either mesh has no vertices, a face refers to a vertex outside its mesh, a coordinate is not
-// finite, or a mesh has no extent; autodt::UsageError for a negative or non-finite normal weight or
-// a negative number of rounds.
+// finite, a mesh has no extent, the ties refer to vertices outside `from` (check_ties), or a mesh's
+// groups have not one label per vertex or split a part; autodt::UsageError for a negative or
+// non-finite normal weight or a negative number of rounds.
 Eigen::VectorXi map_rest_surfaces(const MatrixX3d& from, const MatrixX3i& from_F, const MatrixX3d& onto,
-                                  const MatrixX3i& onto_F, const SurfaceMapOptions& options = {});
+                                  const MatrixX3i& onto_F, const SurfaceMapOptions& options = {},
+                                  const SurfaceMapParts& parts = {});
 
 // Per-vertex features of the `onto` mesh carried to the `from` mesh by a map of map_rest_surfaces:
 // row v of the result is row map(v) of onto_features (#onto by 9); returns #from by 9. Throws

@@ -42,6 +42,17 @@ double part_bend(const MatrixX3d& rest, const std::vector<MatrixX3d>& examples, 
 std::vector<int> find_rigid_parts(const MatrixX3d& rest, const std::vector<MatrixX3d>& examples, const PartTies& ties,
                                   const RigidPartOptions& options = {});
 
+// The parts of a mesh grouped by the rigid body they move as in its examples: tied parts (ties.edges)
+// join one group while the group's vertices taken together bend no more than max_bend (part_bend) in
+// every example, the least bending pairs first: a finger's segment and the joint piece it carries, a
+// robot's plates on one bone. The surface map pairs groups with groups (surface_map.h), since two
+// characters rigged alike may still split one bone's pieces differently. Per vertex of rest, its group
+// (0 .. count-1, numbered by their lowest vertex); each part a group of its own for one part, no
+// example or max_bend 0. Deterministic. Throws autodt::UsageError for max_bend outside [0, 1],
+// autodt::Error when an example's vertex count differs from the rest's.
+Eigen::VectorXi rigid_groups(const MatrixX3d& rest, const std::vector<MatrixX3d>& examples, const PartTies& ties,
+                             double max_bend);
+
 // Puts rigid parts back as rigid bodies after a reconstruction. Built once per rest mesh.
 class RigidPartCarrier {
 public:

@@ -125,6 +125,10 @@ struct PartsConfig {
   // A tie between parts that stretches more in some example is left out (share of the rest's
   // bounding-box diagonal; autodt/mesh/part_ties.h keep_steady_ties); 0: every tie of the rest.
   double tie_stretch = 0.005;
+  // Tied parts that move as one rigid body (bending no more than this share of their size in every
+  // example) are one group, and direct transfer's surface map pairs groups with groups
+  // (autodt/mesh/rigid_parts.h rigid_groups); 0: each part alone.
+  double group_bend = 0.005;
 };
 
 struct TrainConfig {
