@@ -4,7 +4,9 @@
 #   bash scripts/bench-train.sh [PAIR...]     PAIR: horse (horse-gallop -> horse-collapse, 48 / 53
 #                                             shapes, 8,431 vertices), crane (crane -> samba, first 50
 #                                             shapes each, ~10k vertices), bars (synthetic, ~800
-#                                             vertices, also run with --preset paper); default horse crane
+#                                             vertices, also run with --preset paper), parts (autodt
+#                                             generate parts --density 2.2: 50 + 50 shapes of 12.9k /
+#                                             17.6k vertices, 8 parts each); default horse crane
 # The CPU may be shared: the load average is printed before and after each pair (rerun when it was
 # high). On a loaded machine OpenMP's spinning worker threads take the cores from the ones doing the
 # work (a CycleGAN iteration at 8k vertices, load 6 on 2 cores: 5.2 s with 2 threads, 2.1 s with
@@ -69,6 +71,9 @@ for pair in "${pairs[@]}"; do
       if [ "$preset" != paper ] && [ -z "${SKIP_PAPER:-}" ]; then
         run_pair bars "$work/bars/source_train" "$work/bars/target_train" "$work/bars/source_test" paper
       fi ;;
-    *) echo "bench-train: unknown pair $pair (horse, crane, bars)" >&2; exit 2 ;;
+    parts)
+      "$bin" generate parts --output "$work/parts" --train 50 --test 20 --walk 0 --density 2.2 --seed 1 >/dev/null
+      run_pair parts "$work/parts/source_train" "$work/parts/target_train" "$work/parts/source_test" "$preset" ;;
+    *) echo "bench-train: unknown pair $pair (horse, crane, bars, parts)" >&2; exit 2 ;;
   esac
 done
