@@ -15,7 +15,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(HERE), "addon"))
 
 from autodt_blender import progress_text  # noqa: E402
 from autodt_blender.core import (cache, deformers, frame_reading, job_folder, method_choice, next_step, npy,  # noqa: E402
-                                 point_caches, pose_check, shapes, timings, worker_process)
+                                 point_caches, pose_check, shapes, slices, timings, worker_process)
 from autodt_blender.core.window_progress import WindowProgress  # noqa: E402
 
 
@@ -48,6 +48,42 @@ class Npy(unittest.TestCase):
             f.write(b"not numpy")
         with self.assertRaisesRegex(ValueError, "not an .npy file"):
             npy.read(bad)
+
+
+class Slices(unittest.TestCase):
+    def test_advanced_a_slice_at_a_time(self):
+        ended = []
+
+        def steps():
+            try:
+                for _ in range(3):
+                    yield
+                return "result"
+            finally:
+                ended.append(True)
+        work = slices.Sliced(steps())
+        self.assertEqual([work.advance(0), work.advance(0), work.advance(0), work.advance(0)], [False] * 3 + [True])
+        self.assertEqual((work.result, ended), ("result", [True]))
+        self.assertTrue(slices.Sliced(steps()).advance(10))
+        work = slices.Sliced(steps())
+        work.advance(0)
+        work.close()
+        self.assertEqual(ended, [True, True, True])
+        self.assertEqual(slices.finish(steps()), "result")
+
+    def test_npy_read_in_chunks(self):
+        chunk, npy.CHUNK_BYTES = npy.CHUNK_BYTES, 1024
+        self.addCleanup(setattr, npy, "CHUNK_BYTES", chunk)
+        path = os.path.join(tempfile.mkdtemp(), "a.npy")
+        parts = [array.array("f", [float(i)] * 300) for i in range(4)]
+        npy.write(path, array.array("f", b"".join(p.tobytes() for p in parts)), (4, 100, 3))
+        reading = slices.Sliced(npy.read_slices(path))
+        advances = 1
+        while not reading.advance(0):
+            advances += 1
+        values, shape = reading.result
+        self.assertEqual((shape, values[299], values[300], len(values)), ((4, 100, 3), 0.0, 1.0, 1200))
+        self.assertGreater(advances, 4)
 
 
 class SetChecks(unittest.TestCase):
@@ -248,32 +284,41 @@ class WorkerProcess(unittest.TestCase):
         self.assertLess(time.monotonic() - started, worker_process.CANCEL_GRACE_S + 1.5)
         self.assertFalse(os.path.exists(j.folder))
 
-    def test_a_job_folder_written_in_the_jobs_thread(self):
-        # The worker starts once `prepare` has written the job folder; a Cancel meanwhile starts none.
+    def test_a_job_folder_written_in_slices_by_poll(self):
+        # The worker starts once poll() has run `prepare` to its end; a Cancel meanwhile starts none.
         folder = tempfile.mkdtemp(prefix="autodt-job-")
         model = os.path.join(folder, "m")
-        gate = __import__("threading").Event()
+        steps = []
 
         def prepare():
-            gate.wait(10)
-            job_folder.write_job(folder, data("source set", 2), data("target set", 2), model, {})
+            for step in range(3):
+                steps.append(step)
+                yield
+            yield from job_folder.write_job_slices(folder, data("source set", 2), data("target set", 2), model, {})
         script = "import json, sys; print(json.dumps({'event': 'done', 'result': {}}))"
-        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], prepare=prepare, model_dir=model)
-        self.assertIsNone(j.process)
-        self.assertEqual(j.poll().state, "running")
-        gate.set()
+        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], prepare=prepare(), model_dir=model)
+        self.assertEqual((j.process, steps), (None, []))
         self.assertEqual(j.wait(timeout=30).state, "done")
-        self.assertEqual(j.model_dir, model)
+        self.assertEqual((steps, j.model_dir), ([0, 1, 2], model))
 
         folder = tempfile.mkdtemp(prefix="autodt-job-")
-        gate.clear()
-        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], model_dir=model,
-                                    prepare=lambda: gate.wait(10))
+
+        def endless():
+            while True:
+                yield
+        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], model_dir=model, prepare=endless())
+        self.assertEqual(j.poll().state, "running")
         j.cancel()
-        gate.set()
         self.assertEqual(j.wait(timeout=30).state, "cancelled")
         self.assertIsNone(j.process)
         self.assertFalse(os.path.exists(folder))
+
+    def test_no_thread_of_its_own(self):
+        # Blender's Python must run no thread of its own (core/slices.py): a job is followed by poll().
+        before = __import__("threading").active_count()
+        j = self.job("import json; print(json.dumps({'event': 'done', 'result': {}}))")
+        self.assertEqual(__import__("threading").active_count(), before)
+        self.assertEqual(j.wait(timeout=30).state, "done")
 
     def test_kill_stops_at_once(self):
         j = self.job("import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); time.sleep(60)")
@@ -436,6 +481,23 @@ class FrameReading(unittest.TestCase):
         self.assertEqual((len(data), data.frames, list(data.shapes[2])), (3, [1, 2, 3], [2.0] * 9))
         self.assertFalse(os.path.exists(folder))
 
+    def test_what_it_wrote_is_read_in_slices_without_a_thread(self):
+        # 3 sets of 40 shapes of 2000 vertices: several slices of npy.CHUNK_BYTES (made small here).
+        chunk, npy.CHUNK_BYTES = npy.CHUNK_BYTES, 64 << 10
+        self.addCleanup(setattr, npy, "CHUNK_BYTES", chunk)
+        before = __import__("threading").active_count()
+        folder, job = self.reader(
+            "from autodt_blender.core import frame_reading, shapes\nimport array\n"
+            "sets = {key: shapes.ShapeData(key, [str(i) for i in range(40)], "
+            "[array.array('f', [i] * 6000) for i in range(40)], array.array('i', [0, 1, 2]), frames=list(range(40)))"
+            " for key in ('a', 'b', 'c')}\n"
+            "frame_reading.write_result(folder, sets)\nprint('{\"event\": \"done\"}')\n")
+        self.assertEqual(__import__("threading").active_count(), before)
+        self.assertEqual(job.wait(timeout=30), "done", job.error)
+        self.assertEqual(sorted(job.sets), ["a", "b", "c"])
+        self.assertEqual(list(job.sets["c"].shapes[39][:3]), [39.0] * 3)
+        self.assertEqual(len(job.sets["b"]), 40)
+
     def test_an_error_line_fails_the_job(self):
         folder, job = self.reader("print(json.dumps({'event': 'error', 'message': 'no frames'}))\nsys.exit(1)\n")
         self.assertEqual((job.wait(timeout=30), job.error), ("failed", "no frames"))
@@ -478,7 +540,7 @@ if __name__ == "__main__":
     if "bpy" in sys.modules:
         sys.path.insert(0, HERE)
         import helpers
-        helpers.run(Npy, SetChecks, JobFiles, Progress, WorkerProcess, PointCaches, ModelKeys, PoseCheck, Timings,
+        helpers.run(Npy, Slices, SetChecks, JobFiles, Progress, WorkerProcess, PointCaches, ModelKeys, PoseCheck, Timings,
                     Deformers, NextStep, FrameReading, Interpreter)
     else:
         unittest.main()

@@ -54,7 +54,8 @@ class TrainAndTransfer(unittest.TestCase):
             raise RuntimeError(operators.message())
         job = operators.state.job
         deadline = time.monotonic() + 30
-        while job.process is None and time.monotonic() < deadline:  # the job folder is written in its thread
+        while job.process is None and time.monotonic() < deadline:  # poll() writes the job folder in slices
+            job.poll()
             time.sleep(0.05)
         with open(os.path.join(job.folder, "job.json")) as f:
             cls.job_options = json.load(f)["options"]

@@ -153,11 +153,11 @@ class ModelPlan:
         try:
             command, env = worker_command()
             keep_log = os.path.join(os.path.dirname(self.folder), "logs", os.path.basename(self.folder) + ".log")
-            # Written in the job's thread: Blender's main thread goes on meanwhile.
+            # Written a slice per poll: Blender's main thread goes on meanwhile.
             return worker_process.TrainJob(
                 job_dir, command, env, on_event=on_event, keep_log=keep_log, model_dir=os.path.abspath(self.folder),
-                prepare=lambda: job_folder.write_job(job_dir, self.source, self.target, self.folder, self.options,
-                                                     resume=True))
+                prepare=job_folder.write_job_slices(job_dir, self.source, self.target, self.folder, self.options,
+                                                    resume=True))
         except BaseException:
             shutil.rmtree(job_dir, ignore_errors=True)
             raise

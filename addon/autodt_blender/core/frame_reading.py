@@ -7,8 +7,9 @@ The host writes the animated objects (with what they depend on: their armature, 
 once for all the sets that need it, prints one JSON object per line
 ({"event": "progress", "done", "total", "frame"}, then {"event": "done"} or {"event": "error",
 "message"}) and writes each set as the training job folder holds one (job_folder.write_set) with its
-digest and frames in `result.json`. The host polls without blocking (ReadJob.poll); Cancel kills the
-reader at once (it has nothing to keep). Needs no bpy.
+digest and frames in `result.json`. The host polls without blocking (ReadJob.poll), and reads what the
+reader wrote in slices, with no thread of its own; Cancel kills the reader at once (it has nothing to
+keep). Needs no bpy.
 
     request.json   {"sets": [{"key": ..., "label": ..., "object": NAME, "frames": [...]}]}
     result.json    {KEY: {"label", "names", "frames", "digest"}}
@@ -16,14 +17,13 @@ reader at once (it has nothing to keep). Needs no bpy.
 
 import json
 import os
-import queue
 import shutil
 import signal
 import subprocess
-import threading
 import time
 
-from . import job_folder
+from . import job_folder, slices
+from .pipe_lines import PipeLines
 from .shapes import ShapeData
 
 LIBRARY_NAME = "objects.blend"
@@ -74,13 +74,14 @@ def write_result(folder, sets):
     os.replace(tmp, os.path.join(folder, RESULT_NAME))
 
 
-def read_result(folder):
-    """{key: ShapeData} as the reader wrote them, their digests given (not computed again here)."""
+def read_result_slices(folder):
+    """Generator (core/slices.py): {key: ShapeData} as the reader wrote them, their digests given (not
+    computed again here), a chunk of a file or a few shapes per step."""
     with open(os.path.join(folder, RESULT_NAME)) as f:
         described = json.load(f)
     sets = {}
     for key, description in described.items():
-        data = job_folder.read_set(folder, key, description)
+        data = yield from job_folder.read_set_slices(folder, key, description)
         sets[key] = ShapeData(data.label, data.names, data.shapes, data.faces, frames=description["frames"],
                               digest=description["digest"])
     return sets
@@ -89,7 +90,8 @@ def read_result(folder):
 class ReadJob:
     """A running frame reader for the read folder `folder` (request and library written): `command` is
     the Blender command line before the folder. state: "running", then "done" (`sets` holds the
-    ShapeData by request key), "failed" (`error`) or "cancelled". The folder is removed once it ends."""
+    ShapeData by request key), "failed" (`error`) or "cancelled". The folder is removed once it ends.
+    Everything happens in poll(), on the caller's thread: no thread of its own (core/slices.py)."""
 
     def __init__(self, folder, command, env=None, requests=()):
         self.folder = folder
@@ -100,27 +102,12 @@ class ReadJob:
         self.done, self.total, self.frame = 0, len(frames_in_order(self.requests)), None
         self.started = time.monotonic()
         self._first_frame_at = None  # when the first frame was read (the reader's start-up excluded)
-        self._lines = queue.Queue()
+        self._loading = None  # core.slices.Sliced reading what the reader wrote, once it has exited
         self._log_path = os.path.join(folder, LOG_NAME)
         self._log = open(self._log_path, "wb")
         self.process = subprocess.Popen(list(command) + [folder], stdout=subprocess.PIPE, stderr=self._log,
                                         stdin=subprocess.DEVNULL, env=env, start_new_session=True)
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self):
-        """The reader's output, then (it has exited) what it wrote, loaded here rather than on the
-        host's main thread: 2 x 250 frames of robots are 170 MB, which took 2.8 s there at a load of 7."""
-        for raw in self.process.stdout:
-            self._lines.put(raw)
-        code = self.process.wait()
-        loaded = None
-        if code == 0 and os.path.exists(os.path.join(self.folder, RESULT_NAME)):
-            try:
-                loaded = read_result(self.folder)
-            except (OSError, ValueError, KeyError) as error:
-                loaded = error
-        self._lines.put((code, loaded))
+        self._output = PipeLines(self.process.stdout)
 
     @property
     def finished(self):
@@ -134,29 +121,31 @@ class ReadJob:
         return pace * (self.total - self.done)
 
     def poll(self):
-        """Applies what the reader printed since the last call; settles the job when it has exited."""
-        ended = None
-        while True:
-            try:
-                raw = self._lines.get_nowait()
-            except queue.Empty:
-                break
-            if isinstance(raw, tuple):
-                ended = raw
-                break
-            self._apply(raw.decode("utf-8", "replace"))
-        if ended and self.state == "running":
-            code, loaded = ended
+        """Applies what the reader printed since the last call; once it has exited, reads what it wrote a
+        slice per call (2 x 250 frames of robots are 170 MB, which took 2.8 s at once at a load of 7) and
+        settles the job."""
+        if self.state != "running":
+            return self.state
+        if self._loading is None:
+            for raw in self._output.read():
+                self._apply(raw.decode("utf-8", "replace"))
+            code = self.process.poll() if self._output.ended else None
+            if code is None:
+                return self.state
             if self.error:
                 self._settle("failed")
-            elif isinstance(loaded, dict):
-                self.sets = loaded
-                self._settle("done")
-            elif loaded is not None:
-                self.error = f"cannot read the frames the reader wrote: {loaded}"
-                self._settle("failed")
+            elif code == 0 and os.path.exists(os.path.join(self.folder, RESULT_NAME)):
+                self._loading = slices.Sliced(read_result_slices(self.folder))
             else:
                 self.error = f"the frame reader ended unexpectedly (exit status {code}){self._log_tail()}"
+                self._settle("failed")
+        if self._loading is not None:
+            try:
+                if self._loading.advance():
+                    self.sets = self._loading.result
+                    self._settle("done")
+            except (OSError, ValueError, KeyError) as error:
+                self.error = f"cannot read the frames the reader wrote: {error}"
                 self._settle("failed")
         return self.state
 
@@ -187,19 +176,21 @@ class ReadJob:
     def _settle(self, state):
         self.state = state
         self._log.close()
-        self._reader.join(timeout=1.0)  # at the end of the reader's output once it has exited
-        self.process.stdout.close()
+        self._output.close()
         shutil.rmtree(self.folder, ignore_errors=True)
 
     def cancel(self):
-        """Stops the reader now; the job ends as cancelled."""
+        """Stops the reader, or the reading of what it wrote, now; the job ends as cancelled."""
         if self.state != "running":
             return
-        try:
-            os.killpg(self.process.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        self.process.wait()
+        if self._loading is not None:
+            self._loading.close()
+        if self.process.poll() is None:
+            try:
+                os.killpg(self.process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self.process.wait()
         self._settle("cancelled")
 
     def wait(self, timeout=None, interval=0.05):

@@ -11,11 +11,10 @@ reads them back. Nothing here starts or watches a process (see worker_process.py
     worker.log                 the worker's stderr (written by the process that runs it)
 """
 
-import array
 import json
 import os
 
-from . import npy
+from . import npy, slices
 from .shapes import ShapeData
 
 SPEC_NAME = "job.json"
@@ -23,32 +22,50 @@ LOG_NAME = "worker.log"
 
 
 def write_set(folder, prefix, data):
-    shapes = array.array("f")
-    for shape in data.shapes:
-        shapes.extend(shape)
-    npy.write(os.path.join(folder, f"{prefix}.npy"), shapes, (len(data.shapes), data.vertex_count, 3))
+    return slices.finish(write_set_slices(folder, prefix, data))
+
+
+def write_set_slices(folder, prefix, data):
+    """Generator (core/slices.py): writes the set's arrays, a shape per step; returns its description."""
+    yield from npy.write_slices(os.path.join(folder, f"{prefix}.npy"), data.shapes, "f",
+                                (len(data.shapes), data.vertex_count, 3))
     npy.write(os.path.join(folder, f"{prefix}_faces.npy"), data.faces, (len(data.faces) // 3, 3))
     return {"label": data.label, "names": data.names}
 
 
 def read_set(folder, prefix, description):
-    coords, shape = npy.read(os.path.join(folder, f"{prefix}.npy"))
+    return slices.finish(read_set_slices(folder, prefix, description))
+
+
+def read_set_slices(folder, prefix, description):
+    """Generator (core/slices.py): reads a set written by write_set, a chunk of the file or a few shapes
+    per step; returns its ShapeData."""
+    coords, shape = yield from npy.read_slices(os.path.join(folder, f"{prefix}.npy"))
     faces, _ = npy.read(os.path.join(folder, f"{prefix}_faces.npy"))
     n, v = shape[0], shape[1]
-    shapes = [coords[i * v * 3:(i + 1) * v * 3] for i in range(n)]
+    shapes = []
+    for i in range(n):
+        shapes.append(coords[i * v * 3:(i + 1) * v * 3])
+        if i % 16 == 15:
+            yield
     return ShapeData(description["label"], description["names"], shapes, faces)
 
 
 def write_job(folder, source, target, model_dir, options, resume=True):
     """Writes a job folder (created if needed) for training `source` -> `target` into model_dir with the
     resolved configuration `options` (a dict)."""
+    slices.finish(write_job_slices(folder, source, target, model_dir, options, resume))
+
+
+def write_job_slices(folder, source, target, model_dir, options, resume=True):
+    """Generator (core/slices.py): write_job a shape per step, job.json last."""
     os.makedirs(folder, exist_ok=True)
     spec = {
         "model_dir": os.path.abspath(model_dir),
         "options": options,
         "resume": resume,
-        "source": write_set(folder, "source", source),
-        "target": write_set(folder, "target", target),
+        "source": (yield from write_set_slices(folder, "source", source)),
+        "target": (yield from write_set_slices(folder, "target", target)),
     }
     tmp = os.path.join(folder, SPEC_NAME + ".tmp")
     with open(tmp, "w") as f:

@@ -1,9 +1,9 @@
 """Running a training job (a job folder, see job_folder.py) in a worker process and watching it.
 
 The host starts the worker (`python -m autodt_blender.worker FOLDER`, see worker.py) and polls it
-without blocking: the worker prints one JSON object per line on stdout, a reader thread queues them,
-poll() applies them to a JobStatus. An error or crash in the worker only ends the job; the host's
-process (Blender) and scene are never touched. cancel() asks the worker to stop (SIGTERM: it cancels
+without blocking: the worker prints one JSON object per line on stdout, poll() reads what came (no
+thread: core/slices.py says why) and applies it to a JobStatus. An error or crash in the worker only
+ends the job; the host's process (Blender) and scene are never touched. cancel() asks the worker to stop (SIGTERM: it cancels
 training at the next iteration) and kills it when it has not stopped within a grace period; kill()
 stops it at once. Once the job has ended, its folder is removed whatever the outcome; the log of a
 failed job is first copied to `keep_log` when one is given.
@@ -11,15 +11,14 @@ failed job is first copied to `keep_log` when one is given.
 
 import json
 import os
-import queue
 import shutil
 import signal
 import subprocess
 import sys
-import threading
 import time
 
-from . import job_folder
+from . import job_folder, slices
+from .pipe_lines import PipeLines
 
 #: Seconds between SIGTERM and SIGKILL when cancelling.
 CANCEL_GRACE_S = 1.5
@@ -94,9 +93,10 @@ class TrainJob:
     """A running worker process for the job folder `folder`. `command` is the interpreter part of the
     command line (see worker_command); the folder is appended. `on_event(dict)`, when given, sees every
     event poll() applies. `keep_log`: where the log of a failed job is copied before the folder goes.
-    `prepare`: writes the job folder (for `model_dir`) in the job's own thread before the worker starts
-    (`process` is None until then): 2 x 250 frames of robots are 170 MB to write, which Blender's main
-    thread should not wait for."""
+    `prepare`: a generator (core/slices.py) that writes the job folder (for `model_dir`), advanced a
+    slice per poll() before the worker starts (`process` is None until then): 2 x 250 frames of robots
+    are 170 MB to write, which Blender's main thread should not do at once. Everything happens in
+    poll(), on the caller's thread: no thread of its own (core/slices.py says why)."""
 
     def __init__(self, folder, command, env=None, on_event=None, keep_log=None, prepare=None, model_dir=None):
         self.folder = folder
@@ -104,42 +104,40 @@ class TrainJob:
         self.keep_log = keep_log
         self.model_dir = model_dir or job_folder.read_model_dir(folder)
         self.status = JobStatus()
-        self._lines = queue.Queue()
+        self._command, self._env = list(command) + [folder], env
         self._log_path = os.path.join(folder, job_folder.LOG_NAME)
         self._log = open(self._log_path, "wb")
         self._cancel_requested_at = None
         self._settled = False
         self._start_error = ""
-        self._lock = threading.Lock()
-        self._prepared = threading.Event()  # set once the job folder is written (or was given written)
+        self._preparing = slices.Sliced(prepare) if prepare is not None else None
         self.process = None
-        command = list(command) + [folder]
-        if prepare is None:
-            self._start(command, env)
-            self._prepared.set()
-        self._reader = threading.Thread(target=self._run, args=(command, env, prepare), daemon=True)
-        self._reader.start()
+        self._output = None  # core.pipe_lines.PipeLines of the worker's stdout
+        if self._preparing is None:
+            self._start()
 
-    def _start(self, command, env):
-        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=self._log, stdin=subprocess.DEVNULL,
-                                        env=env, start_new_session=True)
+    def _start(self):
+        self.process = subprocess.Popen(self._command, stdout=subprocess.PIPE, stderr=self._log,
+                                        stdin=subprocess.DEVNULL, env=self._env, start_new_session=True)
+        self._output = PipeLines(self.process.stdout)
 
-    def _run(self, command, env, prepare):
-        """The job's thread: writes the job folder and starts the worker (unless cancelled meanwhile)
-        when asked to, then queues the worker's output lines; None at the end."""
-        if prepare is not None:
-            try:
-                prepare()
-                with self._lock:
-                    if self._cancel_requested_at is None:
-                        self._start(command, env)
-            except (OSError, ValueError) as error:
-                self._start_error = f"cannot start training: {error}"
-            self._prepared.set()
-        if self.process is not None:
-            for raw in self.process.stdout:
-                self._lines.put(raw)
-        self._lines.put(None)
+    def _prepare(self):
+        """A slice of writing the job folder; starts the worker once it is written. False while it is not."""
+        try:
+            if not self._preparing.advance():
+                return False
+        except (OSError, ValueError) as error:
+            self._start_error = f"cannot start training: {error}"
+            self._settle(None)
+            return False
+        self._preparing = None
+        try:
+            self._start()
+        except OSError as error:
+            self._start_error = f"cannot start training: {error}"
+            self._settle(None)
+            return False
+        return True
 
     @property
     def finished(self):
@@ -151,17 +149,18 @@ class TrainJob:
         return self._cancel_requested_at is not None
 
     def poll(self):
-        """Applies every line the worker printed since the last call; returns the status. When the worker
-        has exited, the final state is settled (a crash without a final line becomes "failed")."""
-        eof = False
-        while True:
-            try:
-                raw = self._lines.get_nowait()
-            except queue.Empty:
-                break
-            if raw is None:
-                eof = True
-                break
+        """Writes a slice of the job folder while it is not written; then applies every line the worker
+        printed since the last call. Returns the status. When the worker has exited, the final state is
+        settled (a crash without a final line becomes "failed")."""
+        if self._settled:
+            return self.status
+        if self._preparing is not None:
+            if self._cancel_requested_at is not None:
+                self._stop_preparing()
+                return self.status
+            if not self._prepare():
+                return self.status
+        for raw in self._output.read():
             try:
                 event = json.loads(raw.decode("utf-8", "replace"))
             except ValueError:
@@ -171,16 +170,24 @@ class TrainJob:
             if self.on_event is not None:
                 self.on_event(event)
         process = self.process
-        if self._cancel_requested_at is not None and process is not None and process.poll() is None:
+        if self._cancel_requested_at is not None and process.poll() is None:
             if time.monotonic() - self._cancel_requested_at > CANCEL_GRACE_S:
                 process.kill()
-        if not self._settled and (eof or (self._lines.empty() and not self._reader.is_alive())):
-            self._settle(process.wait() if process is not None else None)
+        if self._output.ended and process.poll() is not None:
+            self._settle(process.returncode)
         return self.status
+
+    def _stop_preparing(self):
+        """Cancel while the job folder is written: no worker starts."""
+        self._preparing.close()
+        self._preparing = None
+        self._settle(None)
 
     def _settle(self, code):
         self._settled = True
         self._log.close()
+        if self._output is not None:
+            self._output.close()
         if self.status.state == "running":
             if self._start_error:
                 self.status.state, self.status.error = "failed", self._start_error
@@ -222,9 +229,8 @@ class TrainJob:
     def cancel(self):
         """Asks the worker to stop (not to start, while its job folder is written); poll() kills it
         after CANCEL_GRACE_S seconds if it has not."""
-        with self._lock:
-            if self._cancel_requested_at is None:
-                self._cancel_requested_at = time.monotonic()
+        if self._cancel_requested_at is None:
+            self._cancel_requested_at = time.monotonic()
         if self.process is not None and self.process.poll() is None:
             try:
                 os.killpg(self.process.pid, signal.SIGTERM)
@@ -233,21 +239,22 @@ class TrainJob:
 
     def kill(self):
         """Stops the worker now (SIGKILL), settles the job as cancelled and removes its folder."""
-        with self._lock:
-            if self._cancel_requested_at is None:
-                self._cancel_requested_at = time.monotonic()
-        self._prepared.wait(timeout=60)  # a job folder being written is written to its end
-        if self.process is not None and self.process.poll() is None:
+        if self._cancel_requested_at is None:
+            self._cancel_requested_at = time.monotonic()
+        if self._settled:
+            return
+        if self._preparing is not None:
+            self._stop_preparing()
+            return
+        if self.process.poll() is None:
             try:
                 os.killpg(self.process.pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
-        if self.process is not None:
-            self.process.wait()
-        self._reader.join(timeout=2)
+        self.process.wait()
         self.poll()
         if not self._settled:
-            self._settle(self.process.returncode if self.process is not None else None)
+            self._settle(self.process.returncode)
 
     def wait(self, timeout=None, interval=0.05):
         """Polls until the job finishes (for scripts and tests); returns the status."""
