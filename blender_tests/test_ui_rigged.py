@@ -15,6 +15,7 @@ Screenshots in build/blender_tests/shots/2*_rigged_*.png."""
 
 import os
 import sys
+import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -88,6 +89,7 @@ def steps():
     check((yield from wait_for(lambda: reading.done >= 40 or reading.finished, 120)),
           "the reader counts no frames")
     check(not reading.finished, f"the reading ended early: {reading.state} {reading.error}")
+    check(threading.active_count() == 1, f"Python threads while reading: {threading.enumerate()}")
     yield 0.3
     screenshot("21_rigged_reading.png")
     screenshot("21_rigged_reading_statusbar.png", crop="statusbar")
@@ -119,6 +121,7 @@ def steps():
     level, text = operators.message()
     check(text == f"training on {FRAMES} source and {FRAMES} target shapes in the background", f"message: {text}")
     read_hold, read_hold_cpu, holds = gaps.longest, gaps.longest_cpu, [h for h in gaps.holds if h[0] > 0.3]
+    check(threading.active_count() == 1, f"Python threads while training: {threading.enumerate()}")
     yield 1.0
     screenshot("23_rigged_training.png")
     yield from ui.press(CANCEL)
