@@ -6,7 +6,8 @@ frames each (24.8k and 31.6k vertices).
 - The model lookup starts reading their frames in the background as soon as the sets are chosen;
   Train takes that reading over, the panel and the status bar count the frames with the time left,
   Cancel stops it mid-read. Read again to the end, training starts on 250 + 250 shapes (cancelled at
-  once). Blender's main thread is timed throughout (ui_driver.MainThreadGaps).
+  once). Blender's main thread is timed throughout (ui_driver.MainThreadGaps); the add-on runs no
+  Python thread meanwhile (core/slices.py).
 - Frames past the end of Xbot's action: Train warns, naming the object and the frames its animation
   covers, and offers Train Anyway.
 - A result object with its own armature ("Ybot truth"): the Transfer panel says so; Mute It (one undo
