@@ -71,19 +71,22 @@ class Slices(unittest.TestCase):
         self.assertEqual(ended, [True, True, True])
         self.assertEqual(slices.finish(steps()), "result")
 
-    def test_npy_read_in_chunks(self):
-        chunk, npy.CHUNK_BYTES = npy.CHUNK_BYTES, 1024
+    def test_npy_read_a_few_rows_per_step(self):
+        chunk, npy.CHUNK_BYTES = npy.CHUNK_BYTES, 2400
         self.addCleanup(setattr, npy, "CHUNK_BYTES", chunk)
         path = os.path.join(tempfile.mkdtemp(), "a.npy")
-        parts = [array.array("f", [float(i)] * 300) for i in range(4)]
-        npy.write(path, array.array("f", b"".join(p.tobytes() for p in parts)), (4, 100, 3))
-        reading = slices.Sliced(npy.read_slices(path))
+        rows = [array.array("f", [float(i)] * 300) for i in range(4)]
+        slices.finish(npy.write_slices(path, rows, "f", (4, 100, 3)))
+        reading = slices.Sliced(npy.read_rows_slices(path))
         advances = 1
         while not reading.advance(0):
             advances += 1
-        values, shape = reading.result
-        self.assertEqual((shape, values[299], values[300], len(values)), ((4, 100, 3), 0.0, 1.0, 1200))
-        self.assertGreater(advances, 4)
+        got, shape = reading.result
+        self.assertEqual((shape, [list(r) for r in got], advances), ((4, 100, 3), [list(r) for r in rows], 3))
+        with open(path, "r+b") as f:
+            f.truncate(os.path.getsize(path) - 8)
+        with self.assertRaisesRegex(ValueError, "truncated .1198 of 1200 values"):
+            slices.finish(npy.read_rows_slices(path))
 
 
 class SetChecks(unittest.TestCase):

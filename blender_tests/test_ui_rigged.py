@@ -121,7 +121,7 @@ def steps():
     check((yield from wait_for(lambda: operators.state.job is not None, 5)), f"no training: {operators.message()}")
     level, text = operators.message()
     check(text == f"training on {FRAMES} source and {FRAMES} target shapes in the background", f"message: {text}")
-    read_hold, read_hold_cpu, holds = gaps.longest, gaps.longest_cpu, [h for h in gaps.holds if h[0] > 0.3]
+    read_hold, read_hold_cpu, holds = gaps.longest, gaps.longest_cpu, [h for h in gaps.holds if h[0] > 0.3 or h[1] > 0.1]
     check(threading.active_count() == 1, f"Python threads while training: {threading.enumerate()}")
     yield 1.0
     screenshot("23_rigged_training.png")
@@ -129,7 +129,8 @@ def steps():
     check((yield from wait_for(lambda: operators.state.job is None, 10)), "training did not stop")
     print(f"read 2 x {FRAMES} frames (24808 and 31604 vertices) in {read_s:.1f} s at a load of "
           f"{os.getloadavg()[0]:.1f}; the main thread's longest hold {1000 * read_hold:.0f} ms, the most processor "
-          f"time in one {1000 * read_hold_cpu:.0f} ms; holds over 0.3 s (seconds, processor seconds, when): {holds}",
+          f"time in one {1000 * read_hold_cpu:.0f} ms; holds over 0.3 s or 0.1 processor seconds (seconds, processor "
+          f"seconds, when): {holds}",
           flush=True)
     # Processor time: on the shared 2-core machine a hold's length is mostly the wait for a core.
     check(read_hold_cpu < LONGEST_HOLD_S, f"the main thread worked {read_hold_cpu:.2f} s at once while reading and "

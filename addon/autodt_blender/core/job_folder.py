@@ -38,16 +38,10 @@ def read_set(folder, prefix, description):
 
 
 def read_set_slices(folder, prefix, description):
-    """Generator (core/slices.py): reads a set written by write_set, a chunk of the file or a few shapes
-    per step; returns its ShapeData."""
-    coords, shape = yield from npy.read_slices(os.path.join(folder, f"{prefix}.npy"))
+    """Generator (core/slices.py): reads a set written by write_set, a few shapes per step; returns its
+    ShapeData."""
+    shapes, _ = yield from npy.read_rows_slices(os.path.join(folder, f"{prefix}.npy"))
     faces, _ = npy.read(os.path.join(folder, f"{prefix}_faces.npy"))
-    n, v = shape[0], shape[1]
-    shapes = []
-    for i in range(n):
-        shapes.append(coords[i * v * 3:(i + 1) * v * 3])
-        if i % 16 == 15:
-            yield
     return ShapeData(description["label"], description["names"], shapes, faces)
 
 

@@ -13,10 +13,6 @@ _DTYPES = {"f": "<f4", "i": "<i4"}
 _TYPECODES = {v: k for k, v in _DTYPES.items()}
 
 
-#: Bytes read or written per step of the sliced functions (a few milliseconds each).
-CHUNK_BYTES = 8 << 20
-
-
 def write(path, values, shape):
     """Writes `values` (array.array 'f' or 'i', C order) of `shape` atomically."""
     slices.finish(write_slices(path, [values], values.typecode, shape))
@@ -55,39 +51,64 @@ def write_slices(path, parts, typecode, shape):
 
 def read(path):
     """Returns (array.array, shape) of a float32 or int32 C-order .npy file; ValueError otherwise."""
-    return slices.finish(read_slices(path))
-
-
-def read_slices(path):
-    """Generator (core/slices.py): read(path) a chunk of CHUNK_BYTES per step; returns what read does."""
     with open(path, "rb") as f:
-        if f.read(6) != _MAGIC:
-            raise ValueError(f"{path}: not an .npy file")
-        major = f.read(2)[0]
-        size_format = "<H" if major == 1 else "<I"
-        (header_len,) = struct.unpack(size_format, f.read(struct.calcsize(size_format)))
-        header = ast.literal_eval(f.read(header_len).decode("latin1"))
-        descr = header["descr"]
-        if descr not in _TYPECODES or header["fortran_order"]:
-            raise ValueError(f"{path}: unsupported array type {descr} (need little-endian float32 or int32, C order)")
-        values = array.array(_TYPECODES[descr])
-        while True:
-            chunk = f.read(CHUNK_BYTES)
-            if not chunk:
-                break
-            if len(chunk) % values.itemsize:  # a truncated file's last item
-                chunk = chunk[:len(chunk) - len(chunk) % values.itemsize]
-            values.frombytes(chunk)
-            yield
+        typecode, shape, count = _header(f, path)
+        data = f.read()
+    values = array.array(typecode)
+    values.frombytes(data[:len(data) - len(data) % values.itemsize])
+    if len(values) != count:
+        raise ValueError(f"{path}: truncated ({len(values)} of {count} values)")
+    return _native_order(values), shape
+
+
+#: Bytes read per step of read_rows_slices (a few milliseconds).
+CHUNK_BYTES = 4 << 20
+
+
+def read_rows_slices(path):
+    """Generator (core/slices.py): the rows of a float32 or int32 C-order .npy file (along its first
+    axis), each an array.array of its own (no array of the whole file is made and cut up: growing one
+    copied it again at every step, 1.2 s for 170 MB), about CHUNK_BYTES per step; returns (rows, shape)."""
+    with open(path, "rb") as f:
+        typecode, shape, count = _header(f, path)
+        row_count = shape[0] if shape else 1
+        row_items = count // row_count if row_count else 0
+        rows, read_since_step = [], 0
+        for _ in range(row_count):
+            row = array.array(typecode)
+            data = f.read(row_items * row.itemsize)
+            if len(data) != row_items * row.itemsize:
+                raise ValueError(f"{path}: truncated ({len(rows) * row_items + len(data) // row.itemsize} of {count} "
+                                 f"values)")
+            row.frombytes(data)
+            rows.append(_native_order(row))
+            read_since_step += len(data)
+            if read_since_step >= CHUNK_BYTES:
+                read_since_step = 0
+                yield
+    return rows, shape
+
+
+def _header(f, path):
+    """(typecode, shape, value count) from the header of the .npy file open as `f`, left at its data."""
+    if f.read(6) != _MAGIC:
+        raise ValueError(f"{path}: not an .npy file")
+    major = f.read(2)[0]
+    size_format = "<H" if major == 1 else "<I"
+    (header_len,) = struct.unpack(size_format, f.read(struct.calcsize(size_format)))
+    header = ast.literal_eval(f.read(header_len).decode("latin1"))
+    descr = header["descr"]
+    if descr not in _TYPECODES or header["fortran_order"]:
+        raise ValueError(f"{path}: unsupported array type {descr} (need little-endian float32 or int32, C order)")
     shape = tuple(header["shape"])
     count = 1
     for n in shape:
         count *= n
-    if len(values) != count:
-        raise ValueError(f"{path}: truncated ({len(values)} of {count} values)")
-    if struct.pack("=I", 1) != struct.pack("<I", 1):
-        values = _swapped(values)
-    return values, shape
+    return _TYPECODES[descr], shape, count
+
+
+def _native_order(values):
+    return values if struct.pack("=I", 1) == struct.pack("<I", 1) else _swapped(values)
 
 
 def _swapped(values):
