@@ -71,7 +71,7 @@ def steps():
     gaps = ui.MainThreadGaps()
     gaps.start()
     started = time.monotonic()
-    bpy.ops.autodt.train()
+    bpy.ops.autodt.train(anyway=True)  # 3 poses a side: fewer than the pose check asks for
     check((yield from wait_for(lambda: operators.state.job is None and s.model_dir, 1200)),
           f"training did not end with a model: {operators.message()}")
     report("training (3 + 3 shapes, tiny, the tests' iterations)", gaps, time.monotonic() - started)

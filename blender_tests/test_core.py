@@ -420,7 +420,7 @@ class PoseCheck(unittest.TestCase):
 
     def test_shape_sets_are_told_to_add_poses(self):
         line = pose_check.pose_warning(data("target set ('Bar')", 3, offset=0.0), 5, "target set")
-        self.assertEqual(line, "target set: target set ('Bar') holds only 3 different poses among its 3 shapes "
+        self.assertEqual(line, "target set ('Bar') holds only 3 different poses among its 3 shapes "
                                "(training needs at least 5); add poses that differ")
 
 

@@ -203,7 +203,7 @@ def start_training(context, anyway=False):
         return "INFO", f"reused the model {model_name(plan.folder)}, already trained on these sets and options"
     warnings = pipeline.pose_warnings(settings, plan.source, plan.target, plan.options)
     if warnings and not anyway:
-        return "WARNING", " ".join(warnings)
+        return "WARNING", " ".join(f"{line}." for line in warnings)  # one sentence a set
     state.job = plan.start()
     state.job_scene = context.scene.name
     state.set_sizes = timings.sizes(plan.source, plan.target)

@@ -55,7 +55,7 @@ def pose_warning(data, needed, role, object_name=None, animated_frames=None):
     poses = f"{len(distinct)} different pose{'s' if len(distinct) != 1 else ''}"
     need = f"training needs at least {needed}"
     if not data.frames:
-        return f"{role}: {data.label} holds only {poses} among its {len(data)} shapes ({need}); add poses that differ"
+        return f"{data.label} holds only {poses} among its {len(data)} shapes ({need}); add poses that differ"
     what = f"'{object_name}'" if object_name else data.label
     found = f"{role}: {what} shows only {poses} in frames {data.frames[0]}-{data.frames[-1]} ({need})"
     if animated_frames is not None:
