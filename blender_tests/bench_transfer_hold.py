@@ -74,13 +74,17 @@ def steps():
     bpy.ops.autodt.train(anyway=True)  # 3 poses a side: fewer than the pose check asks for
     check((yield from wait_for(lambda: operators.state.job is None and s.model_dir, 1200)),
           f"training did not end with a model: {operators.message()}")
-    report("training (3 + 3 shapes, tiny, the tests' iterations)", gaps, time.monotonic() - started)
+    took = time.monotonic() - started
+    yield from gaps.settled()
+    report("training (3 + 3 shapes, tiny, the tests' iterations)", gaps, took)
     gaps.start()
     started = time.monotonic()
     bpy.ops.autodt.transfer()
     check((yield from wait_for(lambda: operators.state.reading is None and "shape keys" in operators.message()[1],
                                600)), f"Transfer did not write: {operators.message()}")
-    report(f"Transfer of {FRAMES} frames (read, transferred, written)", gaps, time.monotonic() - started)
+    took = time.monotonic() - started
+    yield from gaps.settled()
+    report(f"Transfer of {FRAMES} frames (read, transferred, written)", gaps, took)
     print("   " + ", ".join(f"{what} {seconds:.2f} s" for what, seconds in timed), flush=True)
     gaps.stop()
 

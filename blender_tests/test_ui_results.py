@@ -139,9 +139,12 @@ def steps():
     yield from ui.press(TRAIN)
     check((yield from wait_for(lambda: operators.state.job is not None, 60)), f"no training: {operators.message()}")
     check((yield from wait_for(lambda: operators.state.job is None, 600, 0.2)), "training did not end")
+    yield from gaps.settled()
     gaps.stop()
     print(f"sample scene, Train to the end: the main thread's longest hold {1000 * gaps.longest:.0f} ms, the most "
-          f"processor time in one {1000 * gaps.longest_cpu:.0f} ms (load {os.getloadavg()[0]:.1f})", flush=True)
+          f"processor time in one {1000 * gaps.longest_cpu:.0f} ms (load {os.getloadavg()[0]:.1f}); holds over 0.3 s or "
+          f"0.1 processor seconds (seconds, processor seconds, when): "
+          f"{[h for h in gaps.holds if h[0] > 0.3 or h[1] > 0.1]}", flush=True)
     check(gaps.longest_cpu < 0.5, f"the main thread worked {gaps.longest_cpu:.2f} s at once while training")
     model = s.model_dir
     check(model and operators.model_name(model) == "Mannequin to Soldier, Tiny", f"model: {model!r}")

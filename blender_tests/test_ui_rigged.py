@@ -121,6 +121,7 @@ def steps():
     check((yield from wait_for(lambda: operators.state.job is not None, 5)), f"no training: {operators.message()}")
     level, text = operators.message()
     check(text == f"training on {FRAMES} source and {FRAMES} target shapes in the background", f"message: {text}")
+    yield from gaps.settled()
     read_hold, read_hold_cpu, holds = gaps.longest, gaps.longest_cpu, [h for h in gaps.holds if h[0] > 0.3 or h[1] > 0.1]
     check(threading.active_count() == 1, f"Python threads while training: {threading.enumerate()}")
     yield 1.0

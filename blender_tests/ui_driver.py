@@ -289,25 +289,36 @@ class MainThreadGaps:
     the main thread used meanwhile (on a loaded machine a hold is longer than the work in it: the
     thread waits for a core). The time the test's own steps take (screenshots, button searches) is
     left out. `longest` / `longest_cpu`: the longest hold in seconds and the most processor time in
-    one; `holds`: every hold over 0.1 s as (seconds, processor seconds, seconds after start())."""
+    one; `holds`: every hold over 0.1 s as (seconds, processor seconds, seconds after start()). A hold
+    is counted when the timer runs after it: yield a moment (settled) before reading them, or a hold
+    that ended just before (the step itself may run first) is missed."""
 
     def __init__(self, interval=0.02):
         self.interval = interval
         self.longest = self.longest_cpu = 0.0
         self.holds = []
         self._last = None
+        # One bound method for register and unregister: each self._tick is a new object, which
+        # bpy.app.timers.is_registered does not know.
+        self._timer = self._tick
 
     def start(self):
         self.longest = self.longest_cpu = 0.0
         self.holds = []
         self._started = time.monotonic()
         self._last = (self._started, time.thread_time(), _steps_seconds[0], _steps_seconds[1])
-        if not bpy.app.timers.is_registered(self._tick):
-            bpy.app.timers.register(self._tick, first_interval=self.interval, persistent=True)
+        if not bpy.app.timers.is_registered(self._timer):
+            bpy.app.timers.register(self._timer, first_interval=self.interval, persistent=True)
+
+    def settled(self):
+        """Generator: yields until the timer has run once more (a hold that just ended is counted)."""
+        last = self._last
+        while self._last is last:
+            yield self.interval
 
     def stop(self):
-        if bpy.app.timers.is_registered(self._tick):
-            bpy.app.timers.unregister(self._tick)
+        if bpy.app.timers.is_registered(self._timer):
+            bpy.app.timers.unregister(self._timer)
         self._last = None
 
     def _tick(self):
