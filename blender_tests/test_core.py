@@ -141,6 +141,13 @@ def progress(stage, iteration, total, eta, losses=None):
 
 
 class Progress(unittest.TestCase):
+    def test_a_substep_counts_for_the_stage_it_runs_in(self):
+        s = worker_process.JobStatus()
+        s.apply(progress("prepare", 1, 2, 1.0))
+        s.apply(progress("correspondence", 3, 30, 9.0))
+        self.assertEqual((s.stage, s.iteration, s.total), ("prepare", 3, 30))
+        self.assertEqual(progress_text.stage_line(s), "Stage 1 of 6: Reading shapes")
+
     def test_status_follows_events(self):
         s = worker_process.JobStatus()
         s.apply(progress("vae_source", 25, 100, 75.0, {"reconstruction": 0.5}))

@@ -345,12 +345,14 @@ class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.autodt
         row = layout.row(align=True)
-        if settings.model_dir:  # its name in two rows at most, beside Load Model
-            name = wrap(operators.model_name(settings.model_dir), _label_width(context, 75))
+        if settings.model_dir:  # its name in two rows at most, the first beside Load Model
+            # 120: the label's icon and margins, and the button (at 75, "Mannequin to Soldier," was cut).
+            name = wrap(operators.model_name(settings.model_dir), _label_width(context),
+                        first_width=_label_width(context, 120))
             row.label(text=name[0], icon="CHECKMARK")
             row.operator("autodt.load_model", text="", icon="FILEBROWSER")
             if len(name) > 1:
-                layout.label(text=fit(" ".join(name[1:]), _label_width(context, 75)), icon="BLANK1")
+                layout.label(text=fit(" ".join(name[1:]), _label_width(context)), icon="BLANK1")
         else:
             row.label(text="No model yet", icon="DOT")
             row.operator("autodt.load_model", text="", icon="FILEBROWSER")

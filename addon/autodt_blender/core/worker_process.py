@@ -22,6 +22,10 @@ from .pipe_lines import PipeLines
 
 #: Seconds between SIGTERM and SIGKILL when cancelling.
 CANCEL_GRACE_S = 1.5
+#: Steps that report progress under a name of their own from inside a stage: the pose correspondence
+#: (while preparing, and in the similarity stage), the light field's distances. Their events count
+#: for the stage they run in (a "correspondence" stage read as none: 0% and no stage line).
+SUBSTEPS = {"correspondence", "lfd_distances"}
 
 
 class JobStatus:
@@ -50,6 +54,8 @@ class JobStatus:
         kind = event.get("event")
         if kind == "progress":
             stage = event.get("stage", self.stage)
+            if stage in SUBSTEPS and self.stage:
+                stage = self.stage
             if stage != self.stage:
                 now = time.monotonic()
                 if self.stage in self.stage_started:
