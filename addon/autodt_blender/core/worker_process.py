@@ -3,9 +3,9 @@
 The host starts the worker (`python -m autodt_blender.worker FOLDER`, see worker.py) and polls it
 without blocking: the worker prints one JSON object per line on stdout, poll() reads what came (no
 thread: core/slices.py says why) and applies it to a JobStatus. An error or crash in the worker only
-ends the job; the host's process (Blender) and scene are never touched. cancel() asks the worker to stop (SIGTERM: it cancels
-training at the next iteration) and kills it when it has not stopped within a grace period; kill()
-stops it at once. Once the job has ended, its folder is removed whatever the outcome; the log of a
+ends the job; the host's process (Blender) and scene are never touched. cancel() asks the worker to
+stop (SIGTERM: it cancels training at the next iteration) and kills it when it has not stopped within
+a grace period; kill() stops it at once. Once the job has ended, its folder is removed whatever the outcome; the log of a
 failed job is first copied to `keep_log` when one is given.
 """
 
