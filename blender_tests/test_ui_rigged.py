@@ -6,7 +6,8 @@ frames each (24.8k and 31.6k vertices).
 - The model lookup starts reading their frames in the background as soon as the sets are chosen;
   Train takes that reading over, the panel and the status bar count the frames with the time left,
   Cancel stops it mid-read. Read again to the end, training starts on 250 + 250 shapes (cancelled at
-  once). Blender's main thread is timed throughout (ui_driver.MainThreadGaps).
+  once). Blender's main thread is timed throughout (ui_driver.MainThreadGaps); the add-on runs no
+  Python thread meanwhile (core/slices.py).
 - Frames past the end of Xbot's action: Train warns, naming the object and the frames its animation
   covers, and offers Train Anyway.
 - A result object with its own armature ("Ybot truth"): the Transfer panel says so; Mute It (one undo
@@ -15,6 +16,7 @@ Screenshots in build/blender_tests/shots/2*_rigged_*.png."""
 
 import os
 import sys
+import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -88,6 +90,7 @@ def steps():
     check((yield from wait_for(lambda: reading.done >= 40 or reading.finished, 120)),
           "the reader counts no frames")
     check(not reading.finished, f"the reading ended early: {reading.state} {reading.error}")
+    check(threading.active_count() == 1, f"Python threads while reading: {threading.enumerate()}")
     yield 0.3
     screenshot("21_rigged_reading.png")
     screenshot("21_rigged_reading_statusbar.png", crop="statusbar")
@@ -118,14 +121,17 @@ def steps():
     check((yield from wait_for(lambda: operators.state.job is not None, 5)), f"no training: {operators.message()}")
     level, text = operators.message()
     check(text == f"training on {FRAMES} source and {FRAMES} target shapes in the background", f"message: {text}")
-    read_hold, read_hold_cpu, holds = gaps.longest, gaps.longest_cpu, [h for h in gaps.holds if h[0] > 0.3]
+    yield from gaps.settled()
+    read_hold, read_hold_cpu, holds = gaps.longest, gaps.longest_cpu, [h for h in gaps.holds if h[0] > 0.3 or h[1] > 0.1]
+    check(threading.active_count() == 1, f"Python threads while training: {threading.enumerate()}")
     yield 1.0
     screenshot("23_rigged_training.png")
     yield from ui.press(CANCEL)
     check((yield from wait_for(lambda: operators.state.job is None, 10)), "training did not stop")
     print(f"read 2 x {FRAMES} frames (24808 and 31604 vertices) in {read_s:.1f} s at a load of "
           f"{os.getloadavg()[0]:.1f}; the main thread's longest hold {1000 * read_hold:.0f} ms, the most processor "
-          f"time in one {1000 * read_hold_cpu:.0f} ms; holds over 0.3 s (seconds, processor seconds, when): {holds}",
+          f"time in one {1000 * read_hold_cpu:.0f} ms; holds over 0.3 s or 0.1 processor seconds (seconds, processor "
+          f"seconds, when): {holds}",
           flush=True)
     # Processor time: on the shared 2-core machine a hold's length is mostly the wait for a core.
     check(read_hold_cpu < LONGEST_HOLD_S, f"the main thread worked {read_hold_cpu:.2f} s at once while reading and "
