@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <exception>
 #include <mutex>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -47,6 +48,45 @@ void check_candidates(const CorrespondenceOptions& o) {
   if (!(o.hubness >= 0 && o.hubness <= 1)) throw UsageError("correspondence: hubness lambda lies outside [0, 1]");
   if (o.starts < 1) throw UsageError("correspondence: starts must be at least 1");
   if (!(o.tolerance >= 0 && o.tolerance <= 1)) throw UsageError("correspondence: tolerance lies outside [0, 1]");
+  if (o.sample < 2) throw UsageError("correspondence: the sample must hold at least 2 shapes");
+}
+
+// The rows a set of n shapes is solved on (see CorrespondenceOptions::sample): all of them when n <=
+// sample, else one drawn from each of `sample` runs of consecutive rows. mt19937_64's stream is fixed
+// by the standard (its distributions are not), so the sample is the same everywhere.
+std::vector<int> sample_rows(int n, int sample, std::mt19937_64& rng) {
+  std::vector<int> rows;
+  if (n <= sample) {
+    for (int i = 0; i < n; ++i) rows.push_back(i);
+    return rows;
+  }
+  for (int k = 0; k < sample; ++k) {
+    const auto begin = static_cast<std::uint64_t>(k) * n / sample, end = static_cast<std::uint64_t>(k + 1) * n / sample;
+    rows.push_back(static_cast<int>(begin + rng() % (end - begin)));
+  }
+  return rows;
+}
+
+// The log coupling of the whole sets from a sample's coupling P (rows_s by rows_t of the scaled
+// distances cs, ct; cross the whole sets' cross term): one more step of fused_gromov_wasserstein's
+// mirror descent, from P taken as a coupling of the whole sets that leaves the other shapes out. The
+// linearised square loss of shapes i, j is sum_kl (cs(i, k) - ct(j, l))^2 P(k, l) over the sample,
+// how i's distances to the sampled source shapes agree with j's to their partners, so every shape,
+// sampled or not, is placed by the structure and cross term that placed the sample.
+Eigen::MatrixXd whole_log_coupling(const Eigen::MatrixXd& cs, const Eigen::MatrixXd& ct, const Eigen::MatrixXd& cross,
+                                   const std::vector<int>& rows_s, const std::vector<int>& rows_t,
+                                   const Eigen::MatrixXd& P, double alpha, double epsilon, const CancelToken* cancel) {
+  const Eigen::MatrixXd A = cs(Eigen::all, rows_s), B = ct(rows_t, Eigen::all);
+  const Eigen::VectorXd p = P.rowwise().sum();
+  const Eigen::RowVectorXd q = P.colwise().sum();
+  const Eigen::MatrixXd loss = (A.cwiseProduct(A) * p).replicate(1, ct.rows()) +
+                               (q * B.cwiseProduct(B)).replicate(cs.rows(), 1) - 2.0 * (A * P) * B;
+  const Eigen::MatrixXd cost = (1.0 - alpha) * 2.0 * loss + alpha * cross;
+  const GromovWassersteinOptions defaults;
+  Eigen::VectorXd f, g;
+  Eigen::MatrixXd log_coupling;
+  sinkhorn_log(cost, epsilon, f, g, log_coupling, defaults.max_sinkhorn_iterations, defaults.sinkhorn_tolerance, cancel);
+  return log_coupling;
 }
 
 void check_features(const std::vector<AcapFeatures>& features) {
@@ -164,10 +204,48 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
   const Eigen::MatrixXd cs = unit_max(Cs), ct = unit_max(Ct);
   const Eigen::MatrixXd cross = unit_range(hubness_corrected(cross_distances, o.hubness));
 
+  // Large sets are solved on a sample of each (CorrespondenceOptions::sample); at most `sample` shapes,
+  // the whole set as it is.
+  std::mt19937_64 rng(o.seed);
+  const std::vector<int> rows_s = sample_rows(static_cast<int>(cs.rows()), o.sample, rng);
+  const std::vector<int> rows_t = sample_rows(static_cast<int>(ct.rows()), o.sample, rng);
+  const bool sampled = static_cast<Eigen::Index>(rows_s.size()) < cs.rows() || static_cast<Eigen::Index>(rows_t.size()) < ct.rows();
+  Eigen::MatrixXd sample_cs, sample_ct, sample_cross;
+  if (sampled) {
+    sample_cs = cs(rows_s, rows_s);
+    sample_ct = ct(rows_t, rows_t);
+    sample_cross = cross(rows_s, rows_t);
+  }
+  const Eigen::MatrixXd& solve_cs = sampled ? sample_cs : cs;
+  const Eigen::MatrixXd& solve_ct = sampled ? sample_ct : ct;
+  const Eigen::MatrixXd& solve_cross = sampled ? sample_cross : cross;
+
   Correspondence out;
-  const long solves = static_cast<long>(o.epsilons.size() * o.alphas.size()) * o.starts;
+  const long steps = o.starts + (sampled ? 1 : 0);  // per candidate
+  const long solves = static_cast<long>(o.epsilons.size() * o.alphas.size()) * steps;
   const auto started = std::chrono::steady_clock::now();
   double reported = -1;
+  const auto report = [&](long iteration, double alpha, int outer_iteration, double change, bool now) {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (!o.progress || (!now && elapsed - reported < 0.2)) return;
+    reported = elapsed;
+    ProgressEvent e;
+    e.stage = "correspondence";
+    e.iteration = iteration;
+    e.total = solves;
+    e.losses = {{"alpha", alpha}, {"outer_iteration", outer_iteration}, {"change", change}};
+    e.elapsed_s = elapsed;
+    if (e.iteration > 0) e.eta_s = elapsed / static_cast<double>(e.iteration) * static_cast<double>(solves - e.iteration);
+    o.progress(e);
+  };
+  if (sampled && o.progress) {
+    ProgressEvent e;
+    e.stage = "correspondence";
+    e.message = "solved on a sample of " + std::to_string(rows_s.size()) + " x " + std::to_string(rows_t.size()) +
+                " of the " + std::to_string(cs.rows()) + " x " + std::to_string(ct.rows()) +
+                " shapes, the others placed by the sample's coupling";
+    o.progress(e);
+  }
   for (double epsilon : o.epsilons) {
     for (double alpha : o.alphas) {
       GromovWassersteinOptions g;
@@ -176,31 +254,28 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
       g.starts = o.starts;
       g.seed = o.seed;
       g.cancel = o.cancel;
-      const long before = static_cast<long>(out.candidates.size()) * o.starts;
+      const long before = static_cast<long>(out.candidates.size()) * steps;
       if (o.progress) {
-        g.on_iteration = [&](int start, int iteration, double change) {
-          const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-          if (elapsed - reported < 0.2) return;
-          reported = elapsed;
-          ProgressEvent e;
-          e.stage = "correspondence";
-          e.iteration = before + start;
-          e.total = solves;
-          e.losses = {{"alpha", alpha}, {"outer_iteration", iteration}, {"change", change}};
-          e.elapsed_s = elapsed;
-          if (e.iteration > 0) e.eta_s = elapsed / static_cast<double>(e.iteration) * static_cast<double>(solves - e.iteration);
-          o.progress(e);
-        };
+        g.on_iteration = [&](int start, int iteration, double change) { report(before + start, alpha, iteration, change, false); };
       }
-      const GromovWassersteinResult r = fused_gromov_wasserstein(cs, ct, cross, g);
+      const GromovWassersteinResult r = fused_gromov_wasserstein(solve_cs, solve_ct, solve_cross, g);
       CorrespondenceCandidate c;
       c.alpha = alpha;
       c.epsilon = epsilon;
       c.objective = r.objective;
       c.gw_term = r.gw_term;
       c.linear_term = r.linear_term;
-      c.partner = row_argmax(r.coupling);
-      c.distance = -epsilon * r.log_coupling;
+      if (sampled) {
+        // Said at once: the whole sets' transport is the longest single step (seconds at 2000 shapes).
+        report(before + o.starts, alpha, 0, 0, true);
+        const Eigen::MatrixXd log_coupling =
+            whole_log_coupling(cs, ct, cross, rows_s, rows_t, r.coupling, alpha, epsilon, o.cancel);
+        c.partner = row_argmax(log_coupling);
+        c.distance = -epsilon * log_coupling;
+      } else {
+        c.partner = row_argmax(r.coupling);
+        c.distance = -epsilon * r.log_coupling;
+      }
       c.distance.array() -= c.distance.minCoeff();
       out.candidates.push_back(c);
     }

@@ -81,18 +81,28 @@ struct CorrespondenceOptions {
   std::vector<double> epsilons = {0.02};
   double tolerance = 0.05;  // in [0, 1]
   int starts = 5;  // per candidate (best by the fused objective)
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 1;  // of the random starts and the samples below
+  // A set of more than `sample` shapes (at least 2) is solved on `sample` of them, one drawn at random
+  // (by `seed`) from each of `sample` runs of consecutive shapes: spread over the set's order, often an
+  // animation's, without the aliasing an even stride has on a periodic motion. A solve's outer
+  // iteration costs the cube of the shapes (2000 by 2000 shapes took 95 minutes for the 30 solves), a
+  // sample's stays fixed. Each candidate's sample coupling is then carried to the whole sets by one
+  // more step of the solver's mirror descent: the entropic transport between all the shapes of the
+  // cost linearised around the sample's coupling, so that a shape off the sample is placed by how
+  // its distances to the sampled shapes agree with a target shape's to their partners, plus the
+  // cross term. Sets of at most `sample` shapes are solved whole, as before the sample existed.
+  int sample = 300;
   // Progress of the solves (stage "correspondence", one iteration per finished start of a candidate,
-  // of candidates x starts, the coupling's change as a loss; at most every 0.2 s) and their
-  // cancellation (autodt::Cancelled, within an outer iteration): sets of thousands of shapes take
-  // minutes.
+  // of candidates x starts, plus one per candidate for carrying a sample's coupling to the whole sets;
+  // the coupling's change as a loss; at most every 0.2 s) and their cancellation (autodt::Cancelled,
+  // within an outer iteration): a sample's solves take a minute.
   ProgressCallback progress;
   const CancelToken* cancel = nullptr;
 };
 
-// One candidate's solve: its values, the fused objective of its coupling, the two terms, the
-// unsupervised score the choice minimises (the partner map's distortion, see above), and its distance
-// matrix and partners (as below).
+// One candidate's solve: its values, the fused objective of its coupling, the two terms (the sample's
+// coupling's where the sets were sampled), the unsupervised score the choice minimises (the partner
+// map's distortion over the whole sets, see above), and its distance matrix and partners (as below).
 struct CorrespondenceCandidate {
   double alpha = 0, epsilon = 0;
   double objective = 0, gw_term = 0, linear_term = 0;
@@ -116,7 +126,7 @@ struct Correspondence {
 // The correspondence from within-set distances Cs (#S by #S), Ct (#T by #T) and cross-character
 // distances cross (#S by #T, lower is more alike). Throws autodt::UsageError on sizes that disagree,
 // non-finite or asymmetric matrices, a set of fewer than 2 shapes, empty candidate lists or values
-// out of range.
+// out of range (a sample of fewer than 2 shapes among them).
 Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Eigen::MatrixXd& Ct,
                                              const Eigen::MatrixXd& cross, const CorrespondenceOptions& options = {});
 
