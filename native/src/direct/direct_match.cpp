@@ -22,13 +22,16 @@ DirectCorrespondence correspond_with_direct(const DirectTransfer& transfer, cons
   const Mesh& t = transfer.target_rest();
   const PoseSignals p = pose_signals(source_shapes, s.V, s.F, target_shapes, t.V, t.F, threads, progress, cancel);
 
+  CorrespondenceOptions solve = options;
+  if (!solve.progress) solve.progress = progress;
+  if (!solve.cancel) solve.cancel = cancel;
   DirectCorrespondence out;
-  out.correspondence = correspond(p.source, p.target, p.relative_views, options);
-  const Eigen::MatrixXd errors = direct_transfer_errors(transfer, source_shapes, target_shapes, threads, cancel);
+  out.correspondence = correspond(p.source, p.target, p.relative_views, solve);
+  const Eigen::MatrixXd errors = direct_transfer_errors(transfer, source_shapes, target_shapes, threads, cancel, progress);
   out.fit = direct_fit(errors, out.correspondence.partner);
   out.direct_term = out.fit.rank_share() < max_rank;
   if (out.direct_term)
-    out.correspondence = correspond_with_direct_term(p.source, p.target, p.relative_views, errors, options);
+    out.correspondence = correspond_with_direct_term(p.source, p.target, p.relative_views, errors, solve);
   return out;
 }
 

@@ -87,7 +87,7 @@ double median(std::vector<double> v) {
 
 Eigen::MatrixXd direct_transfer_errors(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
                                        const std::vector<MatrixX3d>& target_shapes, int threads,
-                                       const CancelToken* cancel) {
+                                       const CancelToken* cancel, const ProgressCallback& progress) {
   if (source_shapes.empty()) throw Error("direct transfer errors: no source shapes");
   if (target_shapes.empty()) throw Error("direct transfer errors: no target shapes");
   const auto vt = transfer.map().size();
@@ -98,6 +98,13 @@ Eigen::MatrixXd direct_transfer_errors(const DirectTransfer& transfer, const std
   std::vector<MatrixX3d> targets;
   for (const MatrixX3d& t : target_shapes) targets.push_back(spread_rows(t));
   Eigen::MatrixXd errors(source_shapes.size(), target_shapes.size());
+  // parallel_for reports every row; a row takes milliseconds, so at most every 0.2 s and the last.
+  double reported = -1;
+  const ProgressCallback every_so_often = [&](const ProgressEvent& e) {
+    if (e.iteration < e.total && e.elapsed_s - reported < 0.2) return;
+    reported = e.elapsed_s;
+    progress(e);
+  };
   acap_detail::parallel_for(
       static_cast<int>(source_shapes.size()), threads,
       [&](int a) {
@@ -105,7 +112,7 @@ Eigen::MatrixXd direct_transfer_errors(const DirectTransfer& transfer, const std
         const MatrixX3d shape = spread_rows(transfer.transfer({source_shapes[a]}, 1).front());
         for (size_t b = 0; b < targets.size(); ++b) errors(a, b) = eval::shape_error(shape, targets[b]).error_rigid;
       },
-      {}, {}, cancel);
+      "direct_errors", progress ? every_so_often : ProgressCallback{}, cancel);
   return errors;
 }
 

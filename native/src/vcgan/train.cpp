@@ -531,7 +531,7 @@ Eigen::MatrixXd training_direct_errors(const PreparedSet& S, const PreparedSet& 
                                        const std::vector<MatrixX3d>& shapes_s, const std::vector<MatrixX3d>& shapes_t,
                                        const StageContext& ctx) {
   const DirectTransfer direct(S.rest, S.F, T.rest, T.F, direct_map, {S.ties, T.ties});
-  return direct_transfer_errors(direct, shapes_s, shapes_t, ctx.threads, ctx.cancel);
+  return direct_transfer_errors(direct, shapes_s, shapes_t, ctx.threads, ctx.cancel, ctx.progress);
 }
 
 // The rows of a prepared set that SimNet and the CycleGAN fit on: all of them (the paper's way), or,

@@ -31,8 +31,9 @@ struct DirectCorrespondence {
 
 // source_shapes  #S shapes of the transfer's source rest's vertex count; target_shapes  #T (>= 2) of
 // the target's. Each set is taken against the transfer's rest shapes. max_rank in [0, 1]: 0 never
-// adds the direct term. threads 0: all cores; progress gets the light field descriptors' stages;
-// cancel is polled between shapes. Throws what correspond_shapes and direct_fit throw, and
+// adds the direct term. threads 0: all cores; progress gets the light field descriptors' stages, the
+// solves' ("correspondence") and the direct errors' ("direct_errors"), unless options has its own;
+// cancel is polled between shapes and within the solves (unless options has its own). Throws what correspond_shapes and direct_fit throw, and
 // autodt::UsageError for max_rank out of range.
 DirectCorrespondence correspond_with_direct(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
                                             const std::vector<MatrixX3d>& target_shapes, double max_rank,

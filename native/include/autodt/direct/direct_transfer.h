@@ -91,11 +91,13 @@ struct DirectFit {
 // The rigid error (autodt/eval/evaluate.h) of each source shape's direct transfer against each target
 // shape: #S by #T. Shapes of more than 2,000 vertices are compared on 2,000 rows spread evenly over
 // them (the errors estimate the whole shape's at a fraction of the cost). source_shapes: #V_S by 3
-// each; target_shapes: #V_T by 3 each. threads 0: all cores. Throws autodt::Error for an empty set or
-// a shape of the wrong vertex count.
+// each; target_shapes: #V_T by 3 each. threads 0: all cores. cancel is polled before each source
+// shape (throws autodt::Cancelled); progress gets stage "direct_errors", the source shapes finished of
+// #S, at most every 0.2 s and at the end (2000 by 2000 shapes take about a minute). Throws
+// autodt::Error for an empty set or a shape of the wrong vertex count.
 Eigen::MatrixXd direct_transfer_errors(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
                                        const std::vector<MatrixX3d>& target_shapes, int threads = 0,
-                                       const CancelToken* cancel = nullptr);
+                                       const CancelToken* cancel = nullptr, const ProgressCallback& progress = {});
 
 // The fit from those errors (#S by at least 2) and per source shape its partner's column. Throws
 // autodt::Error for too few rows or columns or a partner out of range.
