@@ -3,9 +3,11 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -23,6 +25,7 @@
 #include "autodt/vcgan/train.h"
 #include "test_data.h"
 #include "vcgan/choice.h"
+#include "vcgan/training_lock.h"
 
 namespace fs = std::filesystem;
 
@@ -401,6 +404,62 @@ TEST_F(VcganTrain, ASecondTrainingOfTheFolderOrTheProcessIsRefusedInOneLine) {
   EXPECT_EQ(std::count(loser.begin(), loser.end(), '\n'), 1) << loser;
   EXPECT_NO_THROW(TransferModel::load(dir / "race"));
   EXPECT_FALSE(fs::exists(dir / ".race.lock"));
+}
+
+// Starts `autodt train ARGS --json` (stdout to logs/out, stderr to logs/err), polls every 25 ms for
+// at most 20 s until the shell condition `until` holds, sends the training `signal` and waits for it;
+// returns its exit status.
+int train_signalled(const std::string& args, const fs::path& logs, const std::string& until, const char* signal) {
+  const fs::path script = logs / "run.sh";
+  std::ofstream(script) << "'" << test::cli_path() << "' train " << args << " --json >'" << (logs / "out").string()
+                        << "' 2>'" << (logs / "err").string() << "' &\npid=$!\ni=0\nwhile [ $i -lt 800 ] && ! " << until
+                        << "; do sleep 0.025; i=$((i + 1)); done\nkill -" << signal << " $pid\nwait $pid\n";
+  // The shell's own stderr (its "Killed" of the job) is not the training's.
+  const int status = std::system(("sh '" + script.string() + "' 2>/dev/null").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// A training's lock file goes when it ends, SIGTERM included (the CLI's handler); kill -9 leaves it,
+// unheld, and the next training or anything that opens the model removes it, never while a live
+// training holds it (issue 25).
+TEST_F(VcganTrain, ALockFileAKilledTrainingLeftIsRemovedOnceNoTrainingHoldsIt) {
+  test::TempDir dir, logs;
+  const std::string sets = "--source '" + (bars_->dir / "bars" / "source_train").string() + "' --target '" +
+                           (bars_->dir / "bars" / "target_train").string() + "' --preset tiny --threads 1 --seed 7";
+  const auto lock_of = [&](const std::string& name) { return dir / ("." + name + ".lock"); };
+  const auto killed = [&](const std::string& name, const char* signal) {
+    return train_signalled(sets + " --model '" + (dir / name).string() + "'", logs.path(),
+                           "[ -e '" + lock_of(name).string() + "' ]", signal);
+  };
+  EXPECT_EQ(killed("term", "TERM"), 128 + SIGTERM);
+  EXPECT_FALSE(fs::exists(lock_of("term")));
+  EXPECT_EQ(killed("k9", "KILL"), 128 + SIGKILL);
+  ASSERT_TRUE(fs::exists(lock_of("k9")));
+
+  // Held (here by this process, as a live training holds it), it stays.
+  const int fd = ::open(lock_of("k9").c_str(), O_RDONLY);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);
+  EXPECT_FALSE(vcgan::remove_stale_training_lock(dir / "k9"));
+  EXPECT_THROW(read_model_info(dir / "k9"), Error);
+  EXPECT_TRUE(fs::exists(lock_of("k9")));
+  ::close(fd);
+  // Unheld, opening the folder removes it, whether or not a model is there yet.
+  EXPECT_THROW(read_model_info(dir / "k9"), Error);
+  EXPECT_FALSE(fs::exists(lock_of("k9")));
+  EXPECT_FALSE(vcgan::remove_stale_training_lock(dir / "k9"));
+
+  fs::copy(model(), dir / "m", fs::copy_options::recursive);
+  std::ofstream(lock_of("m")) << "pid 4242 on host elsewhere since 2026-01-01 00:00:00 UTC\n";
+  EXPECT_NO_THROW(TransferModel::load(dir / "m"));
+  EXPECT_FALSE(fs::exists(lock_of("m")));
+
+  // The next training takes a stale lock and removes it when it ends.
+  std::ofstream(lock_of("again")) << "pid 4242 on host elsewhere since 2026-01-01 00:00:00 UTC\n";
+  CancelToken cancelled;
+  cancelled.cancel();
+  EXPECT_THROW(train_model(bars_->source, bars_->target, dir / "again", tiny(), {}, &cancelled), Cancelled);
+  EXPECT_FALSE(fs::exists(lock_of("again")));
 }
 
 TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {

@@ -33,25 +33,6 @@ constexpr int kLiveSlots = 64;
 LiveTemporary g_live[kLiveSlots];
 std::mutex g_live_mutex;
 
-void track(const fs::path& path) {
-  const std::string text = fs::absolute(path).string();
-  if (text.size() >= PATH_MAX) return;  // left to the next run's removal of dead temporaries
-  const std::lock_guard<std::mutex> lock(g_live_mutex);
-  for (auto& slot : g_live) {
-    if (slot.used.load(std::memory_order_relaxed)) continue;
-    std::memcpy(slot.path, text.c_str(), text.size() + 1);
-    slot.used.store(true, std::memory_order_release);
-    return;
-  }
-}
-
-void untrack(const fs::path& path) {
-  const std::string text = fs::absolute(path).string();
-  const std::lock_guard<std::mutex> lock(g_live_mutex);
-  for (auto& slot : g_live)
-    if (slot.used.load(std::memory_order_relaxed) && text == slot.path) slot.used.store(false, std::memory_order_release);
-}
-
 // Removes the file or folder `name` in `dirfd` with async-signal-safe calls only.
 void remove_tree_in_handler(int dirfd, const char* name, int depth) {
   if (unlinkat(dirfd, name, 0) == 0 || errno == ENOENT || depth > 8) return;
@@ -109,6 +90,25 @@ void remove_dead_temporaries_once(const fs::path& folder) {
 
 }  // namespace
 
+void remove_on_termination(const fs::path& path) {
+  const std::string text = fs::absolute(path).string();
+  if (text.size() >= PATH_MAX) return;  // left to the next run's removal of dead temporaries
+  const std::lock_guard<std::mutex> lock(g_live_mutex);
+  for (auto& slot : g_live) {
+    if (slot.used.load(std::memory_order_relaxed)) continue;
+    std::memcpy(slot.path, text.c_str(), text.size() + 1);
+    slot.used.store(true, std::memory_order_release);
+    return;
+  }
+}
+
+void forget_on_termination(const fs::path& path) {
+  const std::string text = fs::absolute(path).string();
+  const std::lock_guard<std::mutex> lock(g_live_mutex);
+  for (auto& slot : g_live)
+    if (slot.used.load(std::memory_order_relaxed) && text == slot.path) slot.used.store(false, std::memory_order_release);
+}
+
 int remove_dead_temporaries(const fs::path& folder) {
   std::error_code ec;
   std::vector<fs::path> dead;
@@ -141,10 +141,10 @@ void write_file_atomically(const fs::path& path, const std::string& contents) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw Error("cannot write " + path.string() + ": it is a folder, not a file");
   const fs::path tmp = temporary_sibling(path);
-  track(tmp);
+  remove_on_termination(tmp);
   struct Untrack {
     const fs::path& path;
-    ~Untrack() { untrack(path); }
+    ~Untrack() { forget_on_termination(path); }
   } untrack_when_done{tmp};
   {
     std::ofstream out(tmp, std::ios::binary);
@@ -177,7 +177,7 @@ fs::path StagedFiles::add(const fs::path& destination) {
   for (const auto& [dest, tmp] : files_)
     if (dest == destination) throw UsageError("two outputs are the same file " + destination.string());
   files_.emplace_back(destination, temporary_sibling(destination));
-  track(files_.back().second);
+  remove_on_termination(files_.back().second);
   return files_.back().second;
 }
 
@@ -190,7 +190,7 @@ void StagedFiles::commit() {
     std::error_code ec;
     fs::rename(tmp, dest, ec);
     if (ec) throw Error("cannot write " + dest.string() + ": " + ec.message());
-    untrack(tmp);
+    forget_on_termination(tmp);
   }
   files_.clear();
 }
@@ -199,7 +199,7 @@ StagedFiles::~StagedFiles() {
   for (const auto& [dest, tmp] : files_) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    untrack(tmp);
+    forget_on_termination(tmp);
   }
 }
 
@@ -219,13 +219,13 @@ StagedDirectory::StagedDirectory(fs::path destination, EarlierContents earlier)
   staging_ = temporary_sibling(beside / ("." + target_.filename().string()));
   fs::create_directories(staging_, ec);
   if (ec) throw Error("cannot create " + staging_.string() + ": " + ec.message());
-  track(staging_);
+  remove_on_termination(staging_);
 }
 
 StagedDirectory::~StagedDirectory() {
   std::error_code ec;
   if (!committed_) fs::remove_all(staging_, ec);
-  untrack(staging_);
+  forget_on_termination(staging_);
 }
 
 fs::path StagedDirectory::file(const std::string& name) const { return staging_ / name; }
@@ -265,7 +265,7 @@ void StagedDirectory::move_entries_in() {
     aside = temporary_sibling(target_ / ("." + target_.filename().string() + ".old"));
     fs::create_directories(aside, ec);
     if (ec) throw Error("cannot replace " + destination_.string() + ": " + ec.message());
-    track(aside);
+    remove_on_termination(aside);
     for (const auto& entry : fs::directory_iterator(target_)) {
       const fs::path& path = entry.path();
       if (path == staging_ || path == aside || temporary_owner(path.filename().string()) != 0) continue;
@@ -291,13 +291,13 @@ void StagedDirectory::move_entries_in() {
       for (const auto& name : moved) fs::remove_all(target_ / name, ignored);
       for (const auto& name : earlier) fs::rename(aside / name, target_ / name, ignored);
       fs::remove_all(aside, ignored);
-      untrack(aside);
+      forget_on_termination(aside);
     }
     throw Error("cannot move into " + destination_.string() + ": " + why);
   }
   if (!aside.empty()) {
     fs::remove_all(aside, ec);
-    untrack(aside);
+    forget_on_termination(aside);
   }
 }
 

@@ -14,6 +14,7 @@
 #include "vcgan/features.h"
 #include "vcgan/model_files.h"
 #include "vcgan/networks.h"
+#include "vcgan/training_lock.h"
 #include "vcgan/transfer_methods.h"
 
 namespace fs = std::filesystem;
@@ -128,6 +129,7 @@ TransferMethod parse_transfer_method(const std::string& name) {
 }
 
 ModelInfo read_model_info(const fs::path& model_dir) {
+  vcgan::remove_stale_training_lock(model_dir);  // a training killed with kill -9 left it
   const vcgan::Manifest m = vcgan::read_manifest(model_dir);
   ModelInfo info;
   info.format_version = m.format_version;
@@ -163,6 +165,7 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
   TransferModel model;
   Impl& p = *model.impl_;
   p.dir = model_dir;
+  remove_stale_training_lock(model_dir);  // a training killed with kill -9 left it
   p.manifest = read_manifest(model_dir);
   const Manifest& m = p.manifest;
   const bool networks = m.has("vae_source") && m.has("vae_target") && m.has("cyclegan");

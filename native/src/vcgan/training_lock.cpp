@@ -8,11 +8,13 @@
 #include <cerrno>
 #include <cstring>
 #include <ctime>
+#include <chrono>
 #include <mutex>
 #include <string>
 #include <thread>
 
 #include "autodt/core/error.h"
+#include "autodt/io/staged_output.h"
 
 namespace fs = std::filesystem;
 
@@ -66,24 +68,37 @@ std::string holder_of(int fd) {
   return holder.empty() ? "starting" : holder;
 }
 
+// ".NAME.lock" beside the model folder, from its absolute, normalised path.
+fs::path lock_path_of(const fs::path& model_dir) {
+  std::error_code ec;
+  fs::path folder = fs::weakly_canonical(fs::absolute(model_dir), ec);
+  if (ec || folder.filename().empty()) folder = fs::absolute(model_dir).lexically_normal();
+  if (folder.filename().empty()) folder = folder.parent_path();
+  return folder.parent_path() / ("." + folder.filename().string() + ".lock");
+}
+
+// Whether the open file fd is the one `path` names (a lock file removed and made again is another).
+bool names(const fs::path& path, int fd) {
+  struct stat held {}, named {};
+  return ::fstat(fd, &held) == 0 && ::stat(path.c_str(), &named) == 0 && held.st_ino == named.st_ino &&
+         held.st_dev == named.st_dev;
+}
+
 }  // namespace
 
 TrainingLock::TrainingLock(const fs::path& model_dir) {
   take_slot(model_dir);
   try {
     std::error_code ec;
-    fs::path folder = fs::weakly_canonical(fs::absolute(model_dir), ec);
-    if (ec || folder.filename().empty()) folder = fs::absolute(model_dir).lexically_normal();
-    if (folder.filename().empty()) folder = folder.parent_path();
-    const fs::path parent = folder.parent_path();
+    path_ = lock_path_of(model_dir);
+    const fs::path parent = path_.parent_path();
     fs::create_directories(parent, ec);
     if (ec || !fs::is_directory(parent))
       throw Error("cannot create " + parent.string() + " for model folder " + model_dir.string() + ": " +
                   (ec ? ec.message() : "it is not a folder"));
-    path_ = parent / ("." + folder.filename().string() + ".lock");
     // The holder removes the file when it ends: a file opened just before that is no longer the lock,
     // so the lock taken is checked to be on the file the path names.
-    for (int attempt = 0; fd_ < 0; ++attempt) {
+    for (int attempt = 0, busy = 0; fd_ < 0; ++attempt) {
       const int fd = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
       if (fd < 0)
         throw Error("cannot lock model folder " + model_dir.string() + ": cannot create " + path_.string() + ": " +
@@ -98,12 +113,15 @@ TrainingLock::TrainingLock(const fs::path& model_dir) {
         }
         const std::string holder = holder_of(fd);
         ::close(fd);
+        // remove_stale_training_lock holds a dead training's file for a moment while it removes it.
+        if (++busy < 3) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+          continue;
+        }
         throw Error("model folder " + model_dir.string() + " is being trained by another process (" + holder +
                     "; lock " + path_.string() + "): wait for it to finish, or train into another folder");
       }
-      struct stat held {}, named {};
-      if (::fstat(fd, &held) == 0 && ::stat(path_.c_str(), &named) == 0 && held.st_ino == named.st_ino &&
-          held.st_dev == named.st_dev) {
+      if (names(path_, fd)) {
         fd_ = fd;
       } else {
         ::close(fd);
@@ -111,6 +129,7 @@ TrainingLock::TrainingLock(const fs::path& model_dir) {
                                        " keeps being replaced");
       }
     }
+    remove_on_termination(path_);  // SIGTERM (the CLI's handler) ends the training without the destructor
     char host[256] = {};
     ::gethostname(host, sizeof host - 1);
     const std::string holder = "pid " + std::to_string(::getpid()) + " on host " + host + " since " + utc_now() + "\n";
@@ -124,10 +143,23 @@ TrainingLock::TrainingLock(const fs::path& model_dir) {
 
 TrainingLock::~TrainingLock() {
   if (fd_ >= 0) {
+    // Forgotten first: the handler must not remove a file another training makes once this one is gone.
+    forget_on_termination(path_);
     ::unlink(path_.c_str());
     ::close(fd_);
   }
   release_slot();
+}
+
+bool remove_stale_training_lock(const fs::path& model_dir) {
+  const fs::path path = lock_path_of(model_dir);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  // Locked here, the file is no live training's. A training that opened it just before locks it after
+  // this and finds the path naming no file, and makes a new one.
+  const bool removed = ::flock(fd, LOCK_EX | LOCK_NB) == 0 && names(path, fd) && ::unlink(path.c_str()) == 0;
+  ::close(fd);
+  return removed;
 }
 
 }  // namespace autodt::vcgan

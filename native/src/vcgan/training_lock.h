@@ -15,7 +15,9 @@ namespace autodt::vcgan {
 //     thread count, so two at once would each give a model that neither gives alone.
 // The lock is an flock(2) on ".NAME.lock" beside the folder (its parent is created if missing, as
 // the folder's own creation would): the system releases it when its process dies, however it dies,
-// and the file is removed when the training ends.
+// and the file is removed when the training ends (a return, an exception, a cancel, SIGTERM). A
+// process killed before that (kill -9) leaves the file unheld: the next training of the folder takes
+// it, and removes it when it ends, and opening the model removes it (remove_stale_training_lock).
 class TrainingLock {
 public:
   explicit TrainingLock(const std::filesystem::path& model_dir);
@@ -27,5 +29,10 @@ private:
   std::filesystem::path path_;
   int fd_ = -1;
 };
+
+// Removes the lock file of model_dir that no live process holds (left by a training killed with
+// kill -9); one that a training holds, in this process or another, stays. Returns whether a file was
+// removed. Never throws: a lock file it cannot open or lock is left as it is.
+bool remove_stale_training_lock(const std::filesystem::path& model_dir);
 
 }  // namespace autodt::vcgan

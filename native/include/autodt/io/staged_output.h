@@ -30,6 +30,12 @@ int remove_dead_temporaries(const std::filesystem::path& folder);
 // For programs (the CLI), not libraries: the Python module leaves signals to Python.
 void remove_temporaries_on_termination();
 
+// What those handlers remove: each temporary while it is written, and any other file of this process's
+// that would outlive it (a training's lock file), from remove_on_termination(path) until
+// forget_on_termination(path). Up to 64 at once (more are left to the next run's removal).
+void remove_on_termination(const std::filesystem::path& path);
+void forget_on_termination(const std::filesystem::path& path);
+
 // Writes `contents` to `path` through a temporary sibling and a rename. Throws autodt::Error naming
 // `path` when it is a folder, its folder is missing or not writable, or the write fails (disk
 // full); the temporary is removed.

@@ -74,6 +74,8 @@ struct ModelInfo {
 // Reads what a model folder holds without loading its weights: works on a folder whose training was
 // cancelled or is still running (finished_stages lists the stages saved so far). Throws autodt::Error
 // naming the folder when it is missing, not an autodt model, or of an unknown format version.
+// Removes the folder's training lock file when no live training holds it (a training killed with
+// kill -9 leaves it), as TransferModel::load does.
 ModelInfo read_model_info(const std::filesystem::path& model_dir);
 
 class TransferModel {
