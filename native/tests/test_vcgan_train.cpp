@@ -462,6 +462,25 @@ TEST_F(VcganTrain, ALockFileAKilledTrainingLeftIsRemovedOnceNoTrainingHoldsIt) {
   EXPECT_FALSE(fs::exists(lock_of("again")));
 }
 
+// Ctrl-C says what was kept: nothing before the folder was made (it said "the stages finished before
+// are saved in DIR" of a folder that did not exist), the finished stages after (issue 25).
+TEST_F(VcganTrain, ACancelSaysWhichStagesItKeptOrThatNothingWasSaved) {
+  test::TempDir dir, logs;
+  const std::string sets = "--source '" + (bars_->dir / "bars" / "source_train").string() + "' --target '" +
+                           (bars_->dir / "bars" / "target_train").string() + "' --preset tiny --threads 1 --seed 7";
+  const fs::path out = logs / "out", err = logs / "err";
+  // The first line is the preparation's first message: the folder is made once both sets are prepared.
+  EXPECT_EQ(train_signalled(sets + " --model '" + (dir / "early").string() + "'", logs.path(), "[ -s '" + out.string() + "' ]", "INT"), 1);
+  EXPECT_EQ(slurp(err), "autodt train: cancelled before any stage finished: nothing was saved (" + (dir / "early").string() +
+                            " was not created)\n");
+  EXPECT_FALSE(fs::exists(dir / "early"));
+  EXPECT_EQ(train_signalled(sets + " --model '" + (dir / "later").string() + "'", logs.path(),
+                            "grep -q '\"stage\":\"vae_target\"' '" + out.string() + "'", "INT"),
+            1);
+  EXPECT_EQ(slurp(err), "autodt train: cancelled; the stages finished are saved in " + (dir / "later").string() +
+                            " (vae_source; continue with --resume)\n");
+}
+
 TEST_F(VcganTrain, UnknownFormatVersionIsAClearError) {
   test::TempDir dir;
   fs::copy(model(), dir / "m", fs::copy_options::recursive);

@@ -3,6 +3,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 
@@ -10,6 +11,7 @@
 
 #include "autodt/core/error.h"
 #include "autodt/mesh/shape_set.h"
+#include "autodt/vcgan/model.h"
 #include "autodt/vcgan/train.h"
 #include "autodt/io/json_text.h"
 #include "command.h"
@@ -37,6 +39,27 @@ std::vector<std::pair<std::string, std::string>> read_pairs(const std::string& p
 }
 
 // The parameter table as text columns, or as the Markdown table README.md holds (--markdown).
+// What a cancelled training kept, truthfully: the model folder is made only once both sets are
+// prepared (a cancel before that saves nothing), and a stage is kept only once it finished.
+std::string cancelled_message(const std::string& model) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(fs::path(model) / "manifest.json", ec))
+    return "cancelled before any stage finished: nothing was saved (" + model +
+           (fs::exists(model, ec) ? " holds no model)" : " was not created)");
+  std::vector<std::string> finished;
+  try {
+    finished = read_model_info(model).finished_stages;
+  } catch (const Error& e) {
+    return std::string("cancelled; ") + e.what();
+  }
+  if (finished.empty())
+    return "cancelled before any stage finished: " + model + " holds its rest meshes only (continue with --resume)";
+  std::string stages;
+  for (const auto& name : finished) stages += (stages.empty() ? "" : ", ") + name;
+  return "cancelled; the stages finished are saved in " + model + " (" + stages + "; continue with --resume)";
+}
+
 void print_params(bool markdown) {
   const TrainConfig fast = preset_config(Preset::fast), paper = preset_config(Preset::paper),
                     tiny = preset_config(Preset::tiny);
@@ -121,7 +144,7 @@ int run_train(const Args& args) {
     }
   } catch (const Cancelled&) {
     display.finish();
-    throw Error("cancelled; the stages finished before are saved in " + model + " (continue with --resume)");
+    throw Error(cancelled_message(model));
   }
   return 0;
 }
