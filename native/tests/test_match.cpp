@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -269,6 +270,79 @@ TEST(Correspondence, LongStepsReportProgressAndObeyCancel) {
   autodt::CorrespondenceOptions o;
   o.cancel = &cancelled;
   EXPECT_THROW(autodt::correspondence_from_distances(Cs, Ct, Eigen::MatrixXd::Zero(12, 12), o), autodt::Cancelled);
+
+  // The within-set distances (seconds at 2000 shapes, before any solve).
+  std::vector<autodt::AcapFeatures> features(6, autodt::identity_features(4));
+  for (size_t k = 0; k < features.size(); ++k) features[k](0, 0) = static_cast<double>(k);
+  events.clear();
+  const Eigen::MatrixXd pose = autodt::pose_distance_matrix(features, autodt::PoseDistance::kAcapFeatures, nullptr,
+                                                            [&](const autodt::ProgressEvent& e) { events.push_back(e); });
+  EXPECT_DOUBLE_EQ(pose(1, 4), 3.0 / 2.0);  // sqrt(3^2 / 4 vertices)
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().stage, "pose_distances");
+  EXPECT_EQ(events.back().iteration, 15);
+  EXPECT_EQ(events.back().total, 15);
+  EXPECT_THROW(autodt::pose_distance_matrix(features, autodt::PoseDistance::kAcapFeatures, &cancelled), autodt::Cancelled);
+}
+
+// Sets above options.sample shapes are solved on a sample of each and every shape placed afterwards
+// (issue 25: 2000 x 2000 shapes took 95 minutes of whole solves): the target is the source shuffled
+// and jittered, so each source point's partner is known, and the sampled solve finds nearly all of
+// them as the whole one does, with the whole sets' matrices, the sample said once, and a cancel obeyed.
+TEST(Correspondence, LargeSetsAreSolvedOnASampleAndEveryShapeIsPlaced) {
+  const int n = 90;
+  const Eigen::MatrixXd X = points(n, 3, 5);
+  std::vector<int> truth(n);
+  std::iota(truth.begin(), truth.end(), 0);
+  std::mt19937 rng(6);
+  std::shuffle(truth.begin(), truth.end(), rng);  // source i is target truth[i]
+  std::normal_distribution<double> jitter(0, 0.01);
+  Eigen::MatrixXd Y(n, 3);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) Y(truth[i], k) = X(i, k) + jitter(rng);
+  Eigen::MatrixXd cross(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) cross(i, j) = (X.row(i) - Y.row(j)).norm();
+  const Eigen::MatrixXd Cs = pairwise(X), Ct = pairwise(Y);
+  const auto found = [&](const autodt::Correspondence& c) {
+    int right = 0;
+    for (int i = 0; i < n; ++i) right += c.partner[i] == truth[i];
+    return right;
+  };
+  autodt::CorrespondenceOptions o;
+  const autodt::Correspondence whole = autodt::correspondence_from_distances(Cs, Ct, cross, o);
+  o.sample = 30;
+  std::vector<autodt::ProgressEvent> events;
+  o.progress = [&](const autodt::ProgressEvent& e) { events.push_back(e); };
+  const autodt::Correspondence sampled = autodt::correspondence_from_distances(Cs, Ct, cross, o);
+  EXPECT_GE(found(whole), n - 2);
+  EXPECT_GE(found(sampled), n - 5) << "whole " << found(whole);
+  ASSERT_EQ(sampled.partner.size(), static_cast<size_t>(n));
+  ASSERT_EQ(sampled.distance.rows(), n);
+  ASSERT_EQ(sampled.distance.cols(), n);
+  EXPECT_DOUBLE_EQ(sampled.distance.minCoeff(), 0.0);
+  for (const auto& k : sampled.candidates) {
+    EXPECT_EQ(k.distance.rows(), n);
+    EXPECT_EQ(k.partner.size(), static_cast<size_t>(n));
+  }
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.front().message, "solved on a sample of 30 x 30 of the 90 x 90 shapes, the others placed by the sample's coupling");
+  for (size_t k = 1; k < events.size(); ++k) {
+    EXPECT_TRUE(events[k].message.empty());
+    EXPECT_EQ(events[k].total, static_cast<long>(o.alphas.size()) * (o.starts + 1));
+  }
+  // Seeded: the same call gives the same matrix; a sample as large as the sets is the whole solve.
+  o.progress = {};
+  EXPECT_EQ(autodt::correspondence_from_distances(Cs, Ct, cross, o).distance, sampled.distance);
+  o.sample = n;
+  EXPECT_EQ(autodt::correspondence_from_distances(Cs, Ct, cross, o).distance, whole.distance);
+  o.sample = 1;
+  EXPECT_THROW(autodt::correspondence_from_distances(Cs, Ct, cross, o), autodt::UsageError);
+  o.sample = 30;
+  autodt::CancelToken cancelled;
+  cancelled.cancel();
+  o.cancel = &cancelled;
+  EXPECT_THROW(autodt::correspondence_from_distances(Cs, Ct, cross, o), autodt::Cancelled);
 }
 
 TEST(Correspondence, SummedCrossTermsPutEachSignalOnOneFooting) {

@@ -128,17 +128,36 @@ void parallel_rows(std::size_t n, int threads, const CancelToken* cancel, const 
 
 }  // namespace
 
-Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, PoseDistance kind) {
+Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, PoseDistance kind,
+                                     const CancelToken* cancel, const ProgressCallback& progress) {
   check_features(features);
   const Eigen::Index V = features.front().rows();
   const int channels = kind == PoseDistance::kAcapRotations ? 3 : 9;
   const int n = static_cast<int>(features.size());
+  const long pairs = static_cast<long>(n) * (n - 1) / 2;
+  const auto started = std::chrono::steady_clock::now();
+  double reported = -1;
+  long done = 0;
   Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n, n);
-  for (int a = 0; a < n; ++a)
+  for (int a = 0; a < n; ++a) {
+    if (cancel) cancel->throw_if_cancelled();
     for (int b = a + 1; b < n; ++b) {
       const double sq = (features[a].leftCols(channels) - features[b].leftCols(channels)).squaredNorm();
       d(a, b) = d(b, a) = std::sqrt(sq / std::max<Eigen::Index>(V, 1));
     }
+    done += n - 1 - a;
+    if (!progress) continue;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (done < pairs && elapsed - reported < 0.2) continue;
+    reported = elapsed;
+    ProgressEvent e;
+    e.stage = "pose_distances";
+    e.iteration = done;
+    e.total = pairs;
+    e.elapsed_s = elapsed;
+    if (done > 0) e.eta_s = elapsed / static_cast<double>(done) * static_cast<double>(pairs - done);
+    progress(e);
+  }
   return d;
 }
 
@@ -309,8 +328,9 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
 
 Correspondence correspond(const std::vector<AcapFeatures>& source, const std::vector<AcapFeatures>& target,
                           const Eigen::MatrixXd& cross, const CorrespondenceOptions& options) {
-  return correspondence_from_distances(pose_distance_matrix(source, options.within),
-                                       pose_distance_matrix(target, options.within), cross, options);
+  return correspondence_from_distances(pose_distance_matrix(source, options.within, options.cancel, options.progress),
+                                       pose_distance_matrix(target, options.within, options.cancel, options.progress),
+                                       cross, options);
 }
 
 PoseSignals pose_signals(const std::vector<MatrixX3d>& source, const MatrixX3d& source_rest, const MatrixX3i& source_F,

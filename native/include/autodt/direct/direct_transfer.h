@@ -93,7 +93,7 @@ struct DirectFit {
 // them (the errors estimate the whole shape's at a fraction of the cost). source_shapes: #V_S by 3
 // each; target_shapes: #V_T by 3 each. threads 0: all cores. cancel is polled before each source
 // shape (throws autodt::Cancelled); progress gets stage "direct_errors", the source shapes finished of
-// #S, at most every 0.2 s and at the end (2000 by 2000 shapes take about a minute). Throws
+// #S, at most every 0.2 s and at the end (2000 by 2000 tiny bars took 75 s on one thread). Throws
 // autodt::Error for an empty set or a shape of the wrong vertex count.
 Eigen::MatrixXd direct_transfer_errors(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
                                        const std::vector<MatrixX3d>& target_shapes, int threads = 0,

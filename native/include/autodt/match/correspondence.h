@@ -34,9 +34,12 @@ enum class PoseDistance {
 // Within-set distances of a set's ACAP features (all with one vertex count):
 //   D(a, b) = sqrt(mean over vertices of |f_a(v) - f_b(v)|^2) over the channels of `kind`.
 // Returns #N by #N, symmetric, zero diagonal. Throws autodt::UsageError when the set is empty or the
-// shapes' vertex counts differ.
+// shapes' vertex counts differ. 2000 shapes take seconds: cancel is polled between rows (throws
+// autodt::Cancelled) and progress gets stage "pose_distances", the pairs done of #N (#N - 1) / 2, at
+// most every 0.2 s and at the end.
 Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features,
-                                     PoseDistance kind = PoseDistance::kAcapFeatures);
+                                     PoseDistance kind = PoseDistance::kAcapFeatures, const CancelToken* cancel = nullptr,
+                                     const ProgressCallback& progress = {});
 
 // Hubness correction of a cross-set distance matrix: d - lambda (row means + column means - overall
 // mean); lambda 1 is double centring. d  #S by #T.
@@ -132,7 +135,7 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
 
 // The same from the two sets' ACAP features (source #S shapes, target #T shapes, each set with its
 // own vertex count) and cross distances, usually relative_view_distances of their descriptors: the
-// matrix `autodt match` writes.
+// matrix `autodt match` writes. The within-set distances take options.cancel and options.progress.
 Correspondence correspond(const std::vector<AcapFeatures>& source, const std::vector<AcapFeatures>& target,
                           const Eigen::MatrixXd& cross, const CorrespondenceOptions& options = {});
 
