@@ -148,7 +148,7 @@ Eigen::MatrixXd pose_distance_matrix(const std::vector<AcapFeatures>& features, 
     done += n - 1 - a;
     if (!progress) continue;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    if (done < pairs && elapsed - reported < 0.2) continue;
+    if (a + 1 < n && elapsed - reported < 0.2) continue;
     reported = elapsed;
     ProgressEvent e;
     e.stage = "pose_distances";
