@@ -123,6 +123,24 @@ TEST(ShapeSet, FolderInNaturalOrderAndConnectivityChecks) {
   EXPECT_NE(face_error.find("11.obj: triangle 6"), std::string::npos) << face_error;
 }
 
+// Reading a set reports the files read and obeys a cancel (issue 25: two sets of 2000 small shapes
+// took 17 s before a training's first word).
+TEST(ShapeSet, ReadingReportsProgressAndObeysCancel) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "set");
+  for (int i = 0; i < 4; ++i) test::write_fixture(tmp / "set" / (std::to_string(i) + ".obj"), test::icosphere(1));
+  std::vector<ProgressEvent> events;
+  const ShapeSet set = load_shape_set(tmp / "set", {}, [&](const ProgressEvent& e) { events.push_back(e); });
+  EXPECT_EQ(set.size(), 4);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().stage, "reading");
+  EXPECT_EQ(events.back().iteration, 4);
+  EXPECT_EQ(events.back().total, 4);
+  CancelToken cancelled;
+  cancelled.cancel();
+  EXPECT_THROW(load_shape_set(tmp / "set", {}, {}, &cancelled), Cancelled);
+}
+
 TEST(ShapeSet, OneShapeAndEmptyFolderAreErrors) {
   test::TempDir tmp;
   fs::create_directories(tmp / "one");

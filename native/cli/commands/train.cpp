@@ -91,16 +91,17 @@ int run_train(const Args& args) {
   options.seed = static_cast<unsigned long>(args.get_int("seed", 0, 0));
   options.threads = thread_count(args);
   if (args.has("pairs")) options.semantic_pairs = read_pairs(*args.get("pairs"));
-  const ShapeSet source = load_shape_set(args.required("source"));
-  const ShapeSet target = load_shape_set(args.required("target"));
-  options.rest_source = resolve_rest_index(source, args.get_or("rest-source", "0"));
-  options.rest_target = resolve_rest_index(target, args.get_or("rest-target", "0"));
   const std::string model = args.required("model");
 
   const bool json = args.has("json");
   ProgressDisplay display(json, isatty(STDERR_FILENO) != 0);
   ScopedInterrupt interrupt;
   try {
+    // Reading sets of thousands of files takes seconds: shown, and Ctrl-C obeyed, as in training.
+    const ShapeSet source = load_shape_set(args.required("source"), {}, display.callback(), &interrupt.token());
+    const ShapeSet target = load_shape_set(args.required("target"), {}, display.callback(), &interrupt.token());
+    options.rest_source = resolve_rest_index(source, args.get_or("rest-source", "0"));
+    options.rest_target = resolve_rest_index(target, args.get_or("rest-target", "0"));
     const TrainResult r = train_model(source, target, model, options, display.callback(), &interrupt.token(),
                                       args.has("resume"));
     display.finish();

@@ -3,6 +3,7 @@
 #include <array>
 
 #include <algorithm>
+#include <chrono>
 #include <cctype>
 
 #include "autodt/core/error.h"
@@ -115,7 +116,8 @@ bool is_mesh_file(const fs::path& path) {
   return ext == ".obj" || ext == ".off" || ext == ".ply" || ext == ".stl";
 }
 
-ShapeSet load_shape_set(const fs::path& folder_or_file, const ShapeSetOptions& options) {
+ShapeSet load_shape_set(const fs::path& folder_or_file, const ShapeSetOptions& options, const ProgressCallback& progress,
+                        const CancelToken* cancel) {
   std::error_code ec;
   if (!fs::exists(folder_or_file, ec))
     throw Error("cannot read shape set " + folder_or_file.string() + ": no such file or folder");
@@ -141,15 +143,19 @@ ShapeSet load_shape_set(const fs::path& folder_or_file, const ShapeSetOptions& o
   } else {
     files.push_back(folder_or_file);
   }
-  ShapeSet set = load_shape_set(files, ShapeSetOptions{0});
+  ShapeSet set = load_shape_set(files, ShapeSetOptions{0}, progress, cancel);
   check_size(set, "shape set " + folder_or_file.string(), options);
   return set;
 }
 
-ShapeSet load_shape_set(const std::vector<fs::path>& files, const ShapeSetOptions& options) {
+ShapeSet load_shape_set(const std::vector<fs::path>& files, const ShapeSetOptions& options,
+                        const ProgressCallback& progress, const CancelToken* cancel) {
   ShapeSet set;
   if (files.empty()) throw Error("shape set is empty: no mesh files given");
+  const auto started = std::chrono::steady_clock::now();
+  double reported = -1;
   for (const auto& file : files) {
+    if (cancel) cancel->throw_if_cancelled();
     Mesh mesh = read_mesh(file);
     set.names.push_back(file.filename().string());
     set.paths.push_back(file);
@@ -159,6 +165,17 @@ ShapeSet load_shape_set(const std::vector<fs::path>& files, const ShapeSetOption
       set.F = std::move(mesh.F);
     else
       check_same_connectivity(set, i, mesh.F);
+    if (!progress) continue;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (set.size() < static_cast<int>(files.size()) && elapsed - reported < 0.2) continue;
+    reported = elapsed;
+    ProgressEvent e;
+    e.stage = "reading";
+    e.iteration = set.size();
+    e.total = static_cast<long>(files.size());
+    e.elapsed_s = elapsed;
+    e.eta_s = elapsed / set.size() * static_cast<double>(e.total - e.iteration);
+    progress(e);
   }
   check_size(set, "shape set " + files.front().parent_path().string(), options);
   return set;
