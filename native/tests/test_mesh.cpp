@@ -123,19 +123,32 @@ TEST(ShapeSet, FolderInNaturalOrderAndConnectivityChecks) {
   EXPECT_NE(face_error.find("11.obj: triangle 6"), std::string::npos) << face_error;
 }
 
-// Reading a set reports the files read and obeys a cancel (issue 25: two sets of 2000 small shapes
-// took 17 s before a training's first word).
+// Reading a set reports the files read from 0.2 s on and obeys a cancel (issue 25: two sets of 2000
+// small shapes took 17 s before a training's first word); a set read at once says nothing, so an
+// error in it stays one line.
 TEST(ShapeSet, ReadingReportsProgressAndObeysCancel) {
   test::TempDir tmp;
   fs::create_directories(tmp / "set");
-  for (int i = 0; i < 4; ++i) test::write_fixture(tmp / "set" / (std::to_string(i) + ".obj"), test::icosphere(1));
+  int files = 0;
+  const auto add = [&](int count) {
+    for (int k = 0; k < count; ++k, ++files)
+      test::write_fixture(tmp / "set" / (std::to_string(files) + ".obj"), test::icosphere(4));
+  };
   std::vector<ProgressEvent> events;
-  const ShapeSet set = load_shape_set(tmp / "set", {}, [&](const ProgressEvent& e) { events.push_back(e); });
-  EXPECT_EQ(set.size(), 4);
+  const auto record = [&](const ProgressEvent& e) { events.push_back(e); };
+  add(2);
+  EXPECT_EQ(load_shape_set(tmp / "set", {}, record).size(), 2);
+  EXPECT_TRUE(events.empty());
+  // Files of 2,562 vertices until the reading takes over 0.2 s (a few dozen here).
+  while (events.empty() && files < 1000) {
+    add(files);
+    load_shape_set(tmp / "set", {}, record);
+  }
   ASSERT_FALSE(events.empty());
-  EXPECT_EQ(events.back().stage, "reading");
-  EXPECT_EQ(events.back().iteration, 4);
-  EXPECT_EQ(events.back().total, 4);
+  EXPECT_EQ(events.front().stage, "reading");
+  EXPECT_GE(events.front().elapsed_s, 0.2);
+  EXPECT_EQ(events.back().iteration, files);
+  EXPECT_EQ(events.back().total, files);
   CancelToken cancelled;
   cancelled.cancel();
   EXPECT_THROW(load_shape_set(tmp / "set", {}, {}, &cancelled), Cancelled);

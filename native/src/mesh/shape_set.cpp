@@ -152,8 +152,9 @@ ShapeSet load_shape_set(const std::vector<fs::path>& files, const ShapeSetOption
                         const ProgressCallback& progress, const CancelToken* cancel) {
   ShapeSet set;
   if (files.empty()) throw Error("shape set is empty: no mesh files given");
+  // Said from 0.2 s on: a set read at once says nothing, so an error in it stays one line.
   const auto started = std::chrono::steady_clock::now();
-  double reported = -1;
+  double reported = 0;
   for (const auto& file : files) {
     if (cancel) cancel->throw_if_cancelled();
     Mesh mesh = read_mesh(file);
@@ -167,7 +168,8 @@ ShapeSet load_shape_set(const std::vector<fs::path>& files, const ShapeSetOption
       check_same_connectivity(set, i, mesh.F);
     if (!progress) continue;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    if (set.size() < static_cast<int>(files.size()) && elapsed - reported < 0.2) continue;
+    const bool last = set.size() == static_cast<int>(files.size());
+    if (elapsed - reported < 0.2 && !(last && reported > 0)) continue;
     reported = elapsed;
     ProgressEvent e;
     e.stage = "reading";

@@ -49,8 +49,9 @@ bool is_mesh_file(const std::filesystem::path& path);
 // pieces joined by faces, each is made of when those differ, else which count or which face; faces
 // that are the same triangles in another order are the same, see same_triangles), or
 // fewer than options.min_shapes shapes.
-// progress gets stage "reading", the files read of the set's, at most every 0.2 s and at the end;
-// cancel is polled between files (throws autodt::Cancelled): two sets of 2000 small shapes took 17 s.
+// progress gets stage "reading", the files read of the set's, every 0.2 s from 0.2 s on and at the end
+// (a set read sooner says nothing); cancel is polled between files (throws autodt::Cancelled): two
+// sets of 2000 small shapes took 17 s.
 ShapeSet load_shape_set(const std::filesystem::path& folder_or_file,
                         const ShapeSetOptions& options = {}, const ProgressCallback& progress = {},
                         const CancelToken* cancel = nullptr);
