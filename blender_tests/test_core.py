@@ -147,6 +147,9 @@ class Progress(unittest.TestCase):
         s.apply(progress("correspondence", 3, 30, 9.0))
         self.assertEqual((s.stage, s.iteration, s.total), ("prepare", 3, 30))
         self.assertEqual(progress_text.stage_line(s), "Stage 1 of 6: Reading shapes")
+        for substep in ("pose_distances", "direct_errors", "lfd_distances"):
+            s.apply(progress(substep, 4, 40, 9.5))
+            self.assertEqual((s.stage, s.iteration, s.total), ("prepare", 4, 40), substep)
 
     def test_status_follows_events(self):
         s = worker_process.JobStatus()

@@ -25,6 +25,7 @@ import time
 from . import job_folder, slices
 from .pipe_lines import PipeLines
 from .shapes import ShapeData
+from .worker_process import signal_group
 
 LIBRARY_NAME = "objects.blend"
 REQUEST_NAME = "request.json"
@@ -185,12 +186,8 @@ class ReadJob:
             return
         if self._loading is not None:
             self._loading.close()
-        if self.process.poll() is None:
-            try:
-                os.killpg(self.process.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            self.process.wait()
+        signal_group(self.process, signal.SIGKILL)
+        self.process.wait()
         self._settle("cancelled")
 
     def wait(self, timeout=None, interval=0.05):

@@ -23,9 +23,19 @@ from .pipe_lines import PipeLines
 #: Seconds between SIGTERM and SIGKILL when cancelling.
 CANCEL_GRACE_S = 1.5
 #: Steps that report progress under a name of their own from inside a stage: the pose correspondence
-#: (while preparing, and in the similarity stage), the light field's distances. Their events count
-#: for the stage they run in (a "correspondence" stage read as none: 0% and no stage line).
-SUBSTEPS = {"correspondence", "lfd_distances"}
+#: and each set's pose distances (while preparing, and in the similarity stage), direct transfer's
+#: errors, the light field's distances. Their events count for the stage they run in (a
+#: "correspondence" stage read as none: 0% and no stage line).
+SUBSTEPS = {"correspondence", "pose_distances", "direct_errors", "lfd_distances"}
+
+
+def signal_group(process, sig):
+    """Sends `sig` to the process group a child was started in (start_new_session), unless it ended."""
+    if process.poll() is None:
+        try:
+            os.killpg(process.pid, sig)
+        except ProcessLookupError:  # it ended between the poll and the signal
+            pass
 
 
 class JobStatus:
@@ -237,11 +247,8 @@ class TrainJob:
         after CANCEL_GRACE_S seconds if it has not."""
         if self._cancel_requested_at is None:
             self._cancel_requested_at = time.monotonic()
-        if self.process is not None and self.process.poll() is None:
-            try:
-                os.killpg(self.process.pid, signal.SIGTERM)
-            except ProcessLookupError:
-                pass
+        if self.process is not None:
+            signal_group(self.process, signal.SIGTERM)
 
     def kill(self):
         """Stops the worker now (SIGKILL), settles the job as cancelled and removes its folder."""
@@ -252,11 +259,7 @@ class TrainJob:
         if self._preparing is not None:
             self._stop_preparing()
             return
-        if self.process.poll() is None:
-            try:
-                os.killpg(self.process.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+        signal_group(self.process, signal.SIGKILL)
         self.process.wait()
         self.poll()
         if not self._settled:
