@@ -510,7 +510,7 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
   direct.method = TransferMethod::direct;
   try {
     TransferModel::load(dir / "m");
-    ADD_FAILURE() << "loaded a format 12 model without direct_map.npy";
+    ADD_FAILURE() << "loaded a format 13 model without direct_map.npy";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find((dir / "m" / "direct_map.npy").string()), std::string::npos) << e.what();
   }
@@ -522,7 +522,7 @@ TEST_F(VcganTrain, AModelOfFormat4TransfersDirectlyWithoutAMapFile) {
     // The checksum entry is the key, its 8 hex digits, the closing quote and a comma (or newline).
     manifest.erase(at, remove.size() + (remove.back() == '"' ? 10 : 0));
   }
-  const std::string version = "\"format_version\": 12";
+  const std::string version = "\"format_version\": 13";
   ASSERT_NE(manifest.find(version), std::string::npos);
   manifest.replace(manifest.find(version), version.size(), "\"format_version\": 4");
   // Format 4 knew only these two methods (and no choice stage).
@@ -781,6 +781,49 @@ TEST(VcganParts, TransferPutsTheRigidPiecesBackAsRigidBodies) {
     }
   }
   EXPECT_GT(bent, 1e-9);
+}
+
+// Direct transfer reads the source with each part's own one-rings by default (direct.source_ties 0)
+// and with the ties at 1, which gives other results on a character of several parts; a model of
+// format 12, which knew no such parameter, reads as 1 and transfers as the model trained so.
+TEST(VcganParts, DirectTransferReadsTheSourceWithEachPartsOwnOneRingsOrWithTheTies) {
+  test::TempDir dir;
+  synth::PairOptions o;
+  o.seed = 2;
+  o.train = 6;
+  o.test = 3;
+  o.walk = 0;
+  o.density = 0.3;
+  synth::write_pair(synth::make_parts_pair(o), dir / "parts");
+  const ShapeSet source = load_shape_set(dir / "parts" / "source_train");
+  const ShapeSet target = load_shape_set(dir / "parts" / "target_train");
+  TrainOptions options = tiny();
+  set_parameter(options.config, "direct.networks", 0.0);
+  train_model(source, target, dir / "own", options);
+  set_parameter(options.config, "direct.source_ties", 1.0);
+  train_model(source, target, dir / "tied", options);
+  TransferOptions direct;
+  direct.method = TransferMethod::direct;
+  const ShapeSet input = load_shape_set(dir / "parts" / "source_test");
+  const auto own = TransferModel::load(dir / "own").transfer(input.shapes, direct);
+  const auto tied = TransferModel::load(dir / "tied").transfer(input.shapes, direct);
+  ASSERT_EQ(own.size(), tied.size());
+  double apart = 0;
+  for (size_t k = 0; k < own.size(); ++k) apart = std::max(apart, (own[k] - tied[k]).cwiseAbs().maxCoeff());
+  EXPECT_GT(apart, 1e-6);
+
+  fs::copy(dir / "own", dir / "old", fs::copy_options::recursive);
+  std::string manifest = slurp(dir / "old" / "manifest.json");
+  for (const std::string& remove : {std::string("\"direct.source_ties\": 0,")}) {
+    ASSERT_NE(manifest.find(remove), std::string::npos) << remove;
+    manifest.erase(manifest.find(remove), remove.size());
+  }
+  const std::string version = "\"format_version\": 13";
+  ASSERT_NE(manifest.find(version), std::string::npos);
+  manifest.replace(manifest.find(version), version.size(), "\"format_version\": 12");
+  std::ofstream(dir / "old" / "manifest.json") << manifest;
+  const auto old = TransferModel::load(dir / "old").transfer(input.shapes, direct);
+  for (size_t k = 0; k < old.size(); ++k) EXPECT_TRUE(old[k] == tied[k]) << k;
 }
 
 TEST_F(VcganTrain, CliTransferWritesOneObjPerInputWithTheSameNames) {

@@ -137,6 +137,12 @@ const std::vector<Entry>& table() {
             "vertex for direct transfer (scaled per axis onto the source's box, then moved by a smoothed "
             "displacement field; 0: only normalised): direct's rigid error 0.0377 -> 0.0265 cat -> lion, 0.0349 -> "
             "0.0209 lion -> cat, 0.0073 -> 0.0045 builds, 0.0037 -> 0.0018 quadrupeds (bench-quality)"),
+      field("direct.source_ties", &C::direct, &DirectConfig::source_ties, 0, 1,
+            "1: direct transfer reads each source shape's deformation with the ties between its parts in the "
+            "one-rings, as the networks do; 0: with each part's own one-rings (a tie's edge carries the motion of "
+            "the part at its other end, which the target may tie elsewhere): its rigid error Ybot -> Xbot 0.01208 "
+            "-> 0.00877, Xbot -> Ybot 0.00908 -> 0.00910, the parts pair 0.00214 either way (bench-parts); one "
+            "part: no ties, no difference"),
       field("direct.networks", &C::direct, &DirectConfig::networks, 0, 1,
             "1: the networks are trained also where direct transfer fits the pair, and the choice by error weighs "
             "them (horse -> elephant: networks 0.0108 against direct 0.0314); 0: only where it does not fit, so such "

@@ -59,6 +59,14 @@ struct TransferModel::Impl {
   mutable std::unique_ptr<vcgan::ExampleFeatureTransfer> examples;  // fitted on first use, once
   mutable std::once_flag examples_once;
   std::unique_ptr<AcapExtractor> extractor;          // of the source proxy
+  // Of the source proxy with each part's own one-rings, direct transfer's (direct.source_ties 0);
+  // null where it would be `extractor` (a mesh of one part, or direct.source_ties 1).
+  std::unique_ptr<AcapExtractor> own_rings_extractor;
+  // The extractor the method reads its source features with.
+  const AcapExtractor& extractor_for(TransferMethod m) const {
+    if (m == TransferMethod::chosen) m = info.transfer_method;
+    return m == TransferMethod::direct && own_rings_extractor ? *own_rings_extractor : *extractor;
+  }
   std::unique_ptr<AcapReconstructor> reconstructor;  // of the full target mesh
   // Per target proxy vertex, its source proxy vertex (direct transfer): read with the model since
   // format 5; for older models made on the first direct transfer (it depends only on the rest meshes;
@@ -238,6 +246,9 @@ TransferModel TransferModel::load(const fs::path& model_dir) {
     p.direct_map = read_direct_map(model_dir, p.target_proxy.vertex_count(), p.source_proxy.vertex_count());
   p.extractor = std::make_unique<AcapExtractor>(proxy_shape(p.source_proxy, p.source_rest.V), p.source_proxy.F,
                                                 acap_options(p.source_proxy_ties));
+  if (!m.config.direct.source_ties && p.source_proxy_ties.rows() > 0)
+    p.own_rings_extractor = std::make_unique<AcapExtractor>(proxy_shape(p.source_proxy, p.source_rest.V),
+                                                            p.source_proxy.F, acap_options(TieEdges()));
   p.reconstructor = std::make_unique<AcapReconstructor>(p.target_rest.V, p.target_rest.F,
                                                         reconstructor_options(p.target_ties));
   return model;
@@ -262,6 +273,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   const int threads = resolve_thread_count(options.threads);
   torch::set_num_threads(threads);
   const FeatureTransfer& method = p.method(options.method);
+  const AcapExtractor& extractor = p.extractor_for(options.method);
   const Eigen::RowVector3d c_s0 = centroid(p.source_rest.V), c_t0 = centroid(p.target_rest.V);
   const double ratio = rest_size(p.target_rest.V) / rest_size(p.source_rest.V);
   const auto place = [&](const MatrixX3d& frame) -> Eigen::RowVector3d {
@@ -278,7 +290,7 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
     const size_t end = std::min(frames.size(), begin + kPiece);
     std::vector<MatrixX3d> piece;
     for (size_t k = begin; k < end; ++k) piece.push_back(proxy_shape(p.source_proxy, frames[k]));
-    std::vector<AcapFeatures> features = p.extractor->features(piece, threads, {}, nullptr, begin > 0 ? &last : nullptr);
+    std::vector<AcapFeatures> features = extractor.features(piece, threads, {}, nullptr, begin > 0 ? &last : nullptr);
     last = features.back();
     const std::vector<AcapFeatures> mapped = method.map(features);
     features.clear();

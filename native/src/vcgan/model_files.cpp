@@ -160,6 +160,10 @@ TrainConfig config_from(const json& preset, const json& hyper, int format_versio
       set_parameter(c, p.key, 0.0);  // before: the direct fit chose
       continue;
     }
+    if (format_version < 13 && p.key == "direct.source_ties" && !hyper.contains(p.key)) {
+      set_parameter(c, p.key, 1.0);  // before: the source's features with its ties
+      continue;
+    }
     if (format_version < 12 && p.key == "parts.group_bend" && !hyper.contains(p.key)) {
       set_parameter(c, p.key, 0.0);  // before: each part paired alone
       continue;

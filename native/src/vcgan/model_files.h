@@ -72,7 +72,9 @@ namespace autodt::vcgan {
 // the ties files); versions 1 to 10 read with parts.tie_stretch 0 (every tie of the rest). Version 12
 // adds parts.group_bend (the surface map pairs rigid groups of parts, the alignment moves a mesh by
 // its ties); versions 1 to 11 read with parts.group_bend 0 (their map was made part by part).
-constexpr int kFormatVersion = 12;
+// Version 13 adds direct.source_ties (direct transfer reads the source with each part's own
+// one-rings); versions 1 to 12 read with direct.source_ties 1 (with the ties, as they were chosen).
+constexpr int kFormatVersion = 13;
 
 struct SetRecord {
   std::string rest_name;  // file name of the rest shape in the training set

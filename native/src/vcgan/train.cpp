@@ -326,6 +326,11 @@ Manifest new_manifest(const TrainOptions& options, int threads, const PreparedSe
   return m;
 }
 
+// The ties direct transfer reads the source and reconstructs the target with (direct.source_ties).
+DirectTransferTies direct_transfer_ties(const PreparedSet& S, const PreparedSet& T, const DirectConfig& config) {
+  return {config.source_ties ? S.ties : TieEdges(), T.ties};
+}
+
 // The surface map of direct transfer between the proxies' rest meshes (surface_map.h), kept in the
 // model folder: per target proxy vertex its source proxy vertex.
 Eigen::VectorXi direct_surface_map(const PreparedSet& S, const PreparedSet& T, const DirectConfig& config,
@@ -378,7 +383,7 @@ SetPairing pair_sets(const ShapeSet& source, const ShapeSet& target, const Prepa
 void measure_direct_fit(const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& map, const SetPairing& pairing,
                         const TrainConfig& config, Manifest& m, const StageContext& ctx, StageReporter& reporter) {
   if (config.direct.max_rank <= 0) return;
-  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, map, {S.ties, T.ties});
+  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, map, direct_transfer_ties(S, T, config.direct));
   const DirectFit fit = direct_fit(direct, pairing.source_shapes, pairing.target_shapes, pairing.correspondence.partner,
                                    ctx.threads, ctx.cancel);
   m.direct_median_rank = fit.median_rank;
@@ -529,8 +534,8 @@ torch::Tensor read_training_lfd(const fs::path& file, int64_t ns, int64_t nt) {
 // shape (training_shapes of each set): the direct term of the anchors' correspondence.
 Eigen::MatrixXd training_direct_errors(const PreparedSet& S, const PreparedSet& T, const Eigen::VectorXi& direct_map,
                                        const std::vector<MatrixX3d>& shapes_s, const std::vector<MatrixX3d>& shapes_t,
-                                       const StageContext& ctx) {
-  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, direct_map, {S.ties, T.ties});
+                                       const DirectConfig& config, const StageContext& ctx) {
+  const DirectTransfer direct(S.rest, S.F, T.rest, T.F, direct_map, direct_transfer_ties(S, T, config));
   return direct_transfer_errors(direct, shapes_s, shapes_t, ctx.threads, ctx.cancel, ctx.progress);
 }
 
@@ -620,8 +625,9 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
         if (m.match_direct) {
           // The similarity shapes are the training shapes unless SimNet saw their VAE reconstructions.
           const Eigen::MatrixXd errors =
-              sc.decoded ? training_direct_errors(S, T, direct_map, training_shapes(S, ctx), training_shapes(T, ctx), ctx)
-                         : training_direct_errors(S, T, direct_map, shapes_s, shapes_t, ctx);
+              sc.decoded ? training_direct_errors(S, T, direct_map, training_shapes(S, ctx), training_shapes(T, ctx),
+                                                  config.direct, ctx)
+                         : training_direct_errors(S, T, direct_map, shapes_s, shapes_t, config.direct, ctx);
           c = correspond_with_direct_term(S.features, T.features, relative, errors, solve);
         } else {
           c = correspond(S.features, T.features, relative, solve);

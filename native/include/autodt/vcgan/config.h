@@ -101,6 +101,10 @@ struct DirectConfig {
   // such a pair trains in the minutes of preparing its sets (the choice by error then weighs direct
   // transfer and retrieval alone). A resumed training may change it (it chooses stages, not results).
   bool networks = true;
+  // Direct transfer reads the source's deformation with the ties between its parts in the one-rings
+  // (true, as before) or with each part's own (false): a tie's edge carries the motion of the part at
+  // its other end, and the other character may be tied elsewhere (a finger's piece to another finger).
+  bool source_ties = false;
 };
 
 // The choice of the transfer method by its measured error (issue 21): a share of the source shapes,
