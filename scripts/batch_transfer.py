@@ -254,13 +254,16 @@ class Interrupts:
 
     def _handle(self, signum, frame):
         self.count += 1
-        if self.job is None:
+        if self.job is not None:
+            if self.count == 1:
+                print("batch_transfer: cancelling training (Ctrl-C again to stop at once)", file=sys.stderr, flush=True)
+                self.job.cancel()
+            else:
+                self.job.kill()
+        elif self.count == 1:
             raise KeyboardInterrupt
-        if self.count == 1:
-            print("batch_transfer: cancelling training (Ctrl-C again to stop at once)", file=sys.stderr, flush=True)
-            self.job.cancel()
-        else:
-            self.job.kill()
+        # A later one with no job running comes while the first's cancel unwinds to the exit: raised
+        # again, it could escape main()'s handler, and Blender exits 0 (test_two_ctrl_c_stop_at_once).
 
 
 def train(plan, interrupts):
