@@ -733,19 +733,24 @@ TEST_F(VcganTrain, WrongConnectivityInputIsAClearError) {
   EXPECT_FALSE(fs::exists(out / "o"));
 }
 
-// A character of several parts (the generated parts pair, small): training records the target's rigid
-// pieces (the hooves never bend) in the model, and every transfer puts each back as its rest moved
-// rigidly, leaving the other parts as the reconstruction made them; TransferOptions::rigid_parts
-// false leaves the pieces bent as reconstructed.
-TEST(VcganParts, TransferPutsTheRigidPiecesBackAsRigidBodies) {
-  test::TempDir dir;
+// The generated parts pair, small (6 training shapes a side, 3 test poses): written into `dir`.
+void write_small_parts_pair(const fs::path& dir) {
   synth::PairOptions o;
   o.seed = 2;
   o.train = 6;
   o.test = 3;
   o.walk = 0;
   o.density = 0.3;
-  synth::write_pair(synth::make_parts_pair(o), dir / "parts");
+  synth::write_pair(synth::make_parts_pair(o), dir);
+}
+
+// A character of several parts (the generated parts pair, small): training records the target's rigid
+// pieces (the hooves never bend) in the model, and every transfer puts each back as its rest moved
+// rigidly, leaving the other parts as the reconstruction made them; TransferOptions::rigid_parts
+// false leaves the pieces bent as reconstructed.
+TEST(VcganParts, TransferPutsTheRigidPiecesBackAsRigidBodies) {
+  test::TempDir dir;
+  write_small_parts_pair(dir / "parts");
   TrainOptions options = tiny();
   set_parameter(options.config, "direct.networks", 0.0);
   train_model(load_shape_set(dir / "parts" / "source_train"), load_shape_set(dir / "parts" / "target_train"), dir / "m", options);
@@ -788,13 +793,7 @@ TEST(VcganParts, TransferPutsTheRigidPiecesBackAsRigidBodies) {
 // format 12, which knew no such parameter, reads as 1 and transfers as the model trained so.
 TEST(VcganParts, DirectTransferReadsTheSourceWithEachPartsOwnOneRingsOrWithTheTies) {
   test::TempDir dir;
-  synth::PairOptions o;
-  o.seed = 2;
-  o.train = 6;
-  o.test = 3;
-  o.walk = 0;
-  o.density = 0.3;
-  synth::write_pair(synth::make_parts_pair(o), dir / "parts");
+  write_small_parts_pair(dir / "parts");
   const ShapeSet source = load_shape_set(dir / "parts" / "source_train");
   const ShapeSet target = load_shape_set(dir / "parts" / "target_train");
   TrainOptions options = tiny();
