@@ -3,7 +3,7 @@
 # signal, how the true pose ranks among the other set's training shapes. Prints one table:
 #   pair | signal | median rank | top-1 % | top-3 % | mean joint-angle distance of the match | note
 # Rank 0: the true pose is the signal's nearest. The true pose of a source training shape is
-#   - synthetic pairs (quadrupeds seeds 1 and 2, bars, builds): the target training shape whose joint
+#   - synthetic pairs (quadrupeds seeds 1 and 2, bars, builds, elephant): the target training shape whose joint
 #     rotations (synthetic.json) are nearest to the source shape's, by the mean over bones of the
 #     angle of R_s^T R_t in radians (each side's poses are drawn independently, so no target shape
 #     has exactly the source's pose); the last column is that mean angle for the signal's match;
@@ -12,7 +12,7 @@
 # Signals: raw light field distance, hubness-corrected (lambda 1), Gromov-Wasserstein on within-set
 # ACAP distances alone (alpha 0), fused GW at each candidate alpha, and the unsupervised choice that
 # `autodt match` and training use ("chosen"). Ground truth only scores here.
-# Environment: PAIRS (default "quadrupeds1 quadrupeds2 bars builds catlion"), THREADS (all cores),
+# Environment: PAIRS (default "quadrupeds1 quadrupeds2 bars builds elephant catlion"), THREADS (all cores),
 # AUTODT_BENCH_DIR (default build/bench-correspondence), AUTODT_BUILD_DIR. Build first (scripts/build.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -20,7 +20,7 @@ build="${AUTODT_BUILD_DIR:-$root/build}"
 autodt="$build/bin/autodt"
 bench="$build/bin/bench_correspondence"
 out="${AUTODT_BENCH_DIR:-$build/bench-correspondence}"
-pairs="${PAIRS:-quadrupeds1 quadrupeds2 bars builds catlion}"
+pairs="${PAIRS:-quadrupeds1 quadrupeds2 bars builds elephant catlion}"
 threads="${THREADS:-$(nproc)}"
 [ -x "$autodt" ] && [ -x "$bench" ] || { echo "bench-correspondence: build first (scripts/build.sh)" >&2; exit 1; }
 mkdir -p "$out"
@@ -41,7 +41,7 @@ real_set() {  # the unpacked folder of a real set, or nothing
 printf '| pair | signal | median rank | top-1 %% | top-3 %% | joint angle of match | note |\n|---|---|---|---|---|---|---|\n'
 for pair in $pairs; do
   case "$pair" in
-    quadrupeds[0-9]*|bars|builds)
+    quadrupeds[0-9]*|bars|builds|elephant)
       name=${pair%%[0-9]*}; seed=${pair#"$name"}; seed=${seed:-1}
       if ! "$autodt" generate --help 2>/dev/null | grep -qw "$name"; then
         echo "bench-correspondence: skipping $pair: \`autodt generate $name\` does not exist in this build" >&2

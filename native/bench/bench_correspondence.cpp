@@ -220,12 +220,15 @@ int main(int argc, char** argv) {
     fused("fused GW, direct transfer", carried, 0.0, 0.02, false);
     fused("fused GW, relative views + direct transfer", summed_cross_terms(rel, 1.0, carried, 0.0), 0.0, 0.02,
           false);
-    // What autodt match and training use: the relative views, and where direct transfer fits, the sum.
+    // What autodt match and training use: the relative views, and where direct transfer fits or the
+    // sum distorts the pose distances no more, the sum.
     const DirectCorrespondence product =
         correspond_with_direct(direct, s.shapes, t.shapes, DirectConfig{}.max_rank, threads);
-    char fit[160];
-    std::snprintf(fit, sizeof fit, "direct fit: median rank %.1f of %d, so %s", product.fit.median_rank,
-                  product.fit.target_shapes, product.direct_term ? "relative views + direct transfer" : "relative views");
+    char fit[240];
+    std::snprintf(fit, sizeof fit, "direct fit: median rank %.1f of %d; distortion %.5f (views) / %.5f (sum); so %s",
+                  product.fit.median_rank, product.fit.target_shapes, product.views_distortion,
+                  product.summed_distortion,
+                  product.direct_term ? "relative views + direct transfer" : "relative views");
     print_row(name,
               "**autodt match (alpha " + std::to_string(product.correspondence.alpha).substr(0, 4) + ")**",
               product.correspondence.distance, truth, fit);

@@ -226,6 +226,43 @@ TEST(DirectFit, PartnersRankFirstWhenTheMapIsRightAndByChanceWhenNot) {
   EXPECT_THROW(direct_fit(direct, source, {target[0]}, std::vector<int>(6, 0), 1), Error);  // one target shape
 }
 
+TEST(DirectCorrespondence, TheDirectTermJoinsWhereItKeepsThePoseDistancesBetterThanTheViewsAlone) {
+  const ReversedBends pair(5, 0.8);
+  const PoseSignals p = pose_signals(pair.source, pair.bar.V, pair.bar.F, pair.target, pair.copy.V, pair.copy.F, 1);
+  const Eigen::MatrixXd errors = direct_transfer_errors(pair.direct, pair.source, pair.target, 1);
+  const std::vector<int> truth = {5, 4, 3, 2, 1, 0};
+  // A relative views' correspondence that paired poorly (here made so by a cross term that is the
+  // indicator of a shuffled pairing, weighted up to decide alone): the fit, measured against its
+  // partners, fails although direct transfer is right, and the sum of the views and the rigid errors
+  // keeps the sets' pose distances better.
+  const std::vector<int> shuffled = {2, 0, 4, 1, 5, 3};
+  Eigen::MatrixXd indicator = Eigen::MatrixXd::Ones(6, 6);
+  for (int a = 0; a < 6; ++a) indicator(a, shuffled[static_cast<size_t>(a)]) = 0;
+  CorrespondenceOptions decisive;
+  decisive.alphas = {0.95};
+  const Correspondence poor = correspond(p.source, p.target, indicator, decisive);
+  ASSERT_EQ(poor.partner, shuffled);
+  const DirectFit failed = direct_fit(errors, poor.partner);
+  ASSERT_GE(failed.rank_share(), 0.1);
+  const DirectCorrespondence rescued = add_direct_term(p.source, p.target, p.relative_views, errors, poor, failed, false);
+  EXPECT_LT(rescued.summed_distortion, rescued.views_distortion);
+  EXPECT_TRUE(rescued.direct_term);
+  EXPECT_EQ(rescued.correspondence.partner, truth);
+  EXPECT_EQ(rescued.fit.median_rank, failed.median_rank);
+  // Rigid errors that point at wrong partners (the shuffled pairing's indicator), weighted up as
+  // before: the sum distorts the pose distances more than the views alone, and stays out unless the
+  // fit holds.
+  const Correspondence views = correspond(p.source, p.target, p.relative_views, decisive);
+  ASSERT_EQ(views.partner, truth);
+  const DirectFit fit = direct_fit(indicator, views.partner);
+  const DirectCorrespondence kept =
+      add_direct_term(p.source, p.target, p.relative_views, indicator, views, fit, false, decisive);
+  EXPECT_GT(kept.summed_distortion, kept.views_distortion);
+  EXPECT_FALSE(kept.direct_term);
+  EXPECT_EQ(kept.correspondence.partner, views.partner);
+  EXPECT_TRUE(add_direct_term(p.source, p.target, p.relative_views, indicator, views, fit, true, decisive).direct_term);
+}
+
 TEST(DirectCorrespondence, TheDirectTermJoinsWhereTheMapFitsAndFindsThePartners) {
   const ReversedBends pair(5, 0.8);
   const DirectTransfer& direct = pair.direct;

@@ -386,15 +386,19 @@ TEST(MatchCli, WritesTheMatrixAndPartnersAndRefusesBadInput) {
   EXPECT_EQ(j["partners"][0]["source"], "000.obj");
   EXPECT_TRUE(j.contains("alpha"));
   EXPECT_TRUE(j.contains("candidates"));
-  // The direct fit decides whether its term joins: any fit is below a threshold of 1, none below 0.
+  // The direct term joins where the fit holds or the sum distorts the pose distances no more; any fit
+  // is below a threshold of 1, none below 0 (which solves no sum).
   const double share = j["direct_fit"]["median_rank"].get<double>() / 6;
-  EXPECT_EQ(j["direct_term"].get<bool>(), share < 0.1) << j.dump();
+  const bool distorts_no_more = j["summed_distortion"].get<double>() <= j["views_distortion"].get<double>();
+  EXPECT_EQ(j["direct_term"].get<bool>(), share < 0.1 || distorts_no_more) << j.dump();
   for (const char* threshold : {"1", "0"}) {
     const auto r2 = run_cli("match " + q(s) + " " + q(t) + " --output " + q(tmp / "m.csv") +
                             " --json --threads 2 --direct-max-rank " + threshold);
     ASSERT_EQ(r2.exit_code, 0) << r2.err;
     const bool joined = std::string(threshold) == "1";
-    EXPECT_EQ(nlohmann::json::parse(r2.out)["direct_term"].get<bool>(), joined) << threshold;
+    const auto j2 = nlohmann::json::parse(r2.out);
+    EXPECT_EQ(j2["direct_term"].get<bool>(), joined) << threshold;
+    EXPECT_EQ(j2["summed_distortion"].get<double>() < 0, !joined) << threshold;
     EXPECT_NE(r2.err.find(joined ? "join the cross term" : "relative views stay alone"), std::string::npos) << r2.err;
   }
   const auto bad_rank = run_cli("match " + q(s) + " " + q(t) + " --output " + q(tmp / "x.csv") + " --direct-max-rank 2");

@@ -40,10 +40,12 @@ int run_match(const Args& args) {
   const Correspondence& c = dc.correspondence;
   std::fprintf(stderr,
                "match: direct transfer comes out nearest to the relative views' partner for %.0f%% of the source "
-               "shapes (median rank %.1f of %d): %s\n",
+               "shapes (median rank %.1f of %d, %s --direct-max-rank); the distortion of the sets' pose "
+               "distances: %.5f by the relative views alone, %s: %s\n",
                100 * dc.fit.top1, dc.fit.median_rank, dc.fit.target_shapes,
-               dc.direct_term ? "its rigid errors join the cross term"
-                              : "the relative views stay alone (direct transfer does not fit this pair)");
+               dc.fit.rank_share() < max_rank ? "below" : "not below", dc.views_distortion,
+               dc.summed_distortion < 0 ? "the sum not solved" : ("with the direct term " + std::to_string(dc.summed_distortion).substr(0, 7)).c_str(),
+               dc.direct_term ? "its rigid errors join the cross term" : "the relative views stay alone");
 
   write_file_atomically(output, matrix_csv(s.names, t.names, [&](std::size_t i, std::size_t j) {
                           char number[32];
@@ -63,6 +65,8 @@ int run_match(const Args& args) {
                               {"hubness", CorrespondenceOptions{}.hubness},
                               {"direct_term", dc.direct_term},
                               {"direct_fit", {{"median_rank", dc.fit.median_rank}, {"top1", dc.fit.top1}}},
+                              {"views_distortion", dc.views_distortion},
+                              {"summed_distortion", dc.summed_distortion},
                               {"partners", partners},
                               {"candidates", candidates}};
     std::cout << json_text(j, 2) << "\n";
@@ -81,20 +85,22 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "shapes): a fused Gromov-Wasserstein coupling of the two sets' own pose distances (ACAP features,\n"
     "each set against its rest shape) and a cross-character term, how each shape's light field\n"
     "views changed from its own rest shape, compared at the same cameras (double-centred), the\n"
-    "weight of that term chosen for this pair by an unsupervised criterion. Where direct transfer\n"
-    "fits the pair (the rest meshes mapped onto each other, each source shape carried across comes\n"
-    "out nearest to its partner: see autodt baseline direct), the rigid errors of those transfers\n"
-    "against the target shapes join the cross term and the coupling is solved again. Writes the matrix in\n"
+    "weight of that term chosen for this pair by an unsupervised criterion (the distortion of the\n"
+    "sets' own pose distances by the partner map). The rest meshes are then mapped onto each other\n"
+    "and each source shape carried across (see autodt baseline direct); the rigid errors of those\n"
+    "transfers against the target shapes join the cross term, the coupling solved again, where\n"
+    "direct transfer fits the pair (each source shape carried across comes out near its partner)\n"
+    "or where the sum distorts the pose distances no more than the views alone. Writes the matrix in\n"
     "lfd-matrix's CSV format: a header row with an empty first cell and the target's file names,\n"
     "then one row per source file: its name, then its distances to the target shapes (lower is more\n"
     "alike; a source shape's partner is its row's minimum). Both sets should face the same way.\n\n"
     "  --output M.csv      the file to write (replaced atomically)\n"
     "  --json              print each source shape's chosen partner, the chosen weight (alpha) and\n"
-    "                      entropic epsilon, the direct fit, whether its term joined, and every\n"
-    "                      candidate tried, as one JSON object\n"
+    "                      entropic epsilon, the direct fit, both distortions, whether the\n"
+    "                      direct term joined, and every candidate tried, as one JSON object\n"
     "  --direct-max-rank R the direct fit's median rank, as a share of the target shapes, below\n"
-    "                      which the direct term joins (default: training's direct.max_rank 0.1;\n"
-    "                      0: relative views alone)\n"
+    "                      which the direct term joins whatever the distortions (default:\n"
+    "                      training's direct.max_rank 0.1; 0: relative views alone)\n"
     "  --rest-source, --rest-target   each set's rest shape (index or file name; default the first)\n"
     "  --threads N         worker threads (default: all cores)\n",
     {{"output", true},

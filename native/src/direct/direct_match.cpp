@@ -3,14 +3,21 @@
 #include "autodt/core/error.h"
 
 namespace autodt {
-
-Correspondence correspond_with_direct_term(const std::vector<AcapFeatures>& source,
-                                           const std::vector<AcapFeatures>& target,
-                                           const Eigen::MatrixXd& relative_views, const Eigen::MatrixXd& direct_errors,
-                                           const CorrespondenceOptions& options) {
-  CorrespondenceOptions summed = options;
-  summed.hubness = 0;  // each term was corrected on its own
-  return correspond(source, target, summed_cross_terms(relative_views, options.hubness, direct_errors, 0), summed);
+DirectCorrespondence add_direct_term(const std::vector<AcapFeatures>& source, const std::vector<AcapFeatures>& target,
+                                     const Eigen::MatrixXd& relative_views, const Eigen::MatrixXd& direct_errors,
+                                     Correspondence views_alone, const DirectFit& fit, bool fit_holds,
+                                     const CorrespondenceOptions& options) {
+  CorrespondenceOptions summed_options = options;
+  summed_options.hubness = 0;  // each term was corrected on its own
+  Correspondence summed =
+      correspond(source, target, summed_cross_terms(relative_views, options.hubness, direct_errors, 0), summed_options);
+  DirectCorrespondence out;
+  out.fit = fit;
+  out.views_distortion = views_alone.score;
+  out.summed_distortion = summed.score;
+  out.direct_term = fit_holds || out.summed_distortion <= out.views_distortion;
+  out.correspondence = out.direct_term ? std::move(summed) : std::move(views_alone);
+  return out;
 }
 
 DirectCorrespondence correspond_with_direct(const DirectTransfer& transfer, const std::vector<MatrixX3d>& source_shapes,
@@ -25,14 +32,18 @@ DirectCorrespondence correspond_with_direct(const DirectTransfer& transfer, cons
   CorrespondenceOptions solve = options;
   if (!solve.progress) solve.progress = progress;
   if (!solve.cancel) solve.cancel = cancel;
-  DirectCorrespondence out;
-  out.correspondence = correspond(p.source, p.target, p.relative_views, solve);
+  Correspondence views = correspond(p.source, p.target, p.relative_views, solve);
   const Eigen::MatrixXd errors = direct_transfer_errors(transfer, source_shapes, target_shapes, threads, cancel, progress);
-  out.fit = direct_fit(errors, out.correspondence.partner);
-  out.direct_term = out.fit.rank_share() < max_rank;
-  if (out.direct_term)
-    out.correspondence = correspond_with_direct_term(p.source, p.target, p.relative_views, errors, solve);
-  return out;
+  const DirectFit fit = direct_fit(errors, views.partner);
+  if (max_rank <= 0) {
+    DirectCorrespondence out;
+    out.fit = fit;
+    out.views_distortion = views.score;
+    out.correspondence = std::move(views);
+    return out;
+  }
+  return add_direct_term(p.source, p.target, p.relative_views, errors, std::move(views), fit, fit.rank_share() < max_rank,
+                         solve);
 }
 
 }  // namespace autodt

@@ -321,6 +321,7 @@ Correspondence correspondence_from_distances(const Eigen::MatrixXd& Cs, const Ei
   const auto& c = out.candidates[chosen];
   out.alpha = c.alpha;
   out.epsilon = c.epsilon;
+  out.score = c.score;
   out.partner = c.partner;
   out.distance = c.distance;
   return out;

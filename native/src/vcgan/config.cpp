@@ -123,9 +123,10 @@ const std::vector<Entry>& table() {
             "rigid error through the networks 0.0078 -> 0.0069 on the quadrupeds, seed 1; 0.0083 -> 0.0069, seed 2; "
             "bars 0.0066 -> 0.0062)"),
       field("match.direct", &C::match, &MatchConfig::direct, 0, 1,
-            "1: where direct transfer fits the pair (direct.max_rank), the rigid errors of each training shape's "
-            "direct transfer against the other set's shapes join the correspondence's cross term, as in autodt match "
-            "(only with match.anchors and networks trained: direct.networks 1)"),
+            "1: the rigid errors of each training shape's direct transfer against the other set's shapes join the "
+            "correspondence's cross term where direct transfer fits the pair (direct.max_rank) or the sum distorts the "
+            "sets' own pose distances no more than the relative views alone, as in autodt match (only with "
+            "match.anchors, direct.max_rank above 0 and networks trained)"),
       field("direct.max_rank", &C::direct, &DirectConfig::max_rank, 0, 1,
             "transfer without the networks, each target vertex taking the deformation of the source vertex its rest "
             "lies on (autodt baseline direct), when that fits the pair: each source shape transferred so, the "

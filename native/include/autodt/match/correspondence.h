@@ -118,11 +118,12 @@ struct CorrespondenceCandidate {
 //            (the transport cost of the pair less the two sets' Sinkhorn potentials, so a shape near
 //            everything is not everyone's match)
 // partner    #S, each source shape's chosen target shape (argmin of its row)
-// alpha, epsilon  the chosen values; candidates  every candidate tried, in the order tried
+// alpha, epsilon  the chosen values; score  the chosen candidate's (the distortion of the
+// within-set distances by its partner map); candidates  every candidate tried, in the order tried
 struct Correspondence {
   Eigen::MatrixXd distance;
   std::vector<int> partner;
-  double alpha = 0, epsilon = 0;
+  double alpha = 0, epsilon = 0, score = 0;
   std::vector<CorrespondenceCandidate> candidates;
 };
 
