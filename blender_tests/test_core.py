@@ -258,6 +258,16 @@ class MethodChoice(unittest.TestCase):
                           "Pose likeness on 8 held-out poses:", "Direct 0.47  (chosen)", "Nearest example 1.24",
                           "Networks 1.28"])
 
+    def test_a_refinement_chosen_by_less_error_says_what_it_refines(self):
+        info = {"transfer_method": "blend", "validation_pairs": 9, "choice_refines": "direct",
+                "candidate_errors": {"blend": 0.0112, "direct": 0.0130, "retrieval": 0.0099, "vcgan": 0.0103},
+                "candidate_agreement": {"blend": 0.99, "direct": 0.96, "retrieval": 1.01, "vcgan": 1.01}}
+        self.assertEqual(method_choice.choice_lines(info),
+                         ["Transfer: Direct + networks: Direct posed most like the source, the networks where it "
+                          "misses the examples' motion (less error)", "Error on 9 held-out poses:",
+                          "Nearest example 0.0099", "Networks 0.0103", "Direct + networks 0.0112  (chosen)",
+                          "Direct 0.0130"])
+
     def test_a_model_without_the_choice_says_how_its_method_was_decided(self):
         self.assertEqual(method_choice.choice_lines({"transfer_method": "direct", "candidate_errors": {}}),
                          ["Transfer: Direct (its examples fit direct transfer)"])

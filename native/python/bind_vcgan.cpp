@@ -25,6 +25,7 @@ py::dict info_to_dict(const ModelInfo& info) {
   d["candidate_errors"] = info.candidate_errors;
   d["candidate_agreement"] = info.candidate_agreement;
   d["choice_by_agreement"] = info.choice_by_agreement;
+  d["choice_refines"] = info.choice_refines;
   d["validation_pairs"] = info.validation_pairs;
   d["direct_fits"] = info.direct_fits;
   d["has_networks"] = info.has_networks;
@@ -184,8 +185,8 @@ void bind_vcgan(py::module_& m) {
         py::arg("model_dir"),
         "What a model folder holds, without loading weights (also for a cancelled or running training):\n"
         "{format_version, source_vertices, target_vertices, finished_stages, transfer_method, candidate_errors,\n"
-        "candidate_agreement, choice_by_agreement, validation_pairs, direct_fits, has_networks, direct_median_rank,\n"
-        "direct_top1, source_parts, source_ties, source_rigid_parts, target_parts, target_ties, target_rigid_parts}\n"
+        "candidate_agreement, choice_by_agreement, choice_refines, validation_pairs, direct_fits, has_networks,\n"
+        "direct_median_rank, direct_top1, source_parts, source_ties, source_rigid_parts, target_parts, target_ties, target_rigid_parts}\n"
         "(parts 0: not recorded, before model format 10).");
 
   m.def("train",
@@ -208,6 +209,7 @@ void bind_vcgan(py::module_& m) {
           d["candidate_errors"] = r.candidate_errors;
           d["candidate_agreement"] = r.candidate_agreement;
           d["choice_by_agreement"] = r.choice_by_agreement;
+          d["choice_refines"] = r.choice_refines;
           d["validation_pairs"] = r.validation_pairs;
           return d;
         },
@@ -217,8 +219,8 @@ void bind_vcgan(py::module_& m) {
         "resolve_options() returns (any subset; \"preset\" picks the base). progress(event: dict) is called\n"
         "with the GIL held; an exception it raises cancels training and is re-raised. Returns\n"
         "{stages_run, stage_seconds, final_losses, networks_left_out, transfer_method, candidate_errors,\n"
-        "candidate_agreement, choice_by_agreement, validation_pairs}. Raises autodt.Cancelled when\n"
-        "cancelled.");
+        "candidate_agreement, choice_by_agreement, choice_refines, validation_pairs}. Raises autodt.Cancelled\n"
+        "when cancelled.");
 
   py::class_<TransferModel>(m, "TransferModel", "A trained model folder, loaded for transfer.")
       .def_static("load",
@@ -242,7 +244,7 @@ void bind_vcgan(py::module_& m) {
              try {
                o.method = parse_transfer_method(m);
              } catch (const UsageError&) {
-               throw UsageError("method: expected 'chosen', 'vcgan', 'direct', 'retrieval' or 'examples', got '" + m + "'");
+               throw UsageError("method: expected 'chosen', 'vcgan', 'direct', 'retrieval', 'examples' or 'blend', got '" + m + "'");
              }
              o.root_motion = to_bool(root_motion, "root_motion");
              o.threads = static_cast<int>(to_integer(threads, "threads", 0, kMaxThreads));
@@ -255,8 +257,9 @@ void bind_vcgan(py::module_& m) {
            py::arg("frames"), py::arg("root_motion") = true, py::arg("threads") = 0, py::arg("method") = "chosen",
            "Transfers animation frames (buffers of the source's #V*3 coordinates, in time order) to the\n"
            "target: one array('f') of the target's #V*3 coordinates per frame. method: 'chosen' (as\n"
-           "training chose, info['transfer_method']), 'vcgan' (through the networks), 'direct', 'retrieval'\n"
-           "or 'examples' (direct, corrected by the training pairs).");
+           "training chose, info['transfer_method']), 'vcgan' (through the networks), 'direct', 'retrieval',\n"
+           "'examples' (direct, corrected by the training pairs) or 'blend' (direct, and the networks where\n"
+           "direct transfer misses the motion of the target's examples).");
 }
 
 }  // namespace autodt::python

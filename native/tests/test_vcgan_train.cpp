@@ -111,9 +111,9 @@ TEST_F(VcganTrain, ManifestRecordsEverythingAndLoadingTwiceGivesIdenticalTransfe
 
 // The answer a transfer must beat: doing nothing (the target's rest shape for every input), scored
 // like the transfers, after the least-squares rigid alignment (the paper's Table 4 protocol); through
-// the networks, directly, by retrieval and corrected by the examples. The choice measured the first
-// three on the 30 shapes' held-out pairs (a share of 0.15: 5 pairs) and transfer uses what it chose,
-// bit for bit.
+// the networks, directly, by retrieval, corrected by the examples and blended. The choice measured
+// all but the examples on the 30 shapes' held-out pairs (a share of 0.15: 5 pairs) and transfer uses
+// what it chose, bit for bit.
 TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndUsesTheCandidateTheChoiceChose) {
   const TransferModel m = TransferModel::load(model());
   // On the bars the direct fit holds (the tube and the bar lie along one axis and bend alike).
@@ -126,29 +126,40 @@ TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndUsesTheCandidateTheChoiceC
   EXPECT_EQ(read_npy(model() / "retrieval.npy").shape.front(), 25u);
   const auto& candidates = m.info().candidate_errors;
   const auto& agreement = m.info().candidate_agreement;
-  ASSERT_EQ(candidates.size(), 3u);
-  ASSERT_EQ(agreement.size(), 3u);
+  ASSERT_EQ(candidates.size(), 4u);  // direct, retrieval, vcgan and the blend
+  ASSERT_EQ(agreement.size(), 4u);
   EXPECT_EQ(result_->choice_by_agreement, m.info().choice_by_agreement);
   EXPECT_EQ(result_->candidate_agreement, agreement);
+  EXPECT_EQ(result_->choice_refines, m.info().choice_refines);
   std::string best_agreement;
   for (const auto& [name, error] : candidates) {
     EXPECT_GT(error, 0) << name;
     EXPECT_GT(agreement.at(name), 0) << name;
-    if (best_agreement.empty() || agreement.at(name) < agreement.at(best_agreement)) best_agreement = name;
+    // The blend is not judged by the agreement (it refines direct transfer).
+    if (name != "blend" && (best_agreement.empty() || agreement.at(name) < agreement.at(best_agreement)))
+      best_agreement = name;
   }
   // The best agreement wins alone, or the least error among the agreements chance cannot tell from
-  // it, which include the best's own.
+  // it, which include the best's own; the blend only in direct transfer's place, by less error.
   const std::string chosen_name = transfer_method_name(m.info().transfer_method);
-  if (m.info().choice_by_agreement)
-    EXPECT_EQ(chosen_name, best_agreement);
-  else
+  if (!m.info().choice_refines.empty()) {
+    EXPECT_EQ(chosen_name, "blend");
+    EXPECT_EQ(m.info().choice_refines, "direct");
+    EXPECT_LT(candidates.at("blend"), candidates.at("direct"));
+    EXPECT_FALSE(m.info().choice_by_agreement);
+  } else if (m.info().choice_by_agreement) {
+    EXPECT_TRUE(chosen_name == best_agreement || chosen_name == "direct") << chosen_name;
+  } else {
+    EXPECT_NE(chosen_name, "blend");
     EXPECT_LE(candidates.at(chosen_name), candidates.at(best_agreement));
+  }
   EXPECT_EQ(result_->transfer_method, chosen_name);
   double rest = 0;
   for (size_t k = 0; k < bars_->truth.shapes.size(); ++k)
     rest += eval::shape_error(bars_->target.shapes[0], bars_->truth.shapes[k]).error_rigid / bars_->truth.shapes.size();
   std::map<std::string, double> errors;
-  for (const auto method : {TransferMethod::vcgan, TransferMethod::direct, TransferMethod::retrieval, TransferMethod::examples}) {
+  for (const auto method : {TransferMethod::vcgan, TransferMethod::direct, TransferMethod::retrieval,
+                            TransferMethod::examples, TransferMethod::blend}) {
     TransferOptions o;
     o.method = method;
     const auto out = m.transfer(bars_->test_source.shapes, o);
@@ -175,8 +186,9 @@ TEST_F(VcganTrain, TransferBeatsTheRestPoseBaselineAndUsesTheCandidateTheChoiceC
 // candidate that answers near the partner does not win by it.
 TEST_F(VcganTrain, TheAgreementJudgesWhereThePartnersAreNotThePoses) {
   const TransferModel m = TransferModel::load(model());
-  const std::vector<std::pair<std::string, TransferMethod>> candidates = {
-      {"direct", TransferMethod::direct}, {"retrieval", TransferMethod::retrieval}, {"vcgan", TransferMethod::vcgan}};
+  const std::vector<vcgan::ChoiceCandidate> candidates = {{"direct", TransferMethod::direct, "", false},
+                                                          {"retrieval", TransferMethod::retrieval, "", true},
+                                                          {"vcgan", TransferMethod::vcgan, "", true}};
   int steps = 0;
   const auto count = [&](int done, int total) {
     EXPECT_LE(done, total);
@@ -189,7 +201,13 @@ TEST_F(VcganTrain, TheAgreementJudgesWhereThePartnersAreNotThePoses) {
   ASSERT_EQ(poses.candidates.size(), 3u);
   ASSERT_FALSE(poses.tied.empty());
   EXPECT_NE(std::find(poses.tied.begin(), poses.tied.end(), poses.chosen), poses.tied.end());
-  for (const auto& name : poses.tied) EXPECT_LE(poses.candidates.at(poses.chosen).error, poses.candidates.at(name).error) << name;
+  // Where direct transfer (fitted to no partner) ties with a fitted candidate it is preferred;
+  // otherwise the least error among the tied wins.
+  const bool direct_tied = std::find(poses.tied.begin(), poses.tied.end(), "direct") != poses.tied.end();
+  EXPECT_EQ(poses.unfitted_preferred, direct_tied && poses.tied.size() > 1);
+  if (poses.unfitted_preferred) EXPECT_EQ(poses.chosen, "direct");
+  else
+    for (const auto& name : poses.tied) EXPECT_LE(poses.candidates.at(poses.chosen).error, poses.candidates.at(name).error) << name;
   std::string best_agreement = "direct";
   for (const auto& [name, score] : poses.candidates)
     if (score.agreement < poses.candidates.at(best_agreement).agreement) best_agreement = name;
@@ -205,9 +223,46 @@ TEST_F(VcganTrain, TheAgreementJudgesWhereThePartnersAreNotThePoses) {
   EXPECT_LT(no_poses.candidates.at("direct").agreement, 1 / 1.5);
   EXPECT_THROW(vcgan::choose_transfer(m, {}, {}, candidates, 1, count, nullptr), UsageError);
   EXPECT_THROW(vcgan::choose_transfer(m, sources, bars_->truth.shapes, {}, 1, count, nullptr), UsageError);
+  const std::vector<vcgan::ChoiceCandidate> refinement_first = {{"blend", TransferMethod::blend, "direct", true},
+                                                                {"direct", TransferMethod::direct, "", false}};
+  EXPECT_THROW(vcgan::choose_transfer(m, sources, rest, refinement_first, 1, count, nullptr), UsageError);
   CancelToken cancelled;
   cancelled.cancel();
   EXPECT_THROW(vcgan::choose_transfer(m, sources, bars_->truth.shapes, candidates, 1, count, &cancelled), Cancelled);
+}
+
+// A refinement (the blend refines direct transfer) is not judged by the agreement: it takes its
+// base's place only where the base is chosen, the partners are trusted and its error is lower by more
+// than chance. A refinement that is its base itself never is.
+TEST_F(VcganTrain, ARefinementReplacesItsBaseOnlyByLessErrorThanChanceGives) {
+  const TransferModel m = TransferModel::load(model());
+  const auto sources = bars_->test_source.shapes;
+  const auto ignore = [](int, int) {};
+  const std::vector<vcgan::ChoiceCandidate> candidates = {{"direct", TransferMethod::direct, "", false},
+                                                          {"vcgan", TransferMethod::vcgan, "", true},
+                                                          {"blend", TransferMethod::blend, "direct", true},
+                                                          {"direct again", TransferMethod::direct, "direct", false}};
+  const vcgan::TransferChoice poses = vcgan::choose_transfer(m, sources, bars_->truth.shapes, candidates, 1, ignore, nullptr);
+  ASSERT_EQ(poses.candidates.size(), 4u);
+  EXPECT_EQ(poses.candidates.at("direct again").error, poses.candidates.at("direct").error);
+  EXPECT_NE(poses.chosen, "direct again");
+  for (const auto& name : poses.tied) EXPECT_TRUE(name == "direct" || name == "vcgan") << name;
+  if (poses.refined.empty()) {
+    EXPECT_NE(poses.chosen, "blend");
+  } else {
+    EXPECT_EQ(poses.refined, "direct");
+    EXPECT_EQ(poses.chosen, "blend");
+    EXPECT_LT(poses.candidates.at("blend").error, poses.candidates.at("direct").error);
+  }
+  // Partners that are not the poses: the agreement alone judges, and no refinement is weighed.
+  const std::vector<MatrixX3d> rest(sources.size(), bars_->target.shapes[0]);
+  const vcgan::TransferChoice no_poses = vcgan::choose_transfer(m, sources, rest, candidates, 1, ignore, nullptr);
+  EXPECT_FALSE(no_poses.partners_judge);
+  EXPECT_EQ(no_poses.chosen, "direct");
+  EXPECT_TRUE(no_poses.refined.empty());
+  const std::vector<vcgan::ChoiceCandidate> refines_nothing = {{"direct", TransferMethod::direct, "", false},
+                                                               {"blend", TransferMethod::blend, "vcgan", true}};
+  EXPECT_THROW(vcgan::choose_transfer(m, sources, rest, refines_nothing, 1, ignore, nullptr), UsageError);
 }
 
 TEST_F(VcganTrain, CancelledRunKeepsFinishedStagesAndResumeGivesTheSameModel) {
@@ -397,7 +452,11 @@ TEST_F(VcganTrain, ASecondTrainingOfTheFolderOrTheProcessIsRefusedInOneLine) {
   ASSERT_EQ(std::system((run("1") + " & " + run("2") + "; wait").c_str()), 0);
   const std::string codes = slurp(logs / "code1") + slurp(logs / "code2");
   EXPECT_TRUE(codes == "0\n1\n" || codes == "1\n0\n") << codes;
-  const std::string loser = slurp(logs / (codes == "0\n1\n" ? "err2" : "err1"));
+  // Under load the loser may report reading its sets ("[reading] 24/30") before it reaches the lock.
+  std::string loser;
+  std::istringstream loser_lines(slurp(logs / (codes == "0\n1\n" ? "err2" : "err1")));
+  for (std::string line; std::getline(loser_lines, line);)
+    if (line.rfind("[reading] ", 0) != 0) loser += line + "\n";
   EXPECT_EQ(loser.rfind("autodt train: model folder " + (dir / "race").string() + " is being trained by another process (pid ", 0),
             0u)
       << loser;
@@ -932,7 +991,7 @@ TEST(VcganCli, BadArgumentsAreUsageErrors) {
   // An unknown --method is refused before the model is read.
   const auto method = test::run_cli("transfer --model /nonexistent/model --input x --output y --method best");
   EXPECT_EQ(method.exit_code, 2);
-  EXPECT_NE(method.err.find("--method must be chosen, vcgan, direct, retrieval or examples"), std::string::npos) << method.err;
+  EXPECT_NE(method.err.find("--method must be chosen, vcgan, direct, retrieval, examples or blend"), std::string::npos) << method.err;
   const auto missing = test::run_cli("transfer --model /nonexistent/model --input x --output y");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("/nonexistent/model"), std::string::npos) << missing.err;

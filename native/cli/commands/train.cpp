@@ -114,6 +114,7 @@ int run_train(const Args& args) {
                           {"candidate_errors", r.candidate_errors},
                           {"candidate_agreement", r.candidate_agreement},
                           {"choice_by_agreement", r.choice_by_agreement},
+                          {"choice_refines", r.choice_refines},
                           {"validation_pairs", r.validation_pairs},
                           {"stage_seconds", r.stage_seconds},
                           {"final_losses", r.final_losses}};
@@ -121,9 +122,13 @@ int run_train(const Args& args) {
     } else {
       for (const auto& s : r.stages_run) std::printf("%-12s %8.1f s\n", s.c_str(), r.stage_seconds.at(s));
       if (!r.candidate_errors.empty()) {
+        const std::string refined = "error against " + r.choice_refines + ", which it refines where " +
+                                    r.choice_refines + " misses the examples' motion (the agreement chose " + r.choice_refines + ")";
         std::printf("\nchoice on %d held-out pairs, by %s:\n  %-10s %9s %9s\n", r.validation_pairs,
-                    r.choice_by_agreement ? "agreement (no other candidate's results agree as well with their sources)"
-                                          : "error (among the candidates whose agreement is the best up to chance)",
+                    !r.choice_refines.empty() ? refined.c_str()
+                    : r.choice_by_agreement   ? "agreement (no other candidate's results agree as well with their sources, "
+                                                "or of those that do, the one fitted to no partner)"
+                                              : "error (among the candidates whose agreement is the best up to chance)",
                     "candidate", "error", "agreement");
         for (const auto& [name, error] : r.candidate_errors) {
           const auto agreement = r.candidate_agreement.find(name);

@@ -44,7 +44,7 @@ int run_transfer(const Args& args) {
   try {
     options.method = parse_transfer_method(method_name);
   } catch (const UsageError&) {
-    throw UsageError("--method must be chosen, vcgan, direct, retrieval or examples, got '" + method_name + "'");
+    throw UsageError("--method must be chosen, vcgan, direct, retrieval, examples or blend, got '" + method_name + "'");
   }
   const TransferModel model = TransferModel::load(args.required("model"));
   const std::vector<std::string>& inputs = args.all("input");
@@ -99,8 +99,9 @@ int run_transfer(const Args& args) {
     const char* how = method == TransferMethod::direct ? "directly"
                       : method == TransferMethod::retrieval ? "by retrieval"
                       : method == TransferMethod::examples  ? "directly, corrected by the examples"
+                      : method == TransferMethod::blend     ? "directly, and through the networks where direct transfer misses the examples' motion"
                                                             : "through the networks";
-    char line[160];
+    char line[200];
     std::snprintf(line, sizeof line, " %s (%.1f ms per shape, %.2f s in all)\n", how, ms_per_frame, total_s);
     report = "transferred " + std::to_string(out.size()) + " shape(s) to " + args.required("output") + line;
   }
@@ -133,7 +134,9 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "                     vcgan (through the networks), direct (each target vertex takes the\n"
     "                     deformation of the source vertex its rest lies on; autodt baseline --help)\n"
     "                     retrieval (the target shape paired with the nearest training source shape)\n"
-    "                     or examples (direct, corrected by what the training pairs hold beyond it)\n"
+    "                     examples (direct, corrected by what the training pairs hold beyond it)\n"
+    "                     or blend (direct where it carries the motion the target's examples show,\n"
+    "                     the networks where it does not: a part the source lacks)\n"
     "  --threads N        worker threads (default: all cores)\n"
     "  --json             one JSON object: frames, output, files, ms_per_frame, seconds, method\n",
     {{"model"}, {"input", true, true}, {"output"}, {"no-root-motion", false}, {"no-rigid-parts", false}, {"method"}, {"threads"}, {"json", false}},

@@ -40,12 +40,17 @@ bool clearly_worse(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 }  // namespace
 
 TransferChoice choose_transfer(const TransferModel& model, const std::vector<MatrixX3d>& held_sources,
-                               const std::vector<MatrixX3d>& partners,
-                               const std::vector<std::pair<std::string, TransferMethod>>& candidates, int threads,
-                               const std::function<void(int, int)>& step, const CancelToken* cancel) {
+                               const std::vector<MatrixX3d>& partners, const std::vector<ChoiceCandidate>& candidates,
+                               int threads, const std::function<void(int, int)>& step, const CancelToken* cancel) {
   const int n = static_cast<int>(held_sources.size());
-  if (n < 1 || partners.size() != held_sources.size() || candidates.empty())
-    throw UsageError("choose_transfer needs held-out shapes, as many partners and a candidate");
+  if (n < 1 || partners.size() != held_sources.size() || candidates.empty() || !candidates.front().refines.empty())
+    throw UsageError("choose_transfer needs held-out shapes, as many partners and a candidate judged by the agreement");
+  for (size_t k = 0; k < candidates.size(); ++k) {
+    const auto& c = candidates[k];
+    if (!c.refines.empty() && std::none_of(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(k),
+                                           [&](const ChoiceCandidate& b) { return b.name == c.refines; }))
+      throw UsageError("choose_transfer: candidate " + c.name + " refines " + c.refines + ", which is no candidate before it");
+  }
   const int total = static_cast<int>(candidates.size()) * 2 * n + 2 * n + 2;
   int done = 0;
   const auto count = [&](const ProgressEvent&) { step(++done, total); };
@@ -58,36 +63,54 @@ TransferChoice choose_transfer(const TransferModel& model, const std::vector<Mat
   const double partner_distance =
       paired_distances(sources, source_rest, descriptors(partners, model.target_faces()), target_rest).mean();
   const double unit = std::max(partner_distance, std::numeric_limits<double>::min());
-  std::map<std::string, Eigen::VectorXd> per_pair;
+  std::map<std::string, Eigen::VectorXd> per_pair, per_pair_error;
 
   TransferChoice out;
-  for (const auto& [name, method] : candidates) {
+  for (const auto& candidate : candidates) {
     TransferOptions options;
-    options.method = method;
+    options.method = candidate.method;
     options.threads = threads;
     std::vector<MatrixX3d> results;
-    CandidateScore score;
+    Eigen::VectorXd& errors = per_pair_error[candidate.name] = Eigen::VectorXd::Zero(n);
     for (int i = 0; i < n; ++i) {
       if (cancel) cancel->throw_if_cancelled();
       results.push_back(model.transfer({held_sources[static_cast<size_t>(i)]}, options).front());
-      score.error += eval::shape_error(results.back(), partners[static_cast<size_t>(i)]).error_rigid;
+      errors[i] = eval::shape_error(results.back(), partners[static_cast<size_t>(i)]).error_rigid;
       step(++done, total);
     }
-    score.error /= n;
-    per_pair[name] = paired_distances(sources, source_rest, descriptors(results, model.target_faces()), target_rest) / unit;
-    score.agreement = per_pair[name].mean();
-    out.candidates[name] = score;
+    const Eigen::VectorXd& agreements = per_pair[candidate.name] =
+        paired_distances(sources, source_rest, descriptors(results, model.target_faces()), target_rest) / unit;
+    out.candidates[candidate.name] = CandidateScore{errors.mean(), agreements.mean()};
   }
-  const auto best_agreement = std::min_element(out.candidates.begin(), out.candidates.end(), [](const auto& a, const auto& b) {
-                                return a.second.agreement < b.second.agreement;
-                              })->first;
+  const auto judged = [&](const std::string& name) {
+    return std::any_of(candidates.begin(), candidates.end(),
+                       [&](const ChoiceCandidate& c) { return c.name == name && c.refines.empty(); });
+  };
+  std::string best_agreement;
+  for (const auto& [name, score] : out.candidates)
+    if (judged(name) && (best_agreement.empty() || score.agreement < out.candidates.at(best_agreement).agreement))
+      best_agreement = name;
   out.chosen = best_agreement;
   out.partners_judge = out.candidates.at(best_agreement).agreement * kPartnerTrust >= 1.0;
   if (!out.partners_judge) return out;
-  for (const auto& [name, score] : out.candidates) {
-    if (clearly_worse(per_pair.at(name), per_pair.at(best_agreement))) continue;
-    out.tied.push_back(name);
-    if (score.error < out.candidates.at(out.chosen).error) out.chosen = name;
+  const auto fitted = [&](const std::string& name) {
+    return std::any_of(candidates.begin(), candidates.end(),
+                       [&](const ChoiceCandidate& c) { return c.name == name && c.fitted_to_partners; });
+  };
+  for (const auto& [name, score] : out.candidates)
+    if (judged(name) && !clearly_worse(per_pair.at(name), per_pair.at(best_agreement))) out.tied.push_back(name);
+  out.unfitted_preferred = std::any_of(out.tied.begin(), out.tied.end(), [&](const std::string& name) { return !fitted(name); }) &&
+                           std::any_of(out.tied.begin(), out.tied.end(), fitted);
+  out.chosen.clear();
+  for (const auto& name : out.tied) {
+    if (out.unfitted_preferred && fitted(name)) continue;
+    if (out.chosen.empty() || out.candidates.at(name).error < out.candidates.at(out.chosen).error) out.chosen = name;
+  }
+  for (const auto& c : candidates) {
+    if (c.refines != out.chosen || !clearly_worse(per_pair_error.at(c.refines), per_pair_error.at(c.name))) continue;
+    out.refined = c.refines;
+    out.chosen = c.name;
+    break;
   }
   return out;
 }

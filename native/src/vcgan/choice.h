@@ -18,15 +18,24 @@
 // networks', both far worse than direct transfer against the truth. The agreement needs no partner,
 // so it judges first: the candidate whose results agree best wins, unless others agree as well up to
 // chance (the mean of their per-pair differences within 2 standard errors of it); among those the
-// least error wins. Where even the best agreement is below 1 / 1.5 of the partners', the partners
-// are not the poses and the error is not consulted. Private to autodt_vcgan; the choice stage in
+// least error wins, but a candidate fitted to nothing (direct transfer) before those fitted to the
+// partners (retrieval, the networks), which the error against those partners favours: on the builds
+// pair the networks' held-out error was 0.0069 against direct transfer's 0.0084, their agreements
+// alike, and against the truth 0.0055 against 0.0045. Where even the best agreement is below 1 / 1.5 of the partners', the partners
+// are not the poses and the error is not consulted.
+// A candidate may refine another (the blend refines direct transfer: the same where direct transfer
+// carries the examples' motion, the networks where it does not). The agreement cannot judge a
+// refinement: what it changes is a part the source lacks, whose silhouette no source shape shows,
+// so the agreement always prefers leaving it still (the elephant: direct 0.96, the blend 0.99,
+// against the truth 0.0075 and 0.0063). A refinement takes its base's place when the base is chosen,
+// the partners are trusted, and its error is below the base's by more than chance (the mean of the
+// per-pair differences beyond 2 standard errors of it). Private to autodt_vcgan; the choice stage in
 // train.cpp records the result.
 #pragma once
 
 #include <functional>
 #include <map>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "autodt/core/cancel.h"
@@ -40,6 +49,13 @@ struct CandidateScore {
   double agreement = 0;  // mean relative view distance to the sources, in partner units (see above)
 };
 
+struct ChoiceCandidate {
+  std::string name;
+  TransferMethod method;
+  std::string refines;  // the candidate it refines (judged by the error against it), or empty
+  bool fitted_to_partners = false;  // fitted to the correspondence whose partners judge the error
+};
+
 struct TransferChoice {
   std::map<std::string, CandidateScore> candidates;  // by candidate name
   // Whether the partners were trusted to judge at all (false: the sets share few poses).
@@ -47,17 +63,24 @@ struct TransferChoice {
   // With trusted partners, the candidates whose agreement chance cannot tell from the best's (the
   // best among them); the error chose among them. Empty when the partners were not trusted.
   std::vector<std::string> tied;
+  // Whether the tied held candidates fitted to the partners and others not, and the latter were
+  // preferred (the least error among them).
+  bool unfitted_preferred = false;
   std::string chosen;
+  // The candidate the chosen one refines, where a refinement took its base's place; else empty.
+  std::string refined;
 };
 
 // held_sources  #H source shapes of the model's source (#V_S by 3 each), partners #H target shapes
-// (#V_T by 3), the i-th the partner of the i-th; candidates: (name, method) pairs the model holds.
+// (#V_T by 3), the i-th the partner of the i-th; candidates: the methods the model holds, a
+// refinement after the candidate it refines.
 // step(done, total) is called after each transfer and each light field descriptor; cancel is polled
 // between them. Throws autodt::Cancelled, and what TransferModel::transfer and the descriptors throw;
-// autodt::UsageError when #H < 1, the lists' sizes differ or candidates is empty.
+// autodt::UsageError when #H < 1, the lists' sizes differ, candidates is empty or has no candidate
+// judged by the agreement, or a refinement names no candidate before it.
 TransferChoice choose_transfer(const TransferModel& model, const std::vector<MatrixX3d>& held_sources,
-                               const std::vector<MatrixX3d>& partners,
-                               const std::vector<std::pair<std::string, TransferMethod>>& candidates, int threads,
+                               const std::vector<MatrixX3d>& partners, const std::vector<ChoiceCandidate>& candidates,
+                               int threads,
                                const std::function<void(int, int)>& step, const CancelToken* cancel);
 
 }  // namespace autodt::vcgan

@@ -58,6 +58,8 @@ struct TransferModel::Impl {
   mutable std::once_flag direct_once;
   mutable std::unique_ptr<vcgan::ExampleFeatureTransfer> examples;  // fitted on first use, once
   mutable std::once_flag examples_once;
+  mutable std::unique_ptr<vcgan::BlendedFeatureTransfer> blend;  // weighed on first use, once
+  mutable std::once_flag blend_once;
   std::unique_ptr<AcapExtractor> extractor;          // of the source proxy
   // Of the source proxy with each part's own one-rings, direct transfer's (direct.source_ties 0);
   // null where it would be `extractor` (a mesh of one part, or direct.source_ties 1).
@@ -91,12 +93,17 @@ struct TransferModel::Impl {
         std::call_once(direct_once, [&] { direct = std::make_unique<vcgan::DirectFeatureTransfer>(map_for_direct()); });
         return *direct;
       }
+      case TransferMethod::blend:
+        require_networks("transfer --method blend");
+        require_retrieval(m);
+        std::call_once(blend_once, [&] {
+          blend = std::make_unique<vcgan::BlendedFeatureTransfer>(method(TransferMethod::direct), *networks, retrieval,
+                                                                  map_for_direct(), proxy_shape(target_proxy, target_rest.V));
+        });
+        return *blend;
       case TransferMethod::retrieval:
       case TransferMethod::examples:
-        if (!retrieve)
-          throw Error("model " + dir.string() + " has no retrieval table (trained before model format 8, or with "
-                      "direct.max_rank and choice.validation 0): transfer --method " + transfer_method_name(m) +
-                      " needs one");
+        require_retrieval(m);
         if (m == TransferMethod::retrieval) return *retrieve;
         std::call_once(examples_once,
                        [&] {
@@ -108,6 +115,12 @@ struct TransferModel::Impl {
         require_networks("transfer --method vcgan");
         return *networks;
     }
+  }
+  // Throws when the model has no retrieval table, naming the method that needs it.
+  void require_retrieval(TransferMethod m) const {
+    if (retrieve) return;
+    throw Error("model " + dir.string() + " has no retrieval table (trained before model format 8, or with "
+                "direct.max_rank and choice.validation 0): transfer --method " + transfer_method_name(m) + " needs one");
   }
   // Throws when the model was trained without its networks (direct.networks 0), naming what needed them.
   void require_networks(const std::string& what) const {
@@ -125,15 +138,16 @@ const char* transfer_method_name(TransferMethod method) {
     case TransferMethod::direct: return "direct";
     case TransferMethod::retrieval: return "retrieval";
     case TransferMethod::examples: return "examples";
+    case TransferMethod::blend: return "blend";
   }
   return "chosen";
 }
 
 TransferMethod parse_transfer_method(const std::string& name) {
   for (TransferMethod m : {TransferMethod::chosen, TransferMethod::vcgan, TransferMethod::direct, TransferMethod::retrieval,
-                           TransferMethod::examples})
+                           TransferMethod::examples, TransferMethod::blend})
     if (name == transfer_method_name(m)) return m;
-  throw UsageError("unknown transfer method '" + name + "' (choose chosen, vcgan, direct, retrieval or examples)");
+  throw UsageError("unknown transfer method '" + name + "' (choose chosen, vcgan, direct, retrieval, examples or blend)");
 }
 
 ModelInfo read_model_info(const fs::path& model_dir) {
@@ -148,6 +162,7 @@ ModelInfo read_model_info(const fs::path& model_dir) {
   info.candidate_errors = m.candidate_errors;
   info.candidate_agreement = m.candidate_agreement;
   info.choice_by_agreement = m.choice_by_agreement;
+  info.choice_refines = m.choice_refines;
   info.validation_pairs = static_cast<int>(m.validation_pairs.size());
   info.direct_fits = m.direct_fits;
   info.has_networks = m.has("vae_source") && m.has("vae_target") && m.has("cyclegan");

@@ -359,6 +359,7 @@ void write_manifest(const fs::path& dir, const Manifest& m_in) {
                   {"direct_fits", m.direct_fits}, {"transfer_method", m.transfer_method},
                   {"validation_pairs", validation}, {"candidate_errors", m.candidate_errors},
                   {"candidate_agreement", m.candidate_agreement}, {"choice_by_agreement", m.choice_by_agreement},
+                  {"choice_refines", m.choice_refines},
                   {"lfd_min", m.lfd_min},
                   {"lfd_max", m.lfd_max},     {"finished_stages", m.finished},
                   {"stages", stages},         {"files", files}};
@@ -409,23 +410,26 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
     m.direct_median_rank = j.value("direct_median_rank", -1.0);
     m.direct_top1 = j.value("direct_top1", -1.0);
     m.transfer_method = j.value("transfer_method", "vcgan");
-    const bool since_8 = m.transfer_method == "retrieval" || m.transfer_method == "examples";
+    const bool since_8 = m.transfer_method == "retrieval" || m.transfer_method == "examples" || m.transfer_method == "blend";
     if (m.transfer_method != "vcgan" && m.transfer_method != "direct" && (m.format_version < 8 || !since_8))
-      throw Impossible{"transfer_method '" + m.transfer_method + "' is not vcgan, direct, retrieval or examples"};
+      throw Impossible{"transfer_method '" + m.transfer_method + "' is not vcgan, direct, retrieval, examples or blend"};
     // Before format 8 the fit alone chose: direct where it fit.
     m.direct_fits = m.format_version >= 8 ? j.at("direct_fits").get<bool>() : m.transfer_method == "direct";
     if (m.format_version >= 8) {
       for (const auto& p : j.at("validation_pairs")) m.validation_pairs.push_back({p.at(0).get<std::string>(), p.at(1).get<std::string>()});
       m.candidate_errors = j.at("candidate_errors").get<std::map<std::string, double>>();
       for (const auto& [name, error] : m.candidate_errors)
-        if ((name != "vcgan" && name != "direct" && name != "retrieval" && name != "examples") || !std::isfinite(error) ||
-            error < 0)
+        if ((name != "vcgan" && name != "direct" && name != "retrieval" && name != "examples" && name != "blend") ||
+            !std::isfinite(error) || error < 0)
           throw Impossible{"candidate_errors holds '" + name + "' of error " + std::to_string(error)};
       m.candidate_agreement = j.value("candidate_agreement", std::map<std::string, double>{});
       for (const auto& [name, agreement] : m.candidate_agreement)
         if (!m.candidate_errors.count(name) || !std::isfinite(agreement) || agreement < 0)
           throw Impossible{"candidate_agreement holds '" + name + "' of " + std::to_string(agreement)};
       m.choice_by_agreement = j.value("choice_by_agreement", false);
+      m.choice_refines = j.value("choice_refines", std::string());
+      if (!m.choice_refines.empty() && !m.candidate_errors.count(m.choice_refines))
+        throw Impossible{"choice_refines names '" + m.choice_refines + "', which is no candidate"};
     }
     if (!std::isfinite(m.direct_median_rank) || !std::isfinite(m.direct_top1) || m.direct_top1 > 1)
       throw Impossible{"direct_median_rank / direct_top1 are not finite or direct_top1 exceeds 1"};

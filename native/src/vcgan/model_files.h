@@ -124,6 +124,9 @@ struct Manifest {
   // before the agreement: the error judged).
   std::map<std::string, double> candidate_agreement;
   bool choice_by_agreement = false;
+  // The candidate the chosen one refines (vcgan/choice.h: the blend refines direct) where the
+  // refinement took its place by less error; else empty. Optional in the file.
+  std::string choice_refines;
   std::vector<std::string> finished;  // in order: vae_source, vae_target, simnet, cyclegan, choice
   std::map<std::string, StageRecord> stages;
   std::map<std::string, std::uint32_t> files;  // file name in the folder -> CRC-32 of its bytes

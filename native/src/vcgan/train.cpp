@@ -157,6 +157,7 @@ public:
       m_.candidate_errors = saved.candidate_errors;
       m_.candidate_agreement = saved.candidate_agreement;
       m_.choice_by_agreement = saved.choice_by_agreement;
+      m_.choice_refines = saved.choice_refines;
       repair(saved, S, T, direct_map, retrieval, reporter);
     } else {
       // The folder appears with its rest meshes, proxies and manifest, or not at all (a full disk, say).
@@ -610,27 +611,38 @@ SimilarityModel similarity_stage(Vae& vae_s, Vae& vae_t, const PreparedSet& S, c
                        pick(t.raw_scaled), t.raw_per_unit, sc, rep);
       sim.distances = t.corrected;
       if (match) {
-        // The anchors' matrix, kept as match.npy (source rows by target columns) for --resume. Where
-        // transfer goes direct, the direct transfers' rigid errors join its cross term.
-        m.match_direct = m.direct_fits && config.match.direct;
+        // The anchors' matrix, kept as match.npy (source rows by target columns) for --resume. The
+        // direct transfers' rigid errors join its cross term where direct transfer fits the pair or
+        // the sum keeps the sets' pose distances better (direct_match.h); m.match_direct says which.
+        const bool try_direct = config.match.direct && config.direct.max_rank > 0;
         // Said before it starts: on sets of thousands of shapes it takes minutes (its solves report
         // their progress; stage "correspondence").
         rep.message("pose correspondence for the retrieval anchors of " + std::to_string(S.x.size(0)) + " x " +
                     std::to_string(T.x.size(0)) + " shapes" +
-                    (m.match_direct ? " (first each source shape's direct transfer against every target shape)" : ""));
-        Correspondence c;
+                    (try_direct ? " (then each source shape's direct transfer against every target shape)" : ""));
         CorrespondenceOptions solve;
         solve.progress = ctx.progress;
         solve.cancel = ctx.cancel;
-        if (m.match_direct) {
+        Correspondence c = correspond(S.features, T.features, relative, solve);
+        m.match_direct = false;
+        if (try_direct) {
           // The similarity shapes are the training shapes unless SimNet saw their VAE reconstructions.
           const Eigen::MatrixXd errors =
               sc.decoded ? training_direct_errors(S, T, direct_map, training_shapes(S, ctx), training_shapes(T, ctx),
                                                   config.direct, ctx)
                          : training_direct_errors(S, T, direct_map, shapes_s, shapes_t, config.direct, ctx);
-          c = correspond_with_direct_term(S.features, T.features, relative, errors, solve);
-        } else {
-          c = correspond(S.features, T.features, relative, solve);
+          const DirectFit fit = direct_fit(errors, c.partner);
+          DirectCorrespondence dc = add_direct_term(S.features, T.features, relative, errors, std::move(c), fit, m.direct_fits, solve);
+          char line[300];
+          std::snprintf(line, sizeof line,
+                        "the direct transfers' rigid errors %s the cross term (%s; the distortion of the sets' pose "
+                        "distances %.5f with them, %.5f by the relative views alone)",
+                        dc.direct_term ? "join" : "stay out of",
+                        m.direct_fits ? "direct transfer fits the pair" : "direct transfer does not fit the pair",
+                        dc.summed_distortion, dc.views_distortion);
+          rep.message(line);
+          m.match_direct = dc.direct_term;
+          c = std::move(dc.correspondence);
         }
         m.match_alpha = c.alpha;
         values["match_alpha"] = c.alpha;
@@ -690,34 +702,48 @@ std::string choice_reason(const TransferChoice& choice) {
   if (!choice.partners_judge)
     return "the partners agree with their sources far less than the best results do (the sets share few poses): the "
            "agreement judges";
-  if (choice.tied.size() < 2) return "the best agreement by more than chance: the agreement judges";
-  std::string names;
-  for (const auto& name : choice.tied) names += (names.empty() ? "" : ", ") + name;
-  return "the agreements of " + names + " differ by no more than chance: the least error among them";
+  std::string reason = "the best agreement by more than chance: the agreement judges";
+  if (choice.tied.size() >= 2) {
+    std::string names;
+    for (const auto& name : choice.tied) names += (names.empty() ? "" : ", ") + name;
+    reason = "the agreements of " + names + " differ by no more than chance: " +
+             (choice.unfitted_preferred ? "of those fitted to no partner (the error against the partners favours what is "
+                                          "fitted to them), the least error"
+                                        : "the least error among them");
+  }
+  if (choice.refined.empty()) return reason;
+  return reason + " (" + choice.refined + "); " + choice.chosen + ", which refines it where it misses the examples' "
+         "motion, has less error by more than chance";
 }
 
 // The choice by measured figures (vcgan/choice.h): each candidate the model has (direct transfer,
-// retrieval, the networks when trained) transfers the held-out source shapes one by one, at full
-// resolution as a user's frames are, through TransferModel, so that what is measured is what transfer
-// does; the error against their partners chooses, or where the sets share no pose the agreement of
-// the results with their sources. A choice made without the networks is made again once they are
-// trained (direct.networks 1 later).
+// retrieval, and when trained the networks and their blend with direct transfer) transfers the
+// held-out source shapes one by one, at full resolution as a user's frames are, through
+// TransferModel, so that what is measured is what transfer does; the agreement of the results with
+// their sources judges, the error against their partners among those chance cannot tell apart. A
+// choice made with other candidates (without the networks, which direct.networks 1 adds later, or
+// before the blend existed) is made again on --resume.
 void choice_stage(const ShapeSet& source, const ShapeSet& target, const HeldOutPairs& held, ModelFolder& folder,
                   const StageContext& ctx) {
   if (held.pairs.empty()) return;
   Manifest& m = folder.manifest();
-  const bool networks = m.has("cyclegan");
+  // Not the examples' transfer (transfer --method examples): fitted to the partners, it wins their
+  // error on the builds and cat -> lion and loses against the truth on every pair (README).
+  std::vector<ChoiceCandidate> candidates = {{"direct", TransferMethod::direct, "", false},
+                                             {"retrieval", TransferMethod::retrieval, "", true}};
+  if (m.has("cyclegan")) {
+    candidates.push_back({"vcgan", TransferMethod::vcgan, "", true});
+    candidates.push_back({"blend", TransferMethod::blend, "direct", true});
+  }
   if (folder.finished("choice")) {
-    if (m.candidate_errors.count("vcgan") == (networks ? 1u : 0u)) return;
-    folder.forget("choice");
+    const bool same = m.candidate_errors.size() == candidates.size() &&
+                      std::all_of(candidates.begin(), candidates.end(),
+                                  [&](const ChoiceCandidate& c) { return m.candidate_errors.count(c.name) == 1; });
+    if (same) return;
+    folder.forget("choice");  // made without the networks, or before a candidate was added
   }
   StageReporter rep("choice", ctx.progress, ctx.cancel);
   const TransferModel model = TransferModel::load(folder.dir());
-  // Not the examples' transfer (transfer --method examples): fitted to the partners, it wins their
-  // error on the builds and cat -> lion and loses against the truth on every pair (README).
-  std::vector<std::pair<std::string, TransferMethod>> candidates = {{"direct", TransferMethod::direct},
-                                                                    {"retrieval", TransferMethod::retrieval}};
-  if (networks) candidates.push_back({"vcgan", TransferMethod::vcgan});
   std::vector<MatrixX3d> sources, partners;
   for (const auto& [s, t] : held.pairs) {
     sources.push_back(source.shapes[static_cast<size_t>(s)]);
@@ -740,7 +766,8 @@ void choice_stage(const ShapeSet& source, const ShapeSet& target, const HeldOutP
   rep.message("choice on " + std::to_string(held.pairs.size()) + " held-out pairs (mean rigid error against each " +
               "source shape's partner; agreement of the results' views with the sources', the partners' 1): " +
               table + "; " + choice_reason(choice) + "; transfer uses " + choice.chosen);
-  m.choice_by_agreement = choice.tied.size() < 2;
+  m.choice_by_agreement = (choice.tied.size() < 2 || choice.unfitted_preferred) && choice.refined.empty();
+  m.choice_refines = choice.refined;
   m.transfer_method = choice.chosen;
   values["pairs"] = static_cast<double>(held.pairs.size());
   values["by_agreement"] = m.choice_by_agreement ? 1 : 0;
@@ -814,6 +841,7 @@ TrainResult train_model(const ShapeSet& source, const ShapeSet& target, const fs
   result.candidate_errors = folder.manifest().candidate_errors;
   result.candidate_agreement = folder.manifest().candidate_agreement;
   result.choice_by_agreement = folder.manifest().choice_by_agreement;
+  result.choice_refines = folder.manifest().choice_refines;
   result.validation_pairs = static_cast<int>(folder.manifest().validation_pairs.size());
   return result;
 }

@@ -144,4 +144,37 @@ std::vector<AcapFeatures> ExampleFeatureTransfer::map(const std::vector<AcapFeat
   return out;
 }
 
+BlendedFeatureTransfer::BlendedFeatureTransfer(const FeatureTransfer& direct, const FeatureTransfer& networks,
+                                               const RetrievalTable& table, const Eigen::VectorXi& map,
+                                               const MatrixX3d& target_rest)
+    : direct_(direct), networks_(networks) {
+  if (table.source.empty() || table.target.size() != table.source.size())
+    throw Error("the blend of direct transfer and the networks needs the model's retrieval table of fitted pairs");
+  const Eigen::Index vt = table.target.front().rows();
+  if (target_rest.rows() != vt) throw Error("the blend: the target rest has another vertex count");
+  const AcapFeatures rest = identity_features(1);
+  Eigen::VectorXd examples = Eigen::VectorXd::Zero(vt), carried = Eigen::VectorXd::Zero(vt);
+  for (size_t k = 0; k < table.source.size(); ++k) {
+    examples += (table.target[k].rowwise() - rest.row(0)).rowwise().squaredNorm();
+    carried += (pull_features(map, table.source[k]).rowwise() - rest.row(0)).rowwise().squaredNorm();
+  }
+  const Eigen::VectorXi region = rest_regions(target_rest);
+  const int regions = region.maxCoeff() + 1;
+  Eigen::VectorXd region_examples = Eigen::VectorXd::Zero(regions), region_carried = Eigen::VectorXd::Zero(regions);
+  for (Eigen::Index v = 0; v < vt; ++v) region_examples[region[v]] += examples[v], region_carried[region[v]] += carried[v];
+  weight_.resize(vt);
+  for (Eigen::Index v = 0; v < vt; ++v) {
+    const double e = region_examples[region[v]];
+    weight_[v] = e > 0 ? std::max(0.0, 1.0 - region_carried[region[v]] / e) : 0.0;
+  }
+}
+
+std::vector<AcapFeatures> BlendedFeatureTransfer::map(const std::vector<AcapFeatures>& source) const {
+  std::vector<AcapFeatures> out = direct_.map(source);
+  const std::vector<AcapFeatures> learnt = networks_.map(source);
+  for (size_t k = 0; k < out.size(); ++k)
+    out[k] += weight_.asDiagonal() * (learnt[k] - out[k]);
+  return out;
+}
+
 }  // namespace autodt::vcgan

@@ -93,4 +93,30 @@ private:
   std::vector<Eigen::LDLT<Eigen::MatrixXd>> solvers_;  // of G + lambda I, per lambda
 };
 
+// Direct transfer where it carries the motion the target's examples show, the networks where it
+// does not: a part the source lacks (an elephant's trunk and ears, swinging with the gait) is left
+// hanging by direct transfer, since the source vertices it lies on (the head) barely move, while the
+// networks learnt it from the examples; where direct transfer does carry the motion (the legs, the
+// body) it is the more faithful (README: horse -> elephant, issue 21). Per region of the target
+// (rest_regions, as the examples' transfer), the share of the examples' deformation that direct
+// transfer does not show,
+//   w_r = max(0, 1 - sum over r's vertices of D(v) / sum of E(v)),
+// E(v) the mean over the fitted pairs' target shapes of |f(v) - f_rest|^2 (all 9 channels), D(v)
+// the same of direct transfer of their source shapes; a frame's features are (1 - w) direct + w
+// networks, vertex by vertex. Both read the frame with one extractor (the networks', with the ties).
+//   table  the fitted pairs; map  per target proxy vertex its source proxy vertex; target_rest  the
+// target proxy's rest. Throws autodt::Error on an empty table or a rest of another vertex count.
+class BlendedFeatureTransfer : public FeatureTransfer {
+public:
+  BlendedFeatureTransfer(const FeatureTransfer& direct, const FeatureTransfer& networks, const RetrievalTable& table,
+                         const Eigen::VectorXi& map, const MatrixX3d& target_rest);
+  std::vector<AcapFeatures> map(const std::vector<AcapFeatures>& source) const override;
+  // The mean over target vertices of the networks' weight (0: direct transfer itself).
+  double networks_share() const { return weight_.mean(); }
+
+private:
+  const FeatureTransfer &direct_, &networks_;
+  Eigen::VectorXd weight_;  // per target vertex, the networks' share
+};
+
 }  // namespace autodt::vcgan

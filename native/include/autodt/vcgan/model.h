@@ -22,9 +22,11 @@ namespace autodt {
 //              partner holds beyond direct transfer of its source shape, weighted by how much of the
 //              frame that source shape explains (ridge regression; after Semantic Deformation
 //              Transfer, Baran et al. 2009); direct transfer where the examples explain nothing
-enum class TransferMethod { chosen, vcgan, direct, retrieval, examples };
+//   blend      direct transfer where it carries the motion the target's examples show, the networks
+//              where it does not (a part the source lacks), region by region of the target
+enum class TransferMethod { chosen, vcgan, direct, retrieval, examples, blend };
 
-// "chosen", "vcgan", "direct", "retrieval", "examples"; parse_transfer_method throws
+// "chosen", "vcgan", "direct", "retrieval", "examples", "blend"; parse_transfer_method throws
 // autodt::UsageError for another name.
 const char* transfer_method_name(TransferMethod method);
 TransferMethod parse_transfer_method(const std::string& name);
@@ -54,11 +56,16 @@ struct ModelInfo {
   TransferMethod transfer_method = TransferMethod::vcgan;
   std::map<std::string, double> candidate_errors;
   // Each candidate's agreement of its results with their sources (the partners' 1: the units of
-  // vcgan/choice.h), and whether it chose alone (no other candidate agreed as well up to chance, or
-  // the partners agreed too little to judge); false: the least error among the best agreements.
+  // vcgan/choice.h), and whether it chose (no other candidate agreed as well up to chance, the
+  // partners agreed too little to judge, or of those that agreed as well the one fitted to no partner
+  // was taken); false: the least error among the best agreements.
   // Empty and false for a model without it.
   std::map<std::string, double> candidate_agreement;
   bool choice_by_agreement = false;
+  // Where the chosen method refines another (the blend refines direct) and took its place by less
+  // error on the held-out pairs (the agreement cannot judge a part the source lacks): that other's
+  // name; else empty.
+  std::string choice_refines;
   int validation_pairs = 0;
   // The direct fit (autodt/direct/direct_transfer.h): its median rank and top-1 share on the training
   // shapes (-1 when not measured) and whether the median rank was below direct.max_rank of them.

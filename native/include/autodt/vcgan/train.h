@@ -43,6 +43,7 @@ struct TrainResult {
   std::map<std::string, double> candidate_errors;
   std::map<std::string, double> candidate_agreement;
   bool choice_by_agreement = false;
+  std::string choice_refines;  // as ModelInfo's
   int validation_pairs = 0;
 };
 
