@@ -35,7 +35,8 @@
 # reads the truth, a bound on any retrieval), and
 # when `autodt train` exists (and LEARNED is not 0): vcgan (trained with its default preset unless AUTODT_TRAIN_ARGS says
 # otherwise, transferred through the networks: `transfer --method vcgan`), retrieval (the same
-# model's retrieval by the pose correspondence), autodt (the same model as it transfers by default:
+# model's retrieval by the pose correspondence), blend (the same model's blend of direct transfer and
+# the networks: `transfer --method blend`), autodt (the same model as it transfers by default:
 # the candidate training chose by its error on held-out pairs) and vae-floor (the
 # truth itself through the trained target VAE, `autodt autoencode`: the best any mapping in latent
 # space can do).
@@ -65,7 +66,7 @@ mkdir -p "$out"
 has_command() { "$autodt" "$1" --help >/dev/null 2>&1; }
 methods="rest-pose nearest-lfd pca direct direct-unaligned best-retrieval"
 learned=0
-if [ "${LEARNED:-1}" != 0 ] && has_command train && has_command transfer && has_command autoencode; then methods="$methods vcgan retrieval autodt vae-floor"; learned=1; fi
+if [ "${LEARNED:-1}" != 0 ] && has_command train && has_command transfer && has_command autoencode; then methods="$methods vcgan retrieval blend autodt vae-floor"; learned=1; fi
 
 now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
@@ -121,11 +122,13 @@ best_retrieval() {
 # the same methods (LABEL, default PAIR, names the row: a fold's model).
 choice_rows() {
   python3 - "${3:-$1}" "$2/manifest.json" "${truth_rigid["$1 vcgan"]:--}" "${truth_rigid["$1 direct"]:--}" \
-    "${truth_rigid["$1 retrieval"]:--}" >>"$choice_table" <<'PY'
+    "${truth_rigid["$1 retrieval"]:--}" "${truth_rigid["$1 blend"]:--}" >>"$choice_table" <<'PY'
 import json, sys
-pair, manifest, truth = sys.argv[1], json.load(open(sys.argv[2])), dict(zip(("vcgan", "direct", "retrieval"), sys.argv[3:]))
+pair, manifest = sys.argv[1], json.load(open(sys.argv[2]))
+truth = dict(zip(("vcgan", "direct", "retrieval", "blend"), sys.argv[3:]))
 agreement = manifest.get("candidate_agreement", {})
-judge = "agreement" if manifest.get("choice_by_agreement") else "error"
+judge = ("error against " + manifest["choice_refines"] if manifest.get("choice_refines")
+         else "agreement" if manifest.get("choice_by_agreement") else "error")
 for name, error in sorted(manifest.get("candidate_errors", {}).items(), key=lambda kv: kv[1]):
     chosen = f"<- by {judge}" if name == manifest["transfer_method"] else ""
     print(f"{pair:<11} | {name:<10} | {error:14.5f} | {agreement.get(name, float('nan')):9.2f} | {truth.get(name, '-'):>17} | {chosen}")
@@ -149,7 +152,7 @@ predict() {
   case "$1" in
     rest-pose|nearest-lfd|pca|direct|direct-unaligned) baseline "$1" "$2" "$3" "$4" "$5" "$8" ;;
     best-retrieval) best_retrieval "$3" "$4" "$5" "$7" 2>>"$8" ;;
-    vcgan|retrieval) "$autodt" transfer --model "$6" --method "$1" --input "$4" --output "$5" >>"$8" 2>&1 ;;
+    vcgan|retrieval|blend) "$autodt" transfer --model "$6" --method "$1" --input "$4" --output "$5" >>"$8" 2>&1 ;;
     autodt) "$autodt" transfer --model "$6" --input "$4" --output "$5" >>"$8" 2>&1 ;;
     vae-floor) "$autodt" autoencode --model "$6" --input "$7" --output "$5" >>"$8" 2>&1 ;;
   esac
@@ -325,7 +328,7 @@ catlion() {
     for direction in "cat->lion cat-lion" "lion->cat lion-cat"; do
       read -r name folder <<<"$direction"
       catlion_method "$name" "$folder" training || continue
-      for method in vcgan retrieval autodt vae-floor; do catlion_method "$name" "$folder" "$method" || true; done
+      for method in vcgan retrieval blend autodt vae-floor; do catlion_method "$name" "$folder" "$method" || true; done
       for f in $catlion_selected; do choice_rows "$name" "$out/$folder/fold$f/model" "$name:$f"; done
     done
   fi

@@ -130,7 +130,7 @@ AUTODT_REGISTER_COMMAND((CommandSpec{
     "                     bend in the examples) as the reconstruction puts them (default: each follows\n"
     "                     as a rigid body, moved with the surface it sits on)\n"
     "  --method M         chosen (default: the method of least error on training's held-out pairs,\n"
-    "                     the manifest's transfer_method; autodt info lists each one's error),\n"
+    "                     the manifest's transfer_method; training printed each one's error),\n"
     "                     vcgan (through the networks), direct (each target vertex takes the\n"
     "                     deformation of the source vertex its rest lies on; autodt baseline --help)\n"
     "                     retrieval (the target shape paired with the nearest training source shape)\n"

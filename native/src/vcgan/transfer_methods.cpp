@@ -50,6 +50,13 @@ Eigen::Map<const Eigen::RowVectorXd> flat(const AcapFeatures& f) { return {f.dat
 // Ridge weights relative to trace(G) / K.
 constexpr double kRelativeLambdas[] = {1e-3, 1e-2, 1e-1, 1.0, 10.0};
 
+// A region of the target whose examples move more than this many times what direct transfer of their
+// source shapes shows misses a part of their motion. Between characters that have the same parts,
+// direct transfer shows at least 0.47 of it in every region (the generated quadrupeds: 0.47-1.6, a
+// median of 0.71; the builds 0.34-1.6: the heavy one's body deforms more), while the elephant's trunk
+// and ears show 0.03-0.3 (full-resolution features of each training set, regions as below).
+constexpr double kMissingMotion = 1.0 / 3.0;
+
 // Regions of about kRegionVertices vertices, at least 1: farthest-point seeds on the rest, each
 // vertex in the region of its nearest seed.
 constexpr Eigen::Index kRegionVertices = 150;
@@ -165,7 +172,7 @@ BlendedFeatureTransfer::BlendedFeatureTransfer(const FeatureTransfer& direct, co
   weight_.resize(vt);
   for (Eigen::Index v = 0; v < vt; ++v) {
     const double e = region_examples[region[v]];
-    weight_[v] = e > 0 ? std::max(0.0, 1.0 - region_carried[region[v]] / e) : 0.0;
+    weight_[v] = e > 0 ? std::max(0.0, 1.0 - region_carried[region[v]] / e / kMissingMotion) : 0.0;
   }
 }
 

@@ -98,12 +98,14 @@ private:
 // hanging by direct transfer, since the source vertices it lies on (the head) barely move, while the
 // networks learnt it from the examples; where direct transfer does carry the motion (the legs, the
 // body) it is the more faithful (README: horse -> elephant, issue 21). Per region of the target
-// (rest_regions, as the examples' transfer), the share of the examples' deformation that direct
-// transfer does not show,
-//   w_r = max(0, 1 - sum over r's vertices of D(v) / sum of E(v)),
+// (rest_regions, as the examples' transfer), how far direct transfer falls short of the examples'
+// deformation there,
+//   w_r = max(0, 1 - 3 (sum over r's vertices of D(v)) / (sum of E(v))),
 // E(v) the mean over the fitted pairs' target shapes of |f(v) - f_rest|^2 (all 9 channels), D(v)
-// the same of direct transfer of their source shapes; a frame's features are (1 - w) direct + w
-// networks, vertex by vertex. Both read the frame with one extractor (the networks', with the ties).
+// the same of direct transfer of their source shapes: 0 where direct transfer shows a third of the
+// examples' motion or more (characters of the same parts show half of it and more everywhere), 1
+// where it shows none. A frame's features are (1 - w) direct + w networks, vertex by vertex. Both
+// read the frame with one extractor (the networks', with the ties).
 //   table  the fitted pairs; map  per target proxy vertex its source proxy vertex; target_rest  the
 // target proxy's rest. Throws autodt::Error on an empty table or a rest of another vertex count.
 class BlendedFeatureTransfer : public FeatureTransfer {
