@@ -220,7 +220,7 @@ pair_with_truth() {
     local pred="$out/$pair/$method" log="$out/$pair/$method.log" start
     rm -rf "$pred" "$pred-walk"
     : >"$log"
-    case "$method" in vcgan|retrieval|autodt|vae-floor) [ "$trained" = 1 ] || continue ;; esac
+    case "$method" in vcgan|retrieval|blend|autodt|vae-floor) [ "$trained" = 1 ] || continue ;; esac
     start=$(now)
     predict "$method" "$data/source_train" "$data/target_train" "$data/source_test" "$pred" "$model" \
       "$data/target_truth" "$log" || { failed "$pair" "$method" "$log"; continue; }
@@ -320,7 +320,7 @@ catlion() {
   catlion_folds cat-lion "$data/cat-poses" "$data/lion-poses"
   catlion_folds lion-cat "$data/lion-poses" "$data/cat-poses"
   for method in $methods; do
-    case "$method" in vcgan|retrieval|autodt|vae-floor) continue ;; esac
+    case "$method" in vcgan|retrieval|blend|autodt|vae-floor) continue ;; esac
     catlion_method "cat->lion" cat-lion "$method" || true
     catlion_method "lion->cat" lion-cat "$method" || true
   done
