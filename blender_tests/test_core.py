@@ -269,7 +269,7 @@ class WorkerProcess(unittest.TestCase):
     def job(self, script, keep_log=None):
         folder = tempfile.mkdtemp(prefix="autodt-job-")
         job_folder.write_job(folder, data("source set", 2), data("target set", 2), os.path.join(folder, "m"), {})
-        return worker_process.TrainJob(folder, [sys.executable, "-c", script], keep_log=keep_log)
+        return worker_process.WorkerJob(folder, [sys.executable, "-c", script], keep_log=keep_log)
 
     def test_a_crashing_worker_fails_the_job_keeps_its_log_and_removes_the_folder(self):
         keep = os.path.join(tempfile.mkdtemp(), "logs", "m.log")
@@ -309,7 +309,7 @@ class WorkerProcess(unittest.TestCase):
                 yield
             yield from job_folder.write_job_slices(folder, data("source set", 2), data("target set", 2), model, {})
         script = "import json, sys; print(json.dumps({'event': 'done', 'result': {}}))"
-        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], prepare=prepare(), model_dir=model)
+        j = worker_process.WorkerJob(folder, [sys.executable, "-c", script], prepare=prepare(), model_dir=model)
         self.assertEqual((j.process, steps), (None, []))
         self.assertEqual(j.wait(timeout=30).state, "done")
         self.assertEqual((steps, j.model_dir), ([0, 1, 2], model))
@@ -319,7 +319,7 @@ class WorkerProcess(unittest.TestCase):
         def endless():
             while True:
                 yield
-        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], model_dir=model, prepare=endless())
+        j = worker_process.WorkerJob(folder, [sys.executable, "-c", script], model_dir=model, prepare=endless())
         self.assertEqual(j.poll().state, "running")
         j.cancel()
         self.assertEqual(j.wait(timeout=30).state, "cancelled")

@@ -32,7 +32,7 @@ class Worker(unittest.TestCase):
             pipeline.use_python(saved)
         folder = broken_job()
         keep = os.path.join(helpers.temp_dir(), "worker.log")
-        status = worker_process.TrainJob(folder, command, env, keep_log=keep).wait(timeout=120)
+        status = worker_process.WorkerJob(folder, command, env, keep_log=keep).wait(timeout=120)
         self.assertEqual(status.state, "failed")
         self.assertRegex(status.error, f"^cannot read training job {folder}: .*target.npy")
         self.assertFalse(os.path.exists(folder))

@@ -69,24 +69,43 @@ def read_rows_slices(path):
     """Generator (core/slices.py): the rows of a float32 or int32 C-order .npy file (along its first
     axis), each an array.array of its own (no array of the whole file is made and cut up: growing one
     copied it again at every step, 1.2 s for 170 MB), about CHUNK_BYTES per step; returns (rows, shape)."""
-    with open(path, "rb") as f:
+    shape, row_iterator = each_row(path)
+    rows, read_since_step = [], 0
+    for row in row_iterator:
+        rows.append(row)
+        read_since_step += len(row) * row.itemsize
+        if read_since_step >= CHUNK_BYTES:
+            read_since_step = 0
+            yield
+    return rows, shape
+
+
+def each_row(path):
+    """(shape, an iterator of the rows) of a float32 or int32 C-order .npy file: each row (along the
+    first axis) read from the file only when it is taken, so that a caller writing them one by one
+    never holds the whole file. The header is read at once (ValueError for a file that is not one);
+    a truncated row raises ValueError when it is reached."""
+    f = open(path, "rb")
+    try:
         typecode, shape, count = _header(f, path)
+    except BaseException:
+        f.close()
+        raise
+    return shape, _rows(f, path, typecode, shape, count)
+
+
+def _rows(f, path, typecode, shape, count):
+    with f:
         row_count = shape[0] if shape else 1
         row_items = count // row_count if row_count else 0
-        rows, read_since_step = [], 0
-        for _ in range(row_count):
+        for index in range(row_count):
             row = array.array(typecode)
             data = f.read(row_items * row.itemsize)
             if len(data) != row_items * row.itemsize:
-                raise ValueError(f"{path}: truncated ({len(rows) * row_items + len(data) // row.itemsize} of {count} "
+                raise ValueError(f"{path}: truncated ({index * row_items + len(data) // row.itemsize} of {count} "
                                  f"values)")
             row.frombytes(data)
-            rows.append(_native_order(row))
-            read_since_step += len(data)
-            if read_since_step >= CHUNK_BYTES:
-                read_since_step = 0
-                yield
-    return rows, shape
+            yield _native_order(row)
 
 
 def _header(f, path):

@@ -5,7 +5,11 @@ when a modifier plays it again. Files there go for good only once no undo step c
 another file is opened and the one left was saved as it was (purge). Needs no bpy: the paths come
 from the caller (absolute, normalised)."""
 
+import array
+import hashlib
 import os
+import struct
+import sys
 
 REMOVED_FOLDER = "removed"
 
@@ -35,3 +39,33 @@ def purge(known, played):
     for path in set(known) - set(played):
         if os.path.exists(removed_path(path)):
             os.remove(removed_path(path))
+
+
+def write_pc2(path, results):
+    """Writes results (array('f') of #V*3 each, one per sample) as a PC2 point cache (Blender's Mesh
+    Cache format: a 32-byte header, then float32 x y z per point per sample), staged and renamed. The
+    header's start is 0 and its sampling 1: the Mesh Cache modifier maps scene frames to samples."""
+    count = len(results[0]) // 3
+    header = struct.pack("<12siiffi", b"POINTCACHE2\0", 1, count, 0.0, 1.0, len(results))
+    tmp = f"{path}.tmp-{os.getpid()}"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(header)
+            for coords in results:
+                f.write(coords.tobytes() if sys.byteorder == "little" else _swapped(coords).tobytes())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def _swapped(values):
+    out = array.array(values.typecode, values)
+    out.byteswap()
+    return out
+
+
+def content_digest(results):
+    """A short digest of the results (array('f') each), for the name of their point cache file: undo
+    can bring back a modifier that plays an earlier result, whose file must still be that result's."""
+    return hashlib.sha256(b"".join(r.tobytes() for r in results)).hexdigest()[:10]

@@ -1,4 +1,5 @@
-"""Running a training job (a job folder, see job_folder.py) in a worker process and watching it.
+"""Running a job in a worker process and watching it: a training job (a job folder, see job_folder.py,
+run by worker.py) or a transfer (core/transfer_job.py, run by transfer_worker.py).
 
 The host starts the worker (`python -m autodt_blender.worker FOLDER`, see worker.py) and polls it
 without blocking: the worker prints one JSON object per line on stdout, poll() reads what came (no
@@ -105,17 +106,20 @@ class JobStatus:
         return self.messages[-1] if self.messages and self.message_stage == self.stage else ""
 
 
-class TrainJob:
+class WorkerJob:
     """A running worker process for the job folder `folder`. `command` is the interpreter part of the
-    command line (see worker_command); the folder is appended. `on_event(dict)`, when given, sees every
+    command line (see worker_command); the folder is appended. `what` names the job in its messages
+    ("training", "transfer"). `on_event(dict)`, when given, sees every
     event poll() applies. `keep_log`: where the log of a failed job is copied before the folder goes.
     `prepare`: a generator (core/slices.py) that writes the job folder (for `model_dir`), advanced a
     slice per poll() before the worker starts (`process` is None until then): 2 x 250 frames of robots
     are 170 MB to write, which Blender's main thread should not do at once. Everything happens in
     poll(), on the caller's thread: no thread of its own (core/slices.py says why)."""
 
-    def __init__(self, folder, command, env=None, on_event=None, keep_log=None, prepare=None, model_dir=None):
+    def __init__(self, folder, command, env=None, on_event=None, keep_log=None, prepare=None, model_dir=None,
+                 what="training"):
         self.folder = folder
+        self.what = what
         self.on_event = on_event
         self.keep_log = keep_log
         self.model_dir = model_dir or job_folder.read_model_dir(folder)
@@ -143,14 +147,14 @@ class TrainJob:
             if not self._preparing.advance():
                 return False
         except (OSError, ValueError) as error:
-            self._start_error = f"cannot start training: {error}"
+            self._start_error = f"cannot start the {self.what}: {error}"
             self._settle(None)
             return False
         self._preparing = None
         try:
             self._start()
         except OSError as error:
-            self._start_error = f"cannot start training: {error}"
+            self._start_error = f"cannot start the {self.what}: {error}"
             self._settle(None)
             return False
         return True
@@ -211,10 +215,10 @@ class TrainJob:
                 self.status.state = "cancelled"
             else:
                 self.status.state = "failed"
-                self.status.error = f"the training process ended unexpectedly (exit status {code})"
+                self.status.error = f"the {self.what} process ended unexpectedly (exit status {code})"
         elif self.status.state == "done" and code != 0:
             self.status.state = "failed"
-            self.status.error = f"the training process exited with status {code}"
+            self.status.error = f"the {self.what} process exited with status {code}"
         if self.status.state == "failed":
             tail = self._log_tail()
             if tail and tail not in self.status.error:
@@ -273,14 +277,15 @@ class TrainJob:
             if self.finished:
                 return self.status
             if deadline is not None and time.monotonic() > deadline:
-                raise TimeoutError(f"training job {self.folder} still running after {timeout} s")
+                raise TimeoutError(f"{self.what} job {self.folder} still running after {timeout} s")
             time.sleep(interval)
 
 
-def worker_command(python):
-    """The command line prefix that runs the worker with interpreter `python` (the job folder follows).
-    PYTHONPATH must contain the folder above the add-on package (see worker_env)."""
-    return [python, "-s", "-m", "autodt_blender.worker"]
+def worker_command(python, module="worker"):
+    """The command line prefix that runs the worker `module` (worker, transfer_worker) with interpreter
+    `python` (the job folder follows). PYTHONPATH must contain the folder above the add-on package (see
+    worker_env)."""
+    return [python, "-s", "-m", f"autodt_blender.{module}"]
 
 
 def worker_env(addon_parent):
