@@ -99,9 +99,14 @@ class Sets(unittest.TestCase):
             self.assertEqual(values, {n: (1.0 if n == name else 0.0) for n in names})
         fcurve = obj.data.shape_keys.animation_data.action.fcurves.find('key_blocks["autodt walk 0011"].value')
         self.assertEqual({p.interpolation for p in fcurve.keyframe_points}, {"CONSTANT"})
-        # Writing again replaces this result's keys, not the others.
+        # Writing again replaces this result's keys, not the others (on a copy of the mesh, which then
+        # takes its place and its name).
+        mesh_name = obj.data.name
         scene_io.write_result(obj, results[:2], [10, 11], "walk")
-        self.assertEqual([kb.name for kb in blocks], ["Basis", "k1", "k2", "autodt walk 0010", "autodt walk 0011"])
+        self.assertEqual([kb.name for kb in obj.data.shape_keys.key_blocks],
+                         ["Basis", "k1", "k2", "autodt walk 0010", "autodt walk 0011"])
+        self.assertEqual(obj.data.name, mesh_name)
+        self.assertEqual(len(bpy.data.meshes), 1)
 
     def test_copy_has_its_own_mesh_and_action(self):
         obj = keyed_cube("Target", keys=2)
@@ -111,6 +116,50 @@ class Sets(unittest.TestCase):
         self.assertEqual(len(copy.data.shape_keys.key_blocks), 3)
         self.assertIsNone(obj.data.shape_keys.animation_data)
 
+
+    def key_state(self, obj):
+        """What a cancelled writing must leave as it was: the mesh, its keys with their coordinates, the
+        curves of its action, and the data-blocks there are."""
+        keys = obj.data.shape_keys
+        action = keys.animation_data.action if keys and keys.animation_data else None
+        return (obj.data.name, [(kb.name, list(scene_io.coordinates(kb.data))) for kb in keys.key_blocks],
+                sorted(fc.data_path for fc in action.fcurves) if action else None,
+                len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.actions))
+
+    def test_writing_closed_before_its_last_key_leaves_the_object_as_it_was(self):
+        for shared in (False, True):  # a mesh of its own is written on a copy, a shared one in place
+            with self.subTest(shared=shared):
+                helpers.new_scene()
+                obj = keyed_cube("Target", keys=3)
+                scene_io.write_result(obj, [array.array("f", [1.0] * 24)] * 2, [1, 2], "walk")
+                if shared:
+                    other = bpy.data.objects.new("Twin", obj.data)
+                    bpy.context.scene.collection.objects.link(other)
+                before = self.key_state(obj)
+                results = [array.array("f", [float(f)] * 24) for f in range(3)]
+                writing = scene_io.write_result_slices(obj, iter(results), [1, 2, 3], "walk")
+                next(writing)
+                next(writing)
+                staged = [kb.name for kb in obj.data.shape_keys.key_blocks if kb.name.endswith("(writing)")]
+                self.assertEqual(len(staged), 2 if shared else 0, "staged keys shown on the mesh in the scene")
+                writing.close()
+                self.assertEqual(self.key_state(obj), before)
+
+    def test_writing_a_result_with_too_few_frames_fails_and_leaves_the_object(self):
+        obj = keyed_cube("Target", keys=2)
+        before = self.key_state(obj)
+        with self.assertRaisesRegex(ValueError, "2 results for 3 frames"):
+            scene_io.write_result(obj, [array.array("f", [0.0] * 24)] * 2, [1, 2, 3], "walk")
+        self.assertEqual(self.key_state(obj), before)
+
+    def test_writing_closed_while_it_renames_finishes(self):
+        obj = keyed_cube("Target", keys=2)
+        writing = scene_io.write_result_slices(obj, iter([array.array("f", [0.0] * 24)] * 3), [1, 2, 3], "walk")
+        for _ in range(4):  # three keys staged, then the first renamed
+            next(writing)
+        writing.close()
+        self.assertEqual(scene_io.result_names(obj)[0], ["autodt walk 0001", "autodt walk 0002", "autodt walk 0003"])
+        self.assertEqual(len(obj.data.shape_keys.animation_data.action.fcurves), 3)
 
     def test_point_cache_plays_each_frame_through_a_mesh_cache_modifier(self):
         obj = keyed_cube("Target", keys=2)

@@ -5,12 +5,10 @@ import array
 import math
 import os
 import re
-import struct
-import sys
 
 import bpy
 
-from .core import deformers
+from .core import deformers, point_caches, slices
 from .core.shapes import RESULT_KEY_PREFIX, InputError, ShapeData, check_members, triangulate
 
 
@@ -247,31 +245,99 @@ def result_key_name(tag, frame):
 def write_result(obj, results, frames, tag):
     """Adds one shape key per frame to obj (results: array('f') of obj's #V*3 coordinates each) and
     keys each one's value to 1 on its frame and 0 on the neighbouring frames (the previous and next
-    result frames), with constant interpolation, so each frame shows its key and only its key. Keys of an earlier result with the same tag are
-    replaced; every other shape key (and its animation) is kept. Returns the new keys' names."""
-    mesh = obj.data
-    if mesh.shape_keys is None:
-        obj.shape_key_add(name="Basis", from_mix=False)
-    keys = mesh.shape_keys
-    prefix = f"{RESULT_KEY_PREFIX}{tag} "
-    old = [kb for kb in keys.key_blocks if kb.name.startswith(prefix)]
-    old_paths = {f'key_blocks["{kb.name}"].value' for kb in old}
-    for kb in old:
-        obj.shape_key_remove(kb)
+    result frames), with constant interpolation, so each frame shows its key and only its key. Keys of
+    an earlier result with the same tag are replaced; every other shape key (and its animation) is
+    kept. Returns the new keys' names."""
+    return slices.finish(write_result_slices(obj, results, frames, tag))
+
+
+def staged_key_name(tag, frame):
+    """The name a result key has while its result is being written (see write_result_slices)."""
+    return f"{RESULT_KEY_PREFIX}{tag} {frame:04d} (writing)"
+
+
+def write_result_slices(obj, results, frames, tag, replace_every_result=False):
+    """Generator (core/slices.py): write_result a key per step, `results` taken one at a time (an
+    iterator is enough). Until the last result is in, the new keys are staged under names of their own
+    (staged_key_name, value 0) on a copy of obj's mesh outside the scene, and nothing of obj is
+    touched, so closing the generator then (Cancel), or a bad result, leaves obj as it was. Then the
+    earlier result of the tag (`replace_every_result`: every result autodt wrote on obj, the copy of
+    a result made again) makes way, the staged keys get their names and curves, and the copy takes the
+    mesh's place (its name, and its shape-key action's); closed during that, it finishes at once (a
+    half-replaced result is no state to leave). A mesh that other objects share is written in place
+    (its copy would part them), and shows its staged keys meanwhile."""
+    frames = list(frames)
+    # Keys added to a mesh in the scene had Blender evaluate and draw it again after every slice: 0.2 s
+    # of the main thread each time for a 31k-vertex robot on its rig. A mesh outside the scene is
+    # neither evaluated nor drawn.
+    work = obj
+    if obj.data.users == 1:
+        work = bpy.data.objects.new(f"{obj.name} (autodt writing)", obj.data.copy())
+    added_basis = work.data.shape_keys is None
+    if added_basis:
+        work.shape_key_add(name="Basis", from_mix=False)
+    staged = []
+    try:
+        for coords, frame in zip(results, frames):
+            kb = work.shape_key_add(name=staged_key_name(tag, frame), from_mix=False)  # value 0, slider to 1
+            staged.append(kb.name)
+            kb.data.foreach_set("co", coords)
+            yield
+        if len(staged) != len(frames):
+            raise ValueError(f"{len(staged)} results for {len(frames)} frames")
+    except BaseException:
+        if work is obj:
+            _remove_staged(obj, staged, added_basis)
+        else:
+            _discard(work)
+        raise
+    commit = _commit_result(obj, work, staged, frames, tag, replace_every_result)
+    try:
+        for _ in commit:  # not `yield from`: that would pass close() on to it
+            yield
+    except GeneratorExit:
+        slices.finish(commit)
+    return [result_key_name(tag, frame) for frame in frames]
+
+
+def _discard(work):
+    """Deletes an object outside the scene with its mesh (the shape-key action they share stays)."""
+    mesh = work.data
+    bpy.data.objects.remove(work)
+    bpy.data.meshes.remove(mesh)
+
+
+def _remove_staged(obj, staged, added_basis):
+    keys = obj.data.shape_keys
+    if added_basis:
+        obj.shape_key_clear()
+    elif keys is not None:
+        for name in staged:
+            kb = keys.key_blocks.get(name)
+            if kb is not None:
+                obj.shape_key_remove(kb)
+    obj.data.update()
+
+
+def _commit_result(obj, work, staged, frames, tag, replace_every_result):
+    """Generator: on `work` (obj, or the copy of its mesh), the earlier result removed with its curves,
+    then the staged keys renamed and keyed on their frames, a key per step; last the copy takes the
+    mesh's place on obj."""
+    keys = work.data.shape_keys
+    staged_names = set(staged)
+    prefix = RESULT_KEY_PREFIX if replace_every_result else f"{RESULT_KEY_PREFIX}{tag} "
+    old = [kb.name for kb in keys.key_blocks if kb.name.startswith(prefix) and kb.name not in staged_names]
     animation = keys.animation_data or keys.animation_data_create()
+    if work is not obj and animation.action is not None:
+        # The copy shares the action with the mesh in the scene, which plays it until the swap.
+        animation.action = animation.action.copy()
     if animation.action is None:
         animation.action = bpy.data.actions.new(name=f"{obj.name} AutoDT")
     action = animation.action
-    for fcurve in [fc for fc in action.fcurves if fc.data_path in old_paths]:
-        action.fcurves.remove(fcurve)
-
-    names = []
-    frames = list(frames)
-    for i, (coords, frame) in enumerate(zip(results, frames)):
-        kb = obj.shape_key_add(name=result_key_name(tag, frame), from_mix=False)
-        kb.data.foreach_set("co", coords)
-        kb.value = 0.0
-        kb.slider_max = 1.0
+    yield from _remove_keys_slices(work, old)
+    for i, (name, frame) in enumerate(zip(staged, frames)):
+        kb = keys.key_blocks[name]
+        kb.name = result_key_name(tag, frame)
         fcurve = action.fcurves.new(data_path=f'key_blocks["{kb.name}"].value', action_group="AutoDT")
         before = frames[i - 1] if i > 0 else frame - 1
         after = frames[i + 1] if i + 1 < len(frames) else frame + 1
@@ -281,9 +347,48 @@ def write_result(obj, results, frames, tag):
             point.co = (x, y)
             point.interpolation = "CONSTANT"
         fcurve.update()
-        names.append(kb.name)
-    mesh.update()
-    return names
+        yield
+    if replace_every_result:
+        for name in result_names(obj)[1]:
+            obj.modifiers.remove(obj.modifiers[name])
+    if work is not obj:
+        _take_place(obj, work)
+    obj.data.update()
+
+
+def _take_place(obj, work):
+    """Gives obj the mesh of `work` (an object outside the scene, deleted) in place of its own, which
+    goes, with the names of the mesh and of its shape-key action."""
+    old_mesh, mesh = obj.data, work.data
+    old_keys = old_mesh.shape_keys
+    old_action = old_keys.animation_data.action if old_keys is not None and old_keys.animation_data else None
+    action = mesh.shape_keys.animation_data.action
+    mesh_name = old_mesh.name
+    obj.data = mesh
+    bpy.data.objects.remove(work)
+    if old_mesh.users == 0:
+        bpy.data.meshes.remove(old_mesh)
+        mesh.name = mesh_name
+    if old_action is not None and old_action.users == 0:
+        action_name = old_action.name
+        bpy.data.actions.remove(old_action)
+        action.name = action_name
+
+
+def _remove_keys_slices(obj, names):
+    """Generator: removes the named shape keys of obj with their animation curves, a key per step."""
+    if not names:
+        return
+    keys = obj.data.shape_keys
+    paths = {f'key_blocks["{name}"].value' for name in names}
+    action = keys.animation_data.action if keys.animation_data else None
+    if action is not None:
+        for fcurve in [fc for fc in action.fcurves if fc.data_path in paths]:
+            action.fcurves.remove(fcurve)
+            yield
+    for name in names:
+        obj.shape_key_remove(keys.key_blocks[name])
+        yield
 
 
 #: The shape key the live preview writes into (replaced on every frame, never keyed).
@@ -292,34 +397,16 @@ PREVIEW_KEY = f"{RESULT_KEY_PREFIX}preview"
 CACHE_MODIFIER_PREFIX = "AutoDT "
 
 
-def write_pc2(path, results):
-    """Writes results (array('f') of #V*3 each, one per sample) as a PC2 point cache (Blender's Mesh
-    Cache format: a 32-byte header, then float32 x y z per point per sample), staged and renamed. The
-    header's start is 0 and its sampling 1: the Mesh Cache modifier maps scene frames to samples."""
-    count = len(results[0]) // 3
-    header = struct.pack("<12siiffi", b"POINTCACHE2\0", 1, count, 0.0, 1.0, len(results))
-    tmp = f"{path}.tmp-{os.getpid()}"
-    try:
-        with open(tmp, "wb") as f:
-            f.write(header)
-            for coords in results:
-                f.write(coords.tobytes() if sys.byteorder == "little" else _swapped(coords).tobytes())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
-def _swapped(values):
-    out = array.array(values.typecode, values)
-    out.byteswap()
-    return out
-
-
 def write_point_cache(obj, results, frames, tag, path):
     """Writes the result as the PC2 file `path` and plays it on obj through a Mesh Cache modifier named
     after the tag (replacing an earlier one of the same tag). Returns the modifier."""
-    write_pc2(path, results)
+    point_caches.write_pc2(path, results)
+    return play_point_cache(obj, path, frames, tag)
+
+
+def play_point_cache(obj, path, frames, tag):
+    """Plays the PC2 file `path` (a sample per frame of `frames`) on obj through a Mesh Cache modifier
+    named after the tag, replacing an earlier one of the same tag. Returns the modifier."""
     name = f"{CACHE_MODIFIER_PREFIX}{tag}"
     old = obj.modifiers.get(name)
     if old is not None:  # replaced by one at the end of the stack, after every modifier that deforms
@@ -378,16 +465,15 @@ def remove_results(obj):
     """Removes every shape key autodt wrote on obj (results and the preview) with its animation curves,
     and its Mesh Cache modifiers (their files are the caller's: core/point_caches.py). Returns (keys,
     modifiers) removed."""
+    return slices.finish(remove_results_slices(obj))
+
+
+def remove_results_slices(obj, keep=()):
+    """Generator (core/slices.py): remove_results a key per step, the shape keys named in `keep` left."""
     key_names, modifier_names = result_names(obj)
-    keys = obj.data.shape_keys
-    if key_names:
-        paths = {f'key_blocks["{name}"].value' for name in key_names}
-        action = keys.animation_data.action if keys.animation_data else None
-        if action is not None:
-            for fcurve in [fc for fc in action.fcurves if fc.data_path in paths]:
-                action.fcurves.remove(fcurve)
-        for name in key_names:
-            obj.shape_key_remove(keys.key_blocks[name])
+    keep = set(keep)
+    key_names = [name for name in key_names if name not in keep]
+    yield from _remove_keys_slices(obj, key_names)
     for name in modifier_names:
         obj.modifiers.remove(obj.modifiers[name])
     obj.data.update()
