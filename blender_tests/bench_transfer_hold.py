@@ -1,9 +1,10 @@
 """How long the add-on holds Blender's main thread at robot size, in a real window (under xvfb-run):
 the robots scene's shape keys (Xbot's 3 and Ybot's 3, 24,808 and 31,604 vertices) trained with the
 tiny preset and the tests' short iteration counts, then Transfer of Xbot's dance, FRAMES frames read
-by the frame reader, transferred and written as shape keys onto Ybot. ui_driver.MainThreadGaps times
-the main thread through training and through Transfer; the transfer's native computation and the
-writing of its keys are timed on their own. Prints one line per phase.
+by the frame reader, transferred by the transfer worker and written as shape keys onto Ybot.
+ui_driver.MainThreadGaps times the main thread through training and through Transfer; the phases of
+the transfer (reading, computing in the worker, writing the keys) are timed on their own. Prints one
+line per phase.
 
     xvfb-run -a -s "-screen 0 1600x1000x24" blender --factory-startup --enable-event-simulate \
         --python blender_tests/bench_transfer_hold.py [-- FRAMES]"""
@@ -23,27 +24,7 @@ args = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 FRAMES = int(args[0]) if args else 250
 bpy.ops.wm.open_mainfile(filepath=helpers.robots_scene_path())
 helpers.enable_addon()
-from autodt_blender import native, operators, scene_io  # noqa: E402
-
-#: (what, seconds) of the transfer's own steps, timed around the functions that do them.
-timed = []
-
-
-def timing(module, name, what):
-    original = getattr(module, name)
-
-    def timed_call(*a, **k):
-        started = time.perf_counter()
-        try:
-            return original(*a, **k)
-        finally:
-            timed.append((what, time.perf_counter() - started))
-    setattr(module, name, timed_call)
-
-
-timing(native, "transfer", "native transfer")
-timing(scene_io, "write_result", "writing the shape keys")
-
+from autodt_blender import operators  # noqa: E402
 
 def wait_for(condition, seconds):
     deadline = time.monotonic() + seconds
@@ -80,12 +61,30 @@ def steps():
     gaps.start()
     started = time.monotonic()
     bpy.ops.autodt.transfer()
-    check((yield from wait_for(lambda: operators.state.reading is None and "shape keys" in operators.message()[1],
-                               600)), f"Transfer did not write: {operators.message()}")
+    phases = {}  # the transfer's phase -> time.monotonic() when it was first seen
+    deadline = time.monotonic() + 600
+    while time.monotonic() < deadline and not (operators.state.reading is None and operators.state.transfer is None
+                                               and "shape keys" in operators.message()[1]):
+        run = operators.state.transfer
+        if run is not None:
+            phases.setdefault(run.phase, time.monotonic())
+        yield 0.05
+    check("shape keys" in operators.message()[1], f"Transfer did not write: {operators.message()}")
     took = time.monotonic() - started
     yield from gaps.settled()
     report(f"Transfer of {FRAMES} frames (read, transferred, written)", gaps, took)
-    print("   " + ", ".join(f"{what} {seconds:.2f} s" for what, seconds in timed), flush=True)
+    computing, writing = phases.get("computing", started), phases.get("writing", started + took)
+    print(f"   reading {computing - started:.2f} s, computing in the worker {writing - computing:.2f} s, writing the "
+          f"keys {started + took - writing:.2f} s", flush=True)
+    # What Blender's own drawing of this scene holds the main thread for, the add-on doing nothing: the
+    # floor under any hold that ends in a redraw of the viewport.
+    gaps.start()
+    started = time.monotonic()
+    for _ in range(5):
+        ui.view3d()[0].tag_redraw()
+        yield 1.0
+    yield from gaps.settled()
+    report("5 redraws of the 3D viewport alone", gaps, time.monotonic() - started)
     gaps.stop()
 
 

@@ -20,8 +20,12 @@ from .core.window_progress import WindowProgress
 from .core.shapes import InputError, parse_overrides
 
 POLL_INTERVAL_S = 0.2
-#: How often the frame reader's progress is looked at (a look takes well under a millisecond).
+#: How often the frame reader's and the transfer worker's progress is looked at (a look takes well
+#: under a millisecond).
 READ_POLL_INTERVAL_S = 0.1
+#: The wait between two slices of writing a transfer's results into the scene: Blender handles its
+#: events and redraws in between.
+WRITE_POLL_INTERVAL_S = 0.01
 READ_TO_TRAIN, READ_TO_LOOK_UP, READ_TO_TRANSFER = "train", "look up", "transfer"
 #: Seconds after the last change of the sets before the saved model for them is looked up.
 RECHECK_DELAY_S = 0.3
@@ -47,12 +51,15 @@ class PanelState:
                                               _on_window_manager("progress_update"),
                                               _on_window_manager("progress_end"))
         self.status_workspaces = set()  # names of the workspaces whose status bar shows training
-        self.job = None          # core.worker_process.TrainJob while training
+        self.job = None          # core.worker_process.WorkerJob while training
         self.job_scene = ""      # scene whose settings started it
         self.reading = None      # core.frame_reading.ReadJob while the frame reader reads animated sets
         # What for: READ_TO_TRAIN or READ_TO_TRANSFER (each goes on when it is done), READ_TO_LOOK_UP.
         self.reading_for = ""
         self.reading_shown = None  # the frame count the panel shows
+        self.transfer = None     # pipeline.TransferRun while a transfer runs in the background
+        self.transfer_shown = None  # what of it the panel shows (see poll_transfer)
+        self.after_undo_message = ""  # how a transfer that undo stopped ended (on_undo_redo_pre)
         # Animated sets the frame reader read, by FrameRequest.cache_key (object, frames); cleared when
         # the scene's data changes (on_depsgraph_update), after undo and redo and with another file.
         self.read_sets = {}
@@ -427,6 +434,8 @@ def on_load_pre(*_):
         state.reading.cancel()
         state.reading = None
         show_status(None)
+    if state.transfer is not None:  # it writes onto an object of the file being left
+        cancel_transfer()
 
 
 @persistent
@@ -441,11 +450,23 @@ def on_load(*_):
 
 
 @persistent
+def on_undo_redo_pre(*_):
+    """Undo and redo bring back other objects than those a running transfer writes on: it stops first,
+    taking away what it wrote."""
+    if state.transfer is not None:
+        state.after_undo_message = cancel_transfer()  # said once the undo has restored the panel's message
+
+
+@persistent
 def on_undo_redo(*_):
     """After undo or redo the settings are the restored ones: find their model when it has none; the
     point cache files follow the restored modifiers."""
     state.read_sets.clear()
     sync_point_caches()
+    if state.after_undo_message:
+        set_message("INFO", state.after_undo_message)
+        report_outside_operator("WARNING", state.after_undo_message)
+        state.after_undo_message = ""
     scene = bpy.context.scene
     if scene is not None and hasattr(scene, "autodt") and not scene.autodt.model_dir:
         refresh_model(scene)
@@ -627,49 +648,128 @@ class AUTODT_OT_load_model(bpy.types.Operator):
         return {"FINISHED"}
 
 
+def _written_text(obj, written, point_cache):
+    if point_cache:
+        return f"wrote the point cache {os.path.basename(written[0])} and a Mesh Cache modifier on '{obj.name}'"
+    return f"wrote {len(written)} shape keys to '{obj.name}'"
+
+
 def run_transfer(context):
-    """Transfers the settings' animation (read already when it is animated: state.read_sets). Returns
-    (level, message)."""
+    """Transfers the settings' animation at once, in this process (background mode, where no timer runs to
+    follow a transfer worker). Returns (level, message)."""
     settings = context.scene.autodt
     try:
         obj, written = pipeline.transfer(settings, context, settings.model_dir, known=state.read_sets)
     except user_errors() as error:
         return "ERROR", str(error)
     except OSError as error:
-        return "ERROR", f"cannot write the point cache: {error}"
+        return "ERROR", f"cannot write the result: {error}"
     if settings.output_kind == "POINT_CACHE":
         state.point_caches.add(os.path.normpath(written[0]))
         sync_point_caches()  # the file of a result it replaced goes
-        return "INFO", f"wrote the point cache {os.path.basename(written[0])} and a Mesh Cache modifier on '{obj.name}'"
-    return "INFO", f"wrote {len(written)} shape keys to '{obj.name}'"
+    return "INFO", _written_text(obj, written, settings.output_kind == "POINT_CACHE")
+
+
+def start_transfer(context):
+    """Starts the settings' transfer in the background (the animation read already); a timer follows it
+    (poll_transfer). Returns (level, message)."""
+    settings = context.scene.autodt
+    try:
+        run = pipeline.start_transfer(settings, context, known=state.read_sets)
+    except user_errors() as error:
+        return "ERROR", str(error)
+    except OSError as error:
+        return "ERROR", f"cannot start the transfer: {error}"
+    state.transfer, state.transfer_shown = run, None
+    if not bpy.app.timers.is_registered(poll_transfer):
+        bpy.app.timers.register(poll_transfer, first_interval=READ_POLL_INTERVAL_S, persistent=True)
+    return "INFO", f"Transferring {run.total} frames onto '{run.inputs.target_name}' in the background"
+
+
+def poll_transfer():
+    """Timer that follows the transfer: the panel and the status bar show how far it is; when it is done,
+    its message, report and undo step."""
+    run = state.transfer
+    if run is None:
+        return None
+    run.poll()
+    if not run.finished:
+        shown = progress_text.transfer_status_line(run)
+        if shown != state.transfer_shown:  # a redraw only when what is shown moved
+            state.transfer_shown = shown
+            show_status(shown)
+            redraw()
+        return WRITE_POLL_INTERVAL_S if run.phase == "writing" else READ_POLL_INTERVAL_S
+    state.transfer = None
+    show_status(None)
+    scene = bpy.data.scenes.get(run.inputs.scene_name) or bpy.context.scene
+    if run.phase == "done":
+        obj, written = run.result
+        point_cache = run.inputs.point_cache_folder is not None
+        if point_cache:
+            state.point_caches.add(os.path.normpath(written[0]))
+            sync_point_caches()  # the file of a result it replaced goes
+        level, text = "INFO", _written_text(obj, written, point_cache)
+    else:  # a cancel says so itself (AUTODT_OT_cancel_transfer)
+        level, text = "ERROR", f"Transfer failed: {run.error}"
+    set_message(level, text, scene)
+    report_outside_operator(level, text)
+    if run.phase == "done":
+        # In a moment of its own, after Blender has shown the new result: together they held the main
+        # thread 1.2 s (0.58 s of processor time) for 250 keys of a 31k-vertex robot.
+        bpy.app.timers.register(_push_transfer_undo, first_interval=WRITE_POLL_INTERVAL_S)
+    redraw()
+    return None
+
+
+def _push_transfer_undo():
+    push_undo("AutoDT Transfer")
+    return None
+
+
+def cancel_transfer():
+    """Cancels the running transfer now; returns the message saying where it stopped."""
+    run, state.transfer = state.transfer, None
+    written = run.written
+    computing = run.phase == "computing"
+    run.cancel()
+    show_status(None)
+    if computing:
+        return f"Transfer cancelled while the {run.total} frames were computed; nothing was written"
+    return (f"Transfer cancelled at shape key {written} of {run.total}; the keys written were removed, "
+            f"the result object is as it was")
 
 
 def _transfer_after_reading():
-    """Transfer's second half once the frame reader has read an animated animation (from its timer:
-    the undo step is pushed here)."""
-    level, text = run_transfer(bpy.context)
+    """Transfer's second half once the frame reader has read an animated animation (from its timer)."""
+    level, text = start_transfer(bpy.context)
     set_message(level, text)
     report_outside_operator(level, text)
-    if level != "ERROR":
-        push_undo("AutoDT Transfer")
 
 
 class AUTODT_OT_transfer(bpy.types.Operator):
     """Transfer the whole animation onto the result object: one shape key per frame, or one point cache
-    file (see Output). An animated object's frames are read in the background first. Ends the live
-    preview. One undo step"""
+    file (see Output). It runs in the background (an animated object's frames are read first); Blender
+    stays usable. Ends the live preview. One undo step"""
     bl_idname = "autodt.transfer"
     bl_label = "Transfer"
     bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def poll(cls, context):
-        return state.reading is None or state.reading_for == READ_TO_LOOK_UP
+        return state.transfer is None and (state.reading is None or state.reading_for == READ_TO_LOOK_UP)
 
     def execute(self, context):
         settings = context.scene.autodt
         if settings.live_preview:
             settings.live_preview = False
+        if bpy.app.background:  # no timer runs: the transfer is done here and now
+            level, text = run_transfer(context)
+            if level == "ERROR":
+                return fail(self, text)
+            set_message(level, text)
+            self.report({level}, text)
+            return {"FINISHED"}
         try:
             requests = frames_to_read(settings, context, roles=("animation",))
             if requests:
@@ -680,17 +780,31 @@ class AUTODT_OT_transfer(bpy.types.Operator):
         except user_errors() as error:
             return fail(self, error)
         if requests:
-            text = f"Reading the frames of '{requests[0].object_name}'; the transfer follows"
-            set_message("INFO", text)
-            self.report({"INFO"}, text)
-            # Nothing changed yet: no undo step of its own (the transfer pushes one when it writes), so
-            # that Ctrl-Z after it goes back to before the Transfer.
-            return {"CANCELLED"}
-        level, text = run_transfer(context)
-        if level == "ERROR":
-            return fail(self, text)
+            level, text = "INFO", f"Reading the frames of '{requests[0].object_name}'; the transfer follows"
+        else:
+            level, text = start_transfer(context)
+            if level == "ERROR":
+                return fail(self, text)
         set_message(level, text)
         self.report({level}, text)
+        # Nothing changed yet: no undo step of its own (the transfer pushes one when it has written), so
+        # that Ctrl-Z after it goes back to before the Transfer.
+        return {"CANCELLED"}
+
+
+class AUTODT_OT_cancel_transfer(bpy.types.Operator):
+    """Stop the transfer: nothing it wrote stays, the result object is left as it was"""
+    bl_idname = "autodt.cancel_transfer"
+    bl_label = "Cancel"
+
+    @classmethod
+    def poll(cls, context):
+        return state.transfer is not None and state.transfer.can_cancel
+
+    def execute(self, context):
+        text = cancel_transfer()
+        set_message("INFO", text)
+        self.report({"WARNING"}, text)
         return {"FINISHED"}
 
 
@@ -704,6 +818,8 @@ class AUTODT_OT_remove_results(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
+        if state.transfer is not None:  # it is writing there
+            return False
         settings = context.scene.autodt
         obj = pipeline.results_object(settings, context.scene)
         if settings.result_mode == "COPY":
@@ -842,21 +958,25 @@ class AUTODT_OT_report(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (AUTODT_OT_train, AUTODT_OT_cancel, AUTODT_OT_load_model, AUTODT_OT_transfer, AUTODT_OT_remove_results,
-           AUTODT_OT_mute_deformers, AUTODT_OT_use_point_cache, AUTODT_OT_add_override, AUTODT_OT_dismiss,
-           AUTODT_OT_show_message, AUTODT_OT_report)
+classes = (AUTODT_OT_train, AUTODT_OT_cancel, AUTODT_OT_load_model, AUTODT_OT_transfer, AUTODT_OT_cancel_transfer,
+           AUTODT_OT_remove_results, AUTODT_OT_mute_deformers, AUTODT_OT_use_point_cache, AUTODT_OT_add_override,
+           AUTODT_OT_dismiss, AUTODT_OT_show_message, AUTODT_OT_report)
 
-_handlers = (("load_pre", on_load_pre), ("load_post", on_load), ("undo_post", on_undo_redo),
-             ("redo_post", on_undo_redo), ("frame_change_post", on_frame_change),
+_handlers = (("load_pre", on_load_pre), ("load_post", on_load), ("undo_pre", on_undo_redo_pre),
+             ("redo_pre", on_undo_redo_pre), ("undo_post", on_undo_redo), ("redo_post", on_undo_redo),
+             ("frame_change_post", on_frame_change),
              ("depsgraph_update_post", on_depsgraph_update))
 
 
 def stop_job():
-    """Stops a running job or frame reader and waits for its process to end (add-on disabled, Blender
-    quitting; touches no bpy: at exit the window manager may be gone)."""
+    """Stops a running job, transfer or frame reader and waits for its process to end (add-on disabled,
+    Blender quitting; touches no bpy: at exit the window manager may be gone)."""
     if state.reading is not None:
         state.reading.cancel()
         state.reading = None
+    if state.transfer is not None:
+        state.transfer.stop_process()
+        state.transfer = None
     if state.job is not None:
         state.job.cancel()
         try:
@@ -880,7 +1000,7 @@ def unregister():
         handlers = getattr(bpy.app.handlers, name)
         if handler in handlers:
             handlers.remove(handler)
-    for timer in (poll_job, poll_reading, _recheck, _clear_left_status):
+    for timer in (poll_job, poll_reading, poll_transfer, _push_transfer_undo, _recheck, _clear_left_status):
         if bpy.app.timers.is_registered(timer):
             bpy.app.timers.unregister(timer)
     state.window_progress.end()

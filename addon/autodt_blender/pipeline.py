@@ -2,7 +2,6 @@
 sets the scene settings name, resolve the training configuration, find or train the model for them,
 write the result (bpy, no UI)."""
 
-import hashlib
 import os
 import shutil
 import tempfile
@@ -11,7 +10,8 @@ import time
 import bpy
 
 from . import native, preferences, scene_io
-from .core import cache, frame_reading, job_folder, pose_check, worker_process
+from .core import (cache, frame_reading, job_folder, npy, point_caches, pose_check, slices, transfer_job,
+                   worker_process)
 from .core.shapes import InputError, check_against_model, check_set, parse_overrides
 
 _models = {}  # model folder -> (modification time, TransferModel)
@@ -147,14 +147,14 @@ class ModelPlan:
         self.folder, self.source, self.target, self.options, self.ready = folder, source, target, options, ready
 
     def start(self, on_event=None):
-        """Starts training into `folder` in the worker process; returns the core.worker_process.TrainJob.
+        """Starts training into `folder` in the worker process; returns the core.worker_process.WorkerJob.
         The job folder is removed when the job ends; a failed job's log is kept beside the models."""
         job_dir = tempfile.mkdtemp(prefix="autodt-job-")
         try:
             command, env = worker_command()
             keep_log = os.path.join(os.path.dirname(self.folder), "logs", os.path.basename(self.folder) + ".log")
             # Written a slice per poll: Blender's main thread goes on meanwhile.
-            return worker_process.TrainJob(
+            return worker_process.WorkerJob(
                 job_dir, command, env, on_event=on_event, keep_log=keep_log, model_dir=os.path.abspath(self.folder),
                 prepare=job_folder.write_job_slices(job_dir, self.source, self.target, self.folder, self.options,
                                                     resume=True))
@@ -188,15 +188,15 @@ def saved_model(settings, context, known):
         return None
 
 
-def worker_command():
-    """How to start the worker: (command prefix, environment). A Python of Blender's version, else
-    Blender itself in background mode."""
+def worker_command(module="worker"):
+    """How to start the worker `module` (worker: training, transfer_worker): (command prefix,
+    environment). A Python of Blender's version, else Blender itself in background mode."""
     if not _python:
         _python.append(worker_process.find_python() or "")
     addon_parent = os.path.dirname(native.ADDON_DIR)
     if _python[0]:
-        return worker_process.worker_command(_python[0]), worker_process.worker_env(addon_parent)
-    script = os.path.join(native.ADDON_DIR, "worker.py")
+        return worker_process.worker_command(_python[0], module), worker_process.worker_env(addon_parent)
+    script = os.path.join(native.ADDON_DIR, f"{module}.py")
     return ([bpy.app.binary_path, "--background", "--factory-startup", "--python-exit-code", "1", "--python", script,
              "--"], worker_process.worker_env(addon_parent))
 
@@ -253,43 +253,235 @@ def try_load_model(folder):
         return None
 
 
-def transfer(settings, context, model_folder_path, progress=None, known=None):
-    """Transfers the settings' animation onto the result object (or a copy). Returns (object, key names).
-    `known`: animated sets read already (see frames_to_read). Raises InputError or the native error;
-    the scene is only changed once everything has succeeded."""
+class TransferInputs:
+    """What a transfer works on, checked before anything runs and taken from the settings once: a
+    change of the settings while it runs in the background changes nothing of it."""
+
+    def __init__(self, settings, context, model_dir, animation, target):
+        self.model_dir = model_dir
+        self.animation = animation  # ShapeData
+        self.frames = animation.frames or [context.scene.frame_start + i for i in range(len(animation))]
+        self.tag = scene_io.describe(settings.animation)
+        self.target_name = target.name
+        self.scene_name = context.scene.name
+        self.result_mode, self.keep_copies = settings.result_mode, settings.keep_copies
+        self.root_motion, self.threads = settings.root_motion, threads(settings, context)
+        # Where the point cache goes (made here: a folder that cannot be made fails before any work).
+        self.point_cache_folder = None
+        if settings.output_kind == "POINT_CACHE":
+            self.point_cache_folder = cache_dir(settings, context)
+            os.makedirs(self.point_cache_folder, exist_ok=True)
+
+    def staged_point_cache(self):
+        """A new empty file in the point cache folder, where the results are written before they have
+        their name (which holds their digest: see write_transfer_slices)."""
+        handle, path = tempfile.mkstemp(prefix=".autodt-", suffix=".pc2.part", dir=self.point_cache_folder)
+        os.close(handle)
+        return path
+
+
+def transfer_inputs(settings, context, model_folder_path, known=None, info=None):
+    """The settings' TransferInputs; raises InputError (OSError for a point cache folder that cannot be
+    made). `known`: animated sets read already (see frames_to_read); `info`: the model's info when it
+    is loaded, else it is read from its folder without loading it."""
     if not model_folder_path:
         raise InputError("no model: train one or load a trained model first")
-    model = load_model(model_folder_path)
-    info = model.info
+    folder = os.path.abspath(bpy.path.abspath(model_folder_path))
     target = scene_io.result_object(settings)
     if target is None:
         raise InputError("choose the target object that receives the result")
     if target.type != "MESH":
         raise InputError(f"'{target.name}' is not a mesh")
+    info = info or model_info(folder)
+    if info is None:
+        raise InputError(f"there is no trained model in '{folder}': train one or load a trained model first")
     animation = read_set(settings.animation, "animation", context, known)
     check_set(animation, min_shapes=1)
     check_against_model(info, source=animation, target_vertices=len(target.data.vertices), target_name=target.name)
+    return TransferInputs(settings, context, folder, animation, target)
+
+
+def transfer(settings, context, model_folder_path, progress=None, known=None):
+    """Transfers the settings' animation onto the result object (or a copy) in this process, at once
+    (scripts, background mode; the panel transfers in the background: TransferRun). Returns (object,
+    key names, or [the point cache's path]). `known`: animated sets read already (see
+    frames_to_read). Raises InputError, OSError or the native error; the scene is only changed once
+    everything has succeeded."""
+    if not model_folder_path:
+        raise InputError("no model: train one or load a trained model first")
+    model = load_model(model_folder_path)
+    inputs = transfer_inputs(settings, context, model_folder_path, known, info=model.info)
     if progress:
-        progress(f"transferring {len(animation)} frames")
-    results = native.transfer(model, animation.shapes, root_motion=settings.root_motion,
-                              threads=threads(settings, context))
-    frames = animation.frames or [context.scene.frame_start + i for i in range(len(animation))]
-    tag = scene_io.describe(settings.animation)
-    if settings.output_kind == "POINT_CACHE":
-        folder = cache_dir(settings, context)
-        os.makedirs(folder, exist_ok=True)
-        if settings.result_mode == "COPY":
-            target = _copy_for_result(settings, context, target)
-        # Named after its content too: undo can bring back a modifier that plays an earlier result,
-        # whose file must still be that result's (see core/point_caches.py).
-        digest = hashlib.sha256(b"".join(r.tobytes() for r in results)).hexdigest()[:10]
-        path = os.path.join(folder, f"{cache.clean_name(target.name)}-{cache.clean_name(tag)}-{digest}.pc2")
-        scene_io.write_point_cache(target, results, frames, tag, path)
-        return target, [path]
-    if settings.result_mode == "COPY":
-        target = _copy_for_result(settings, context, target)
-    names = scene_io.write_result(target, results, frames, tag)
-    return target, names
+        progress(f"transferring {len(inputs.animation)} frames")
+    results = native.transfer(model, inputs.animation.shapes, root_motion=inputs.root_motion, threads=inputs.threads)
+    if inputs.point_cache_folder is None:
+        return slices.finish(write_transfer_slices(settings, context, inputs, rows=iter(results)))
+    staged = inputs.staged_point_cache()
+    try:
+        point_caches.write_pc2(staged, results)
+        return slices.finish(write_transfer_slices(settings, context, inputs,
+                                                   point_cache=(staged, point_caches.content_digest(results))))
+    finally:
+        if os.path.exists(staged):
+            os.remove(staged)
+
+
+def write_transfer_slices(settings, context, inputs, rows=None, point_cache=None):
+    """Generator (core/slices.py): writes a transfer's results into the scene: `rows`, an iterator of
+    the results (array('f') each), as shape keys (scene_io.write_result_slices), or `point_cache`,
+    (the PC2 file at its staged path, the results' digest), played by a Mesh Cache modifier. Returns
+    (object, key names or [the point cache's path]). Closed (Cancel) before its last shape key is in,
+    or failing, it leaves the scene as it was: a copy made for the result is deleted again. InputError
+    when the result object is gone."""
+    target = bpy.data.objects.get(inputs.target_name)
+    if target is None or target.type != "MESH":
+        raise InputError(f"the result object '{inputs.target_name}' is gone")
+    copy_before, made = settings.result_copy, None
+    obj = target
+    if inputs.result_mode == "COPY":
+        obj = None if inputs.keep_copies else remembered_copy(settings, context.scene)
+        if obj is None or len(obj.data.vertices) != len(target.data.vertices):
+            obj = made = scene_io.make_copy(target, context)
+        settings.result_copy = obj
+    # A copy the last Transfer made holds that result only: the new one replaces all of it.
+    replace_every_result = obj is not target and made is None
+    try:
+        if point_cache is None:
+            names = yield from scene_io.write_result_slices(obj, rows, inputs.frames, inputs.tag,
+                                                            replace_every_result=replace_every_result)
+            return obj, names
+        staged, digest = point_cache
+        if replace_every_result:
+            scene_io.remove_results(obj)
+        path = os.path.join(inputs.point_cache_folder,
+                            f"{cache.clean_name(obj.name)}-{cache.clean_name(inputs.tag)}-{digest}.pc2")
+        os.replace(staged, path)
+        scene_io.play_point_cache(obj, path, inputs.frames, inputs.tag)
+        return obj, [path]
+    except BaseException:
+        if made is not None:
+            scene_io.remove_copy(made)
+            settings.result_copy = copy_before
+        raise
+
+
+class TransferRun:
+    """A transfer in the background (the panel's Transfer): the transfer worker (transfer_worker.py)
+    computes every frame in a core.worker_process.WorkerJob, its folder written a slice per poll; then
+    the results go into the scene a slice per poll (write_transfer_slices). `phase`: "computing",
+    "writing", then "done" (`result`: what write_transfer_slices returns), "failed" (`error`) or
+    "cancelled". `written`: the results taken into the scene so far, of `total`. Everything happens in
+    poll(), on the caller's thread."""
+
+    def __init__(self, settings, context, inputs):
+        self.inputs = inputs
+        self.total = len(inputs.animation)
+        self.phase, self.error, self.result, self.written = "computing", "", None, 0
+        self._writer = None
+        self._results_dir = tempfile.mkdtemp(prefix="autodt-results-")
+        self._staged = None
+        job_dir = tempfile.mkdtemp(prefix="autodt-transfer-")
+        try:
+            if inputs.point_cache_folder is not None:
+                self._staged = inputs.staged_point_cache()
+            result = None if self._staged else os.path.join(self._results_dir, "result.npy")
+            command, env = worker_command("transfer_worker")
+            self.job = worker_process.WorkerJob(
+                job_dir, command, env, model_dir=inputs.model_dir, what="transfer",
+                prepare=transfer_job.write_transfer_slices(
+                    job_dir, inputs.animation.shapes, inputs.animation.vertex_count, inputs.model_dir,
+                    inputs.root_motion, inputs.threads, result=result, point_cache=self._staged))
+        except BaseException:
+            shutil.rmtree(job_dir, ignore_errors=True)
+            self._remove_files()
+            raise
+
+    @property
+    def finished(self):
+        return self.phase in ("done", "failed", "cancelled")
+
+    @property
+    def finishing(self):
+        """True once every result is in the scene and the earlier result makes way, or the point cache is
+        put in place (one step): too late to cancel."""
+        return self.phase == "writing" and (self._staged is not None or self.written >= self.total)
+
+    @property
+    def can_cancel(self):
+        return self.phase == "computing" or (self.phase == "writing" and not self.finishing)
+
+    def poll(self):
+        """A look at the worker, or a slice of writing the results; returns the phase."""
+        if self.phase == "computing":
+            status = self.job.poll()
+            if not self.job.finished:
+                return self.phase
+            if status.state != "done":
+                self.error = status.error
+                return self._end("failed" if status.state == "failed" else "cancelled")
+            try:
+                self._start_writing(status.result)
+            except (InputError, OSError, ValueError) as error:
+                self.error = str(error)
+                return self._end("failed")
+        if self.phase == "writing":
+            try:
+                if self._writer.advance():
+                    self.result = self._writer.result
+                    return self._end("done")
+            except (InputError, OSError, ValueError, ReferenceError) as error:
+                self.error = f"cannot write the result: {error}"
+                return self._end("failed")
+        return self.phase
+
+    def _start_writing(self, result):
+        scene = bpy.data.scenes.get(self.inputs.scene_name)
+        if scene is None:
+            raise InputError(f"the scene '{self.inputs.scene_name}' is gone")
+        if self._staged is not None:
+            writer = write_transfer_slices(scene.autodt, bpy.context, self.inputs,
+                                           point_cache=(self._staged, result["digest"]))
+        else:
+            _, rows = npy.each_row(os.path.join(self._results_dir, "result.npy"))
+            writer = write_transfer_slices(scene.autodt, bpy.context, self.inputs, rows=self._counted(rows))
+        self._writer = slices.Sliced(writer)
+        self.phase = "writing"
+
+    def _counted(self, rows):
+        for row in rows:
+            self.written += 1
+            yield row
+
+    def cancel(self):
+        """Stops the worker, or the writing (its keys taken away again), now; nothing once finishing."""
+        if self.phase == "computing":
+            self.job.kill()
+            self._end("cancelled")
+        elif self.phase == "writing" and not self.finishing:
+            self._writer.close()
+            self._end("cancelled")
+
+    def stop_process(self):
+        """Stops the worker and removes the files, touching no bpy (Blender quitting)."""
+        if self.phase == "computing":
+            self.job.kill()
+        self._remove_files()
+
+    def _end(self, phase):
+        self.phase = phase
+        self._remove_files()
+        return phase
+
+    def _remove_files(self):
+        shutil.rmtree(self._results_dir, ignore_errors=True)
+        if self._staged is not None and os.path.exists(self._staged):
+            os.remove(self._staged)
+
+
+def start_transfer(settings, context, known=None):
+    """Starts the settings' transfer in the background; returns its TransferRun. Raises InputError or
+    OSError before anything runs."""
+    return TransferRun(settings, context, transfer_inputs(settings, context, settings.model_dir, known))
 
 
 def remembered_copy(settings, scene):
@@ -299,18 +491,6 @@ def remembered_copy(settings, scene):
     if copy is None or target is None or scene.objects.get(copy.name) != copy:
         return None
     return copy if copy.get(scene_io.COPY_OF) == target.name else None
-
-
-def _copy_for_result(settings, context, target):
-    """The copy that receives a result On a Copy: the one made last, its earlier result removed, or
-    (none yet, or New Copy Each Time) a new one; remembered for the next Transfer and Remove."""
-    copy = None if settings.keep_copies else remembered_copy(settings, context.scene)
-    if copy is not None and len(copy.data.vertices) == len(target.data.vertices):
-        scene_io.remove_results(copy)
-    else:
-        copy = scene_io.make_copy(target, context)
-    settings.result_copy = copy
-    return copy
 
 
 def results_object(settings, scene):

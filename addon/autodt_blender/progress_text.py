@@ -2,6 +2,7 @@
 lines): the six stages in plain words, durations, the total time left. Needs no bpy."""
 
 import re
+import time
 
 #: Training's stages in the order they run, as the worker names them, with a title in plain words.
 #: Light field rendering ("lfd") is the first part of the similarity stage.
@@ -176,3 +177,39 @@ def reading_status_line(job):
     seconds = job.seconds_left()
     text = f"AutoDT: reading frame {job.done} of {job.total}"
     return text + (f", about {format_duration(seconds)} left" if seconds is not None else "")
+
+
+def transfer_progress(run):
+    """(what it does now, fraction done, seconds left or None) of a pipeline.TransferRun: the worker's
+    steps, then the shape keys written, counted. The transfer's own fraction and time left are an
+    estimate (the time of its first frame, see transfer_worker.py): the native transfer says nothing
+    until it is done."""
+    total = run.total
+    if run.phase == "writing":
+        if run.finishing:
+            return "Finishing the result", 1.0, None
+        return f"Writing shape key {run.written} of {total}", run.written / total, None
+    status = run.job.status
+    if status.stage == "transferring":
+        elapsed = time.monotonic() - status.stage_started.get("transferring", time.monotonic())
+        left = max(0.0, status.eta_s - elapsed) if status.eta_s >= 0 else None
+        fraction = min(0.99, elapsed / status.eta_s) if status.eta_s > 0 else 0.0
+        return f"Transferring {total} frames", fraction, left
+    if status.stage == "loading":
+        return "Loading the model", 0.0, None
+    return f"Handing {total} frames to the transfer", 0.0, None
+
+
+def transfer_lines(run):
+    """The Transfer box's rows under its title: (what it does now, the time left)."""
+    what, _, left = transfer_progress(run)
+    if left is not None:
+        return what, f"About {format_duration(left)} left" if left >= 1 else "Almost done"
+    return what, "" if run.phase == "writing" else "Estimating the time left"
+
+
+def transfer_status_line(run):
+    """The status bar's line while transferring: "AutoDT: transferring 250 frames, about 12 s left"."""
+    what, _, left = transfer_progress(run)
+    text = f"AutoDT: {what[0].lower()}{what[1:]}"
+    return text + (f", about {format_duration(left)} left" if left is not None and left >= 1 else "")

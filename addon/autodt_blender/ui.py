@@ -375,6 +375,19 @@ class AUTODT_PT_transfer(AutodtPanel, bpy.types.Panel):
         row.prop(settings, "live_preview", text="Preview", toggle=True,
                  icon="PAUSE" if settings.live_preview else "PLAY")
         row.operator("autodt.remove_results", text="Remove", icon="TRASH")
+        run = operators.state.transfer
+        if run is not None:
+            rows = layout.box().column(align=True)
+            what, left = progress_text.transfer_lines(run)
+            rows.label(text=fit(f"Transfer onto '{run.inputs.target_name}'", _label_width(context, BOX_MARGIN)),
+                       icon="TIME")
+            rows.label(text=what, icon="BLANK1")
+            AUTODT_PT_training.draw_bar(rows, context, progress_text.transfer_progress(run)[1])
+            rows.label(text=left, icon="BLANK1")
+            row = layout.row()
+            row.scale_y = 1.3
+            row.operator("autodt.cancel_transfer", text="Cancel Transfer", icon="CANCEL")
+            return
         row = layout.row()
         row.scale_y = 1.3
         row.operator("autodt.transfer", text="Bake" if settings.live_preview else "Transfer", icon="SHAPEKEY_DATA")
