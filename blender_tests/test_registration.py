@@ -18,7 +18,8 @@ class Registration(unittest.TestCase):
     def test_enable_registers_everything(self):
         helpers.enable_addon()
         self.assertTrue(hasattr(bpy.types, "AUTODT_PT_panel"))
-        for op in ("train", "cancel", "transfer", "load_model", "dismiss", "remove_results", "add_override"):
+        for op in ("train", "cancel", "transfer", "cancel_transfer", "load_model", "dismiss", "remove_results",
+                   "add_override"):
             self.assertTrue(hasattr(bpy.ops.autodt, op), op)
         self.assertTrue(hasattr(bpy.context.scene, "autodt"))
         self.assertEqual(bpy.context.scene.autodt.preset, "fast")

@@ -15,6 +15,7 @@ import bpy  # noqa: E402
 
 helpers.enable_addon()
 from autodt_blender import native, operators, pipeline, scene_io  # noqa: E402
+from autodt_blender.core import frame_reading  # noqa: E402
 from autodt_blender.core import cache, point_caches  # noqa: E402
 
 MODELS = helpers.temp_dir()
@@ -239,6 +240,39 @@ class Cancel(unittest.TestCase):
         self.assertIsNone(operators.state.job)
 
 
+class CancelReading(unittest.TestCase):
+    """Cancel while the frame reader reads, with a stand-in reader (a Python script printing its count and
+    then waiting, as the reader does while it writes what it read): the message says how far it was."""
+
+    def reading(self, done):
+        folder = tempfile.mkdtemp()
+        requests = [frame_reading.FrameRequest("animation", "animation", "Tube", [1, 2, 3])]
+        frame_reading.write_request(folder, requests)
+        script = os.path.join(helpers.temp_dir(), "reader.py")
+        with open(script, "w") as f:
+            f.write(f"import json, time\nfor i in range(1, {done + 1}):\n"
+                    f"    print(json.dumps({{'event': 'progress', 'done': i, 'total': 3, 'frame': i}}), flush=True)\n"
+                    f"time.sleep(60)\n")
+        job = frame_reading.ReadJob(folder, [sys.executable, script], requests=requests)
+        deadline = time.monotonic() + 30
+        while job.poll() == "running" and job.done < done and time.monotonic() < deadline:
+            time.sleep(0.02)
+        self.assertEqual((job.state, job.done), ("running", done))
+        return job
+
+    def test_the_message_says_whether_every_frame_was_read(self):
+        for done, text in ((1, "Reading cancelled at frame 1 of 3"),
+                           (3, "Reading cancelled after all 3 frames were read, before they were taken in; nothing "
+                               "was kept")):
+            with self.subTest(done=done):
+                job = self.reading(done)
+                operators.state.reading, operators.state.reading_for = job, operators.READ_TO_TRAIN
+                self.assertEqual(bpy.ops.autodt.cancel(), {"FINISHED"})
+                self.assertEqual(operators.message()[1], text)
+                self.assertEqual(job.state, "cancelled")
+                self.assertIsNone(operators.state.reading)
+
+
 class Disable(unittest.TestCase):
     def test_disabling_the_addon_stops_a_running_worker_and_ends_its_progress(self):
         settings = configure()
@@ -255,4 +289,4 @@ class Disable(unittest.TestCase):
         self.assertFalse(operators.state.window_progress.shown)
 
 
-helpers.run(TrainAndTransfer, Cancel, Disable)
+helpers.run(TrainAndTransfer, Cancel, CancelReading, Disable)

@@ -611,7 +611,11 @@ class AUTODT_OT_cancel(bpy.types.Operator):
             reading, state.reading = state.reading, None
             reading.cancel()
             show_status(None)
-            text = f"Reading cancelled at frame {reading.done} of {reading.total}"
+            if reading.done < reading.total:
+                text = f"Reading cancelled at frame {reading.done} of {reading.total}"
+            else:  # the reader had read every frame; Blender was taking them in
+                text = f"Reading cancelled after all {reading.total} frames were read, before they were taken in; " \
+                       f"nothing was kept"
             set_message("INFO", text)
             self.report({"WARNING"}, text)
             return {"FINISHED"}
