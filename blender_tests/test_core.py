@@ -71,6 +71,23 @@ class Slices(unittest.TestCase):
         self.assertEqual(ended, [True, True, True])
         self.assertEqual(slices.finish(steps()), "result")
 
+    def test_a_step_can_end_its_slice(self):
+        def steps():
+            yield
+            yield slices.END_SLICE
+            yield
+            yield
+        work = slices.Sliced(steps())
+        self.assertEqual([work.advance(10), work.advance(10)], [False, True])
+
+    def test_npy_rows_one_at_a_time(self):
+        path = os.path.join(tempfile.mkdtemp(), "rows.npy")
+        rows = [array.array("f", [float(i)] * 6) for i in range(3)]
+        npy.write(path, array.array("f", [v for row in rows for v in row]), (3, 2, 3))
+        shape, each = npy.each_row(path)
+        self.assertEqual((shape, list(next(each))), ((3, 2, 3), [0.0] * 6))
+        self.assertEqual([list(row) for row in each], [[1.0] * 6, [2.0] * 6])
+
     def test_npy_read_a_few_rows_per_step(self):
         chunk, npy.CHUNK_BYTES = npy.CHUNK_BYTES, 2400
         self.addCleanup(setattr, npy, "CHUNK_BYTES", chunk)

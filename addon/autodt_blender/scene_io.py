@@ -293,8 +293,8 @@ def write_result_slices(obj, results, frames, tag, replace_every_result=False):
         raise
     commit = _commit_result(obj, work, staged, frames, tag, replace_every_result)
     try:
-        for _ in commit:  # not `yield from`: that would pass close() on to it
-            yield
+        for step in commit:  # not `yield from`: that would pass close() on to it
+            yield step
     except GeneratorExit:
         slices.finish(commit)
     return [result_key_name(tag, frame) for frame in frames]
@@ -351,9 +351,15 @@ def _commit_result(obj, work, staged, frames, tag, replace_every_result):
     if replace_every_result:
         for name in result_names(obj)[1]:
             obj.modifiers.remove(obj.modifiers[name])
-    if work is not obj:
-        _take_place(obj, work)
-    obj.data.update()
+    if work is obj:
+        obj.data.update()
+        return
+    # In a slice of its own, after which Blender evaluates and draws the whole result (0.35 s of the
+    # main thread's processor time for 250 keys of a 31k-vertex robot on its rig), and the caller's
+    # next step (the panel's message: another redraw) waits for the next slice.
+    yield slices.END_SLICE
+    _take_place(obj, work)
+    yield slices.END_SLICE
 
 
 def _take_place(obj, work):

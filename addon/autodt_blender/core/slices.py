@@ -12,6 +12,9 @@ import time
 
 #: The most seconds of work one advance does: the main thread stays free for redraws and clicks.
 SLICE_S = 0.04
+#: What a step yields to end its slice at once: the step before or after it is long, and shares its
+#: slice with nothing else.
+END_SLICE = object()
 
 
 class Sliced:
@@ -28,11 +31,11 @@ class Sliced:
         deadline = time.perf_counter() + seconds
         while not self.done:
             try:
-                next(self._steps)
+                step = next(self._steps)
             except StopIteration as end:
                 self.done, self.result = True, end.value
                 break
-            if time.perf_counter() >= deadline:
+            if step is END_SLICE or time.perf_counter() >= deadline:
                 break
         return self.done
 
