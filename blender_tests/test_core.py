@@ -71,6 +71,23 @@ class Slices(unittest.TestCase):
         self.assertEqual(ended, [True, True, True])
         self.assertEqual(slices.finish(steps()), "result")
 
+    def test_a_step_can_end_its_slice(self):
+        def steps():
+            yield
+            yield slices.END_SLICE
+            yield
+            yield
+        work = slices.Sliced(steps())
+        self.assertEqual([work.advance(10), work.advance(10)], [False, True])
+
+    def test_npy_rows_one_at_a_time(self):
+        path = os.path.join(tempfile.mkdtemp(), "rows.npy")
+        rows = [array.array("f", [float(i)] * 6) for i in range(3)]
+        npy.write(path, array.array("f", [v for row in rows for v in row]), (3, 2, 3))
+        shape, each = npy.each_row(path)
+        self.assertEqual((shape, list(next(each))), ((3, 2, 3), [0.0] * 6))
+        self.assertEqual([list(row) for row in each], [[1.0] * 6, [2.0] * 6])
+
     def test_npy_read_a_few_rows_per_step(self):
         chunk, npy.CHUNK_BYTES = npy.CHUNK_BYTES, 2400
         self.addCleanup(setattr, npy, "CHUNK_BYTES", chunk)
@@ -279,7 +296,7 @@ class WorkerProcess(unittest.TestCase):
     def job(self, script, keep_log=None):
         folder = tempfile.mkdtemp(prefix="autodt-job-")
         job_folder.write_job(folder, data("source set", 2), data("target set", 2), os.path.join(folder, "m"), {})
-        return worker_process.TrainJob(folder, [sys.executable, "-c", script], keep_log=keep_log)
+        return worker_process.WorkerJob(folder, [sys.executable, "-c", script], keep_log=keep_log)
 
     def test_a_crashing_worker_fails_the_job_keeps_its_log_and_removes_the_folder(self):
         keep = os.path.join(tempfile.mkdtemp(), "logs", "m.log")
@@ -319,7 +336,7 @@ class WorkerProcess(unittest.TestCase):
                 yield
             yield from job_folder.write_job_slices(folder, data("source set", 2), data("target set", 2), model, {})
         script = "import json, sys; print(json.dumps({'event': 'done', 'result': {}}))"
-        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], prepare=prepare(), model_dir=model)
+        j = worker_process.WorkerJob(folder, [sys.executable, "-c", script], prepare=prepare(), model_dir=model)
         self.assertEqual((j.process, steps), (None, []))
         self.assertEqual(j.wait(timeout=30).state, "done")
         self.assertEqual((steps, j.model_dir), ([0, 1, 2], model))
@@ -329,7 +346,7 @@ class WorkerProcess(unittest.TestCase):
         def endless():
             while True:
                 yield
-        j = worker_process.TrainJob(folder, [sys.executable, "-c", script], model_dir=model, prepare=endless())
+        j = worker_process.WorkerJob(folder, [sys.executable, "-c", script], model_dir=model, prepare=endless())
         self.assertEqual(j.poll().state, "running")
         j.cancel()
         self.assertEqual(j.wait(timeout=30).state, "cancelled")
