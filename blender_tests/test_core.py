@@ -236,6 +236,17 @@ class Progress(unittest.TestCase):
         self.assertEqual(progress_text.bar(0.99, 4), "\u2588" * 3 + "\u2591")
         self.assertEqual(progress_text.bar(1.5, 4), "\u2588" * 4)
 
+    def test_a_transfer_counts_the_frames_the_worker_finished_with_its_time_left(self):
+        from types import SimpleNamespace
+        from autodt_blender.core.worker_process import JobStatus
+        status = JobStatus()
+        run = SimpleNamespace(total=250, phase="computing", job=SimpleNamespace(status=status))
+        status.apply({"event": "progress", "stage": "transferring", "iteration": 0, "total": 250})
+        self.assertEqual(progress_text.transfer_lines(run), ("Transferring 250 frames", "Estimating the time left"))
+        status.apply({"event": "progress", "stage": "transferring", "iteration": 48, "total": 250, "eta_s": 21.0})
+        self.assertEqual(progress_text.transfer_progress(run), ("Transferring frame 48 of 250", 48 / 250, 21.0))
+        self.assertEqual(progress_text.transfer_status_line(run), "AutoDT: transferring frame 48 of 250, about 21 s left")
+
     def test_window_progress_begins_once_updates_on_change_and_ends_once(self):
         calls = []
         p = WindowProgress(lambda low, high: calls.append(("begin", low, high)),

@@ -96,14 +96,18 @@ class Training(unittest.TestCase):
         self.assertEqual((info["source_vertices"], info["target_vertices"]), (66, 62))
         self.assertEqual((info["source_parts"], info["target_parts"], info["target_rigid_parts"]), (1, 1, 0))
         self.assertEqual(info["finished_stages"], every)
-        # The choice by error: 2 of the 8 source shapes held out with their partners, each candidate's
-        # error on them, the least chosen.
+        # The choice: 2 of the 8 source shapes held out with their partners, each candidate's error and
+        # agreement on them; the blend refines direct and is chosen only in its place.
         self.assertEqual(info["validation_pairs"], 2)
         errors = info["candidate_errors"]
-        self.assertEqual(set(errors), {"vcgan", "direct", "retrieval"})
+        self.assertEqual(set(errors), {"vcgan", "direct", "retrieval", "blend"})
         self.assertEqual(set(info["candidate_agreement"]), set(errors))
-        judge = info["candidate_agreement"] if info["choice_by_agreement"] else errors
-        self.assertEqual(info["transfer_method"], min(judge, key=judge.get))
+        if info["choice_refines"]:
+            self.assertEqual((info["transfer_method"], info["choice_refines"]), ("blend", "direct"))
+            self.assertLess(errors["blend"], errors["direct"])
+        else:
+            self.assertIn(info["transfer_method"], ("vcgan", "direct", "retrieval"))
+        self.assertIn("choice_refines", self.result)
         self.assertEqual(self.result["transfer_method"], info["transfer_method"])
         self.assertEqual(self.result["candidate_errors"], errors)
 
@@ -119,9 +123,20 @@ class Training(unittest.TestCase):
         with self.assertRaisesRegex(autodt.Error, "vertices|vertex"):
             model.transfer([TARGET.shape(0)])
         # Both ways of transferring, and a method that is neither, refused as a usage error.
-        for method in ("vcgan", "direct", "retrieval", "examples"):
+        for method in ("vcgan", "direct", "retrieval", "examples", "blend"):
             self.assertEqual([len(x) for x in model.transfer(frames, method=method)], [62 * 3] * 3)
-        self.assertIn(model.info["transfer_method"], ("vcgan", "direct", "retrieval"))
+        self.assertIn(model.info["transfer_method"], ("vcgan", "direct", "retrieval", "blend"))
+        # Progress after each piece of 16 frames; an exception it raises stops the transfer.
+        events = []
+        model.transfer(frames * 7, progress=events.append)
+        self.assertEqual([(e["stage"], e["iteration"], e["total"]) for e in events],
+                         [("transfer", 16, 21), ("transfer", 21, 21)])
+
+        def stop(event):
+            raise KeyboardInterrupt
+
+        with self.assertRaises(KeyboardInterrupt):
+            model.transfer(frames * 7, progress=stop)
         with self.assertRaisesRegex(autodt.UsageError, "method"):
             model.transfer(frames, method="best")
 

@@ -81,7 +81,7 @@ def steps():
           f"message: {operators.message()}")
     check(threading.active_count() == 1, f"Python threads while transferring: {threading.enumerate()}")
     line = progress_text.transfer_status_line(run)
-    check(line.startswith("AutoDT: ") and "frames" in line, f"status line while transferring: {line}")
+    check(line.startswith("AutoDT: ") and "frame" in line, f"status line while transferring: {line}")
     check((yield from wait_for(lambda: operators.state.transfer is None, 120)), "the transfer did not end")
     check(run.phase == "done", f"transfer: {run.phase} {run.error}")
     check(operators.message()[1] == f"wrote {helpers.FRAMES} shape keys to 'Bar'", f"message: {operators.message()}")

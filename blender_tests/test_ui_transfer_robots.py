@@ -117,16 +117,21 @@ def steps():
           "the worker did not start transferring")
     check(run.phase == "computing", f"the transfer was {run.phase} {run.error}")
     check(threading.active_count() == 1, f"Python threads while transferring: {threading.enumerate()}")
-    yield 1.5  # the time left counts down
+    # The native transfer counts the frames it finished, a piece of 16 at a time, with the time left.
+    check((yield from wait_for(lambda: run.job.status.iteration > 0 or run.phase != "computing", 120, 0.05)),
+          "the worker counted no frame")
+    check(run.phase == "computing", f"the transfer was {run.phase} before it counted a frame")
     ui.scroll_sidebar(20)
     yield 0.5
     screenshot("34_robots_transferring.png")
     screenshot("34_robots_transferring_statusbar.png", crop="statusbar")
+    done = run.job.status.iteration
     what, left = progress_text.transfer_lines(run)
-    check(what == f"Transferring {FRAMES} frames" and (left.startswith("About ") or left == "Almost done"),
+    check(done % 16 == 0 and 0 < done < FRAMES, f"frames counted: {done}")
+    check(what == f"Transferring frame {done} of {FRAMES}" and (left.startswith("About ") or left == "Almost done"),
           f"the Transfer box: {what} / {left}")
     line = progress_text.transfer_status_line(run)
-    check(line.startswith(f"AutoDT: transferring {FRAMES} frames"), f"status line: {line}")
+    check(line.startswith(f"AutoDT: transferring frame {done} of {FRAMES}"), f"status line: {line}")
     x, y = yield from ui.find_button(CANCEL_TRANSFER, near=TRANSFER)
     check(run.phase == "computing", f"the transfer was {run.phase} before Cancel could be pressed")
     text = yield from cancel_within_a_second(run, x, y)

@@ -111,6 +111,7 @@ def load_model(model_dir):
     return load().TransferModel.load(model_dir)
 
 
-def transfer(model, frames, root_motion=True, threads=0):
-    """The target's coordinates (array('f') each) for animation frames (array('f') each)."""
-    return model.transfer(frames, root_motion=root_motion, threads=threads)
+def transfer(model, frames, root_motion=True, threads=0, progress=None):
+    """The target's coordinates (array('f') each) for animation frames (array('f') each); progress(event)
+    after each piece of 16 frames ({stage: "transfer", iteration: frames done, total, eta_s})."""
+    return model.transfer(frames, root_motion=root_motion, threads=threads, progress=progress)

@@ -2,7 +2,6 @@
 lines): the six stages in plain words, durations, the total time left. Needs no bpy."""
 
 import re
-import time
 
 #: Training's stages in the order they run, as the worker names them, with a title in plain words.
 #: Light field rendering ("lfd") is the first part of the similarity stage.
@@ -181,9 +180,8 @@ def reading_status_line(job):
 
 def transfer_progress(run):
     """(what it does now, fraction done, seconds left or None) of a pipeline.TransferRun: the worker's
-    steps, then the shape keys written, counted. The transfer's own fraction and time left are an
-    estimate (the time of its first frame, see transfer_worker.py): the native transfer says nothing
-    until it is done."""
+    steps (the frames it finished, after each piece of 16, with the native transfer's estimate of the
+    time left), then the shape keys written, counted."""
     total = run.total
     if run.phase == "writing":
         if run.finishing:
@@ -191,10 +189,10 @@ def transfer_progress(run):
         return f"Writing shape key {run.written} of {total}", run.written / total, None
     status = run.job.status
     if status.stage == "transferring":
-        elapsed = time.monotonic() - status.stage_started.get("transferring", time.monotonic())
-        left = max(0.0, status.eta_s - elapsed) if status.eta_s >= 0 else None
-        fraction = min(0.99, elapsed / status.eta_s) if status.eta_s > 0 else 0.0
-        return f"Transferring {total} frames", fraction, left
+        if status.iteration <= 0:
+            return f"Transferring {total} frames", 0.0, None
+        left = status.eta_s if status.eta_s >= 0 else None
+        return f"Transferring frame {status.iteration} of {total}", status.iteration / total, left
     if status.stage == "loading":
         return "Loading the model", 0.0, None
     return f"Handing {total} frames to the transfer", 0.0, None

@@ -4,7 +4,8 @@ or any of the same version), or `blender -b --python transfer_worker.py -- FOLDE
 Reads the transfer folder (core/transfer_job.py), loads the model, transfers every frame and writes
 the results where the spec says; prints one JSON object per line on stdout as the training worker
 does (core.worker_process.JobStatus reads them): {"event": "progress", "stage": "loading"}, then
-{"event": "progress", "stage": "transferring", "total": N, "eta_s": seconds}, then {"event": "done",
+{"event": "progress", "stage": "transferring", "iteration": frames done, "total": N, "eta_s": seconds
+left} after each piece of 16 frames the native transfer finishes, then {"event": "done",
 "result": {"frames": N, "digest": ...}} or {"event": "error", "message": ...}. Exit status 0 done, 1
 failed. It keeps nothing worth a clean stop: SIGTERM ends it at once. Needs no bpy.
 """
@@ -12,7 +13,6 @@ failed. It keeps nothing worth a clean stop: SIGTERM ends it at once. Needs no b
 import json
 import os
 import sys
-import time
 
 if __package__ in (None, ""):  # run as a script (by Blender): make the package importable
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -34,14 +34,14 @@ def transfer(folder):
     spec, frames = transfer_job.read_transfer(folder)
     emit("progress", stage="loading")
     model = native.load_model(spec["model_dir"])
-    options = {"root_motion": spec["root_motion"], "threads": spec["threads"]}
-    # The native transfer reports nothing until it returns, and cannot be cut into calls of a few
-    # frames without changing the result (each frame's features lean on the frame before). The time
-    # of the first frame alone (whose result is the same in the whole call) gives the estimate.
-    started = time.monotonic()
-    native.transfer(model, frames[:1], **options)
-    emit("progress", stage="transferring", total=len(frames), eta_s=(time.monotonic() - started) * len(frames))
-    results = native.transfer(model, frames, **options)
+    emit("progress", stage="transferring", iteration=0, total=len(frames))
+
+    def progress(event):
+        emit("progress", stage="transferring", iteration=event["iteration"], total=event["total"],
+             eta_s=event["eta_s"])
+
+    results = native.transfer(model, frames, root_motion=spec["root_motion"], threads=spec["threads"],
+                              progress=progress)
     if spec["point_cache"]:
         point_caches.write_pc2(spec["point_cache"], results)
     else:

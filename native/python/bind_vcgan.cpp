@@ -237,7 +237,7 @@ void bind_vcgan(py::module_& m) {
       .def("target_faces", [](const TransferModel& t) { return from_faces(t.target_faces()); })
       .def("transfer",
            [](const TransferModel& t, const py::object& frames, const py::object& root_motion,
-              const py::object& threads, const py::object& method) {
+              const py::object& threads, const py::object& method, const py::object& progress) {
              const std::vector<MatrixX3d> input = to_vertex_list(frames, "frames");
              TransferOptions o;
              const std::string m = to_string(method, "method");
@@ -248,18 +248,23 @@ void bind_vcgan(py::module_& m) {
              }
              o.root_motion = to_bool(root_motion, "root_motion");
              o.threads = static_cast<int>(to_integer(threads, "threads", 0, kMaxThreads));
-             NativeCall call(py::none(), nullptr);
+             NativeCall call(progress, nullptr);
+             o.progress = call.progress();
+             o.cancel = call.token();
              const std::vector<MatrixX3d> out = call.run([&] { return t.transfer(input, o); });
              py::list result;
              for (const auto& V : out) result.append(from_vertices(V));
              return result;
            },
            py::arg("frames"), py::arg("root_motion") = true, py::arg("threads") = 0, py::arg("method") = "chosen",
+           py::arg("progress") = py::none(),
            "Transfers animation frames (buffers of the source's #V*3 coordinates, in time order) to the\n"
            "target: one array('f') of the target's #V*3 coordinates per frame. method: 'chosen' (as\n"
            "training chose, info['transfer_method']), 'vcgan' (through the networks), 'direct', 'retrieval',\n"
            "'examples' (direct, corrected by the training pairs) or 'blend' (direct, and the networks where\n"
-           "direct transfer misses the motion of the target's examples).");
+           "direct transfer misses the motion of the target's examples). progress(event: dict) is called\n"
+           "with the GIL held after each piece of 16 frames ({stage: 'transfer', iteration: frames done,\n"
+           "total, eta_s, ...}); an exception it raises stops the transfer and is re-raised.");
 }
 
 }  // namespace autodt::python

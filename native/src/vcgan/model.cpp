@@ -1,6 +1,7 @@
 #include "autodt/vcgan/model.h"
 
 #include <algorithm>
+#include <chrono>
 #include <mutex>
 
 #include "autodt/acap/acap.h"
@@ -300,8 +301,10 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
   // touches little fresh memory (first touches of memory, page faults, cost more than the arithmetic
   // here), and the networks still see batches.
   constexpr size_t kPiece = 16;
+  const auto started = std::chrono::steady_clock::now();
   AcapFeatures last;
   for (size_t begin = 0; begin < frames.size(); begin += kPiece) {
+    if (options.cancel) options.cancel->throw_if_cancelled();
     const size_t end = std::min(frames.size(), begin + kPiece);
     std::vector<MatrixX3d> piece;
     for (size_t k = begin; k < end; ++k) piece.push_back(proxy_shape(p.source_proxy, frames[k]));
@@ -317,6 +320,15 @@ std::vector<MatrixX3d> TransferModel::transfer(const std::vector<MatrixX3d>& fra
         if (options.rigid_parts) p.target_rigid.carry(shape);
       }
     });
+    if (options.progress) {
+      ProgressEvent event;
+      event.stage = "transfer";
+      event.iteration = static_cast<long>(end);
+      event.total = static_cast<long>(frames.size());
+      event.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      event.eta_s = event.elapsed_s / static_cast<double>(end) * static_cast<double>(frames.size() - end);
+      options.progress(event);
+    }
   }
   return out;
 }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "autodt/core/cancel.h"
 #include "autodt/mesh/mesh.h"
 
 namespace autodt {
@@ -40,6 +41,11 @@ struct TransferOptions {
   // The target's rigid pieces (parts.rigid; autodt/mesh/rigid_parts.h) put back as rigid bodies after
   // the reconstruction; false leaves them as reconstructed (to see what they change).
   bool rigid_parts = true;
+  // Called after each piece of frames (16; the frames finished of all, stage "transfer", with an
+  // estimate of the time left), from the calling thread; cancel is polled between pieces (transfer
+  // throws autodt::Cancelled).
+  ProgressCallback progress;
+  const CancelToken* cancel = nullptr;
 };
 
 // Which of a model's two characters.
