@@ -16,7 +16,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import helpers  # noqa: E402
 import ui_driver as ui  # noqa: E402
-from ui_driver import check  # noqa: E402
+from ui_driver import check, wait_for  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -25,12 +25,6 @@ FRAMES = int(args[0]) if args else 250
 bpy.ops.wm.open_mainfile(filepath=helpers.robots_scene_path())
 helpers.enable_addon()
 from autodt_blender import operators  # noqa: E402
-
-def wait_for(condition, seconds):
-    deadline = time.monotonic() + seconds
-    while not condition() and time.monotonic() < deadline:
-        yield 0.1
-    return condition()
 
 
 def report(what, gaps, seconds):

@@ -15,12 +15,11 @@ not thread safe; core/slices.py)."""
 import os
 import sys
 import threading
-import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import helpers  # noqa: E402
 import ui_driver as ui  # noqa: E402
-from ui_driver import check  # noqa: E402
+from ui_driver import check, wait_for  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -38,13 +37,6 @@ def animated(spec, name):
     spec.frame_start, spec.frame_end, spec.frame_step = 1, FRAMES, 1
 
 
-def wait_for(condition, seconds):
-    deadline = time.monotonic() + seconds
-    while not condition() and time.monotonic() < deadline:
-        yield 0.05
-    return condition()
-
-
 def only_the_main_thread():
     check(threading.active_count() == 1, f"Python threads besides Blender's main one: {threading.enumerate()}")
 
@@ -54,26 +46,26 @@ def steps():
     s.preset, s.models_dir = "tiny", helpers.temp_dir()
     animated(s.source, "Xbot")
     animated(s.target, "Ybot truth")
-    check((yield from wait_for(lambda: operators.state.reading is not None, 20)), "no lookup read after the sets")
+    check((yield from wait_for(lambda: operators.state.reading is not None, 20, 0.05)), "no lookup read after the sets")
     reading = operators.state.reading
     busy = [reading.process.pid], [reading.folder]
     only_the_main_thread()
     if MOMENT == "mid-read":
-        check((yield from wait_for(lambda: reading.done >= 5 or reading.finished, 120)), "the reader counts no frames")
+        check((yield from wait_for(lambda: reading.done >= 5 or reading.finished, 120, 0.05)), "the reader counts no frames")
         check(not reading.finished, f"the reading ended before the quit: {reading.state} {reading.error}")
         only_the_main_thread()
     elif MOMENT == "new-file":
-        yield from wait_for(lambda: reading.done >= 1, 60)
+        yield from wait_for(lambda: reading.done >= 1, 60, 0.05)
         bpy.ops.wm.read_homefile(app_template="")
         yield 0.2
         check(reading.state == "cancelled" and reading.process.poll() is not None,
               f"File > New left the reader {reading.state}")
     elif MOMENT == "training":
         bpy.ops.autodt.train()
-        check((yield from wait_for(lambda: operators.state.job is not None, 180)),
+        check((yield from wait_for(lambda: operators.state.job is not None, 180, 0.05)),
               f"training did not start: {operators.message()}")
         job = operators.state.job
-        yield from wait_for(lambda: job.process is not None or job.finished, 30)
+        yield from wait_for(lambda: job.process is not None or job.finished, 30, 0.05)
         check(not job.finished, f"training ended before the quit: {job.status.state} {job.status.error}")
         busy[0].append(job.process.pid)
         busy[1].append(job.folder)

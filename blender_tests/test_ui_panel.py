@@ -14,7 +14,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import helpers  # noqa: E402
 import ui_driver as ui  # noqa: E402
-from ui_driver import check, screenshot  # noqa: E402
+from ui_driver import check, screenshot, settings  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -27,10 +27,6 @@ MODELS = helpers.temp_dir()
 TRAIN, CANCEL, TRANSFER = "bpy.ops.autodt.train()", "bpy.ops.autodt.cancel()", "bpy.ops.autodt.transfer()"
 REMOVE, DISMISS = "bpy.ops.autodt.remove_results()", "bpy.ops.autodt.dismiss()"
 PREVIEW = 'bpy.data.scenes["Scene"].autodt.live_preview'  # Bake is Transfer's button while it is on
-
-
-def settings():
-    return bpy.context.scene.autodt
 
 
 def configure():

@@ -18,12 +18,11 @@ Screenshots in build/blender_tests/shots/3*_results_*.png."""
 
 import os
 import sys
-import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import helpers  # noqa: E402
 import ui_driver as ui  # noqa: E402
-from ui_driver import check, screenshot  # noqa: E402
+from ui_driver import check, screenshot, settings, wait_for  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -37,17 +36,6 @@ TRAIN, CANCEL, TRANSFER = "bpy.ops.autodt.train()", "bpy.ops.autodt.cancel()", "
 TRAIN_ANYWAY, REMOVE = "bpy.ops.autodt.train(anyway=True)", "bpy.ops.autodt.remove_results()"
 MUTE, POINT_CACHE = "bpy.ops.autodt.mute_deformers()", "bpy.ops.autodt.use_point_cache()"
 PREVIEW = 'bpy.data.scenes["Scene"].autodt.live_preview'
-
-
-def settings():
-    return bpy.context.scene.autodt
-
-
-def wait_for(condition, seconds, interval=0.1):
-    deadline = time.monotonic() + seconds
-    while not condition() and time.monotonic() < deadline:
-        yield interval
-    return condition()
 
 
 def shown():

@@ -22,7 +22,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import helpers  # noqa: E402
 import ui_driver as ui  # noqa: E402
-from ui_driver import check, screenshot  # noqa: E402
+from ui_driver import check, screenshot, settings, wait_for  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -46,21 +46,10 @@ MUTE, POINT_CACHE = "bpy.ops.autodt.mute_deformers()", "bpy.ops.autodt.use_point
 LONGEST_HOLD_S = 0.5
 
 
-def settings():
-    return bpy.context.scene.autodt
-
-
 def animated(spec, name, first, last):
     spec.kind, spec.object = "ANIMATION", bpy.data.objects[name]
     spec.use_scene_range = False
     spec.frame_start, spec.frame_end, spec.frame_step = first, last, 1
-
-
-def wait_for(condition, seconds, interval=0.1):
-    deadline = time.monotonic() + seconds
-    while not condition() and time.monotonic() < deadline:
-        yield interval
-    return condition()
 
 
 def steps():

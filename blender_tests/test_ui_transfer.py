@@ -16,7 +16,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import helpers  # noqa: E402
 import ui_driver as ui  # noqa: E402
-from ui_driver import check, screenshot  # noqa: E402
+from ui_driver import check, screenshot, settings, wait_for  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -33,17 +33,6 @@ LONGEST_HOLD_S = 0.5
 #: Frames of the animation whose transfer is cancelled (the Tube keeps its last pose after frame 48):
 #: 2000 were computed in 2 s, sooner than Cancel Transfer was found and pressed.
 LONG_ANIMATION = 6000
-
-
-def settings():
-    return bpy.context.scene.autodt
-
-
-def wait_for(condition, seconds, interval=0.1):
-    deadline = time.monotonic() + seconds
-    while not condition() and time.monotonic() < deadline:
-        yield interval
-    return condition()
 
 
 def bar_keys():

@@ -21,7 +21,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import helpers  # noqa: E402
 import ui_driver as ui  # noqa: E402
-from ui_driver import check, screenshot  # noqa: E402
+from ui_driver import check, screenshot, settings, wait_for  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -43,17 +43,6 @@ TRANSFER, CANCEL_TRANSFER = "bpy.ops.autodt.transfer()", "bpy.ops.autodt.cancel_
 #: length adds the wait for a core and Blender's own redraw of the viewport (0.2-0.4 s alone at robot
 #: size, software OpenGL), both printed.
 LONGEST_HOLD_S = 0.5
-
-
-def settings():
-    return bpy.context.scene.autodt
-
-
-def wait_for(condition, seconds, interval=0.1):
-    deadline = time.monotonic() + seconds
-    while not condition() and time.monotonic() < deadline:
-        yield interval
-    return condition()
 
 
 def ybot():

@@ -278,6 +278,20 @@ def check(condition, text):
         raise AssertionError(text)
 
 
+def settings():
+    """The add-on's settings of the scene."""
+    return bpy.context.scene.autodt
+
+
+def wait_for(condition, seconds, interval=0.1):
+    """A step generator (yield from it): waits up to `seconds`, checking every `interval`; returns
+    whether the condition came true."""
+    deadline = time.monotonic() + seconds
+    while not condition() and time.monotonic() < deadline:
+        yield interval
+    return condition()
+
+
 #: Seconds and processor seconds the test's own steps have taken on the main thread so far
 #: (MainThreadGaps leaves them out).
 _steps_seconds = [0.0, 0.0]

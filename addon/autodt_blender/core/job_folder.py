@@ -61,10 +61,15 @@ def write_job_slices(folder, source, target, model_dir, options, resume=True):
         "source": (yield from write_set_slices(folder, "source", source)),
         "target": (yield from write_set_slices(folder, "target", target)),
     }
-    tmp = os.path.join(folder, SPEC_NAME + ".tmp")
+    write_spec(os.path.join(folder, SPEC_NAME), spec)
+
+
+def write_spec(path, spec):
+    """Writes a folder's JSON spec whole or not at all (a worker reads a folder only once it has one)."""
+    tmp = path + ".tmp"
     with open(tmp, "w") as f:
         json.dump(spec, f, indent=1)
-    os.replace(tmp, os.path.join(folder, SPEC_NAME))
+    os.replace(tmp, path)
 
 
 def read_job(folder):

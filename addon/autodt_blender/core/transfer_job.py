@@ -15,7 +15,7 @@ process. Needs no bpy.
 import json
 import os
 
-from . import npy, slices
+from . import job_folder, npy, slices
 
 SPEC_NAME = "transfer.json"
 ANIMATION_NAME = "animation.npy"
@@ -32,10 +32,7 @@ def write_transfer_slices(folder, frames, vertex_count, model_dir, root_motion, 
     yield from npy.write_slices(os.path.join(folder, ANIMATION_NAME), frames, "f", (len(frames), vertex_count, 3))
     spec = {"model_dir": os.path.abspath(model_dir), "root_motion": bool(root_motion), "threads": int(threads),
             "result": result, "point_cache": point_cache}
-    tmp = os.path.join(folder, SPEC_NAME + ".tmp")
-    with open(tmp, "w") as f:
-        json.dump(spec, f, indent=1)
-    os.replace(tmp, os.path.join(folder, SPEC_NAME))
+    job_folder.write_spec(os.path.join(folder, SPEC_NAME), spec)
 
 
 def read_transfer(folder):
