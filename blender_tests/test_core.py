@@ -245,6 +245,7 @@ class Progress(unittest.TestCase):
         self.assertEqual(progress_text.transfer_lines(run), ("Transferring 250 frames", "Estimating the time left"))
         status.apply({"event": "progress", "stage": "transferring", "iteration": 48, "total": 250, "eta_s": 21.0})
         self.assertEqual(progress_text.transfer_progress(run), ("Transferring frame 48 of 250", 48 / 250, 21.0))
+        self.assertEqual(progress_text.transfer_lines(run), ("Frame 48 of 250", "About 21 s left"))
         self.assertEqual(progress_text.transfer_status_line(run), "AutoDT: transferring frame 48 of 250, about 21 s left")
 
     def test_window_progress_begins_once_updates_on_change_and_ends_once(self):

@@ -117,7 +117,7 @@ def steps():
     done = run.job.status.iteration
     what, left = progress_text.transfer_lines(run)
     check(done % 16 == 0 and 0 < done < FRAMES, f"frames counted: {done}")
-    check(what == f"Transferring frame {done} of {FRAMES}" and (left.startswith("About ") or left == "Almost done"),
+    check(what == f"Frame {done} of {FRAMES}" and (left.startswith("About ") or left == "Almost done"),
           f"the Transfer box: {what} / {left}")
     line = progress_text.transfer_status_line(run)
     check(line.startswith(f"AutoDT: transferring frame {done} of {FRAMES}"), f"status line: {line}")

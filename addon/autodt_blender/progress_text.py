@@ -199,8 +199,15 @@ def transfer_progress(run):
 
 
 def transfer_lines(run):
-    """The Transfer box's rows under its title: (what it does now, the time left)."""
+    """The Transfer box's rows under its title: (what it does now, the time left). A count is said
+    short ("Frame 48 of 250", "Shape key 120 of 250"): the box is as narrow as the sidebar, and the
+    status bar has the long line."""
     what, _, left = transfer_progress(run)
+    status = run.job.status
+    if run.phase == "writing" and not run.finishing:
+        what = f"Shape key {run.written} of {run.total}"
+    elif run.phase != "writing" and status.stage == "transferring" and status.iteration > 0:
+        what = f"Frame {status.iteration} of {run.total}"
     if left is not None:
         return what, f"About {format_duration(left)} left" if left >= 1 else "Almost done"
     return what, "" if run.phase == "writing" else "Estimating the time left"
