@@ -137,6 +137,8 @@ class Training(unittest.TestCase):
 
         with self.assertRaises(KeyboardInterrupt):
             model.transfer(frames * 7, progress=stop)
+        with self.assertRaisesRegex(autodt.UsageError, "progress: expected a callable"):
+            model.transfer(frames, progress=3)
         with self.assertRaisesRegex(autodt.UsageError, "method"):
             model.transfer(frames, method="best")
 

@@ -11,7 +11,6 @@ build/blender_tests/shots/3*_transfer_*.png (the progress in the panel: test_ui_
 import os
 import sys
 import threading
-import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import helpers  # noqa: E402
@@ -110,18 +109,9 @@ def steps():
     ui.scroll_sidebar(20)
     x, y = yield from ui.find_button(CANCEL_TRANSFER, near=TRANSFER)
     check(run.phase == "computing", f"the transfer was {run.phase} before Cancel could be pressed")
-    pressed = yield from ui.click(x, y)
-    check((yield from wait_for(lambda: operators.state.transfer is None, 5, 0.02)), "Cancel did not stop the transfer")
-    took = time.monotonic() - pressed
-    check(run.phase == "cancelled", f"transfer after Cancel: {run.phase} {run.error}")
-    check(run.job.process is None or run.job.process.poll() is not None, "the transfer worker runs on after Cancel")
-    check(not os.path.exists(run.job.folder), "the transfer folder stayed")
-    text = operators.message()[1]
+    text = yield from ui.cancel_transfer(run, x, y, lambda: bar_keys() == written)
     check(text == f"Transfer cancelled while the {LONG_ANIMATION} frames were computed; nothing was written",
           f"after Cancel: {text}")
-    check(bar_keys() == written, "Cancel left the result object changed")
-    print(f"cancel while computing: stopped {took:.2f} s after the click", flush=True)
-    check(took < 1.0, f"Cancel took {took:.2f} s")
     yield 0.5
     screenshot("31_transfer_cancelled.png")
 

@@ -61,18 +61,7 @@ def result_count():
 def cancel_within_a_second(run, x, y):
     """Generator: clicks Cancel Transfer at (x, y); checks that the transfer stopped within a second and
     left Ybot as it was; returns the message."""
-    pressed = yield from ui.click(x, y)
-    check((yield from wait_for(lambda: operators.state.transfer is None, 5, 0.02)), "Cancel did not stop the transfer")
-    took = time.monotonic() - pressed
-    check(run.phase == "cancelled", f"transfer after Cancel: {run.phase} {run.error}")
-    check(run.job.process is None or run.job.process.poll() is not None, "the transfer worker runs on after Cancel")
-    check(not os.path.exists(run.job.folder), "the transfer folder stayed")
-    check(not [o for o in bpy.data.objects if o.name.endswith("(autodt writing)")], "the writing object stayed")
-    check(ybot() == BEFORE[0], "Cancel left Ybot changed")
-    text = operators.message()[1]
-    print(f"cancel: stopped {took:.2f} s after the click: {text}", flush=True)
-    check(took < 1.0, f"Cancel took {took:.2f} s")
-    return text
+    return (yield from ui.cancel_transfer(run, x, y, lambda: ybot() == BEFORE[0]))
 
 
 BEFORE = []

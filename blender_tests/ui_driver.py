@@ -278,6 +278,25 @@ def check(condition, text):
         raise AssertionError(text)
 
 
+def cancel_transfer(run, x, y, result_unchanged):
+    """Generator: clicks Cancel Transfer at (x, y); checks that the transfer `run` stopped within a
+    second, its worker and folder gone, no half-written object left and result_unchanged() true;
+    returns the message shown."""
+    from autodt_blender import operators
+    pressed = yield from click(x, y)
+    check((yield from wait_for(lambda: operators.state.transfer is None, 5, 0.02)), "Cancel did not stop the transfer")
+    took = time.monotonic() - pressed
+    check(run.phase == "cancelled", f"transfer after Cancel: {run.phase} {run.error}")
+    check(run.job.process is None or run.job.process.poll() is not None, "the transfer worker runs on after Cancel")
+    check(not os.path.exists(run.job.folder), "the transfer folder stayed")
+    check(not [o for o in bpy.data.objects if o.name.endswith("(autodt writing)")], "the writing object stayed")
+    check(result_unchanged(), "Cancel left the result object changed")
+    text = operators.message()[1]
+    print(f"cancel: stopped {took:.2f} s after the click: {text}", flush=True)
+    check(took < 1.0, f"Cancel took {took:.2f} s")
+    return text
+
+
 def settings():
     """The add-on's settings of the scene."""
     return bpy.context.scene.autodt

@@ -323,9 +323,11 @@ TEST_F(VcganTrain, APairThatFitsDirectTransferTrainsWithoutTheNetworksAndResumeA
   const auto full = TransferModel::load(model()).transfer(bars_->test_source.shapes, direct);
   ASSERT_EQ(ours.size(), full.size());
   for (size_t k = 0; k < ours.size(); ++k) EXPECT_TRUE(ours[k] == full[k]) << k;
-  TransferOptions vcgan;
+  TransferOptions vcgan, blend;
   vcgan.method = TransferMethod::vcgan;
+  blend.method = TransferMethod::blend;
   for (const auto& attempt : {std::function<void()>([&] { m.transfer(bars_->test_source.shapes, vcgan); }),
+                              std::function<void()>([&] { m.transfer(bars_->test_source.shapes, blend); }),
                               std::function<void()>([&] { m.autoencode(bars_->truth.shapes, ModelSide::target); })}) {
     try {
       attempt();
@@ -335,11 +337,15 @@ TEST_F(VcganTrain, APairThatFitsDirectTransferTrainsWithoutTheNetworksAndResumeA
       EXPECT_NE(std::string(e.what()).find((dir / "m").string()), std::string::npos) << e.what();
     }
   }
-  const auto cli = test::run_cli("transfer --method vcgan --model '" + (dir / "m").string() + "' --input '" +
-                                 (bars_->dir / "bars" / "source_test").string() + "' --output '" + (dir / "o").string() + "'");
-  EXPECT_EQ(cli.exit_code, 1) << cli.err;
-  EXPECT_EQ(std::count(cli.err.begin(), cli.err.end(), '\n'), 1) << cli.err;
-  EXPECT_FALSE(fs::exists(dir / "o"));
+  for (const char* method : {"vcgan", "blend"}) {
+    const auto cli = test::run_cli(std::string("transfer --method ") + method + " --model '" + (dir / "m").string() +
+                                   "' --input '" + (bars_->dir / "bars" / "source_test").string() + "' --output '" +
+                                   (dir / "o").string() + "'");
+    EXPECT_EQ(cli.exit_code, 1) << method << ": " << cli.err;
+    EXPECT_EQ(std::count(cli.err.begin(), cli.err.end(), '\n'), 1) << method << ": " << cli.err;
+    EXPECT_NE(cli.err.find("has no networks"), std::string::npos) << method << ": " << cli.err;
+    EXPECT_FALSE(fs::exists(dir / "o"));
+  }
   // The resume that adds the networks trains beside the model (issue 25): the model transfers as before
   // while it runs and after it is cancelled, and a resume without the networks leaves it so.
   const auto chosen = m.transfer(bars_->test_source.shapes);

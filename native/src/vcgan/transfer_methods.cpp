@@ -178,6 +178,7 @@ BlendedFeatureTransfer::BlendedFeatureTransfer(const FeatureTransfer& direct, co
 
 std::vector<AcapFeatures> BlendedFeatureTransfer::map(const std::vector<AcapFeatures>& source) const {
   std::vector<AcapFeatures> out = direct_.map(source);
+  if (weight_.maxCoeff() <= 0) return out;  // no region misses motion: direct transfer itself
   const std::vector<AcapFeatures> learnt = networks_.map(source);
   for (size_t k = 0; k < out.size(); ++k)
     out[k] += weight_.asDiagonal() * (learnt[k] - out[k]);
